@@ -1,0 +1,51 @@
+cmake_minimum_required(VERSION 3.22)
+# C is enabled because Cyclone's idlc_generate emits C sources for the DDS types.
+project(plumb VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(PLUMB_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(PLUMB_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(PLUMB_WERROR "Treat warnings as errors" OFF)
+set(PLUMB_SANITIZE "" CACHE STRING "Sanitizers: '' | address (ASan+UBSan) | thread (TSan)")
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_C_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+# Warnings live on an interface target so the project never forces flags on its users.
+add_library(plumb_warnings INTERFACE)
+target_compile_options(plumb_warnings INTERFACE
+  $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic -Wshadow=local -Wnon-virtual-dtor>
+  $<$<BOOL:${PLUMB_WERROR}>:-Werror>)
+
+if(PLUMB_SANITIZE STREQUAL "address")
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+elseif(PLUMB_SANITIZE STREQUAL "thread")
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+elseif(NOT PLUMB_SANITIZE STREQUAL "")
+  message(FATAL_ERROR "PLUMB_SANITIZE must be '', 'address' or 'thread'")
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+
+add_subdirectory(core)
+add_subdirectory(io)
+add_subdirectory(service)
+add_subdirectory(bench)
+
+if(PLUMB_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,11 @@
+// Subcommands of the `plumb` tool. Each takes the arguments after its name and returns the
+// process exit code (0 ok, 1 failure, 2 usage error).
+#pragma once
+
+namespace plumb::bench {
+
+int cmd_sim(int argc, char** argv);
+int cmd_replay(int argc, char** argv);
+int cmd_eval(int argc, char** argv);
+
+}  // namespace plumb::bench

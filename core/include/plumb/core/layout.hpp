@@ -1,0 +1,110 @@
+// Compile-time state layouts (DESIGN.md §2). A layout is a type: its slice table gives the
+// offset of each error-state block in the filter's tangent vector, or -1 when the block is
+// removed. Removed quantities are constants, not zero-covariance states.
+#pragma once
+
+#include <array>
+#include <string_view>
+
+namespace plumb::core {
+
+// Blocks of the full (23D) error state, in DESIGN.md order.
+enum class Block : int { kPos = 0, kRot, kExtRot, kExtPos, kVel, kBiasGyr, kBiasAcc, kGravity };
+inline constexpr int kNumBlocks = 8;
+
+struct Slice {
+    int index;  // offset in the layout's tangent vector, -1 when removed
+    int dof;    // 3, or 2 for gravity on S2
+};
+
+template <bool kEstimateExtrinsic, bool kEstimateBiasAcc, bool kEstimateGravity>
+struct Layout {
+    static constexpr bool kHasExt = kEstimateExtrinsic;
+    static constexpr bool kHasBa = kEstimateBiasAcc;
+    static constexpr bool kHasG = kEstimateGravity;
+
+    static constexpr int kPos = 0;
+    static constexpr int kRot = 3;
+    static constexpr int kExtRot = kHasExt ? 6 : -1;
+    static constexpr int kExtPos = kHasExt ? 9 : -1;
+    static constexpr int kVel = kHasExt ? 12 : 6;
+    static constexpr int kBiasGyr = kVel + 3;
+    static constexpr int kBiasAcc = kHasBa ? kBiasGyr + 3 : -1;
+    static constexpr int kGravity = kHasG ? kBiasGyr + 3 + (kHasBa ? 3 : 0) : -1;
+    static constexpr int kDim = 23 - (kHasExt ? 0 : 6) - (kHasBa ? 0 : 3) - (kHasG ? 0 : 2);
+    // Process noise: gyro, acc white noise, gyro bias walk, and acc bias walk when estimated.
+    static constexpr int kNoiseDim = kHasBa ? 12 : 9;
+    // Columns of the point-to-plane Jacobian that can be non-zero (p, theta, extR, extT).
+    static constexpr int kMeasDim = kHasExt ? 12 : 6;
+
+    static constexpr std::array<Slice, kNumBlocks> kSlices = {{
+        {kPos, 3},
+        {kRot, 3},
+        {kExtRot, 3},
+        {kExtPos, 3},
+        {kVel, 3},
+        {kBiasGyr, 3},
+        {kBiasAcc, 3},
+        {kGravity, 2},
+    }};
+
+    static constexpr int dof_sum() {
+        int sum = 0;
+        for (const auto& s : kSlices) sum += s.index >= 0 ? s.dof : 0;
+        return sum;
+    }
+    static_assert(dof_sum() == kDim, "slice table and dimension disagree");
+    static_assert(kMeasDim <= kDim, "measurement block must fit the state");
+};
+
+using LayoutOnline = Layout<true, true, true>;            // 23D
+using LayoutFixG = Layout<true, true, false>;             // 21D
+using LayoutFixBa = Layout<true, false, true>;            // 20D
+using LayoutFixGBa = Layout<true, false, false>;          // 18D
+using LayoutOnlineNoExt = Layout<false, true, true>;      // 17D
+using LayoutFixGNoExt = Layout<false, true, false>;       // 15D
+using LayoutFixBaNoExt = Layout<false, false, true>;      // 14D
+using LayoutFixGBaNoExt = Layout<false, false, false>;    // 12D
+
+static_assert(LayoutOnline::kDim == 23 && LayoutFixG::kDim == 21 && LayoutFixBa::kDim == 20 &&
+              LayoutFixGBa::kDim == 18);
+static_assert(LayoutOnlineNoExt::kDim == 17 && LayoutFixGNoExt::kDim == 15 &&
+              LayoutFixBaNoExt::kDim == 14 && LayoutFixGBaNoExt::kDim == 12);
+
+// Run-time names, as used by `estimator.layout` in the config.
+enum class LayoutId : int {
+    kOnline = 0,
+    kFixG,
+    kFixBa,
+    kFixGBa,
+    kOnlineNoExt,
+    kFixGNoExt,
+    kFixBaNoExt,
+    kFixGBaNoExt,
+};
+inline constexpr int kNumLayouts = 8;
+
+constexpr std::string_view layout_name(LayoutId id) {
+    constexpr std::array<std::string_view, kNumLayouts> kNames = {
+        "online", "fix_g", "fix_ba", "fix_g_ba",
+        "online_noext", "fix_g_noext", "fix_ba_noext", "fix_g_ba_noext"};
+    return kNames[static_cast<int>(id)];
+}
+
+// Parses a layout name; returns false for an unknown name.
+constexpr bool parse_layout(std::string_view name, LayoutId* out) {
+    for (int i = 0; i < kNumLayouts; ++i) {
+        if (layout_name(static_cast<LayoutId>(i)) == name) {
+            *out = static_cast<LayoutId>(i);
+            return true;
+        }
+    }
+    return false;
+}
+
+constexpr int layout_dim(LayoutId id) {
+    constexpr std::array<int, kNumLayouts> kDims = {23, 21, 20, 18, 17, 15, 14, 12};
+    return kDims[static_cast<int>(id)];
+}
+
+}  // namespace plumb::core

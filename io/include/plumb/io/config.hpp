@@ -1,0 +1,56 @@
+// The whole plumb configuration, as loaded from one YAML file (DESIGN.md §4). Keys are grouped
+// like FAST-LIO2's (`common`, `preprocess`, `mapping`) so its users can port their files, plus
+// `estimator`, `health`, `dds`, `can`, `service`. `load_config` is the only YAML parser.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "plumb/core/config.hpp"
+#include "plumb/io/expected.hpp"
+
+namespace plumb::io {
+
+// FAST-LIO2's preprocess.lidar_type numbering is kept for porting (1 Livox, 2 Velodyne,
+// 3 Ouster); Hesai and generic are plumb's additions.
+enum class LidarType : int { kLivox = 1, kVelodyne = 2, kOuster = 3, kHesai = 4, kGeneric = 5 };
+
+// FAST-LIO2's preprocess.timestamp_unit numbering: 0 s, 1 ms, 2 us, 3 ns.
+enum class TimeUnit : int { kSecond = 0, kMillisecond = 1, kMicrosecond = 2, kNanosecond = 3 };
+
+struct CommonConfig {
+    std::string lid_topic = "/velodyne_points";  // LiDAR topic (bag) or DDS topic suffix
+    std::string imu_topic = "/imu/data";
+    std::string gt_topic;                        // optional ground truth (PoseStamped/Odometry)
+    double time_offset_lidar_to_imu_s = 0.0;     // added to LiDAR stamps
+};
+
+struct PreprocessConfig {
+    LidarType lidar_type = LidarType::kVelodyne;
+    int scan_line = 16;              // rings
+    double scan_rate_hz = 10.0;      // sweeps per second
+    TimeUnit timestamp_unit = TimeUnit::kSecond;  // unit of the per-point time field
+    std::string time_field;          // empty: the type's default (time, t, timestamp)
+    bool time_absolute = false;      // per-point time is absolute (Hesai) rather than an offset
+    double blind_m = 0.5;            // points closer than this are dropped
+    int point_filter_num = 2;        // keep every n-th point (FAST-LIO2)
+    double filter_size_surf_m = 0.5; // input VoxelGrid leaf
+    double det_range_m = 300.0;      // points farther are dropped
+};
+
+struct PlumbConfig {
+    std::string source_file;         // where it was loaded from (for messages)
+    CommonConfig common;
+    PreprocessConfig preprocess;
+    core::EstimatorConfig estimator;
+};
+
+// Loads and validates a config file. An unknown key, a wrong type, an out-of-range value or a
+// missing file is an error naming the key, the file and the line.
+Expected<PlumbConfig> load_config(const std::string& path);
+
+// Parses YAML text (used by tests and by `plumb` for built-in defaults); `origin` names the
+// source in messages.
+Expected<PlumbConfig> parse_config(const std::string& yaml_text, const std::string& origin);
+
+}  // namespace plumb::io

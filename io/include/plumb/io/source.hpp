@@ -1,0 +1,45 @@
+// The one interface for sensor input, live or recorded (DESIGN.md §0). Replay reads a bag
+// through it; the daemon feeds DDS or CAN input through it; stream modifiers wrap it.
+#pragma once
+
+#include <string>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "plumb/core/types.hpp"
+#include "plumb/io/diagnostics.hpp"
+
+namespace plumb::io {
+
+enum class EventKind { kImu, kScan, kGroundTruth };
+
+struct GroundTruthPose {
+    double stamp_s = 0.0;
+    Eigen::Vector3d pos_world_m = Eigen::Vector3d::Zero();
+    Eigen::Quaterniond q_world_body = Eigen::Quaterniond::Identity();
+};
+
+// One input event. `scan` is a buffer the source refills in place (its capacity is reused),
+// so a consumer that copies what it needs before the next call allocates nothing per scan.
+struct SourceEvent {
+    EventKind kind = EventKind::kImu;
+    core::ImuSample imu;              // kImu (acc in the unit the sensor sent; see the core)
+    Eigen::Quaterniond imu_orientation = Eigen::Quaterniond::Identity();
+    bool imu_orientation_valid = false;
+    core::Scan scan;                  // kScan: decoded points with per-point time offsets
+    GroundTruthPose ground_truth;     // kGroundTruth
+};
+
+class Source {
+public:
+    virtual ~Source() = default;
+    // Fills the next event in arrival (recorded) order; false at the end of the stream.
+    // Bad messages are skipped, counted in diagnostics() and never reach the caller.
+    virtual bool next(SourceEvent* event) = 0;
+    virtual const Diagnostics& diagnostics() const = 0;
+    // A short description for logs and the manifest (file name, topics).
+    virtual std::string describe() const = 0;
+};
+
+}  // namespace plumb::io

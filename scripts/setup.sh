@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package plumb needs, then configures and builds it.
+# Usage: scripts/setup.sh [build-dir]   (default: build). Run as root or with sudo available.
+set -euo pipefail
+
+packages=(
+  # toolchain
+  build-essential cmake ninja-build ccache pkg-config git
+  # core: linear algebra only
+  libeigen3-dev
+  # io/: DDS (C API + idlc code generator), ROS1 bags and message definitions
+  cyclonedds-dev cyclonedds-tools
+  librosbag-storage-dev libsensor-msgs-dev libgeometry-msgs-dev libnav-msgs-dev
+  # io/: input downsampling (VoxelGrid, filters component)
+  libpcl-dev
+  # service/: config, logging, systemd notify protocol checks
+  libyaml-cpp-dev libspdlog-dev libfmt-dev systemd
+  # tests and benchmarks
+  libgtest-dev libgmock-dev libbenchmark-dev
+  # bench/: statistics
+  libboost-math-dev
+  # cross-checks and plots run by tests/bench with /usr/bin/python3
+  python3-rosbag python3-numpy python3-scipy python3-matplotlib
+  # network namespaces for DDS tests
+  iproute2 util-linux
+)
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update
+$SUDO apt-get install -y --no-install-recommends "${packages[@]}"
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build="${1:-$here/build}"
+cmake -S "$here" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DPython3_EXECUTABLE=/usr/bin/python3
+cmake --build "$build" --parallel "$(nproc)"
