@@ -1,9 +1,15 @@
 # plumb_io: adapters between wire formats and the core's plain structs. Each external library
 # stays private to the one target (and, for PCL, the one .cpp) that needs it.
-find_package(PkgConfig REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(PCL 1.10 REQUIRED COMPONENTS common filters)
-pkg_check_modules(ROSBAG REQUIRED IMPORTED_TARGET rosbag_storage roscpp_serialization rostime cpp_common roslz4)
+# Debian's rosbag_storage.pc requires a pluginlib.pc that Debian does not ship: find the
+# libraries one by one instead.
+set(PLUMB_ROSBAG_LIBS "")
+foreach(lib rosbag_storage roslz4 rostime cpp_common roscpp_serialization console_bridge)
+  find_library(PLUMB_LIB_${lib} ${lib} REQUIRED)
+  list(APPEND PLUMB_ROSBAG_LIBS ${PLUMB_LIB_${lib}})
+endforeach()
+find_package(Boost REQUIRED COMPONENTS filesystem)
 
 # Decoders, config, preprocessing, stream modifiers, Source: no middleware.
 file(GLOB PLUMB_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/common/*.cpp)
@@ -22,4 +28,4 @@ target_include_directories(plumb_io_bag PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
 target_include_directories(plumb_io_bag SYSTEM PRIVATE
   /usr/include/pluginlib /usr/include/class_loader /usr/include/ament_index_cpp
   /usr/include/rcpputils /usr/include/rcutils)
-target_link_libraries(plumb_io_bag PUBLIC plumb_io PRIVATE plumb_warnings PkgConfig::ROSBAG)
+target_link_libraries(plumb_io_bag PUBLIC plumb_io PRIVATE plumb_warnings ${PLUMB_ROSBAG_LIBS} Boost::filesystem)
