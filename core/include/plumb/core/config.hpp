@@ -68,7 +68,7 @@ struct EstimatorConfig {
     Eigen::Vector3d t_imu_lidar_m = Eigen::Vector3d::Zero();
     Eigen::Vector3d bias_acc0_mps2 = Eigen::Vector3d::Zero();    // b_a0 for fix_ba layouts
     double init_pos_cov = 1e-6;          // initial P diagonal blocks (FAST-LIO2-like)
-    double init_rot_cov = 1e-6;
+    double init_rot_cov = 1e-4;          // ~0.6 deg: tilt from a biased mean acc is this good
     double init_ext_rot_cov = 1e-5;
     double init_ext_pos_cov = 1e-5;
     double init_vel_cov = 1.0;
@@ -76,6 +76,8 @@ struct EstimatorConfig {
     double init_bias_acc_cov = 1e-3;
     double init_gravity_cov = 1e-5;
     std::size_t max_scan_points = 200000;  // capacity of per-scan work buffers
+    std::size_t imu_buffer_capacity = 4096;  // IMU samples held between two polls
+    double scan_period_s = 0.1;           // sweep length, for the yaw-based time fallback
     bool deskew_yaw_fallback = false;     // allow scans without per-point time (no deskew)
 };
 

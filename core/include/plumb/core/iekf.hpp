@@ -1,0 +1,81 @@
+// The iterated error-state Kalman filter on manifolds for one compile-time layout
+// (DESIGN.md §2; FAST-LIO2 eq. (14)-(19), information form). Fixed-size Eigen throughout:
+// nothing here allocates. The eight layouts are explicitly instantiated in core/src.
+#pragma once
+
+#include <cstddef>
+
+#include <Eigen/Core>
+
+#include "plumb/core/config.hpp"
+#include "plumb/core/imu_propagation.hpp"
+#include "plumb/core/phase.hpp"
+#include "plumb/core/point_to_plane.hpp"
+#include "plumb/core/state.hpp"
+#include "plumb/core/voxel_map.hpp"
+
+namespace plumb::core {
+
+// What the iterated update needs besides the filter itself.
+struct UpdateInputs {
+    PointToPlane* matcher = nullptr;
+    const VoxelMap* map = nullptr;
+    const Eigen::Vector3f* points_lidar = nullptr;  // deskewed to scan end, LiDAR frame
+    std::size_t count = 0;
+    const UpdateConfig* config = nullptr;
+    const ProxyConfig* proxy = nullptr;
+    PhaseObserver* observer = nullptr;
+};
+
+struct IekfUpdateResult {
+    bool applied = false;     // the posterior replaced the prior
+    bool converged = false;
+    bool nonfinite = false;   // the solve produced non-finite numbers; prior kept
+    int iterations = 0;
+    int effective_points = 0;
+};
+
+template <class L>
+class Iekf {
+public:
+    using Layout = L;
+    static constexpr int kDim = L::kDim;
+    using TangentT = Tangent<L>;
+    using CovT = Cov<L>;
+
+    Iekf() = default;
+    Iekf(const NavState& x, const CovT& p) : x_(x), p_(p) {}
+
+    // One IMU step of mean and covariance (midpoint inputs).
+    void propagate(const ImuStep& step, const ImuNoiseConfig& noise) noexcept;
+
+    // The iterated point-to-plane update. On too few effective points or a non-finite solve the
+    // prior is kept and the result says so.
+    IekfUpdateResult update(const UpdateInputs& in) noexcept;
+
+    const NavState& state() const noexcept { return x_; }
+    NavState& mutable_state() noexcept { return x_; }
+    const CovT& covariance() const noexcept { return p_; }
+    CovT& mutable_covariance() noexcept { return p_; }
+
+private:
+    NavState x_;
+    CovT p_ = CovT::Identity();
+};
+
+// The prior's tangent-space correction J^-1 at iterate xk (FAST-LIO2 eq. (17)): maps
+// coordinates at the prior x0 to coordinates at xk. Identity except the SO(3) blocks (right
+// Jacobian of the rotation difference) and the S2 block (transport between tangent planes).
+template <class L>
+Cov<L> prior_tangent_map(const NavState& xk, const NavState& x0, const Tangent<L>& e);
+
+extern template class Iekf<LayoutOnline>;
+extern template class Iekf<LayoutFixG>;
+extern template class Iekf<LayoutFixBa>;
+extern template class Iekf<LayoutFixGBa>;
+extern template class Iekf<LayoutOnlineNoExt>;
+extern template class Iekf<LayoutFixGNoExt>;
+extern template class Iekf<LayoutFixBaNoExt>;
+extern template class Iekf<LayoutFixGBaNoExt>;
+
+}  // namespace plumb::core

@@ -1,0 +1,363 @@
+#include "plumb/core/estimator.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace plumb::core {
+
+namespace {
+
+template <class L>
+Cov<L> initial_covariance(const EstimatorConfig& c) {
+    Cov<L> p = Cov<L>::Zero();
+    auto set = [&p](int index, int dof, double value) {
+        if (index >= 0) p.block(index, index, dof, dof).diagonal().setConstant(value);
+    };
+    set(L::kPos, 3, c.init_pos_cov);
+    set(L::kRot, 3, c.init_rot_cov);
+    set(L::kExtRot, 3, c.init_ext_rot_cov);
+    set(L::kExtPos, 3, c.init_ext_pos_cov);
+    set(L::kVel, 3, c.init_vel_cov);
+    set(L::kBiasGyr, 3, c.init_bias_gyr_cov);
+    set(L::kBiasAcc, 3, c.init_bias_acc_cov);
+    set(L::kGravity, 2, c.init_gravity_cov);
+    return p;
+}
+
+// Wraps an angle into [0, 2 pi).
+double wrap_two_pi(double a) {
+    constexpr double kTwoPi = 2.0 * M_PI;
+    a = std::fmod(a, kTwoPi);
+    return a < 0.0 ? a + kTwoPi : a;
+}
+
+double scan_end(const Scan& scan, double scan_period_s) {
+    return scan.has_point_time || scan.duration_s > 0.0 ? scan.end_stamp_s()
+                                                        : scan.start_stamp_s + scan_period_s;
+}
+
+}  // namespace
+
+Estimator::Estimator(const EstimatorConfig& config)
+    : config_(config),
+      layout_(config.layout),
+      map_(config.map),
+      matcher_(config.update, config.max_scan_points),
+      initializer_(config.init),
+      imu_ring_(std::max<std::size_t>(config.imu_buffer_capacity, 16)) {
+    switch (layout_) {
+        case LayoutId::kOnline: filter_.emplace<Iekf<LayoutOnline>>(); break;
+        case LayoutId::kFixG: filter_.emplace<Iekf<LayoutFixG>>(); break;
+        case LayoutId::kFixBa: filter_.emplace<Iekf<LayoutFixBa>>(); break;
+        case LayoutId::kFixGBa: filter_.emplace<Iekf<LayoutFixGBa>>(); break;
+        case LayoutId::kOnlineNoExt: filter_.emplace<Iekf<LayoutOnlineNoExt>>(); break;
+        case LayoutId::kFixGNoExt: filter_.emplace<Iekf<LayoutFixGNoExt>>(); break;
+        case LayoutId::kFixBaNoExt: filter_.emplace<Iekf<LayoutFixBaNoExt>>(); break;
+        case LayoutId::kFixGBaNoExt: filter_.emplace<Iekf<LayoutFixGBaNoExt>>(); break;
+    }
+    for (auto& scan : pending_) scan.points.reserve(config.max_scan_points);
+    poses_.reserve(imu_ring_.size() + 4);
+    points_lidar_.reserve(config.max_scan_points);
+    points_world_.reserve(config.max_scan_points);
+}
+
+const NavState& Estimator::state() const noexcept {
+    return std::visit([](const auto& f) -> const NavState& { return f.state(); }, filter_);
+}
+
+Eigen::Matrix<double, 23, 23> Estimator::covariance_full() const noexcept {
+    Eigen::Matrix<double, 23, 23> full = Eigen::Matrix<double, 23, 23>::Zero();
+    std::visit(
+        [&full](const auto& f) {
+            using L = typename std::decay_t<decltype(f)>::Layout;
+            const auto& p = f.covariance();
+            // Full-order offsets of each block (DESIGN.md §2 error-state order).
+            constexpr std::array<int, kNumBlocks> kFull = {0, 3, 6, 9, 12, 15, 18, 21};
+            for (int a = 0; a < kNumBlocks; ++a) {
+                const Slice sa = L::kSlices[a];
+                if (sa.index < 0) continue;
+                for (int b = 0; b < kNumBlocks; ++b) {
+                    const Slice sb = L::kSlices[b];
+                    if (sb.index < 0) continue;
+                    full.block(kFull[a], kFull[b], sa.dof, sb.dof) =
+                        p.block(sa.index, sb.index, sa.dof, sb.dof);
+                }
+            }
+        },
+        filter_);
+    return full;
+}
+
+ImuSample Estimator::scaled(const ImuSample& s) const noexcept {
+    ImuSample out = s;
+    out.acc_mps2 *= acc_scale_;
+    return out;
+}
+
+ImuStatus Estimator::add_imu(const ImuSample& sample) noexcept {
+    if (!std::isfinite(sample.stamp_s) || !sample.acc_mps2.allFinite() ||
+        !sample.gyr_radps.allFinite()) {
+        return ImuStatus::kRejectedNonFinite;
+    }
+    if (have_last_imu_ && !(sample.stamp_s > last_imu_.stamp_s)) {
+        return ImuStatus::kRejectedTimeNotIncreasing;
+    }
+    if (!initialized_) {
+        have_last_imu_ = true;
+        last_imu_ = sample;
+        const InitReport& report = initializer_.add(sample);
+        if (report.state != InitState::kCollecting) initialize(report);
+        return ImuStatus::kUsedForInit;
+    }
+    if (imu_count_ == imu_ring_.size()) return ImuStatus::kRejectedBufferFull;
+    imu_ring_[(imu_head_ + imu_count_) % imu_ring_.size()] = scaled(sample);
+    ++imu_count_;
+    have_last_imu_ = true;
+    last_imu_ = sample;
+    return ImuStatus::kAccepted;
+}
+
+void Estimator::initialize(const InitReport& report) noexcept {
+    acc_scale_ = report.acc_scale;
+    const double g_norm = config_.init.gravity_magnitude_mps2;
+    const Eigen::Vector3d up_imu = report.mean_acc_mps2.normalized();
+    NavState x0;
+    if (config_.init.gravity_aligned_world) {
+        // Roll and pitch from the specific force at rest, yaw zero: R^T (0,0,|g|) = f.
+        const double roll = std::atan2(up_imu.y(), up_imu.z());
+        const double pitch = std::atan2(-up_imu.x(), std::hypot(up_imu.y(), up_imu.z()));
+        x0.R_world_imu = (Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+                          Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
+                             .toRotationMatrix();
+        x0.gravity_world_mps2 = Eigen::Vector3d(0.0, 0.0, -g_norm);
+    } else {
+        // World = IMU frame at initialisation; g0 = -mean_acc/|mean_acc| |g|.
+        x0.R_world_imu.setIdentity();
+        x0.gravity_world_mps2 = -up_imu * g_norm;
+    }
+    x0.bias_gyr_radps = report.mean_gyr_radps;
+    x0.bias_acc_mps2 = config_.bias_acc0_mps2;
+    x0.R_imu_lidar = config_.R_imu_lidar;
+    x0.t_imu_lidar_m = config_.t_imu_lidar_m;
+    std::visit(
+        [&](auto& f) {
+            using L = typename std::decay_t<decltype(f)>::Layout;
+            f.mutable_state() = x0;
+            f.mutable_covariance() = initial_covariance<L>(config_);
+        },
+        filter_);
+    state_stamp_s_ = report.stamp_s;
+    prop_imu_ = scaled(last_imu_);
+    initialized_ = true;
+}
+
+ScanQueueStatus Estimator::add_scan(const Scan& scan) noexcept {
+    if (!initialized_) return ScanQueueStatus::kRejectedNotInitialized;
+    if (scan.points.empty()) return ScanQueueStatus::kRejectedEmpty;
+    if (!scan.has_point_time && !config_.deskew_yaw_fallback) {
+        return ScanQueueStatus::kRejectedNoPointTime;
+    }
+    const double end = scan_end(scan, config_.scan_period_s);
+    if (!std::isfinite(end) || end <= last_scan_end_s_ || end <= state_stamp_s_) {
+        return ScanQueueStatus::kRejectedTimeBackwards;
+    }
+    ScanQueueStatus status = ScanQueueStatus::kQueued;
+    if (pending_count_ == kMaxPendingScans) {
+        pending_head_ = (pending_head_ + 1) % kMaxPendingScans;
+        --pending_count_;
+        status = ScanQueueStatus::kDroppedOldest;
+    }
+    Scan& slot = pending_[(pending_head_ + pending_count_) % kMaxPendingScans];
+    slot.start_stamp_s = scan.start_stamp_s;
+    slot.duration_s = end - scan.start_stamp_s;
+    slot.has_point_time = scan.has_point_time;
+    const std::size_t n = std::min(scan.points.size(), config_.max_scan_points);
+    slot.points.assign(scan.points.begin(), scan.points.begin() + static_cast<std::ptrdiff_t>(n));
+    ++pending_count_;
+    last_scan_end_s_ = end;
+    return status;
+}
+
+bool Estimator::poll(UpdateResult* result, PhaseObserver* observer) noexcept {
+    if (pending_count_ == 0) return false;
+    const Scan& scan = pending_[pending_head_];
+    if (!have_last_imu_ || last_imu_.stamp_s < scan.end_stamp_s()) return false;
+    process(scan, result, observer);
+    pending_head_ = (pending_head_ + 1) % kMaxPendingScans;
+    --pending_count_;
+    return true;
+}
+
+bool Estimator::flush(UpdateResult* result, PhaseObserver* observer) noexcept {
+    if (pending_count_ == 0) return false;
+    process(pending_[pending_head_], result, observer);
+    pending_head_ = (pending_head_ + 1) % kMaxPendingScans;
+    --pending_count_;
+    return true;
+}
+
+void Estimator::record_pose(double stamp_s, const ImuStep& step) noexcept {
+    if (poses_.size() == poses_.capacity()) return;  // bounded by the IMU ring + 4
+    const NavState& x = state();
+    PoseRecord r;
+    r.stamp_s = stamp_s;
+    r.R_world_imu = x.R_world_imu;
+    r.pos_world_m = x.pos_world_m;
+    r.vel_world_mps = x.vel_world_mps;
+    r.acc_world_mps2 = x.R_world_imu * (step.acc_mps2 - x.bias_acc_mps2) + x.gravity_world_mps2;
+    r.gyr_imu_radps = step.gyr_radps - x.bias_gyr_radps;
+    poses_.push_back(r);
+}
+
+void Estimator::propagate_to(double stamp_s, UpdateResult* result) noexcept {
+    poses_.clear();
+    const ImuNoiseConfig& noise = config_.noise;
+    auto step_filter = [&](const ImuStep& step) {
+        std::visit([&](auto& f) { f.propagate(step, noise); }, filter_);
+    };
+    while (imu_count_ > 0) {
+        const ImuSample& b = imu_ring_[imu_head_];
+        if (b.stamp_s > stamp_s) break;
+        const double dt = b.stamp_s - state_stamp_s_;
+        if (dt > 0.0) {
+            ImuStep step;
+            step.gyr_radps = 0.5 * (prop_imu_.gyr_radps + b.gyr_radps);
+            step.acc_mps2 = 0.5 * (prop_imu_.acc_mps2 + b.acc_mps2);
+            step.dt_s = dt;
+            record_pose(state_stamp_s_, step);
+            step_filter(step);
+            state_stamp_s_ = b.stamp_s;
+        }
+        prop_imu_ = b;
+        imu_head_ = (imu_head_ + 1) % imu_ring_.size();
+        --imu_count_;
+    }
+    // The last part of the interval holds the newest sample (FAST-LIO2 does the same).
+    const double dt = stamp_s - state_stamp_s_;
+    ImuStep hold;
+    hold.gyr_radps = prop_imu_.gyr_radps;
+    hold.acc_mps2 = prop_imu_.acc_mps2;
+    if (dt > 0.0) {
+        if (stamp_s > last_imu_.stamp_s) result->flags |= kFlagImuExtrapolated;
+        hold.dt_s = dt;
+        record_pose(state_stamp_s_, hold);
+        step_filter(hold);
+        state_stamp_s_ = stamp_s;
+    }
+    hold.dt_s = 0.0;
+    record_pose(state_stamp_s_, hold);
+}
+
+void Estimator::deskew(const Scan& scan, UpdateResult* result) noexcept {
+    points_lidar_.clear();
+    const NavState& x = state();
+    const PoseRecord& end = poses_.back();
+    const Eigen::Matrix3d r_end_t = end.R_world_imu.transpose();
+    const Eigen::Matrix3d& r_il = x.R_imu_lidar;
+    const Eigen::Vector3d& t_il = x.t_imu_lidar_m;
+    const bool use_yaw = !scan.has_point_time;
+    if (use_yaw) result->flags |= kFlagNoDeskew;
+    double yaw0 = 0.0;
+    if (use_yaw) {
+        for (const auto& p : scan.points) {
+            if (std::isfinite(p.x_m) && std::isfinite(p.y_m)) {
+                yaw0 = std::atan2(p.y_m, p.x_m);
+                break;
+            }
+        }
+    }
+    int nonfinite = 0;
+    for (const LidarPoint& pt : scan.points) {
+        if (!std::isfinite(pt.x_m) || !std::isfinite(pt.y_m) || !std::isfinite(pt.z_m) ||
+            !std::isfinite(pt.time_s)) {
+            ++nonfinite;
+            continue;
+        }
+        double offset_s = pt.time_s;
+        if (use_yaw) {
+            // Velodyne-style clockwise sweep: time grows as the azimuth decreases.
+            offset_s = wrap_two_pi(yaw0 - std::atan2(pt.y_m, pt.x_m)) / (2.0 * M_PI) *
+                       config_.scan_period_s;
+        }
+        const double t = scan.start_stamp_s + offset_s;
+        // Last record at or before t (the first one extrapolates backwards).
+        auto it = std::upper_bound(poses_.begin(), poses_.end(), t,
+                                   [](double v, const PoseRecord& r) { return v < r.stamp_s; });
+        const PoseRecord& r = it == poses_.begin() ? poses_.front() : *(it - 1);
+        const double dt = t - r.stamp_s;
+        const Eigen::Matrix3d r_t = r.R_world_imu * so3_exp(r.gyr_imu_radps * dt);
+        const Eigen::Vector3d p_t =
+            r.pos_world_m + r.vel_world_mps * dt + 0.5 * dt * dt * r.acc_world_mps2;
+        const Eigen::Vector3d p_lidar(pt.x_m, pt.y_m, pt.z_m);
+        const Eigen::Vector3d p_world = r_t * (r_il * p_lidar + t_il) + p_t;
+        const Eigen::Vector3d p_imu_end = r_end_t * (p_world - end.pos_world_m);
+        points_lidar_.push_back((r_il.transpose() * (p_imu_end - t_il)).cast<float>());
+    }
+    if (nonfinite > 0) result->flags |= kFlagNonFinitePointsDropped;
+    result->points_used = static_cast<int>(points_lidar_.size());
+}
+
+void Estimator::insert_into_map() noexcept {
+    const NavState& x = state();
+    const Eigen::Matrix3d r_wl = x.R_world_imu * x.R_imu_lidar;
+    const Eigen::Vector3d t_wl = x.R_world_imu * x.t_imu_lidar_m + x.pos_world_m;
+    points_world_.clear();
+    for (const auto& p : points_lidar_) {
+        points_world_.push_back((r_wl * p.cast<double>() + t_wl).cast<float>());
+    }
+    map_.insert(points_world_.data(), points_world_.size());
+}
+
+void Estimator::process(const Scan& scan, UpdateResult* result, PhaseObserver* observer) noexcept {
+    *result = UpdateResult{};
+    result->stamp_s = scan.end_stamp_s();
+    result->points_in = static_cast<int>(scan.points.size());
+    if (scan.points.size() >= config_.max_scan_points) result->flags |= kFlagPointsTruncated;
+    {
+        PhaseScope scope(observer, Phase::kPropagate);
+        propagate_to(scan.end_stamp_s(), result);
+    }
+    {
+        PhaseScope scope(observer, Phase::kDeskew);
+        deskew(scan, result);
+    }
+    if (points_lidar_.empty()) {
+        result->status = ScanStatus::kRejectedNoPoints;
+        result->map_points = map_.num_points();
+        return;
+    }
+    if (map_.num_points() == 0) {
+        PhaseScope scope(observer, Phase::kMapUpdate);
+        insert_into_map();
+        result->status = ScanStatus::kMapInitialized;
+        result->converged = true;
+        result->map_points = map_.num_points();
+        return;
+    }
+    UpdateInputs in;
+    in.matcher = &matcher_;
+    in.map = &map_;
+    in.points_lidar = points_lidar_.data();
+    in.count = points_lidar_.size();
+    in.config = &config_.update;
+    in.proxy = &config_.proxy;
+    in.observer = observer;
+    IekfUpdateResult u;
+    std::visit([&](auto& f) { u = f.update(in); }, filter_);
+    result->iterations = u.iterations;
+    result->effective_points = u.effective_points;
+    result->converged = u.converged;
+    if (!u.converged) result->flags |= kFlagNotConverged;
+    if (u.nonfinite) {
+        result->status = ScanStatus::kRejectedNonFinite;
+    } else if (!u.applied) {
+        result->status = ScanStatus::kRejectedTooFewPoints;
+    } else {
+        result->status = ScanStatus::kCorrected;
+        PhaseScope scope(observer, Phase::kMapUpdate);
+        insert_into_map();
+    }
+    result->map_points = map_.num_points();
+}
+
+}  // namespace plumb::core

@@ -1,0 +1,11 @@
+// Explicit instantiation of the layouts with a configured, constant extrinsic (17/15/14/12D).
+#include "iekf_impl.hpp"
+
+namespace plumb::core {
+
+template class Iekf<LayoutOnlineNoExt>;
+template class Iekf<LayoutFixGNoExt>;
+template class Iekf<LayoutFixBaNoExt>;
+template class Iekf<LayoutFixGBaNoExt>;
+
+}  // namespace plumb::core

@@ -1,0 +1,68 @@
+#include "plumb/core/initializer.hpp"
+
+#include <cmath>
+
+namespace plumb::core {
+
+void Initializer::restart() noexcept {
+    report_ = InitReport{};
+    have_first_ = false;
+    reset_window();
+}
+
+void Initializer::reset_window() noexcept {
+    n_ = 0;
+    acc_mean_.setZero();
+    acc_m2_.setZero();
+    gyr_mean_.setZero();
+    gyr_m2_.setZero();
+}
+
+const InitReport& Initializer::add(const ImuSample& s) noexcept {
+    if (report_.state != InitState::kCollecting) return report_;
+    if (!s.acc_mps2.allFinite() || !s.gyr_radps.allFinite() || !std::isfinite(s.stamp_s)) {
+        return report_;
+    }
+    if (!have_first_) {
+        have_first_ = true;
+        first_stamp_s_ = s.stamp_s;
+    }
+    if (n_ == 0) window_start_s_ = s.stamp_s;
+    // Welford running mean and variance.
+    ++n_;
+    const Eigen::Vector3d da = s.acc_mps2 - acc_mean_;
+    acc_mean_ += da / n_;
+    acc_m2_ += da.cwiseProduct(s.acc_mps2 - acc_mean_);
+    const Eigen::Vector3d dg = s.gyr_radps - gyr_mean_;
+    gyr_mean_ += dg / n_;
+    gyr_m2_ += dg.cwiseProduct(s.gyr_radps - gyr_mean_);
+    report_.samples = n_;
+    report_.stamp_s = s.stamp_s;
+    if (s.stamp_s - window_start_s_ < config_.window_s || n_ < 10) return report_;
+
+    const double mean_norm = acc_mean_.norm();
+    report_.g_units = std::abs(mean_norm - 1.0) < config_.acc_scale_detect_tolerance;
+    double scale = report_.g_units ? config_.gravity_magnitude_mps2 : 1.0;
+    if (config_.rescale_acc && mean_norm > 0.0) {
+        scale = config_.gravity_magnitude_mps2 / mean_norm;
+    }
+    report_.acc_scale = scale;
+    report_.mean_acc_mps2 = acc_mean_ * scale;
+    report_.mean_gyr_radps = gyr_mean_;
+    // Root of the summed per-axis variances (the norm of the std vector).
+    report_.acc_std_mps2 = std::sqrt((acc_m2_ / (n_ - 1)).sum()) * scale;
+    report_.gyr_std_radps = std::sqrt((gyr_m2_ / (n_ - 1)).sum());
+    report_.moving = report_.acc_std_mps2 > config_.max_acc_std_mps2 ||
+                     report_.gyr_std_radps > config_.max_gyr_std_radps;
+    if (!report_.moving) {
+        report_.state = InitState::kReady;
+    } else if (config_.give_up_s > 0.0 && s.stamp_s - first_stamp_s_ >= config_.give_up_s) {
+        report_.state = InitState::kReadyGaveUp;
+    } else {
+        ++report_.moving_windows;
+        reset_window();
+    }
+    return report_;
+}
+
+}  // namespace plumb::core
