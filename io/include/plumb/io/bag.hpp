@@ -1,0 +1,161 @@
+// ROS1 bag reading and writing (uncompressed, bz2, lz4) through Debian's librosbag-storage.
+// Only plumb::io types appear here: the rosbag headers stay inside plumb_io_bag's sources, so
+// code that includes this header needs neither ROS headers nor ROS include paths.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "plumb/io/expected.hpp"
+#include "plumb/io/messages.hpp"
+
+namespace plumb::io {
+
+enum class BagCompression { kNone, kBz2, kLz4 };
+
+struct BagTopicInfo {
+    std::string topic;
+    std::string datatype;  // e.g. "sensor_msgs/PointCloud2"
+    std::string md5sum;
+    std::uint64_t count = 0;
+};
+
+// Wire identities of the message types plumb reads and writes.
+inline constexpr const char* kPointCloud2Type = "sensor_msgs/PointCloud2";
+inline constexpr const char* kImuType = "sensor_msgs/Imu";
+inline constexpr const char* kPoseStampedType = "geometry_msgs/PoseStamped";
+inline constexpr const char* kOdometryType = "nav_msgs/Odometry";
+inline constexpr const char* kStringType = "std_msgs/String";
+// livox_ros_driver has no Debian package; its CustomMsg is read and written from raw bytes.
+// livox_ros_driver2 publishes the same wire format under another package name.
+inline constexpr const char* kLivoxCustomType = "livox_ros_driver/CustomMsg";
+inline constexpr const char* kLivoxCustomType2 = "livox_ros_driver2/CustomMsg";
+inline constexpr const char* kLivoxCustomMd5 = "e4d6829bdfe657cb6c21a746c86b21a6";
+
+// One message read from a bag: its connection data, record time and serialized bytes. The typed
+// accessors deserialize on demand and refuse (nullopt / false) when the datatype or MD5 does not
+// match or the bytes do not parse, so a corrupt message never throws past this class.
+class BagMessage {
+  public:
+    const std::string& topic() const { return topic_; }
+    const std::string& datatype() const { return datatype_; }
+    const std::string& md5sum() const { return md5sum_; }
+    std::int64_t time_ns() const { return time_ns_; }  // record time
+    double time_s() const { return static_cast<double>(time_ns_) * 1e-9; }
+    // The message exactly as serialized in the bag (ROS1 wire format, little endian).
+    const std::vector<std::uint8_t>& raw() const { return raw_; }
+
+    std::optional<PointCloud2Msg> as_pointcloud2() const;
+    std::optional<LivoxCustomMsg> as_livox() const;
+    std::optional<ImuMsg> as_imu() const;
+    std::optional<PoseStampedMsg> as_pose_stamped() const;
+    std::optional<OdometryMsg> as_odometry() const;
+    std::optional<std::string> as_string() const;  // std_msgs/String
+
+    // In-place variants for per-message loops: they reuse `out`'s buffers (a cloud's data vector
+    // keeps its capacity). False, with `out` unspecified, where the optional form gives nullopt.
+    bool to_pointcloud2(PointCloud2Msg* out) const;
+    bool to_livox(LivoxCustomMsg* out) const;
+
+  private:
+    friend class BagCursor;
+    std::string topic_;
+    std::string datatype_;
+    std::string md5sum_;
+    std::int64_t time_ns_ = 0;
+    std::vector<std::uint8_t> raw_;
+};
+
+class BagReader;
+
+// One time-ordered pass over some topics of a bag. Keeps the bag open while it lives (the
+// reader it came from may be destroyed first). Movable, not copyable.
+class BagCursor {
+  public:
+    BagCursor();  // an empty pass: next() is false at once
+    BagCursor(BagCursor&&) noexcept;
+    BagCursor& operator=(BagCursor&&) noexcept;
+    ~BagCursor();
+
+    // Fills the next message in record-time order; false at the end or on a read failure (a
+    // corrupt chunk): then failed() is true and error() says where.
+    bool next(BagMessage* out);
+    bool failed() const { return !error_.empty(); }
+    const std::string& error() const { return error_; }
+    std::uint64_t size() const;  // messages this pass visits, from the bag's index
+
+  private:
+    friend class BagReader;
+    struct Impl;
+    explicit BagCursor(std::unique_ptr<Impl> impl);
+    std::unique_ptr<Impl> impl_;
+    std::string error_;
+};
+
+class BagReader {
+  public:
+    // Opens an existing bag. A missing, truncated (index unreadable) or corrupt file is an error
+    // naming the file and saying what rosbag reported.
+    static Expected<BagReader> open(const std::string& path);
+
+    BagReader(BagReader&&) noexcept;
+    BagReader& operator=(BagReader&&) noexcept;
+    ~BagReader();
+
+    const std::string& path() const { return path_; }
+    // Topics sorted by name, with the datatype of their first connection and message counts.
+    std::vector<BagTopicInfo> topics() const;
+    std::optional<BagTopicInfo> topic(const std::string& name) const;
+    std::uint64_t message_count() const;
+
+    // A pass over the given topics (all if empty) in record-time order. Topics absent from the
+    // bag are simply not visited.
+    BagCursor read(const std::vector<std::string>& topics = {}) const;
+    // The same pass with a callback; return false from it to stop early. An error if reading
+    // failed part-way (the callback has then seen the messages before the failure).
+    Status visit(const std::vector<std::string>& topics,
+                 const std::function<bool(const BagMessage&)>& visitor) const;
+
+  private:
+    struct Impl;
+    BagReader(std::string path, std::shared_ptr<Impl> impl);
+    std::string path_;
+    std::shared_ptr<Impl> impl_;
+};
+
+// Writes messages with record time = header stamp unless told otherwise (a record time must be
+// positive: rosbag refuses time 0). Movable; closes the file on destruction.
+class BagWriter {
+  public:
+    static Expected<BagWriter> open(const std::string& path,
+                                    BagCompression c = BagCompression::kNone);
+
+    BagWriter(BagWriter&&) noexcept;
+    BagWriter& operator=(BagWriter&&) noexcept;
+    ~BagWriter();
+
+    // record_time_ns > 0 records the message at that time instead (a recorder's arrival time,
+    // which is what orders a bag; header stamps may then disagree with the order).
+    Status write(const std::string& topic, const PointCloud2Msg& m,
+                 std::int64_t record_time_ns = 0);
+    Status write(const std::string& topic, const LivoxCustomMsg& m,
+                 std::int64_t record_time_ns = 0);
+    Status write(const std::string& topic, const ImuMsg& m, std::int64_t record_time_ns = 0);
+    Status write(const std::string& topic, const PoseStampedMsg& m,
+                 std::int64_t record_time_ns = 0);
+    Status write(const std::string& topic, const OdometryMsg& m, std::int64_t record_time_ns = 0);
+    Status write(const std::string& topic, const std::string& text, std::int64_t time_ns);
+    // Writes the index; the bag is unreadable until this ran (or the writer was destroyed).
+    Status close();
+
+  private:
+    struct Impl;
+    explicit BagWriter(std::unique_ptr<Impl> impl);
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace plumb::io
