@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "plumb/core/config.hpp"
 #include "plumb/io/expected.hpp"
@@ -21,25 +22,25 @@ enum class TimeUnit : int { kSecond = 0, kMillisecond = 1, kMicrosecond = 2, kNa
 struct CommonConfig {
     std::string lid_topic = "/velodyne_points";  // LiDAR topic (bag) or DDS topic suffix
     std::string imu_topic = "/imu/data";
-    std::string gt_topic;                        // optional ground truth (PoseStamped/Odometry)
-    double time_offset_lidar_to_imu_s = 0.0;     // added to LiDAR stamps
+    std::string gt_topic;                     // optional ground truth (PoseStamped/Odometry)
+    double time_offset_lidar_to_imu_s = 0.0;  // added to LiDAR stamps
 };
 
 struct PreprocessConfig {
     LidarType lidar_type = LidarType::kVelodyne;
-    int scan_line = 16;              // rings
-    double scan_rate_hz = 10.0;      // sweeps per second
+    int scan_line = 16;                           // rings
+    double scan_rate_hz = 10.0;                   // sweeps per second
     TimeUnit timestamp_unit = TimeUnit::kSecond;  // unit of the per-point time field
-    std::string time_field;          // empty: the type's default (time, t, timestamp)
-    bool time_absolute = false;      // per-point time is absolute (Hesai) rather than an offset
-    double blind_m = 0.5;            // points closer than this are dropped
-    int point_filter_num = 2;        // keep every n-th point (FAST-LIO2)
-    double filter_size_surf_m = 0.5; // input VoxelGrid leaf
-    double det_range_m = 300.0;      // points farther are dropped
+    std::string time_field;                       // empty: the type's default (time, t, timestamp)
+    bool time_absolute = false;       // per-point time is absolute (Hesai) rather than an offset
+    double blind_m = 0.5;             // points closer than this are dropped
+    int point_filter_num = 2;         // keep every n-th point (FAST-LIO2)
+    double filter_size_surf_m = 0.5;  // input VoxelGrid leaf
+    double det_range_m = 300.0;       // points farther are dropped
 };
 
 struct PlumbConfig {
-    std::string source_file;         // where it was loaded from (for messages)
+    std::string source_file;  // where it was loaded from (for messages)
     CommonConfig common;
     PreprocessConfig preprocess;
     core::EstimatorConfig estimator;
@@ -52,5 +53,17 @@ Expected<PlumbConfig> load_config(const std::string& path);
 // Parses YAML text (used by tests and by `plumb` for built-in defaults); `origin` names the
 // source in messages.
 Expected<PlumbConfig> parse_config(const std::string& yaml_text, const std::string& origin);
+
+// One row of the loader's schema, for listings and documentation.
+struct ConfigKeyInfo {
+    std::string path;      // e.g. "mapping.acc_cov"
+    std::string expected;  // e.g. "a number >= 0"
+    std::string note;      // unit, alias or "accepted, unused" remark
+};
+std::vector<ConfigKeyInfo> config_keys();
+
+// Writes every canonical key with its value as YAML that parse_config reads back to the same
+// config (tools print it as their full configuration; the manifest hashes it).
+std::string dump_config(const PlumbConfig& config);
 
 }  // namespace plumb::io

@@ -1,0 +1,868 @@
+// The config loader (DESIGN.md §4): one table of key -> kind, range, destination. Walking the
+// YAML document against the table gives unknown-key, type and range errors with the key path and
+// the file line; adding a section is adding rows.
+#include "plumb/io/config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string_view>
+#include <utility>
+#include <variant>
+
+namespace plumb::io {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// extrinsic_R must be a rotation: |R R^T - I|_max and |det R - 1| within this.
+constexpr double kRotationTolerance = 1e-6;
+// Smallest non-zero input leaf: PCL's VoxelGrid indexes voxels with int32.
+constexpr double kMinLeafM = 1e-3;
+
+enum class Kind {
+    kDouble,
+    kInt,
+    kSize,
+    kBool,
+    kFalseOnly,  // a FAST-LIO2 switch plumb accepts only when off
+    kString,
+    kVec3,
+    kRotation,   // 9 numbers, row-major, checked orthonormal with det +1
+    kLayout,     // core::parse_layout names
+    kLidarType,  // 1..5
+    kTimeUnit,   // 0..3
+    kNearby,     // 1, 7, 19 or 27 cells
+};
+
+struct Limits {
+    double lo = -kInf;
+    double hi = kInf;
+    bool lo_open = false;  // lo itself excluded
+};
+constexpr Limits kAnyValue{};
+constexpr Limits kNonNegative{0.0, kInf, false};
+constexpr Limits kPositive{0.0, kInf, true};
+constexpr Limits closed(double lo, double hi) { return Limits{lo, hi, false}; }
+constexpr Limits left_open(double lo, double hi) { return Limits{lo, hi, true}; }
+
+template <class T>
+using Field = T& (*)(PlumbConfig&);
+using Dest =
+    std::variant<std::monostate, Field<double>, Field<int>, Field<std::size_t>, Field<bool>,
+                 Field<std::string>, Field<Eigen::Vector3d>, Field<Eigen::Matrix3d>,
+                 Field<core::LayoutId>, Field<LidarType>, Field<TimeUnit>>;
+
+// `+` turns the capture-less lambda into the plain function pointer the variant holds.
+#define PLUMB_FIELD(member)         \
+    +[](PlumbConfig & c) -> auto& { \
+        return c.member;            \
+    }
+
+enum class Role {
+    kCanonical,  // plumb's own key for the field; written by dump_config
+    kAlias,      // FAST-LIO2 spelling of a field set elsewhere; a later row wins
+    kUnused,     // accepted and type-checked so FAST-LIO2 files load, but plumb ignores it
+};
+
+struct KeySpec {
+    std::string_view path;
+    Kind kind;
+    Limits limits;
+    Dest dest;
+    Role role;
+    std::string_view note;
+};
+
+// Order matters where rows share a destination: rows are applied in table order, so FAST-LIO2's
+// launch-file spellings (top level, then mapping.*) come first and plumb's own keys override.
+const std::vector<KeySpec>& schema() {
+    static const std::vector<KeySpec> kRows = {
+        // FAST-LIO2 launch parameters, accepted at the top level.
+        {"point_filter_num", Kind::kInt, closed(1, 1000), PLUMB_FIELD(preprocess.point_filter_num),
+         Role::kAlias, "FAST-LIO2 launch parameter; same as preprocess.point_filter_num"},
+        {"max_iteration", Kind::kInt, closed(0, 100), PLUMB_FIELD(estimator.update.max_iteration),
+         Role::kAlias, "FAST-LIO2 launch parameter; same as estimator.update.max_iteration"},
+        {"filter_size_surf", Kind::kDouble, closed(0, 100),
+         PLUMB_FIELD(preprocess.filter_size_surf_m), Role::kAlias,
+         "m; FAST-LIO2 launch parameter; same as preprocess.filter_size_surf"},
+        {"filter_size_map", Kind::kDouble, closed(0, 100),
+         PLUMB_FIELD(estimator.map.filter_size_map_m), Role::kAlias,
+         "m; FAST-LIO2 launch parameter; same as estimator.map.filter_size_map"},
+        {"cube_side_length", Kind::kDouble, kPositive, std::monostate{}, Role::kUnused,
+         "m; unused: plumb's map is bounded by estimator.map.capacity_voxels instead"},
+        {"runtime_pos_log_enable", Kind::kBool, kAnyValue, std::monostate{}, Role::kUnused,
+         "unused: timings go to the per-scan CSV"},
+        {"feature_extract_enable", Kind::kFalseOnly, kAnyValue, std::monostate{}, Role::kUnused,
+         "plumb matches raw downsampled points; it has no feature extraction"},
+
+        {"common.lid_topic", Kind::kString, kAnyValue, PLUMB_FIELD(common.lid_topic),
+         Role::kCanonical, "LiDAR topic"},
+        {"common.imu_topic", Kind::kString, kAnyValue, PLUMB_FIELD(common.imu_topic),
+         Role::kCanonical, "IMU topic"},
+        {"common.gt_topic", Kind::kString, kAnyValue, PLUMB_FIELD(common.gt_topic),
+         Role::kCanonical, "ground truth topic, empty for none"},
+        {"common.time_sync_en", Kind::kFalseOnly, kAnyValue, std::monostate{}, Role::kUnused,
+         "plumb does not support FAST-LIO2's software time sync; synchronise the clocks (PTP, "
+         "hardware trigger) or set common.time_offset_lidar_to_imu"},
+        {"common.time_offset_lidar_to_imu", Kind::kDouble, closed(-10, 10),
+         PLUMB_FIELD(common.time_offset_lidar_to_imu_s), Role::kCanonical,
+         "s, added to LiDAR stamps"},
+
+        {"mapping.point_filter_num", Kind::kInt, closed(1, 1000),
+         PLUMB_FIELD(preprocess.point_filter_num), Role::kAlias,
+         "same as preprocess.point_filter_num"},
+        {"mapping.max_iteration", Kind::kInt, closed(0, 100),
+         PLUMB_FIELD(estimator.update.max_iteration), Role::kAlias,
+         "same as estimator.update.max_iteration"},
+        {"mapping.filter_size_surf", Kind::kDouble, closed(0, 100),
+         PLUMB_FIELD(preprocess.filter_size_surf_m), Role::kAlias,
+         "m; same as preprocess.filter_size_surf"},
+        {"mapping.filter_size_map", Kind::kDouble, closed(0, 100),
+         PLUMB_FIELD(estimator.map.filter_size_map_m), Role::kAlias,
+         "m; same as estimator.map.filter_size_map"},
+        {"mapping.cube_side_length", Kind::kDouble, kPositive, std::monostate{}, Role::kUnused,
+         "m; unused: plumb's map is bounded by estimator.map.capacity_voxels instead"},
+        {"mapping.det_range", Kind::kDouble, left_open(0, 1000),
+         PLUMB_FIELD(preprocess.det_range_m), Role::kAlias,
+         "m; FAST-LIO2's local-map range; plumb uses it as the point range cap "
+         "(preprocess.det_range wins when both are given)"},
+        {"mapping.acc_cov", Kind::kDouble, kNonNegative, PLUMB_FIELD(estimator.noise.acc_cov),
+         Role::kCanonical, "(m/s^2)^2 per sample, accelerometer white noise"},
+        {"mapping.gyr_cov", Kind::kDouble, kNonNegative, PLUMB_FIELD(estimator.noise.gyr_cov),
+         Role::kCanonical, "(rad/s)^2 per sample, gyro white noise"},
+        {"mapping.b_acc_cov", Kind::kDouble, kNonNegative, PLUMB_FIELD(estimator.noise.b_acc_cov),
+         Role::kCanonical, "accelerometer bias random walk"},
+        {"mapping.b_gyr_cov", Kind::kDouble, kNonNegative, PLUMB_FIELD(estimator.noise.b_gyr_cov),
+         Role::kCanonical, "gyro bias random walk"},
+        {"mapping.fov_degree", Kind::kDouble, left_open(0, 360), std::monostate{}, Role::kUnused,
+         "deg; unused, as in FAST-LIO2 (the FoV is whatever the points cover)"},
+        {"mapping.extrinsic_est_en", Kind::kBool, kAnyValue,
+         PLUMB_FIELD(estimator.update.estimate_extrinsic), Role::kCanonical,
+         "online LiDAR-IMU extrinsic estimation (layouts with extrinsic only)"},
+        {"mapping.extrinsic_T", Kind::kVec3, kAnyValue, PLUMB_FIELD(estimator.t_imu_lidar_m),
+         Role::kCanonical, "m, t_imu_lidar: p_imu = R_imu_lidar p_lidar + t_imu_lidar"},
+        {"mapping.extrinsic_R", Kind::kRotation, kAnyValue, PLUMB_FIELD(estimator.R_imu_lidar),
+         Role::kCanonical, "R_imu_lidar, row-major"},
+
+        {"preprocess.lidar_type", Kind::kLidarType, kAnyValue, PLUMB_FIELD(preprocess.lidar_type),
+         Role::kCanonical, "1 Livox, 2 Velodyne, 3 Ouster, 4 Hesai, 5 generic"},
+        {"preprocess.scan_line", Kind::kInt, closed(1, 256), PLUMB_FIELD(preprocess.scan_line),
+         Role::kCanonical, "rings"},
+        {"preprocess.scan_rate", Kind::kDouble, left_open(0, 100),
+         PLUMB_FIELD(preprocess.scan_rate_hz), Role::kCanonical, "Hz, sweeps per second"},
+        {"preprocess.timestamp_unit", Kind::kTimeUnit, kAnyValue,
+         PLUMB_FIELD(preprocess.timestamp_unit), Role::kCanonical,
+         "per-point time unit: 0 s, 1 ms, 2 us, 3 ns"},
+        {"preprocess.blind", Kind::kDouble, closed(0, 100), PLUMB_FIELD(preprocess.blind_m),
+         Role::kCanonical, "m, closer points are dropped"},
+        {"preprocess.time_field", Kind::kString, kAnyValue, PLUMB_FIELD(preprocess.time_field),
+         Role::kCanonical, "per-point time field name, empty for the type's default"},
+        {"preprocess.time_absolute", Kind::kBool, kAnyValue, PLUMB_FIELD(preprocess.time_absolute),
+         Role::kCanonical, "per-point time is absolute rather than an offset from the scan start"},
+        {"preprocess.point_filter_num", Kind::kInt, closed(1, 1000),
+         PLUMB_FIELD(preprocess.point_filter_num), Role::kCanonical, "keep every n-th point"},
+        {"preprocess.filter_size_surf", Kind::kDouble, closed(0, 100),
+         PLUMB_FIELD(preprocess.filter_size_surf_m), Role::kCanonical,
+         "m, input voxel leaf; 0 disables downsampling"},
+        {"preprocess.det_range", Kind::kDouble, left_open(0, 1000),
+         PLUMB_FIELD(preprocess.det_range_m), Role::kCanonical, "m, farther points are dropped"},
+
+        {"publish.path_en", Kind::kBool, kAnyValue, std::monostate{}, Role::kUnused,
+         "unused: outputs are configured in plumb's dds section"},
+        {"publish.scan_publish_en", Kind::kBool, kAnyValue, std::monostate{}, Role::kUnused,
+         "unused"},
+        {"publish.dense_publish_en", Kind::kBool, kAnyValue, std::monostate{}, Role::kUnused,
+         "unused"},
+        {"publish.scan_bodyframe_pub_en", Kind::kBool, kAnyValue, std::monostate{}, Role::kUnused,
+         "unused"},
+        {"publish.effect_map_en", Kind::kBool, kAnyValue, std::monostate{}, Role::kUnused,
+         "unused"},
+        {"publish.map_en", Kind::kBool, kAnyValue, std::monostate{}, Role::kUnused, "unused"},
+        {"pcd_save.pcd_save_en", Kind::kBool, kAnyValue, std::monostate{}, Role::kUnused,
+         "unused: plumb writes no PCD maps"},
+        {"pcd_save.interval", Kind::kInt, closed(-1, 1e9), std::monostate{}, Role::kUnused,
+         "unused"},
+
+        {"estimator.layout", Kind::kLayout, kAnyValue, PLUMB_FIELD(estimator.layout),
+         Role::kCanonical, "state layout (DESIGN.md §2)"},
+        {"estimator.gravity_mps2", Kind::kDouble, left_open(0, 20),
+         PLUMB_FIELD(estimator.init.gravity_magnitude_mps2), Role::kCanonical, "m/s^2, |g|"},
+        {"estimator.bias_acc0", Kind::kVec3, kAnyValue, PLUMB_FIELD(estimator.bias_acc0_mps2),
+         Role::kCanonical, "m/s^2, b_a used by the fix_ba layouts"},
+        {"estimator.max_scan_points", Kind::kSize, closed(1000, 1e7),
+         PLUMB_FIELD(estimator.max_scan_points), Role::kCanonical,
+         "capacity of the per-scan buffers"},
+        {"estimator.imu_buffer_capacity", Kind::kSize, closed(16, 1e7),
+         PLUMB_FIELD(estimator.imu_buffer_capacity), Role::kCanonical,
+         "IMU samples held between two polls"},
+        {"estimator.deskew_yaw_fallback", Kind::kBool, kAnyValue,
+         PLUMB_FIELD(estimator.deskew_yaw_fallback), Role::kCanonical,
+         "accept scans without per-point time (no deskew)"},
+        {"estimator.init.window_s", Kind::kDouble, left_open(0, 60),
+         PLUMB_FIELD(estimator.init.window_s), Role::kCanonical, "s, static averaging window"},
+        {"estimator.init.max_acc_std", Kind::kDouble, kPositive,
+         PLUMB_FIELD(estimator.init.max_acc_std_mps2), Role::kCanonical,
+         "m/s^2, above: the window counts as moving"},
+        {"estimator.init.max_gyr_std", Kind::kDouble, kPositive,
+         PLUMB_FIELD(estimator.init.max_gyr_std_radps), Role::kCanonical,
+         "rad/s, above: the window counts as moving"},
+        {"estimator.init.give_up_s", Kind::kDouble, closed(-1e6, 1e6),
+         PLUMB_FIELD(estimator.init.give_up_s), Role::kCanonical,
+         "s, initialise anyway after this long moving (<= 0: never)"},
+        {"estimator.init.gravity_aligned_world", Kind::kBool, kAnyValue,
+         PLUMB_FIELD(estimator.init.gravity_aligned_world), Role::kCanonical, "world z against g0"},
+        {"estimator.init.rescale_acc", Kind::kBool, kAnyValue,
+         PLUMB_FIELD(estimator.init.rescale_acc), Role::kCanonical,
+         "FAST-LIO2's 9.81/|mean acc| scale"},
+        {"estimator.init.acc_scale_detect_tolerance", Kind::kDouble, closed(0, 0.9),
+         PLUMB_FIELD(estimator.init.acc_scale_detect_tolerance), Role::kCanonical,
+         "|mean acc| within 1 +- this means g units"},
+        {"estimator.map.voxel_size", Kind::kDouble, left_open(0, 100),
+         PLUMB_FIELD(estimator.map.voxel_size_m), Role::kCanonical, "m, hash cell edge"},
+        {"estimator.map.max_points_per_voxel", Kind::kInt, closed(1, 1000),
+         PLUMB_FIELD(estimator.map.max_points_per_voxel), Role::kCanonical, "points per cell"},
+        {"estimator.map.capacity_voxels", Kind::kSize, closed(1, 1e8),
+         PLUMB_FIELD(estimator.map.capacity_voxels), Role::kCanonical,
+         "cells held, least recently used evicted beyond"},
+        {"estimator.map.nearby", Kind::kNearby, kAnyValue, PLUMB_FIELD(estimator.map.nearby),
+         Role::kCanonical, "neighbour cells searched"},
+        {"estimator.map.filter_size_map", Kind::kDouble, closed(0, 100),
+         PLUMB_FIELD(estimator.map.filter_size_map_m), Role::kCanonical,
+         "m, on-map downsampling grid"},
+        {"estimator.update.max_iteration", Kind::kInt, closed(0, 100),
+         PLUMB_FIELD(estimator.update.max_iteration), Role::kCanonical,
+         "IEKF iterates up to max_iteration + 1 times"},
+        {"estimator.update.converge_limit", Kind::kDouble, left_open(0, 1),
+         PLUMB_FIELD(estimator.update.converge_limit), Role::kCanonical,
+         "every |dx_i| below: converged"},
+        {"estimator.update.lidar_meas_cov", Kind::kDouble, kPositive,
+         PLUMB_FIELD(estimator.update.lidar_meas_cov_m2), Role::kCanonical,
+         "m^2, point-to-plane residual noise"},
+        {"estimator.update.num_match_points", Kind::kInt, closed(3, 32),
+         PLUMB_FIELD(estimator.update.num_match_points), Role::kCanonical,
+         "k of k-NN (a plane needs 3)"},
+        {"estimator.update.max_match_dist", Kind::kDouble, left_open(0, 100),
+         PLUMB_FIELD(estimator.update.max_match_dist_m), Role::kCanonical,
+         "m, k-th neighbour farther: reject"},
+        {"estimator.update.plane_threshold", Kind::kDouble, left_open(0, 10),
+         PLUMB_FIELD(estimator.update.plane_threshold_m), Role::kCanonical,
+         "m, neighbour farther from the plane: reject"},
+        {"estimator.update.min_score", Kind::kDouble, closed(0, 1),
+         PLUMB_FIELD(estimator.update.min_score), Role::kCanonical,
+         "s = 1 - 0.9|d|/sqrt(|p|) must exceed this"},
+        {"estimator.update.min_effective_points", Kind::kInt, closed(1, 1e7),
+         PLUMB_FIELD(estimator.update.min_effective_points), Role::kCanonical,
+         "fewer: the scan is a rejection"},
+        {"estimator.proxy.enabled", Kind::kBool, kAnyValue, PLUMB_FIELD(estimator.proxy.enabled),
+         Role::kCanonical, "correction nulling in 23D (not a state removal)"},
+        {"estimator.proxy.null_gravity", Kind::kBool, kAnyValue,
+         PLUMB_FIELD(estimator.proxy.null_gravity), Role::kCanonical, "zero the g correction"},
+        {"estimator.proxy.null_bias_acc", Kind::kBool, kAnyValue,
+         PLUMB_FIELD(estimator.proxy.null_bias_acc), Role::kCanonical, "zero the b_a correction"},
+        {"estimator.initial_cov.pos", Kind::kDouble, kPositive, PLUMB_FIELD(estimator.init_pos_cov),
+         Role::kCanonical, "m^2"},
+        {"estimator.initial_cov.rot", Kind::kDouble, kPositive, PLUMB_FIELD(estimator.init_rot_cov),
+         Role::kCanonical, "rad^2"},
+        {"estimator.initial_cov.ext_rot", Kind::kDouble, kPositive,
+         PLUMB_FIELD(estimator.init_ext_rot_cov), Role::kCanonical, "rad^2"},
+        {"estimator.initial_cov.ext_pos", Kind::kDouble, kPositive,
+         PLUMB_FIELD(estimator.init_ext_pos_cov), Role::kCanonical, "m^2"},
+        {"estimator.initial_cov.vel", Kind::kDouble, kPositive, PLUMB_FIELD(estimator.init_vel_cov),
+         Role::kCanonical, "(m/s)^2"},
+        {"estimator.initial_cov.bias_gyr", Kind::kDouble, kPositive,
+         PLUMB_FIELD(estimator.init_bias_gyr_cov), Role::kCanonical, "(rad/s)^2"},
+        {"estimator.initial_cov.bias_acc", Kind::kDouble, kPositive,
+         PLUMB_FIELD(estimator.init_bias_acc_cov), Role::kCanonical, "(m/s^2)^2"},
+        {"estimator.initial_cov.gravity", Kind::kDouble, kPositive,
+         PLUMB_FIELD(estimator.init_gravity_cov), Role::kCanonical, "(m/s^2)^2 on the S2 tangent"},
+    };
+    return kRows;
+}
+
+#undef PLUMB_FIELD
+
+std::string format_number(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof(buf), "%g", v);
+    return buf;
+}
+
+// The shortest text that reads back to the same double, so a dumped config round-trips.
+std::string shortest(double v) {
+    char buf[32];
+    const auto [ptr, ec] = std::to_chars(buf, buf + sizeof(buf), v);
+    return ec == std::errc() ? std::string(buf, ptr) : format_number(v);
+}
+
+std::string layout_names() {
+    std::string names;
+    for (int i = 0; i < core::kNumLayouts; ++i) {
+        if (i > 0) names += ", ";
+        names += core::layout_name(static_cast<core::LayoutId>(i));
+    }
+    return names;
+}
+
+std::string describe_number(const char* what, const Limits& l) {
+    const bool has_lo = std::isfinite(l.lo);
+    const bool has_hi = std::isfinite(l.hi);
+    std::string s = what;
+    if (has_lo && has_hi) {
+        s += " in " + std::string(l.lo_open ? "(" : "[") + format_number(l.lo) + ", " +
+             format_number(l.hi) + "]";
+    } else if (has_lo) {
+        s += std::string(l.lo_open ? " > " : " >= ") + format_number(l.lo);
+    } else if (has_hi) {
+        s += " <= " + format_number(l.hi);
+    }
+    return s;
+}
+
+std::string describe(const KeySpec& row) {
+    switch (row.kind) {
+        case Kind::kDouble:
+            return describe_number("a number", row.limits);
+        case Kind::kInt:
+        case Kind::kSize:
+            return describe_number("an integer", row.limits);
+        case Kind::kBool:
+            return "true or false";
+        case Kind::kFalseOnly:
+            return "false";
+        case Kind::kString:
+            return "a string";
+        case Kind::kVec3:
+            return "a sequence of 3 numbers";
+        case Kind::kRotation:
+            return "a sequence of 9 numbers (row-major rotation matrix, orthonormal within 1e-6, "
+                   "det +1)";
+        case Kind::kLayout:
+            return "one of " + layout_names();
+        case Kind::kLidarType:
+            return "1 (Livox), 2 (Velodyne), 3 (Ouster), 4 (Hesai) or 5 (generic)";
+        case Kind::kTimeUnit:
+            return "0 (s), 1 (ms), 2 (us) or 3 (ns)";
+        case Kind::kNearby:
+            return "1, 7, 19 or 27";
+    }
+    return "";
+}
+
+// A located failure; converted to the user's message at the top.
+struct ConfigError {
+    int line = -1;  // 1-based, -1 when unknown
+    std::string key;
+    std::string message;
+};
+
+std::string render(const ConfigError& e, const std::string& origin) {
+    std::string s = origin;
+    if (e.line > 0) s += ":" + std::to_string(e.line);
+    s += ": error: ";
+    if (!e.key.empty()) s += e.key + ": ";
+    return s + e.message;
+}
+
+int line_of(const YAML::Node& node) {
+    const YAML::Mark mark = node.Mark();
+    return mark.is_null() ? -1 : mark.line + 1;  // yaml-cpp counts from 0
+}
+
+std::string node_text(const YAML::Node& node) {
+    switch (node.Type()) {
+        case YAML::NodeType::Scalar:
+            return (node.Tag() == "!" ? "string \"" : "'") + node.Scalar() +
+                   (node.Tag() == "!" ? "\"" : "'");
+        case YAML::NodeType::Sequence:
+            return "a sequence of " + std::to_string(node.size());
+        case YAML::NodeType::Map:
+            return "a mapping";
+        case YAML::NodeType::Null:
+        case YAML::NodeType::Undefined:
+            break;
+    }
+    return "nothing";
+}
+
+// A plain (unquoted) scalar: quoted numbers are strings, as they are to ROS parameters.
+bool plain_scalar(const YAML::Node& node) { return node.IsScalar() && node.Tag() != "!"; }
+
+bool to_double(const YAML::Node& node, double* out) {
+    if (!plain_scalar(node)) return false;
+    std::string_view text = node.Scalar();
+    if (!text.empty() && text.front() == '+') text.remove_prefix(1);
+    double v = 0.0;
+    const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+    if (ec != std::errc() || ptr != text.data() + text.size() || !std::isfinite(v)) return false;
+    *out = v;
+    return true;
+}
+
+bool to_integer(const YAML::Node& node, long long* out) {
+    if (!plain_scalar(node)) return false;
+    std::string_view text = node.Scalar();
+    if (!text.empty() && text.front() == '+') text.remove_prefix(1);
+    long long v = 0;
+    const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+    if (ec != std::errc() || ptr != text.data() + text.size()) return false;
+    *out = v;
+    return true;
+}
+
+// YAML 1.1 spellings (as yaml-cpp and ROS read them), plus 0/1 that FAST-LIO2's files use.
+bool to_bool(const YAML::Node& node, bool* out) {
+    if (!plain_scalar(node)) return false;
+    std::string text = node.Scalar();
+    std::transform(text.begin(), text.end(), text.begin(),
+                   [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
+    static const std::set<std::string> kTrue = {"true", "yes", "on", "y", "1"};
+    static const std::set<std::string> kFalse = {"false", "no", "off", "n", "0"};
+    if (kTrue.count(text) != 0) {
+        *out = true;
+        return true;
+    }
+    if (kFalse.count(text) != 0) {
+        *out = false;
+        return true;
+    }
+    return false;
+}
+
+bool in_limits(double v, const Limits& l) {
+    if (l.lo_open ? !(v > l.lo) : !(v >= l.lo)) return false;
+    return v <= l.hi;
+}
+
+// Reads `n` finite numbers of a sequence; on failure `bad` is the offending node.
+bool to_numbers(const YAML::Node& node, std::size_t n, double* out, YAML::Node* bad) {
+    if (!node.IsSequence() || node.size() != n) {
+        *bad = node;
+        return false;
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+        if (!to_double(node[i], &out[i])) {
+            *bad = node[i];
+            return false;
+        }
+    }
+    return true;
+}
+
+template <class T>
+void assign(const Dest& dest, PlumbConfig* config, const T& value) {
+    if (const auto* field = std::get_if<Field<T>>(&dest)) (*field)(*config) = value;
+}
+
+// Parses one value against its row and writes it to the row's destination.
+bool apply(const KeySpec& row, const YAML::Node& value, PlumbConfig* config, ConfigError* err) {
+    err->key = std::string(row.path);
+    err->line = line_of(value);
+    const auto fail = [&](const YAML::Node& where, const std::string& extra) {
+        if (line_of(where) > 0) err->line = line_of(where);
+        err->message = "expected " + describe(row) + ", got " + node_text(where) + extra;
+        return false;
+    };
+    switch (row.kind) {
+        case Kind::kDouble: {
+            double v = 0.0;
+            if (!to_double(value, &v) || !in_limits(v, row.limits)) return fail(value, "");
+            assign(row.dest, config, v);
+            return true;
+        }
+        case Kind::kInt:
+        case Kind::kSize: {
+            long long v = 0;
+            if (!to_integer(value, &v) || !in_limits(static_cast<double>(v), row.limits)) {
+                return fail(value, "");
+            }
+            if (row.kind == Kind::kInt) {
+                assign(row.dest, config, static_cast<int>(v));
+            } else {
+                assign(row.dest, config, static_cast<std::size_t>(v));
+            }
+            return true;
+        }
+        case Kind::kBool: {
+            bool v = false;
+            if (!to_bool(value, &v)) return fail(value, "");
+            assign(row.dest, config, v);
+            return true;
+        }
+        case Kind::kFalseOnly: {
+            bool v = false;
+            if (!to_bool(value, &v)) return fail(value, "");
+            if (v) return fail(value, " (" + std::string(row.note) + ")");
+            return true;
+        }
+        case Kind::kString:
+            if (!value.IsScalar()) return fail(value, "");
+            assign(row.dest, config, value.Scalar());
+            return true;
+        case Kind::kVec3: {
+            double v[3];
+            YAML::Node bad;
+            if (!to_numbers(value, 3, v, &bad)) return fail(bad, "");
+            assign(row.dest, config, Eigen::Vector3d(v[0], v[1], v[2]));
+            return true;
+        }
+        case Kind::kRotation: {
+            double v[9];
+            YAML::Node bad;
+            if (!to_numbers(value, 9, v, &bad)) return fail(bad, "");
+            const Eigen::Matrix3d R =
+                Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(v);
+            const double ortho_err =
+                (R * R.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+            const double det = R.determinant();
+            if (ortho_err > kRotationTolerance || std::abs(det - 1.0) > kRotationTolerance) {
+                return fail(value, " with |R R^T - I|_max = " + format_number(ortho_err) +
+                                       " and det = " + format_number(det));
+            }
+            assign(row.dest, config, R);
+            return true;
+        }
+        case Kind::kLayout: {
+            core::LayoutId id{};
+            if (!value.IsScalar() || !core::parse_layout(value.Scalar(), &id)) {
+                return fail(value, "");
+            }
+            assign(row.dest, config, id);
+            return true;
+        }
+        case Kind::kLidarType: {
+            long long v = 0;
+            if (!to_integer(value, &v) || v < 1 || v > 5) return fail(value, "");
+            assign(row.dest, config, static_cast<LidarType>(v));
+            return true;
+        }
+        case Kind::kTimeUnit: {
+            long long v = 0;
+            if (!to_integer(value, &v) || v < 0 || v > 3) return fail(value, "");
+            assign(row.dest, config, static_cast<TimeUnit>(v));
+            return true;
+        }
+        case Kind::kNearby: {
+            long long v = 0;
+            if (!to_integer(value, &v) || (v != 1 && v != 7 && v != 19 && v != 27)) {
+                return fail(value, "");
+            }
+            assign(row.dest, config, static_cast<int>(v));
+            return true;
+        }
+    }
+    return fail(value, "");
+}
+
+const KeySpec* find_row(std::string_view path) {
+    for (const auto& row : schema()) {
+        if (row.path == path) return &row;
+    }
+    return nullptr;
+}
+
+bool is_section(std::string_view path) {
+    for (const auto& row : schema()) {
+        if (row.path.size() > path.size() && row.path.substr(0, path.size()) == path &&
+            row.path[path.size()] == '.') {
+            return true;
+        }
+    }
+    return false;
+}
+
+// The names directly under `prefix` ("" for the top level), for unknown-key messages.
+std::string names_under(std::string_view prefix, bool sections) {
+    std::vector<std::string> names;
+    for (const auto& row : schema()) {
+        std::string_view rest = row.path;
+        if (!prefix.empty()) {
+            if (rest.size() <= prefix.size() || rest.substr(0, prefix.size()) != prefix ||
+                rest[prefix.size()] != '.') {
+                continue;
+            }
+            rest.remove_prefix(prefix.size() + 1);
+        }
+        const std::size_t dot = rest.find('.');
+        if ((dot != std::string_view::npos) != sections) continue;
+        std::string name(rest.substr(0, dot));
+        if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);
+    }
+    std::string joined;
+    for (const auto& n : names) joined += (joined.empty() ? "" : ", ") + n;
+    return joined;
+}
+
+struct Assignment {
+    const KeySpec* row;
+    YAML::Node value;
+};
+
+// Walks one mapping, recursing into sections and collecting leaf assignments.
+bool walk(const YAML::Node& map, const std::string& prefix, std::vector<Assignment>* out,
+          ConfigError* err) {
+    std::set<std::string> seen;
+    for (auto it = map.begin(); it != map.end(); ++it) {
+        const YAML::Node& key = it->first;
+        const YAML::Node& value = it->second;
+        if (!key.IsScalar()) {
+            *err = {line_of(key), prefix, "keys must be plain names"};
+            return false;
+        }
+        const std::string path = prefix.empty() ? key.Scalar() : prefix + "." + key.Scalar();
+        if (!seen.insert(key.Scalar()).second) {
+            *err = {line_of(key), path, "duplicate key"};
+            return false;
+        }
+        if (const KeySpec* row = find_row(path)) {
+            if (value.IsNull()) {
+                *err = {line_of(key), path, "expected " + describe(*row) + ", got nothing"};
+                return false;
+            }
+            out->push_back({row, value});
+            continue;
+        }
+        if (is_section(path)) {
+            if (value.IsNull()) continue;  // `publish:` with nothing under it
+            if (!value.IsMap()) {
+                *err = {line_of(value), path,
+                        "expected a section (keys: " + names_under(path, false) + "), got " +
+                            node_text(value)};
+                return false;
+            }
+            if (!walk(value, path, out, err)) return false;
+            continue;
+        }
+        if (prefix.empty()) {
+            *err = {line_of(key), "",
+                    "unknown section '" + path + "'; known sections: " + names_under("", true) +
+                        "; known top-level keys (FAST-LIO2 launch parameters): " +
+                        names_under("", false)};
+        } else {
+            std::string known = names_under(prefix, false);
+            const std::string sub = names_under(prefix, true);
+            if (!sub.empty()) known += "; subsections: " + sub;
+            *err = {line_of(key), path, "unknown key; known keys in '" + prefix + "': " + known};
+        }
+        return false;
+    }
+    return true;
+}
+
+// Rules that tie several keys together, checked after every key is applied.
+bool check_cross(const PlumbConfig& c, const std::map<std::string, int>& lines, ConfigError* err) {
+    const auto line = [&](const char* path) {
+        const auto it = lines.find(path);
+        return it == lines.end() ? -1 : it->second;
+    };
+    const auto where =
+        [&](std::initializer_list<const char*> paths) -> std::pair<int, std::string> {
+        // Blame the key written last in the file; if none was written, the first one named.
+        std::pair<int, std::string> best{-1, *paths.begin()};
+        for (const char* p : paths) {
+            if (line(p) > best.first) best = {line(p), p};
+        }
+        return best;
+    };
+    const PreprocessConfig& pre = c.preprocess;
+    if (pre.det_range_m <= pre.blind_m) {
+        const auto [l, key] =
+            where({"preprocess.det_range", "mapping.det_range", "preprocess.blind"});
+        *err = {l, key,
+                "det_range (" + format_number(pre.det_range_m) + " m) must exceed blind (" +
+                    format_number(pre.blind_m) + " m)"};
+        return false;
+    }
+    if (pre.filter_size_surf_m > 0.0 && pre.filter_size_surf_m < kMinLeafM) {
+        const auto [l, key] =
+            where({"preprocess.filter_size_surf", "mapping.filter_size_surf", "filter_size_surf"});
+        *err = {l, key,
+                "expected 0 (no downsampling) or a leaf >= " + format_number(kMinLeafM) +
+                    " m, got " + format_number(pre.filter_size_surf_m)};
+        return false;
+    }
+    const core::EstimatorConfig& est = c.estimator;
+    const auto proxy_keys = {"estimator.proxy.null_gravity", "estimator.proxy.null_bias_acc"};
+    if (!est.proxy.enabled && (est.proxy.null_gravity || est.proxy.null_bias_acc)) {
+        const auto [l, key] = where(proxy_keys);
+        *err = {l, key, "correction nulling needs estimator.proxy.enabled: true"};
+        return false;
+    }
+    if (est.proxy.enabled && est.layout != core::LayoutId::kOnline) {
+        const auto [l, key] = where({"estimator.proxy.enabled", "estimator.layout"});
+        *err = {l, key,
+                "the proxy mode keeps the 23D online layout; got layout " +
+                    std::string(core::layout_name(est.layout))};
+        return false;
+    }
+    const bool has_ext =
+        est.layout == core::LayoutId::kOnline || est.layout == core::LayoutId::kFixG ||
+        est.layout == core::LayoutId::kFixBa || est.layout == core::LayoutId::kFixGBa;
+    if (est.update.estimate_extrinsic && !has_ext) {
+        const auto [l, key] = where({"mapping.extrinsic_est_en", "estimator.layout"});
+        *err = {l, key,
+                "online extrinsic estimation needs a layout that carries the extrinsic; " +
+                    std::string(core::layout_name(est.layout)) + " does not"};
+        return false;
+    }
+    return true;
+}
+
+// Sections in first-appearance order (the table's), for dump_config.
+struct DumpTree {
+    std::vector<std::pair<std::string, DumpTree>> children;
+    YAML::Node leaf;
+
+    DumpTree& child(std::string_view name) {
+        for (auto& [n, c] : children) {
+            if (n == name) return c;
+        }
+        children.emplace_back(std::string(name), DumpTree{});
+        return children.back().second;
+    }
+    void emit(YAML::Emitter* out) const {
+        *out << YAML::BeginMap;
+        for (const auto& [name, c] : children) {
+            *out << YAML::Key << name << YAML::Value;
+            if (c.children.empty()) {
+                *out << c.leaf;
+            } else {
+                c.emit(out);
+            }
+        }
+        *out << YAML::EndMap;
+    }
+};
+
+}  // namespace
+
+Expected<PlumbConfig> parse_config(const std::string& yaml_text, const std::string& origin) {
+    YAML::Node root;
+    try {
+        root = YAML::Load(yaml_text);
+    } catch (const YAML::Exception& e) {
+        ConfigError err{e.mark.is_null() ? -1 : e.mark.line + 1, "", "YAML syntax error: " + e.msg};
+        return Error{render(err, origin)};
+    }
+    PlumbConfig config;
+    config.source_file = origin;
+    if (root.IsNull()) return config;  // an empty file is the default config
+    if (!root.IsMap()) {
+        ConfigError err{line_of(root), "",
+                        "expected a mapping of sections (" + names_under("", true) + "), got " +
+                            node_text(root)};
+        return Error{render(err, origin)};
+    }
+    std::vector<Assignment> assignments;
+    ConfigError err;
+    try {
+        if (!walk(root, "", &assignments, &err)) return Error{render(err, origin)};
+        // Table order, so that plumb's own keys override FAST-LIO2's aliases of the same field.
+        // Indices are sorted, not the nodes: assigning a YAML::Node rebinds the document.
+        std::vector<std::size_t> order(assignments.size());
+        for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+        std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+            return assignments[a].row < assignments[b].row;
+        });
+        std::map<std::string, int> lines;
+        for (const std::size_t i : order) {
+            const Assignment& a = assignments[i];
+            if (!apply(*a.row, a.value, &config, &err)) return Error{render(err, origin)};
+            lines[std::string(a.row->path)] = line_of(a.value);
+        }
+        if (!check_cross(config, lines, &err)) return Error{render(err, origin)};
+        // The yaw-based time fallback needs the sweep length; FAST-LIO2 derives it the same way.
+        config.estimator.scan_period_s = 1.0 / config.preprocess.scan_rate_hz;
+    } catch (const YAML::Exception& e) {
+        // Not expected from the accessors used above; kept so bad input never escapes as a throw.
+        ConfigError bad{e.mark.is_null() ? -1 : e.mark.line + 1, "", e.msg};
+        return Error{render(bad, origin)};
+    }
+    return config;
+}
+
+Expected<PlumbConfig> load_config(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) {
+        return Error{"cannot open config file '" + path + "': " + std::strerror(errno)};
+    }
+    std::ostringstream text;
+    text << in.rdbuf();
+    if (in.bad()) return Error{"cannot read config file '" + path + "'"};
+    return parse_config(text.str(), path);
+}
+
+std::vector<ConfigKeyInfo> config_keys() {
+    std::vector<ConfigKeyInfo> keys;
+    for (const auto& row : schema()) {
+        std::string note(row.note);
+        if (row.role == Role::kUnused && note.rfind("unused", 0) != 0) {
+            note = "accepted, unused: " + note;
+        }
+        keys.push_back({std::string(row.path), describe(row), note});
+    }
+    return keys;
+}
+
+std::string dump_config(const PlumbConfig& config) {
+    PlumbConfig copy = config;  // the field accessors take a mutable config
+    DumpTree root;
+    for (const auto& row : schema()) {
+        if (row.role != Role::kCanonical) continue;
+        YAML::Node value;
+        std::visit(
+            [&](auto field) {
+                using F = decltype(field);
+                if constexpr (std::is_same_v<F, std::monostate>) {
+                    return;
+                } else {
+                    using T = std::remove_reference_t<decltype(field(copy))>;
+                    const T& v = field(copy);
+                    if constexpr (std::is_same_v<T, Eigen::Vector3d>) {
+                        for (int i = 0; i < 3; ++i) value.push_back(shortest(v[i]));
+                        value.SetStyle(YAML::EmitterStyle::Flow);
+                    } else if constexpr (std::is_same_v<T, Eigen::Matrix3d>) {
+                        for (int r = 0; r < 3; ++r) {
+                            for (int k = 0; k < 3; ++k) value.push_back(shortest(v(r, k)));
+                        }
+                        value.SetStyle(YAML::EmitterStyle::Flow);
+                    } else if constexpr (std::is_same_v<T, core::LayoutId>) {
+                        value = std::string(core::layout_name(v));
+                    } else if constexpr (std::is_enum_v<T>) {
+                        value = static_cast<int>(v);
+                    } else if constexpr (std::is_same_v<T, double>) {
+                        value = shortest(v);
+                    } else {
+                        value = v;
+                    }
+                }
+            },
+            row.dest);
+        if (value.IsNull()) continue;
+        // Descend (creating) along the dotted path, then set the leaf.
+        DumpTree* node = &root;
+        std::string_view rest = row.path;
+        for (std::size_t dot = rest.find('.'); dot != std::string_view::npos;
+             dot = rest.find('.')) {
+            node = &node->child(rest.substr(0, dot));
+            rest.remove_prefix(dot + 1);
+        }
+        node->child(rest).leaf = value;
+    }
+    YAML::Emitter out;
+    root.emit(&out);
+    return std::string(out.c_str()) + "\n";
+}
+
+}  // namespace plumb::io

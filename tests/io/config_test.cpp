@@ -1,0 +1,486 @@
+#include "plumb/io/config.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace plumb::io {
+namespace {
+
+// gmock is not linked: a plain substring check that prints both strings on failure.
+::testing::AssertionResult contains(const std::string& text, const std::string& part) {
+    if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
+    return ::testing::AssertionFailure() << "\"" << part << "\" not in \"" << text << "\"";
+}
+
+// The error must name the file, the 1-based line, the key path and what was expected.
+void expect_error(const std::string& yaml, const std::string& key, int line,
+                  const std::string& fragment) {
+    const auto result = parse_config(yaml, "test.yaml");
+    ASSERT_FALSE(result.ok()) << "accepted:\n" << yaml;
+    const std::string& msg = result.error();
+    const std::string where = "test.yaml:" + std::to_string(line) + ": error: ";
+    EXPECT_TRUE(contains(msg, key.empty() ? where : where + key + ": ")) << msg;
+    EXPECT_TRUE(contains(msg, fragment)) << msg;
+}
+
+PlumbConfig parse_ok(const std::string& yaml) {
+    auto result = parse_config(yaml, "test.yaml");
+    EXPECT_TRUE(result.ok()) << result.error();
+    return result.ok() ? result.value() : PlumbConfig{};
+}
+
+TEST(Config, EmptyAndCommentOnlyTextIsTheDefaultConfig) {
+    for (const char* text : {"", "# nothing here\n\n", "common:\npublish:\n"}) {
+        const PlumbConfig c = parse_ok(text);
+        const PlumbConfig d;
+        EXPECT_EQ(c.source_file, "test.yaml");
+        EXPECT_EQ(c.common.lid_topic, d.common.lid_topic);
+        EXPECT_EQ(c.preprocess.scan_line, d.preprocess.scan_line);
+        EXPECT_EQ(c.estimator.noise.acc_cov, d.estimator.noise.acc_cov);
+        EXPECT_EQ(c.estimator.layout, core::LayoutId::kOnline);
+        EXPECT_EQ(dump_config(c), dump_config(d));
+    }
+}
+
+TEST(Config, UnknownKeyNamesPathLineAndKnownKeys) {
+    expect_error("mapping:\n    acc_cov: 0.1\n    acc_covv: 1\n", "mapping.acc_covv", 3,
+                 "known keys in 'mapping': ");
+    expect_error("mapping:\n    acc_covv: 1\n", "mapping.acc_covv", 2, "gyr_cov");
+    expect_error("estimator:\n  init:\n    windw_s: 1\n", "estimator.init.windw_s", 3, "window_s");
+    expect_error("estimator:\n  lay_out: online\n", "estimator.lay_out", 2,
+                 "subsections: init, map, update, proxy, initial_cov");
+}
+
+TEST(Config, UnknownSectionListsTheKnownOnes) {
+    expect_error("common:\n  lid_topic: /a\nhealth:\n  enabled: true\n", "", 3,
+                 "unknown section 'health'; known sections: common, mapping, preprocess, "
+                 "publish, pcd_save, estimator");
+    expect_error("dds:\n  domain: 0\n", "", 1, "point_filter_num");
+}
+
+TEST(Config, WrongTypeNamesKeyLineAndExpectation) {
+    expect_error("mapping:\n  acc_cov: abc\n", "mapping.acc_cov", 2,
+                 "expected a number >= 0, got 'abc'");
+    // Quoted numbers are strings, as they are to ROS parameters.
+    expect_error("mapping:\n  acc_cov: \"0.1\"\n", "mapping.acc_cov", 2, "got string \"0.1\"");
+    expect_error("mapping:\n  extrinsic_T: [0.1, 0.2]\n", "mapping.extrinsic_T", 2,
+                 "expected a sequence of 3 numbers, got a sequence of 2");
+    expect_error("mapping:\n  extrinsic_T: 0.1\n", "mapping.extrinsic_T", 2,
+                 "expected a sequence of 3 numbers, got '0.1'");
+    expect_error("preprocess:\n  scan_line: 16.5\n", "preprocess.scan_line", 2,
+                 "expected an integer in [1, 256]");
+    expect_error("estimator:\n  deskew_yaw_fallback: maybe\n", "estimator.deskew_yaw_fallback", 2,
+                 "expected true or false");
+    expect_error("estimator:\n  init: 3\n", "estimator.init", 2, "expected a section");
+    expect_error("mapping:\n  acc_cov:\n", "mapping.acc_cov", 2, "got nothing");
+    expect_error("- a\n- b\n", "", 1, "expected a mapping of sections");
+}
+
+TEST(Config, BadElementOfAMultiLineSequenceReportsItsOwnLine) {
+    expect_error(
+        "mapping:\n  extrinsic_R: [1, 0, 0,\n                0, 1, 0,\n                0, x, 1]\n",
+        "mapping.extrinsic_R", 4, "got 'x'");
+}
+
+TEST(Config, ExtrinsicRotationMustBeOrthonormalWithPositiveDeterminant) {
+    expect_error("mapping:\n  extrinsic_R: [1.01, 0, 0, 0, 1, 0, 0, 0, 1]\n", "mapping.extrinsic_R",
+                 2, "orthonormal within 1e-6");
+    // A reflection is orthonormal but not a rotation.
+    expect_error("mapping:\n  extrinsic_R: [1, 0, 0, 0, 1, 0, 0, 0, -1]\n", "mapping.extrinsic_R",
+                 2, "det = -1");
+    // Within tolerance passes and is kept as given.
+    const PlumbConfig c = parse_ok("mapping:\n  extrinsic_R: [0, -1, 0, 1, 0, 0, 0, 0, 1]\n");
+    EXPECT_EQ(c.estimator.R_imu_lidar(0, 1), -1.0);
+    EXPECT_EQ(c.estimator.R_imu_lidar(1, 0), 1.0);
+}
+
+TEST(Config, OutOfRangeValuesAreRejected) {
+    expect_error("mapping:\n  b_gyr_cov: -1e-4\n", "mapping.b_gyr_cov", 2,
+                 "expected a number >= 0");
+    expect_error("estimator:\n  layout: fix_gg\n", "estimator.layout", 2,
+                 "expected one of online, fix_g, fix_ba, fix_g_ba, online_noext, fix_g_noext, "
+                 "fix_ba_noext, fix_g_ba_noext, got 'fix_gg'");
+    expect_error("preprocess:\n  scan_line: 0\n", "preprocess.scan_line", 2, "[1, 256]");
+    expect_error("estimator:\n  map:\n    nearby: 5\n", "estimator.map.nearby", 3,
+                 "expected 1, 7, 19 or 27, got '5'");
+    expect_error("preprocess:\n  lidar_type: 6\n", "preprocess.lidar_type", 2, "5 (generic)");
+    expect_error("preprocess:\n  timestamp_unit: 4\n", "preprocess.timestamp_unit", 2, "3 (ns)");
+    expect_error("estimator:\n  initial_cov:\n    vel: 0\n", "estimator.initial_cov.vel", 3,
+                 "expected a number > 0");
+    expect_error("mapping:\n  fov_degree: 400\n", "mapping.fov_degree", 2, "(0, 360]");
+    expect_error("mapping:\n  acc_cov: .nan\n", "mapping.acc_cov", 2, "expected a number");
+    expect_error("common:\n  time_sync_en: true\n", "common.time_sync_en", 2,
+                 "does not support FAST-LIO2's software time sync");
+    expect_error("mapping:\n  acc_cov: 1\n  acc_cov: 2\n", "mapping.acc_cov", 3, "duplicate key");
+}
+
+TEST(Config, CrossFieldRulesBlameTheKeyWrittenLast) {
+    expect_error("preprocess:\n  blind: 5\n  det_range: 4\n", "preprocess.det_range", 3,
+                 "must exceed blind");
+    expect_error("preprocess:\n  filter_size_surf: 0.0001\n", "preprocess.filter_size_surf", 2,
+                 "expected 0 (no downsampling) or a leaf >= 0.001 m");
+    expect_error("estimator:\n  proxy:\n    null_gravity: true\n", "estimator.proxy.null_gravity",
+                 3, "needs estimator.proxy.enabled: true");
+    expect_error("estimator:\n  layout: fix_g\n  proxy:\n    enabled: true\n",
+                 "estimator.proxy.enabled", 4, "keeps the 23D online layout");
+    expect_error("mapping:\n  extrinsic_est_en: true\nestimator:\n  layout: online_noext\n",
+                 "estimator.layout", 4, "online_noext does not");
+}
+
+TEST(Config, SyntaxErrorGivesTheLine) {
+    expect_error("mapping:\n    acc_cov: 0.1\n   gyr_cov: 0.1\n", "", 3, "YAML syntax error");
+    expect_error("mapping: {acc_cov: 0.1\n", "", 2, "YAML syntax error");
+}
+
+TEST(Config, MissingFileNamesThePath) {
+    const auto result = load_config("/nonexistent/dir/rig.yaml");
+    ASSERT_FALSE(result.ok());
+    EXPECT_TRUE(contains(result.error(), "'/nonexistent/dir/rig.yaml'"));
+    EXPECT_TRUE(contains(result.error(), "No such file or directory"));
+}
+
+TEST(Config, FastLioAliasesAndPlumbKeysShareFieldsPlumbWins) {
+    PlumbConfig c = parse_ok(
+        "filter_size_surf: 0.3\npoint_filter_num: 3\nmax_iteration: 4\n"
+        "filter_size_map: 0.4\ncube_side_length: 1000\n");
+    EXPECT_DOUBLE_EQ(c.preprocess.filter_size_surf_m, 0.3);
+    EXPECT_EQ(c.preprocess.point_filter_num, 3);
+    EXPECT_EQ(c.estimator.update.max_iteration, 4);
+    EXPECT_DOUBLE_EQ(c.estimator.map.filter_size_map_m, 0.4);
+    // The same keys under mapping, and plumb's own spelling overriding both, wherever written.
+    c = parse_ok(
+        "preprocess:\n  filter_size_surf: 0.25\n  det_range: 80\nmapping:\n"
+        "  filter_size_surf: 0.35\n  det_range: 450\nfilter_size_surf: 0.3\n");
+    EXPECT_DOUBLE_EQ(c.preprocess.filter_size_surf_m, 0.25);
+    EXPECT_DOUBLE_EQ(c.preprocess.det_range_m, 80.0);
+    c = parse_ok("mapping:\n  filter_size_surf: 0.35\n  det_range: 450\nfilter_size_surf: 0.3\n");
+    EXPECT_DOUBLE_EQ(c.preprocess.filter_size_surf_m, 0.35);
+    EXPECT_DOUBLE_EQ(c.preprocess.det_range_m, 450.0);
+    // Derived: the yaw fallback's sweep length.
+    c = parse_ok("preprocess:\n  scan_rate: 20\n");
+    EXPECT_DOUBLE_EQ(c.estimator.scan_period_s, 0.05);
+}
+
+// FAST-LIO2's config/velodyne.yaml, as shipped with it.
+constexpr const char* kFastLioVelodyne = R"(common:
+    lid_topic:  "/velodyne_points"
+    imu_topic:  "/imu/data"
+    time_sync_en: false         # ONLY turn on when external time synchronization is really not possible
+    time_offset_lidar_to_imu: 0.0 # Time offset between lidar and IMU calibrated by other algorithms
+
+preprocess:
+    lidar_type: 2                # 1 for Livox serials LiDAR, 2 for Velodyne LiDAR, 3 for ouster LiDAR,
+    scan_line: 32
+    scan_rate: 10                # only need to be set for velodyne, unit: Hz,
+    timestamp_unit: 2            # the unit of time/t field in the PointCloud2 rostopic
+    blind: 2
+
+mapping:
+    acc_cov: 0.1
+    gyr_cov: 0.1
+    b_acc_cov: 0.0001
+    b_gyr_cov: 0.0001
+    fov_degree:    180
+    det_range:     100.0
+    extrinsic_est_en:  false      # true: enable the online estimation of IMU-LiDAR extrinsic,
+    extrinsic_T: [ 0, 0, 0.28]
+    extrinsic_R: [ 1, 0, 0,
+                   0, 1, 0,
+                   0, 0, 1]
+
+publish:
+    path_en:  false
+    scan_publish_en:  true       # false: close all the point cloud output
+    dense_publish_en: true       # false: low down the points number in a global-frame point clouds scan.
+    scan_bodyframe_pub_en: true  # true: output the point cloud scans in IMU-body-frame
+
+pcd_save:
+    pcd_save_en: true
+    interval: -1                 # how many LiDAR frames saved in each pcd file;
+)";
+
+// FAST-LIO2's config/ouster64.yaml (note the 0/1 booleans under publish).
+constexpr const char* kFastLioOuster64 = R"(common:
+    lid_topic:  "/os_cloud_node/points"
+    imu_topic:  "/os_cloud_node/imu"
+    time_sync_en: false         # ONLY turn on when external time synchronization is really not possible
+
+preprocess:
+    lidar_type: 3                # 1 for Livox serials LiDAR, 2 for Velodyne LiDAR, 3 for ouster LiDAR,
+    scan_line: 64
+    timestamp_unit: 3            # 0-second, 1-milisecond, 2-microsecond, 3-nanosecond.
+    blind: 4
+
+mapping:
+    acc_cov: 0.1
+    gyr_cov: 0.1
+    b_acc_cov: 0.0001
+    b_gyr_cov: 0.0001
+    fov_degree:    180
+    det_range:     150.0
+    extrinsic_est_en:  false      # true: enable the online estimation of IMU-LiDAR extrinsic,
+    extrinsic_T: [ 0.0, 0.0, 0.0 ]
+    extrinsic_R: [1, 0, 0,
+                  0, 1, 0,
+                  0, 0, 1]
+
+publish:
+    path_en:  false
+    scan_publish_en:  1       # 'false' will close all the point cloud output
+    dense_publish_en: 1       # false will low down the points number in a global-frame point clouds scan.
+    scan_bodyframe_pub_en: 1  # output the point cloud scans in IMU-body-frame
+
+pcd_save:
+    pcd_save_en: true
+    interval: -1
+)";
+
+// FAST-LIO2's config/avia.yaml.
+constexpr const char* kFastLioAvia = R"(common:
+    lid_topic:  "/livox/lidar"
+    imu_topic:  "/livox/imu"
+    time_sync_en: false         # ONLY turn on when external time synchronization is really not possible
+    time_offset_lidar_to_imu: 0.0
+
+preprocess:
+    lidar_type: 1                # 1 for Livox serials LiDAR, 2 for Velodyne LiDAR, 3 for ouster LiDAR,
+    scan_line: 6
+    blind: 4
+
+mapping:
+    acc_cov: 0.1
+    gyr_cov: 0.1
+    b_acc_cov: 0.0001
+    b_gyr_cov: 0.0001
+    fov_degree:    90
+    det_range:     450.0
+    extrinsic_est_en:  false      # true: enable the online estimation of IMU-LiDAR extrinsic,
+    extrinsic_T: [ 0.04165, 0.02326, -0.0284 ]
+    extrinsic_R: [ 1, 0, 0,
+                   0, 1, 0,
+                   0, 0, 1]
+
+publish:
+    path_en:  false
+    scan_publish_en:  true
+    dense_publish_en: true
+    scan_bodyframe_pub_en: true
+
+pcd_save:
+    pcd_save_en: true
+    interval: -1
+)";
+
+TEST(Config, FastLioVelodyneFileMapsToFields) {
+    const PlumbConfig c = parse_ok(kFastLioVelodyne);
+    EXPECT_EQ(c.common.lid_topic, "/velodyne_points");
+    EXPECT_EQ(c.common.imu_topic, "/imu/data");
+    EXPECT_EQ(c.common.time_offset_lidar_to_imu_s, 0.0);
+    EXPECT_EQ(c.preprocess.lidar_type, LidarType::kVelodyne);
+    EXPECT_EQ(c.preprocess.scan_line, 32);
+    EXPECT_DOUBLE_EQ(c.preprocess.scan_rate_hz, 10.0);
+    EXPECT_EQ(c.preprocess.timestamp_unit, TimeUnit::kMicrosecond);
+    EXPECT_DOUBLE_EQ(c.preprocess.blind_m, 2.0);
+    EXPECT_DOUBLE_EQ(c.preprocess.det_range_m, 100.0);
+    EXPECT_DOUBLE_EQ(c.estimator.noise.acc_cov, 0.1);
+    EXPECT_DOUBLE_EQ(c.estimator.noise.gyr_cov, 0.1);
+    EXPECT_DOUBLE_EQ(c.estimator.noise.b_acc_cov, 1e-4);
+    EXPECT_DOUBLE_EQ(c.estimator.noise.b_gyr_cov, 1e-4);
+    EXPECT_FALSE(c.estimator.update.estimate_extrinsic);
+    EXPECT_EQ(c.estimator.t_imu_lidar_m, Eigen::Vector3d(0, 0, 0.28));
+    EXPECT_EQ(c.estimator.R_imu_lidar, Eigen::Matrix3d::Identity());
+}
+
+TEST(Config, FastLioOuster64FileMapsToFields) {
+    const PlumbConfig c = parse_ok(kFastLioOuster64);
+    EXPECT_EQ(c.common.lid_topic, "/os_cloud_node/points");
+    EXPECT_EQ(c.common.imu_topic, "/os_cloud_node/imu");
+    EXPECT_EQ(c.preprocess.lidar_type, LidarType::kOuster);
+    EXPECT_EQ(c.preprocess.scan_line, 64);
+    EXPECT_EQ(c.preprocess.timestamp_unit, TimeUnit::kNanosecond);
+    EXPECT_DOUBLE_EQ(c.preprocess.blind_m, 4.0);
+    EXPECT_DOUBLE_EQ(c.preprocess.det_range_m, 150.0);
+    EXPECT_EQ(c.estimator.t_imu_lidar_m, Eigen::Vector3d::Zero());
+}
+
+TEST(Config, FastLioAviaFileMapsToFields) {
+    const PlumbConfig c = parse_ok(kFastLioAvia);
+    EXPECT_EQ(c.common.lid_topic, "/livox/lidar");
+    EXPECT_EQ(c.common.imu_topic, "/livox/imu");
+    EXPECT_EQ(c.preprocess.lidar_type, LidarType::kLivox);
+    EXPECT_EQ(c.preprocess.scan_line, 6);
+    EXPECT_DOUBLE_EQ(c.preprocess.blind_m, 4.0);
+    EXPECT_DOUBLE_EQ(c.preprocess.det_range_m, 450.0);
+    EXPECT_EQ(c.estimator.t_imu_lidar_m, Eigen::Vector3d(0.04165, 0.02326, -0.0284));
+}
+
+struct Rig {
+    const char* file;
+    const char* lid_topic;
+    const char* imu_topic;
+    LidarType type;
+    int rings;
+    TimeUnit unit;
+    double blind_m;
+    double det_range_m;
+    Eigen::Vector3d t_imu_lidar;
+    double R_imu_lidar[9];
+};
+
+// The simulated rigs' table (task brief; the simulator uses the same numbers).
+const Rig kRigs[] = {
+    {"vlp16.yaml",
+     "/velodyne_points",
+     "/imu/data",
+     LidarType::kVelodyne,
+     16,
+     TimeUnit::kSecond,
+     0.5,
+     100.0,
+     Eigen::Vector3d(0.25, -0.05, 0.18),
+     {0.999048360743, -0.035350753780, -0.025547937370, 0.034887537517, 0.999222671095,
+      -0.018355198084, 0.026176948308, 0.017446425933, 0.999505072323}},
+    {"sim.yaml",
+     "/velodyne_points",
+     "/imu/data",
+     LidarType::kVelodyne,
+     16,
+     TimeUnit::kSecond,
+     0.5,
+     100.0,
+     Eigen::Vector3d(0.25, -0.05, 0.18),
+     {0.999048360743, -0.035350753780, -0.025547937370, 0.034887537517, 0.999222671095,
+      -0.018355198084, 0.026176948308, 0.017446425933, 0.999505072323}},
+    {"os1-64.yaml",
+     "/os_cloud_node/points",
+     "/imu/data",
+     LidarType::kOuster,
+     64,
+     TimeUnit::kNanosecond,
+     0.8,
+     120.0,
+     Eigen::Vector3d(0.02, 0.01, 0.25),
+     {-1, 0, 0, 0, -1, 0, 0, 0, 1}},
+    {"avia.yaml",
+     "/livox/lidar",
+     "/livox/imu",
+     LidarType::kLivox,
+     6,
+     TimeUnit::kNanosecond,
+     1.0,
+     190.0,
+     Eigen::Vector3d(0.04165, 0.02326, -0.0284),
+     {0.998477438639, -0.017452406437, -0.052327985223, 0.017428488521, 0.999847695156,
+      -0.000913388380, 0.052335956243, 0.0, 0.998629534755}},
+};
+
+TEST(Config, ShippedRigFilesLoadAndMatchTheRigTable) {
+    for (const Rig& rig : kRigs) {
+        SCOPED_TRACE(rig.file);
+        const std::string path = std::string(PLUMB_SOURCE_DIR) + "/config/" + rig.file;
+        const auto result = load_config(path);
+        ASSERT_TRUE(result.ok()) << result.error();
+        const PlumbConfig& c = result.value();
+        EXPECT_EQ(c.source_file, path);
+        EXPECT_EQ(c.common.lid_topic, rig.lid_topic);
+        EXPECT_EQ(c.common.imu_topic, rig.imu_topic);
+        EXPECT_EQ(c.common.gt_topic, "/ground_truth");
+        EXPECT_EQ(c.preprocess.lidar_type, rig.type);
+        EXPECT_EQ(c.preprocess.scan_line, rig.rings);
+        EXPECT_EQ(c.preprocess.timestamp_unit, rig.unit);
+        EXPECT_DOUBLE_EQ(c.preprocess.scan_rate_hz, 10.0);
+        EXPECT_DOUBLE_EQ(c.preprocess.blind_m, rig.blind_m);
+        EXPECT_DOUBLE_EQ(c.preprocess.det_range_m, rig.det_range_m);
+        EXPECT_EQ(c.estimator.layout, core::LayoutId::kOnline);
+        EXPECT_LE((c.estimator.t_imu_lidar_m - rig.t_imu_lidar).cwiseAbs().maxCoeff(), 1e-9);
+        for (int r = 0; r < 3; ++r) {
+            for (int k = 0; k < 3; ++k) {
+                EXPECT_NEAR(c.estimator.R_imu_lidar(r, k), rig.R_imu_lidar[3 * r + k], 1e-9)
+                    << "R(" << r << "," << k << ")";
+            }
+        }
+    }
+}
+
+TEST(Config, ShippedRigFilesCommentEveryValueLine) {
+    for (const Rig& rig : kRigs) {
+        SCOPED_TRACE(rig.file);
+        std::ifstream in(std::string(PLUMB_SOURCE_DIR) + "/config/" + rig.file);
+        ASSERT_TRUE(in.good());
+        std::string line;
+        int number = 0;
+        int value_lines = 0;
+        while (std::getline(in, line)) {
+            ++number;
+            const auto first = line.find_first_not_of(' ');
+            if (first == std::string::npos || line[first] == '#') continue;
+            const std::string body = line.substr(0, line.find('#'));
+            const auto last = body.find_last_not_of(' ');
+            // A section header ("mapping:") carries no value; every other line does.
+            if (body[last] == ':' && body.find(':') == last) continue;
+            ++value_lines;
+            EXPECT_NE(line.find('#'), std::string::npos) << "line " << number << ": " << line;
+        }
+        EXPECT_GT(value_lines, 30);
+    }
+}
+
+TEST(Config, DumpRoundTripsEveryCanonicalKey) {
+    const PlumbConfig d;
+    const std::string text = dump_config(d);
+    PlumbConfig back = parse_ok(text);
+    EXPECT_EQ(dump_config(back), text);
+
+    // Non-default values in every kind of field survive the round trip bit-exactly.
+    PlumbConfig c = parse_ok(
+        "common:\n  lid_topic: /points\n  time_offset_lidar_to_imu: -0.0123456789\n"
+        "preprocess:\n  lidar_type: 4\n  timestamp_unit: 1\n  time_field: timestamp\n"
+        "  time_absolute: true\n"
+        "mapping:\n  acc_cov: 0.123456789012345\n  extrinsic_est_en: true\n"
+        "  extrinsic_T: [0.1, -0.2, 0.3]\n  extrinsic_R: [-1, 0, 0, 0, -1, 0, 0, 0, 1]\n"
+        "estimator:\n  layout: fix_g\n  bias_acc0: [0.04, -0.06, 0.05]\n"
+        "  max_scan_points: 12345\n  map:\n    nearby: 19\n    capacity_voxels: 777\n"
+        "  initial_cov:\n    gravity: 3.3e-7\n");
+    back = parse_ok(dump_config(c));
+    EXPECT_EQ(dump_config(back), dump_config(c));
+    EXPECT_EQ(back.common.lid_topic, "/points");
+    EXPECT_EQ(back.common.time_offset_lidar_to_imu_s, -0.0123456789);
+    EXPECT_EQ(back.preprocess.lidar_type, LidarType::kHesai);
+    EXPECT_EQ(back.preprocess.timestamp_unit, TimeUnit::kMillisecond);
+    EXPECT_EQ(back.preprocess.time_field, "timestamp");
+    EXPECT_TRUE(back.preprocess.time_absolute);
+    EXPECT_EQ(back.estimator.noise.acc_cov, 0.123456789012345);
+    EXPECT_TRUE(back.estimator.update.estimate_extrinsic);
+    EXPECT_EQ(back.estimator.t_imu_lidar_m, Eigen::Vector3d(0.1, -0.2, 0.3));
+    EXPECT_EQ(back.estimator.R_imu_lidar(0, 0), -1.0);
+    EXPECT_EQ(back.estimator.layout, core::LayoutId::kFixG);
+    EXPECT_EQ(back.estimator.bias_acc0_mps2, Eigen::Vector3d(0.04, -0.06, 0.05));
+    EXPECT_EQ(back.estimator.max_scan_points, 12345U);
+    EXPECT_EQ(back.estimator.map.nearby, 19);
+    EXPECT_EQ(back.estimator.map.capacity_voxels, 777U);
+    EXPECT_EQ(back.estimator.init_gravity_cov, 3.3e-7);
+}
+
+TEST(Config, KeyListingCoversTheSchema) {
+    const auto keys = config_keys();
+    bool found_acc = false;
+    bool found_cube = false;
+    for (const auto& k : keys) {
+        if (k.path == "mapping.acc_cov") {
+            found_acc = true;
+            EXPECT_EQ(k.expected, "a number >= 0");
+        }
+        if (k.path == "cube_side_length") {
+            found_cube = true;
+            EXPECT_TRUE(contains(k.note, "unused"));
+        }
+    }
+    EXPECT_TRUE(found_acc);
+    EXPECT_TRUE(found_cube);
+}
+
+}  // namespace
+}  // namespace plumb::io
