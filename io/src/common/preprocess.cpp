@@ -1,0 +1,99 @@
+#include "plumb/io/preprocess.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <tuple>
+
+#include "voxel_downsample.hpp"
+
+namespace plumb::io {
+namespace {
+
+// No LiDAR reaches this far; a larger (or infinite) det_range is treated as this cap so that
+// voxel indices stay bounded.
+constexpr double kMaxRangeM = 1e5;
+// PCL's VoxelGrid indexes leaves with int32; keep |coordinate| / leaf below 2^29.
+constexpr double kMaxLeavesPerRange = 536870912.0;
+
+bool finite_point(const core::LidarPoint& p) {
+    return std::isfinite(p.x_m) && std::isfinite(p.y_m) && std::isfinite(p.z_m) &&
+           std::isfinite(p.intensity) && std::isfinite(p.time_s);
+}
+
+// Deskew wants time order; the remaining fields make the order total, so equal times never
+// depend on the sort's tie handling.
+bool earlier(const core::LidarPoint& a, const core::LidarPoint& b) {
+    return std::tie(a.time_s, a.x_m, a.y_m, a.z_m, a.intensity, a.ring) <
+           std::tie(b.time_s, b.x_m, b.y_m, b.z_m, b.intensity, b.ring);
+}
+
+}  // namespace
+
+Preprocessor::Preprocessor(const PreprocessConfig& cfg, std::size_t max_points)
+    : cfg_(cfg),
+      max_points_(max_points),
+      det_range_m_(std::isfinite(cfg.det_range_m) ? std::min(cfg.det_range_m, kMaxRangeM)
+                                                  : kMaxRangeM),
+      voxel_(std::make_unique<detail::VoxelDownsampler>(max_points)) {
+    if (cfg.filter_size_surf_m > 0.0) {
+        leaf_m_ = std::max(cfg.filter_size_surf_m, det_range_m_ / kMaxLeavesPerRange);
+    }
+    kept_.reserve(max_points);
+}
+
+Preprocessor::~Preprocessor() = default;
+Preprocessor::Preprocessor(Preprocessor&&) noexcept = default;
+Preprocessor& Preprocessor::operator=(Preprocessor&&) noexcept = default;
+
+PreprocessStats Preprocessor::run(const core::Scan& in, core::Scan* out) {
+    PreprocessStats stats;
+    stats.points_in = in.points.size();
+    const double blind2 = cfg_.blind_m * cfg_.blind_m;
+    const double far2 = det_range_m_ * det_range_m_;
+    const std::size_t every = cfg_.point_filter_num > 1
+                                  ? static_cast<std::size_t>(cfg_.point_filter_num)
+                                  : std::size_t{1};
+    kept_.clear();
+    for (std::size_t i = 0; i < in.points.size(); ++i) {
+        const core::LidarPoint& p = in.points[i];
+        // Every point is classified, so the counts describe the whole scan, not the sample.
+        if (!finite_point(p)) {
+            ++stats.nonfinite;
+            continue;
+        }
+        const double r2 = static_cast<double>(p.x_m) * p.x_m + static_cast<double>(p.y_m) * p.y_m +
+                          static_cast<double>(p.z_m) * p.z_m;
+        if (r2 < blind2) {
+            ++stats.blind;
+            continue;
+        }
+        if (r2 > far2) {
+            ++stats.far;
+            continue;
+        }
+        // FAST-LIO2 decimates on the raw point index (i % point_filter_num == 0).
+        if (i % every != 0) continue;
+        if (kept_.size() >= max_points_) {
+            ++stats.over_capacity;
+            continue;
+        }
+        kept_.push_back(p);
+    }
+    stats.points_kept = kept_.size();
+
+    // Header first: `out` may alias `in`, whose points are no longer read below.
+    out->start_stamp_s = in.start_stamp_s;
+    out->duration_s = in.duration_s;
+    out->has_point_time = in.has_point_time;
+    out->points.reserve(max_points_);
+    if (leaf_m_ > 0.0) {
+        voxel_->run(kept_, static_cast<float>(leaf_m_), &out->points);
+    } else {
+        out->points.assign(kept_.begin(), kept_.end());
+    }
+    std::sort(out->points.begin(), out->points.end(), earlier);
+    stats.points_down = out->points.size();
+    return stats;
+}
+
+}  // namespace plumb::io
