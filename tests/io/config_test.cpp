@@ -77,6 +77,11 @@ TEST(Config, WrongTypeNamesKeyLineAndExpectation) {
     expect_error("estimator:\n  init: 3\n", "estimator.init", 2, "expected a section");
     expect_error("mapping:\n  acc_cov:\n", "mapping.acc_cov", 2, "got nothing");
     expect_error("- a\n- b\n", "", 1, "expected a mapping of sections");
+    // FAST-LIO2's publish / pcd_save keys are unused but still type-checked.
+    expect_error("publish:\n  scan_publish_en: 2\n", "publish.scan_publish_en", 2,
+                 "expected true or false, got '2'");
+    expect_error("pcd_save:\n  interval: -2\n", "pcd_save.interval", 2, "[-1, 1e+09]");
+    expect_error("mapping:\n  cube_side_length: -5\n", "mapping.cube_side_length", 2, "> 0");
 }
 
 TEST(Config, BadElementOfAMultiLineSequenceReportsItsOwnLine) {
