@@ -1,0 +1,99 @@
+#include <cinttypes>
+#include <cstdio>
+#include <memory>
+
+#include "plumb/bench/sim/simulator.hpp"
+#include "plumb/io/bag.hpp"
+#include "plumb/io/encode.hpp"
+
+namespace plumb::bench::sim {
+namespace {
+
+struct FileCloser {
+    void operator()(std::FILE* f) const {
+        if (f != nullptr) std::fclose(f);
+    }
+};
+
+// TUM line with the stamp printed from integer nanoseconds, so it is exact (a double holds a
+// 1.7e9 s stamp only to ~0.2 us).
+bool write_gt_line(std::FILE* f, std::int64_t stamp_ns, const io::GroundTruthPose& gt) {
+    const std::int64_t sec = stamp_ns / 1'000'000'000LL;
+    const std::int64_t frac = stamp_ns % 1'000'000'000LL;
+    const Eigen::Quaterniond q = gt.q_world_body.normalized();
+    return std::fprintf(f, "%" PRId64 ".%09" PRId64 " %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", sec,
+                        frac, gt.pos_world_m.x(), gt.pos_world_m.y(), gt.pos_world_m.z(), q.x(),
+                        q.y(), q.z(), q.w()) > 0;
+}
+
+}  // namespace
+
+std::string ground_truth_path(const std::string& bag_path) {
+    const std::string ext = ".bag";
+    if (bag_path.size() > ext.size() &&
+        bag_path.compare(bag_path.size() - ext.size(), ext.size(), ext) == 0) {
+        return bag_path.substr(0, bag_path.size() - ext.size()) + ".gt.tum";
+    }
+    return bag_path + ".gt.tum";
+}
+
+io::Expected<SimSummary> simulate_to_bag(const SimSpec& spec, const std::string& bag_path) {
+    auto created = Simulator::create(spec);
+    if (!created) return io::Error{created.error()};
+    Simulator& sim = **created;
+    auto writer = io::BagWriter::open(bag_path, spec.compression);
+    if (!writer) return io::Error{writer.error()};
+    const std::string gt_path = ground_truth_path(bag_path);
+    std::unique_ptr<std::FILE, FileCloser> gt(std::fopen(gt_path.c_str(), "w"));
+    if (!gt) return io::Error{"cannot open " + gt_path + " for writing"};
+
+    const LidarRig& rig = sim.rig();
+    std::uint32_t seq_imu = 0;
+    std::uint32_t seq_scan = 0;
+    std::uint32_t seq_gt = 0;
+    io::SourceEvent ev;
+    while (sim.next(&ev)) {
+        const std::int64_t stamp_ns = sim.last_stamp_ns();
+        io::Status st = io::Ok{};
+        switch (ev.kind) {
+            case io::EventKind::kImu: {
+                const io::Header h{seq_imu++, stamp_ns, "imu_link"};
+                st = writer->write(rig.imu_topic, io::encode_imu(ev.imu, h));
+                break;
+            }
+            case io::EventKind::kGroundTruth: {
+                io::PoseStampedMsg m;
+                m.header = io::Header{seq_gt++, stamp_ns, "world"};
+                m.position_m = ev.ground_truth.pos_world_m;
+                m.orientation = ev.ground_truth.q_world_body;
+                st = writer->write(kGroundTruthTopic, m);
+                if (st && !write_gt_line(gt.get(), stamp_ns, ev.ground_truth)) {
+                    return io::Error{"write failed on " + gt_path};
+                }
+                break;
+            }
+            case io::EventKind::kScan: {
+                const io::Header h{seq_scan++, stamp_ns, rig.lidar_frame};
+                switch (rig.kind) {
+                    case LidarKind::kVlp16:
+                        st = writer->write(rig.lidar_topic, io::encode_velodyne(ev.scan, h));
+                        break;
+                    case LidarKind::kOs1_64:
+                        st = writer->write(rig.lidar_topic, io::encode_ouster(ev.scan, h));
+                        break;
+                    case LidarKind::kAvia:
+                        st = writer->write(rig.lidar_topic, io::encode_livox(ev.scan, h));
+                        break;
+                }
+                break;
+            }
+        }
+        if (!st) return io::Error{"writing " + bag_path + ": " + st.error()};
+    }
+    const io::Status closed = writer->close();
+    if (!closed) return io::Error{"closing " + bag_path + ": " + closed.error()};
+    if (std::fflush(gt.get()) != 0) return io::Error{"write failed on " + gt_path};
+    return sim.summary();
+}
+
+}  // namespace plumb::bench::sim
