@@ -44,7 +44,7 @@ estimator:
         gravity_aligned_world: true    # world z against g0, like the simulator's world
         rescale_acc: false             # no FAST-LIO2 hidden acc scale; the sim's acc is in m/s^2
     map:
-        voxel_size: 0.5                # m; hash cell edge
+        voxel_size: 1.0                # m; hash cell edge, 2x filter_size_map (8 sub-voxels per cell)
         max_points_per_voxel: 20       # points kept per cell
         capacity_voxels: 200000        # cells; bounds memory, LRU eviction beyond
-        nearby: 7                      # cells searched: the cell and its 6 face neighbours
+        nearby: 19                     # cells searched: the cell, 6 faces, 12 edges (covers sqrt(5) m)

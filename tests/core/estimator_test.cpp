@@ -96,8 +96,12 @@ RunSummary run(LayoutId layout, double duration_s, int warmup_scans = 30) {
             } else if (r.status != ScanStatus::kMapInitialized) {
                 ++out.rejected;
             }
+            // The estimator's world is the gravity-aligned frame it initialised in (yaw 0);
+            // the rig starts level with yaw 0, so the two differ by the initial attitude
+            // estimate R0 (a biased mean acc tilts it by ~b_a/|g|) and the start position.
             const Eigen::Vector3d gt =
-                imu_rig.position(r.stamp_s - t_begin) - imu_rig.position(0.0);
+                out.first_state.R_world_imu *
+                (imu_rig.position(r.stamp_s - t_begin) - imu_rig.position(0.0));
             const double err = (est.state().pos_world_m - gt).norm();
             out.final_pos_error_m = err;
             out.max_pos_error_m = std::max(out.max_pos_error_m, err);

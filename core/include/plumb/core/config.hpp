@@ -30,11 +30,12 @@ struct InitConfig {
 };
 
 struct MapConfig {
-    double voxel_size_m = 0.5;          // hash cell edge (iVox resolution)
+    double voxel_size_m = 1.0;          // hash cell edge: 2x the on-map grid, so a cell holds 8
+                                        // sub-voxels and 19 cells cover the sqrt(5) m k-NN radius
     int max_points_per_voxel = 20;      // points kept in one cell
     std::size_t capacity_voxels = 200000;  // cells held; least recently used evicted beyond
     double filter_size_map_m = 0.5;     // on-map downsampling grid (FAST-LIO2 filter_size_map)
-    int nearby = 7;                     // neighbour cells searched: 1, 7, 19 or 27
+    int nearby = 19;                    // neighbour cells searched: 1, 7, 19 or 27
 };
 
 struct UpdateConfig {
