@@ -99,8 +99,11 @@ class BagCursor {
 class BagReader {
   public:
     // Opens an existing bag. A missing, truncated (index unreadable) or corrupt file is an error
-    // naming the file and saying what rosbag reported.
-    static Expected<BagReader> open(const std::string& path);
+    // naming the file and saying what was wrong. `verify_structure` first walks the file's record
+    // framing and decompresses every chunk once, because librosbag-storage does not bounds-check
+    // the lengths and offsets it reads and would crash on a damaged file; turn it off only for
+    // trusted files, to save that pass.
+    static Expected<BagReader> open(const std::string& path, bool verify_structure = true);
 
     BagReader(BagReader&&) noexcept;
     BagReader& operator=(BagReader&&) noexcept;
