@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <string>
 
@@ -152,6 +153,26 @@ TEST(TrajectoryIo, MalformedKittiAndEurocLines) {
     euroc = read_text("2000,0,0,0,1,0,0,0\n1000,0,0,0,1,0,0,0\n", TrajectoryFormat::kEuroc);
     ASSERT_FALSE(euroc.ok());
     EXPECT_NE(euroc.error().find("mem.txt:2: stamp"), std::string::npos);
+}
+
+TEST(TrajectoryIo, GarbageGivesErrorsNotCrashes) {
+    // Random printable noise with separators: every reader either parses it or says where not.
+    std::mt19937 rng(5);
+    const std::string alphabet = "0123456789.,-+eE #\tnaif\n";
+    int rejected = 0;
+    for (int trial = 0; trial < 300; ++trial) {
+        std::string text;
+        for (int i = 0; i < 400; ++i) text.push_back(alphabet[rng() % alphabet.size()]);
+        for (const TrajectoryFormat format :
+             {TrajectoryFormat::kTum, TrajectoryFormat::kKitti, TrajectoryFormat::kEuroc}) {
+            const auto t = read_text(text, format);
+            if (!t.ok()) {
+                ++rejected;
+                EXPECT_EQ(t.error().rfind("mem.txt:", 0), 0U) << t.error();
+            }
+        }
+    }
+    EXPECT_GT(rejected, 800);  // noise is almost never a valid trajectory
 }
 
 TEST(TrajectoryIo, MissingFileIsAnError) {

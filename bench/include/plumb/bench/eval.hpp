@@ -36,12 +36,13 @@ enum class AlignmentMode {
 struct EvalOptions {
     AssociationMode association = AssociationMode::kInterpolate;
     AlignmentMode alignment = AlignmentMode::kPrefix;
-    // Largest |t_est - t_gt| for a nearest pair.
+    // Largest |t_est - t_gt| for a nearest pair (inclusive).
     double max_diff_s = 0.01;
     // Interpolation needs both bracketing GT samples within this many max_diff_s of the
     // estimate stamp, so a gap in the GT is not bridged by a straight line.
     double interpolate_max_diff_factor = 2.0;
-    // Prefix alignment: elapsed time and GT path length that end the fitted prefix.
+    // Prefix alignment: elapsed time and GT path length that end the fitted prefix. Time is in
+    // stamp units, so for KITTI files (stamp = index) prefix_time_s counts poses.
     double prefix_time_s = 10.0;
     double prefix_length_m = 30.0;
     std::size_t prefix_min_poses = 10;
