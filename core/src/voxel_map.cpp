@@ -61,6 +61,14 @@ inline bool closer(float d2_a, const Eigen::Vector3f& a, float d2_b,
     return a.z() < b.z();
 }
 
+inline void prefetch_read(const void* p) noexcept {
+#if defined(__GNUC__) || defined(__clang__)
+    __builtin_prefetch(p, 0, 3);
+#else
+    (void)p;
+#endif
+}
+
 [[noreturn]] void invalid_config(const std::string& what) {
     throw std::invalid_argument("VoxelMap: invalid MapConfig: " + what);
 }
@@ -165,14 +173,19 @@ inline std::size_t VoxelMap::home_slot(std::int32_t x, std::int32_t y,
     return static_cast<std::size_t>(h) & table_mask_;
 }
 
-inline std::size_t VoxelMap::probe(std::int32_t x, std::int32_t y, std::int32_t z) const noexcept {
+inline std::size_t VoxelMap::probe_from(std::size_t slot, std::int32_t x, std::int32_t y,
+                                        std::int32_t z) const noexcept {
     // Terminates: the load factor is at most 1/2, so an empty slot always exists.
-    std::size_t s = home_slot(x, y, z);
+    std::size_t s = slot;
     for (;;) {
-        const Slot& slot = table_[s];
-        if (slot.value == kEmpty || (slot.x == x && slot.y == y && slot.z == z)) return s;
+        const Slot& entry = table_[s];
+        if (entry.value == kEmpty || (entry.x == x && entry.y == y && entry.z == z)) return s;
         s = (s + 1) & table_mask_;
     }
+}
+
+inline std::size_t VoxelMap::probe(std::int32_t x, std::int32_t y, std::int32_t z) const noexcept {
+    return probe_from(home_slot(x, y, z), x, y, z);
 }
 
 void VoxelMap::erase_slot(std::size_t slot) noexcept {
@@ -355,25 +368,56 @@ void VoxelMap::knn(const Eigen::Vector3f& query_world, int k, float max_dist_m,
     }
 
     const float bound2 = max_dist_m * max_dist_m;
+    const std::size_t stride = static_cast<std::size_t>(max_points_per_cell_);
+    const int n = nearby_;
+
+    // Phase 1: hash every neighbour key and prefetch its home slot, so that the cache misses
+    // of all the cells overlap instead of queueing one behind the other.
+    std::array<std::size_t, kOffsets.size()> home{};
+    for (int o = 0; o < n; ++o) {
+        const Offset off = kOffsets[static_cast<std::size_t>(o)];
+        home[static_cast<std::size_t>(o)] =
+            home_slot(key[0] + off.x, key[1] + off.y, key[2] + off.z);
+        prefetch_read(&table_[home[static_cast<std::size_t>(o)]]);
+    }
+    // Phase 2: resolve the cells within reach and prefetch their points.
+    struct CellRef {
+        const Eigen::Vector3f* points;
+        std::uint32_t count;
+        float box2;
+    };
+    std::array<CellRef, kOffsets.size()> cells;
+    int num_cells = 0;
+    for (int o = 0; o < n; ++o) {
+        const Offset off = kOffsets[static_cast<std::size_t>(o)];
+        const float box2 = face2[0][off.x + 1] + face2[1][off.y + 1] + face2[2][off.z + 1];
+        if (box2 > bound2) continue;
+        const std::uint32_t value =
+            table_[probe_from(home[static_cast<std::size_t>(o)], key[0] + off.x, key[1] + off.y,
+                              key[2] + off.z)]
+                .value;
+        if (value == kEmpty) continue;
+        const Eigen::Vector3f* pts = &points_[(value >> kCountBits) * stride];
+        const std::uint32_t count = value & kCountMask;
+        const auto* bytes = reinterpret_cast<const char*>(pts);
+        for (std::size_t b = 0; b < count * sizeof(Eigen::Vector3f); b += 64)
+            prefetch_read(bytes + b);
+        cells[static_cast<std::size_t>(num_cells++)] = CellRef{pts, count, box2};
+    }
+
+    // Phase 3: exact k nearest over the resolved cells, nearest cells first.
     const float qx = query_world.x();
     const float qy = query_world.y();
     const float qz = query_world.z();
-    const std::size_t stride = static_cast<std::size_t>(max_points_per_cell_);
     Eigen::Vector3f* best_p = out->points.data();
     float* best_d2 = out->dist2_m2.data();
     int found = 0;
     float worst2 = bound2;  // a candidate must not be farther than this to enter
-    for (int o = 0; o < nearby_; ++o) {
-        const Offset off = kOffsets[static_cast<std::size_t>(o)];
-        const float box2 = face2[0][off.x + 1] + face2[1][off.y + 1] + face2[2][off.z + 1];
-        if (box2 > worst2) continue;
-        const std::uint32_t value =
-            table_[probe(key[0] + off.x, key[1] + off.y, key[2] + off.z)].value;
-        if (value == kEmpty) continue;
-        const Eigen::Vector3f* pts = &points_[(value >> kCountBits) * stride];
-        const std::uint32_t count = value & kCountMask;
-        for (std::uint32_t i = 0; i < count; ++i) {
-            const Eigen::Vector3f& p = pts[i];
+    for (int c = 0; c < num_cells; ++c) {
+        const CellRef& cell = cells[static_cast<std::size_t>(c)];
+        if (cell.box2 > worst2) continue;
+        for (std::uint32_t i = 0; i < cell.count; ++i) {
+            const Eigen::Vector3f& p = cell.points[i];
             const float dx = p.x() - qx;
             const float dy = p.y() - qy;
             const float dz = p.z() - qz;

@@ -15,6 +15,7 @@
 #include <random>
 #include <set>
 #include <stdexcept>
+#include <thread>
 #include <tuple>
 #include <utility>
 #include <vector>
@@ -217,6 +218,44 @@ TEST(VoxelMapKnn, BadArgumentsGiveNoNeighbours) {
     map.knn(Vec::Zero(), 3, 10.0F, nullptr);  // must not crash
 }
 
+TEST(VoxelMapKnn, ConcurrentQueriesMatchSerialOnes) {
+    VoxelMap map(make_config(0.5, 0.1, 20, 20000, 7));
+    const std::vector<Vec> cloud = random_cloud(41, 50000, 10.0F);
+    map.insert(cloud.data(), cloud.size());
+    const std::vector<Vec> queries = random_cloud(42, 5000, 10.0F);
+    std::vector<Neighbors> serial(queries.size());
+    for (std::size_t i = 0; i < queries.size(); ++i) map.knn(queries[i], 5, 1.0F, &serial[i]);
+
+    constexpr int kThreads = 4;
+    std::vector<std::vector<Neighbors>> parallel(kThreads, std::vector<Neighbors>(queries.size()));
+    std::vector<std::thread> threads;
+    for (int t = 0; t < kThreads; ++t) {
+        threads.emplace_back([&, t] {
+            // Each thread walks the queries from a different start, so the threads overlap.
+            const std::size_t n = queries.size();
+            for (std::size_t j = 0; j < n; ++j) {
+                const std::size_t i = (j + static_cast<std::size_t>(t) * n / kThreads) % n;
+                map.knn(queries[i], 5, 1.0F, &parallel[static_cast<std::size_t>(t)][i]);
+            }
+        });
+    }
+    for (std::thread& th : threads) th.join();
+    int total = 0;
+    for (int t = 0; t < kThreads; ++t) {
+        for (std::size_t i = 0; i < queries.size(); ++i) {
+            const Neighbors& a = serial[i];
+            const Neighbors& b = parallel[static_cast<std::size_t>(t)][i];
+            ASSERT_EQ(a.count, b.count);
+            for (int r = 0; r < a.count; ++r) {
+                ASSERT_EQ(a.points[r], b.points[r]);
+                ASSERT_EQ(a.dist2_m2[r], b.dist2_m2[r]);
+            }
+            total += a.count;
+        }
+    }
+    EXPECT_GT(total, 0);
+}
+
 TEST(VoxelMapInsert, RejectsNonFiniteAndOutOfRangePointsWithACount) {
     VoxelMap map(make_config(0.5, 0.5, 20, 100, 7));
     const float nan = std::numeric_limits<float>::quiet_NaN();
@@ -292,16 +331,20 @@ TEST(VoxelMapDownsampling, FullCellRejectsNewSubVoxels) {
 }
 
 TEST(VoxelMapDownsampling, SubVoxelGridIsGlobalAcrossCellFaces) {
-    // filter 0.3 m does not divide voxel 1 m: sub-voxel x in [0.9, 1.2) straddles cells 0 and 1.
-    VoxelMap map(make_config(1.0, 0.3, 20, 100, 7));
-    const Vec a(0.95F, 0.1F, 0.1F);
-    const Vec b(1.05F, 0.1F, 0.1F);  // same sub-voxel, other cell: rejected
-    const Vec c(1.25F, 0.1F, 0.1F);  // next sub-voxel: stored
-    EXPECT_EQ(map.insert(&a, 1), 1U);
-    EXPECT_EQ(map.insert(&b, 1), 0U);
-    EXPECT_EQ(map.insert(&c, 1), 1U);
-    EXPECT_EQ(map.num_voxels(), 2U);
-    EXPECT_EQ(map.num_points(), 2U);
+    // filter 0.3 m does not divide voxel 1 m: sub-voxel x in [0.9, 1.2) straddles cells 0 and 1,
+    // so whichever point comes second is rejected, whichever cell it falls in.
+    const Vec in_cell_0(0.95F, 0.1F, 0.1F);
+    const Vec in_cell_1(1.05F, 0.1F, 0.1F);
+    const Vec next_sub_voxel(1.25F, 0.1F, 0.1F);
+    for (const bool cell_0_first : {true, false}) {
+        VoxelMap map(make_config(1.0, 0.3, 20, 100, 7));
+        const Vec& first = cell_0_first ? in_cell_0 : in_cell_1;
+        const Vec& second = cell_0_first ? in_cell_1 : in_cell_0;
+        EXPECT_EQ(map.insert(&first, 1), 1U);
+        EXPECT_EQ(map.insert(&second, 1), 0U) << "cell 0 first: " << cell_0_first;
+        EXPECT_EQ(map.insert(&next_sub_voxel, 1), 1U);
+        EXPECT_EQ(map.num_points(), 2U);
+    }
 }
 
 TEST(VoxelMapDownsampling, DisabledFilterKeepsDuplicates) {

@@ -117,6 +117,9 @@ class VoxelMap {
     std::size_t home_slot(std::int32_t x, std::int32_t y, std::int32_t z) const noexcept;
     // Slot holding the key, or the empty slot where the probe for it stopped.
     std::size_t probe(std::int32_t x, std::int32_t y, std::int32_t z) const noexcept;
+    // The same, starting from the key's home slot (knn() hashes all its cells up front).
+    std::size_t probe_from(std::size_t slot, std::int32_t x, std::int32_t y,
+                           std::int32_t z) const noexcept;
     void erase_slot(std::size_t slot) noexcept;
     void lru_unlink(std::uint32_t cell) noexcept;
     void lru_push_front(std::uint32_t cell) noexcept;
