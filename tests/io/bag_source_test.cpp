@@ -293,8 +293,8 @@ TEST(BagSource, NonIncreasingStampsAreRejectedAndCounted) {
     }
 }
 
-// Clouds without the configured time field, with NaN points, with wrong field types, and a
-// bytes on the LiDAR topic that are not a PointCloud2: each counted, replay continues.
+// Clouds without the configured time field, with NaN points or wrong field types, and bytes
+// on the LiDAR topic that are not a PointCloud2: each counted, replay continues.
 TEST(BagSource, BadCloudsAreSkippedAndCounted) {
     const std::string path = temp_path("bad_clouds.bag");
     {
