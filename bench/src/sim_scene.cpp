@@ -3,6 +3,8 @@
 #include <limits>
 #include <utility>
 
+#include <Eigen/Geometry>
+
 #include "plumb/bench/sim/scene.hpp"
 
 namespace plumb::bench::sim {

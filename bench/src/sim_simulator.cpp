@@ -1,6 +1,6 @@
 #include <algorithm>
-#include <ctime>
 #include <cmath>
+#include <ctime>
 #include <limits>
 #include <utility>
 
@@ -238,14 +238,27 @@ void Simulator::fill_scan(std::int64_t j, io::SourceEvent* event) {
     float max_time = 0.0F;
     std::int64_t dropped = 0;
     RayHit hit;
+    // Rays of one firing share a time (all rings of a spinning column; the six Livox lines), so
+    // the pose is interpolated once per firing. Normalised lerp between knots 0.5 ms apart
+    // differs from slerp by O(angle^3), about 1e-10 rad here.
+    float pose_time = -1.0F;
+    Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d R_world_lidar = Eigen::Matrix3d::Identity();
     for (const LidarRay& ray : rays_) {
-        const double u = ray.time_s / knot_dt;
-        const int m = std::min(kKnotsPerSweep - 1, static_cast<int>(u));
-        const double f = u - m;
-        const auto mi = static_cast<std::size_t>(m);
-        const Eigen::Vector3d origin = (1.0 - f) * knot_p_[mi] + f * knot_p_[mi + 1];
-        const Eigen::Quaterniond q = knot_q_[mi].slerp(f, knot_q_[mi + 1]);
-        const Eigen::Vector3d dir_world = q * ray.dir;
+        if (ray.time_s != pose_time) {
+            pose_time = ray.time_s;
+            const double u = ray.time_s / knot_dt;
+            const int m = std::min(kKnotsPerSweep - 1, static_cast<int>(u));
+            const double f = u - m;
+            const auto mi = static_cast<std::size_t>(m);
+            origin = (1.0 - f) * knot_p_[mi] + f * knot_p_[mi + 1];
+            Eigen::Quaterniond q1 = knot_q_[mi + 1];
+            if (knot_q_[mi].dot(q1) < 0.0) q1.coeffs() = -q1.coeffs();
+            R_world_lidar = Eigen::Quaterniond((1.0 - f) * knot_q_[mi].coeffs() + f * q1.coeffs())
+                                .normalized()
+                                .toRotationMatrix();
+        }
+        const Eigen::Vector3d dir_world = R_world_lidar * ray.dir;
         if (!world_.scene.cast(origin, dir_world, rig_.max_range_m, &hit)) continue;
         if (hit.range_m < rig_.min_range_m) continue;
         if (range_rng_.uniform() < spec_.dropout_fraction) {
