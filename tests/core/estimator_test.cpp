@@ -51,6 +51,7 @@ struct RunSummary {
     int rejected = 0;
     double final_pos_error_m = 0.0;
     double max_pos_error_m = 0.0;
+    Eigen::Vector3d final_error_m = Eigen::Vector3d::Zero();
     NavState first_state;  // right after initialisation
     NavState final_state;
     long allocations_after_warmup = -1;
@@ -104,6 +105,7 @@ RunSummary run(LayoutId layout, double duration_s, int warmup_scans = 30) {
                 (imu_rig.position(r.stamp_s - t_begin) - imu_rig.position(0.0));
             const double err = (est.state().pos_world_m - gt).norm();
             out.final_pos_error_m = err;
+            out.final_error_m = est.state().pos_world_m - gt;
             out.max_pos_error_m = std::max(out.max_pos_error_m, err);
         }
     }
@@ -117,9 +119,9 @@ class ClosedLoop : public ::testing::TestWithParam<LayoutId> {};
 TEST_P(ClosedLoop, ConvergesAndTracksWithinFiveCentimetres) {
     const LayoutId layout = GetParam();
     const RunSummary s = run(layout, 20.0);
-    std::printf("%-16s corrected %d, not converged %d, rejected %d, final error %.4f m, max %.4f m\n",
+    std::printf("%-16s corrected %d, not converged %d, rejected %d, final error %.4f m (%+.4f %+.4f %+.4f), max %.4f m\n",
                 std::string(layout_name(layout)).c_str(), s.corrected, s.not_converged,
-                s.rejected, s.final_pos_error_m, s.max_pos_error_m);
+                s.rejected, s.final_pos_error_m, s.final_error_m.x(), s.final_error_m.y(), s.final_error_m.z(), s.max_pos_error_m);
     EXPECT_GE(s.corrected, 170);
     EXPECT_EQ(s.rejected, 0);
     EXPECT_LE(s.not_converged, s.corrected / 10);
