@@ -11,7 +11,10 @@
 // On-map downsampling (FAST-LIO2 map_incremental): the sub-voxel of a point is
 // floor(p / filter_size_map_m), on a global grid independent of the hash cells. A new point is
 // stored only if no point already in the map lies in the same sub-voxel and its cell is not
-// full. filter_size_map_m <= 0 disables the sub-voxel test (only full cells reject).
+// full. filter_size_map_m <= 0 disables the sub-voxel test (only full cells reject). A sub-voxel
+// may straddle cell faces when the filter size does not divide the voxel size; every cell it
+// overlaps is searched, up to (filter/voxel + 1)^3 cells per inserted point, so a filter much
+// coarser than the voxel makes insert() slow (the usual choice, filter <= voxel, costs 1 to 8).
 //
 // Thread contract: knn() and the other const members only read, so any number of threads may
 // call them concurrently; insert() and clear() need exclusive access.
