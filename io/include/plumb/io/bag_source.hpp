@@ -43,6 +43,8 @@ class BagSource : public Source {
     std::uint64_t imu_count() const { return imu_count_; }
     std::uint64_t scan_count() const { return scan_count_; }
     std::uint64_t ground_truth_count() const { return gt_count_; }
+    // Messages of the selected topics in the bag (for progress reporting).
+    std::uint64_t total_messages() const { return cursor_.size(); }
 
   private:
     BagSource(BagReader reader, const PlumbConfig& cfg);

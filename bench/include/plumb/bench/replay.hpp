@@ -1,0 +1,58 @@
+// Replay: runs the estimator on a recorded stream through the same Source interface the
+// daemon uses, as fast as the CPU allows (or at a given rate), and writes the run directory:
+// trajectory.tum, scans.csv and manifest.json (DESIGN.md §4 "Outputs for tools", §6).
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "plumb/io/config.hpp"
+#include "plumb/io/expected.hpp"
+#include "plumb/io/source.hpp"
+
+namespace plumb::bench {
+
+struct ReplayOptions {
+    std::string input_path;      // for the manifest (hashed)
+    std::string config_path;     // for the manifest (hashed)
+    std::string out_dir;         // created if missing
+    double rate = 0.0;           // 0: as fast as possible; 1: real time; 2: twice real time
+    std::string save_map_pcd;    // write the final map as binary PCD when set
+    std::string gt_path;         // TUM ground truth to score against (optional)
+    bool progress = true;        // progress bar on a terminal, plain lines otherwise
+    bool timing = true;          // false: timing columns are written as 0 (byte-stable CSV)
+    std::uint64_t expected_events = 0;  // messages the source will deliver (progress), 0: unknown
+};
+
+struct ReplaySummary {
+    std::uint64_t imu_events = 0;
+    std::uint64_t scan_events = 0;
+    std::uint64_t scans_processed = 0;
+    std::uint64_t corrected = 0;
+    std::map<std::string, std::uint64_t> scan_status;   // per core status name
+    std::map<std::string, std::uint64_t> rejections;    // counted rejections by reason
+    double sensor_duration_s = 0.0;
+    double wall_s = 0.0;
+    double realtime_factor = 0.0;
+    double core_ms_p50 = 0.0;
+    double core_ms_p99 = 0.0;
+    double longest_gap_s = 0.0;
+    std::string outcome;         // "ok", "not_initialized", "no_scans"
+    bool has_eval = false;
+    double ate_rmse_m = 0.0;
+    double rmse_z_m = 0.0;
+    double gt_path_length_m = 0.0;
+    double est_path_length_m = 0.0;
+};
+
+// Runs `source` through preprocessing and the estimator configured by `config`.
+io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig& config,
+                                       const ReplayOptions& options);
+
+// FNV-1a 64 of a file's bytes as 16 hex digits ("" when unreadable). Used for the manifest's
+// binary, config and input hashes: an identity check for admission, not a security measure.
+std::string file_hash(const std::string& path);
+
+}  // namespace plumb::bench

@@ -1,0 +1,152 @@
+// `plumb replay BAG --config FILE [--layout NAME] --out DIR ...`
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include "plumb/bench/commands.hpp"
+#include "plumb/bench/replay.hpp"
+#include "plumb/core/layout.hpp"
+#include "plumb/io/bag_source.hpp"
+#include "plumb/io/config.hpp"
+
+namespace plumb::bench {
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: plumb replay BAG --config FILE --out DIR [options]\n"
+    "\n"
+    "Runs the estimator on a recorded ROS1 bag through the same Source as live input and writes\n"
+    "DIR/trajectory.tum, DIR/scans.csv and DIR/manifest.json.\n"
+    "\n"
+    "options:\n"
+    "  --config FILE      plumb YAML config (config/vlp16.yaml, ...); required\n"
+    "  --out DIR          run directory (created); required\n"
+    "  --layout NAME      override estimator.layout: online fix_g fix_ba fix_g_ba and *_noext\n"
+    "  --rate R           replay at R x real time (default: as fast as possible)\n"
+    "  --gt FILE          TUM ground truth to score against (default: BAG's X.gt.tum if present)\n"
+    "  --save-map FILE    write the final map as a binary PCD\n"
+    "  --no-progress      no progress output\n"
+    "  --no-timing        write timing columns as 0 (byte-identical CSV across runs)\n";
+
+}  // namespace
+
+int cmd_replay(int argc, char** argv) {
+    ReplayOptions opt;
+    std::string layout_override;
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        auto value = [&](const char* name) -> const char* {
+            if (i + 1 >= argc) {
+                std::fprintf(stderr, "plumb replay: %s needs a value\n", name);
+                std::exit(2);
+            }
+            return argv[++i];
+        };
+        if (a == "--help" || a == "-h") {
+            std::fputs(kUsage, stdout);
+            return 0;
+        } else if (a == "--config") {
+            opt.config_path = value("--config");
+        } else if (a == "--out") {
+            opt.out_dir = value("--out");
+        } else if (a == "--layout") {
+            layout_override = value("--layout");
+        } else if (a == "--rate") {
+            char* end = nullptr;
+            const char* v = value("--rate");
+            opt.rate = std::strtod(v, &end);
+            if (end == v || *end != '\0' || !(opt.rate >= 0.0)) {
+                std::fprintf(stderr, "plumb replay: --rate needs a number >= 0, got '%s'\n", v);
+                return 2;
+            }
+        } else if (a == "--gt") {
+            opt.gt_path = value("--gt");
+        } else if (a == "--save-map") {
+            opt.save_map_pcd = value("--save-map");
+        } else if (a == "--no-progress") {
+            opt.progress = false;
+        } else if (a == "--no-timing") {
+            opt.timing = false;
+        } else if (!a.empty() && a[0] == '-') {
+            std::fprintf(stderr, "plumb replay: unknown option '%s'\n\n%s", a.c_str(), kUsage);
+            return 2;
+        } else if (opt.input_path.empty()) {
+            opt.input_path = a;
+        } else {
+            std::fprintf(stderr, "plumb replay: one input bag only ('%s')\n", a.c_str());
+            return 2;
+        }
+    }
+    if (opt.input_path.empty() || opt.config_path.empty() || opt.out_dir.empty()) {
+        std::fprintf(stderr, "plumb replay: BAG, --config and --out are required\n\n%s", kUsage);
+        return 2;
+    }
+    auto config = io::load_config(opt.config_path);
+    if (!config) {
+        std::fprintf(stderr, "plumb replay: %s\n", config.error().c_str());
+        return 1;
+    }
+    if (!layout_override.empty() &&
+        !core::parse_layout(layout_override, &config->estimator.layout)) {
+        std::fprintf(stderr, "plumb replay: unknown layout '%s'\n", layout_override.c_str());
+        return 2;
+    }
+    if (opt.gt_path.empty()) {
+        std::string stem = opt.input_path;
+        if (stem.size() > 4 && stem.compare(stem.size() - 4, 4, ".bag") == 0) {
+            stem.resize(stem.size() - 4);
+        }
+        if (std::filesystem::exists(stem + ".gt.tum")) opt.gt_path = stem + ".gt.tum";
+    }
+    auto source = io::BagSource::open(opt.input_path, *config);
+    if (!source) {
+        std::fprintf(stderr, "plumb replay: %s\n", source.error().c_str());
+        return 1;
+    }
+    opt.expected_events = (*source)->total_messages();
+
+    std::printf("plumb replay\n  input   %s\n  source  %s\n  config  %s\n  layout  %s (%dD)\n"
+                "  out     %s\n  rate    %s\n  gt      %s\n",
+                opt.input_path.c_str(), (*source)->describe().c_str(), opt.config_path.c_str(),
+                std::string(core::layout_name(config->estimator.layout)).c_str(),
+                core::layout_dim(config->estimator.layout), opt.out_dir.c_str(),
+                opt.rate > 0.0 ? (std::to_string(opt.rate) + "x real time").c_str()
+                               : "as fast as possible",
+                opt.gt_path.empty() ? "(none)" : opt.gt_path.c_str());
+    std::printf("--- effective configuration ---\n%s-------------------------------\n",
+                io::dump_config(*config).c_str());
+    std::fflush(stdout);
+
+    auto result = run_replay(**source, *config, opt);
+    if (!result) {
+        std::fprintf(stderr, "plumb replay: %s\n", result.error().c_str());
+        return 1;
+    }
+    const ReplaySummary& s = *result;
+    std::printf("\n%-22s %s\n", "outcome", s.outcome.c_str());
+    std::printf("%-22s %llu imu, %llu scans\n", "events",
+                static_cast<unsigned long long>(s.imu_events),
+                static_cast<unsigned long long>(s.scan_events));
+    std::printf("%-22s %llu processed, %llu corrected\n", "scans",
+                static_cast<unsigned long long>(s.scans_processed),
+                static_cast<unsigned long long>(s.corrected));
+    for (const auto& [k, v] : s.rejections) {
+        std::printf("%-22s %s: %llu\n", "rejected", k.c_str(), static_cast<unsigned long long>(v));
+    }
+    std::printf("%-22s %.1f s sensor in %.2f s wall (x%.1f real time)\n", "throughput",
+                s.sensor_duration_s, s.wall_s, s.realtime_factor);
+    std::printf("%-22s p50 %.2f ms, p99 %.2f ms\n", "per-scan core time", s.core_ms_p50,
+                s.core_ms_p99);
+    std::printf("%-22s %.2f s\n", "longest gap", s.longest_gap_s);
+    if (s.has_eval) {
+        std::printf("%-22s ATE %.4f m, RMSE_z %.4f m, path %.1f m (est %.1f m)\n", "accuracy",
+                    s.ate_rmse_m, s.rmse_z_m, s.gt_path_length_m, s.est_path_length_m);
+    }
+    std::printf("%-22s %s/{trajectory.tum,scans.csv,manifest.json}\n", "written",
+                opt.out_dir.c_str());
+    return s.outcome == "ok" ? 0 : 1;
+}
+
+}  // namespace plumb::bench
