@@ -84,7 +84,11 @@ void print_header() {
 
 void print_row(const std::string& name, const SimSummary& s) {
     char speed[32];
-    std::snprintf(speed, sizeof(speed), "%.1f-%.1f", s.speed_min_mps, s.speed_max_mps);
+    if (s.speed_max_mps > 0.0) {
+        std::snprintf(speed, sizeof(speed), "%.1f-%.1f", s.speed_min_mps, s.speed_max_mps);
+    } else {
+        std::snprintf(speed, sizeof(speed), "-");  // still accelerating at the end
+    }
     std::printf("%-36s %8.1f %10.1f %8.1f %6lld %8lld %9.0f %9s %12.2f\n", name.c_str(),
                 s.duration_s, s.path_length_m, s.height_span_m, static_cast<long long>(s.scans),
                 static_cast<long long>(s.imu_samples), s.mean_points_per_scan(), speed,

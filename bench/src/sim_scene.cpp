@@ -1,9 +1,8 @@
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <utility>
-
-#include <Eigen/Geometry>
 
 #include "plumb/bench/sim/scene.hpp"
 

@@ -366,8 +366,10 @@ void Trajectory::pose(double t_s, Eigen::Vector3d* p_world_m, Eigen::Matrix3d* R
             // Trot: diagonal leg pairs every 0.29 m (~3.5 Hz at 1 m/s) bounce the body; foot
             // strikes add a fourth harmonic; roll and yaw rock at the stride rate.
             const double step = w * s / 0.29;
-            dz = e * (0.010 * std::cos(step) + 0.002 * std::cos(2.0 * step + 0.5) +
-                      0.0008 * std::cos(4.0 * step + 0.2));
+            // Peak vertical acceleration ~0.75 g at the fastest trot (3.7 + 2.0 + 1.5 m/s^2 at
+            // 4 Hz), so the body never falls faster than gravity, which a trot cannot do.
+            dz = e * (0.006 * std::cos(step) + 0.0008 * std::cos(2.0 * step + 0.5) +
+                      0.00015 * std::cos(4.0 * step + 0.2));
             d_left = e * 0.004 * std::sin(0.5 * step);
             yaw = h + e * 0.01 * std::sin(0.5 * step + 0.2);
             pitch = -std::atan(slope_fwd) + e * 0.012 * std::sin(step + 0.9);

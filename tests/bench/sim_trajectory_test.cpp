@@ -75,8 +75,9 @@ void expect_strapdown_matches(MotionKind m, SceneKind s, StartKind start) {
             worst_rot, core::so3_log(gt.q_world_body.toRotationMatrix().transpose() * rot).norm());
     }
     const double travelled = (r.gt.back().pos_world_m - r.gt.front().pos_world_m).norm();
-    std::printf("%s: strapdown over %.1f m in %.0f s: max position error %.2e m, rotation %.2e rad\n",
-                to_string(m), travelled, duration, worst_pos, worst_rot);
+    std::printf(
+        "%s: strapdown over %.1f m in %.0f s: max position error %.2e m, rotation %.2e rad\n",
+        to_string(m), travelled, duration, worst_pos, worst_rot);
     EXPECT_LT(worst_pos, 0.05) << to_string(m) << " after " << travelled << " m";
     EXPECT_LT(worst_rot, 1e-3) << to_string(m);
 }
@@ -171,6 +172,23 @@ TEST(SimMotion, SpeedsStayInEachMotionsRange) {
             EXPECT_GE(v, 0.9 * c.lo_mps) << to_string(c.motion) << " t=" << t;
             EXPECT_LE(v, 1.1 * c.hi_mps) << to_string(c.motion) << " t=" << t;
         }
+    }
+}
+
+TEST(SimMotion, NoMotionFallsFasterThanGravity) {
+    // Vibration, bobbing and trot stay physical: the world-vertical acceleration never reaches
+    // -g (the accelerometer's specific force keeps pointing up), and stays of order 0.5 g.
+    for (const MotionKind m :
+         {MotionKind::kVehicle, MotionKind::kHandheld, MotionKind::kQuadruped}) {
+        SimSpec spec = quiet(m, SceneKind::kCampus, StartKind::kDynamic, 20.0);
+        auto sim = Simulator::create(spec);
+        ASSERT_TRUE(sim.ok());
+        double lowest = 1e9;
+        for (double t = 0.0; t <= 20.0; t += 0.0025) {
+            lowest = std::min(lowest, (*sim)->trajectory().kinematics(t).a_world_mps2.z());
+        }
+        EXPECT_GT(lowest, -0.9 * spec.gravity_mps2) << to_string(m);
+        EXPECT_LT(lowest, -0.5) << to_string(m);  // and they do shake
     }
 }
 
