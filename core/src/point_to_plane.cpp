@@ -23,7 +23,7 @@ bool fit_plane(const Eigen::Vector3f* points, int count, double threshold_m,
     // Smallest eigenvalue first; a line-like neighbourhood (two small eigenvalues) has no
     // well-defined normal.
     const Eigen::Vector3d values = eig.eigenvalues();
-    if (!(values(1) > 1e-9 * std::max(values(2), 1e-12))) return false;
+    if (!(values(1) > 1e-6 * std::max(values(2), 1e-12))) return false;
     const Eigen::Vector3d n = eig.eigenvectors().col(0).normalized();
     if (!n.allFinite()) return false;
     const double offset = -n.dot(centroid);

@@ -1,0 +1,139 @@
+// The point-to-plane measurement: plane fit and its tests, and the Jacobian H checked by
+// perturbation on the p, theta, extR and extT columns.
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "plumb/core/point_to_plane.hpp"
+#include "plumb/core/state.hpp"
+
+namespace plumb::core {
+namespace {
+
+// A tilted plane n.p + c = 0 sampled densely into a map.
+struct PlaneMap {
+    Eigen::Vector3d n = Eigen::Vector3d(0.2, -0.3, 1.0).normalized();
+    double c = -1.5;
+    VoxelMap map;
+
+    PlaneMap() : map(make_config()) {
+        const Eigen::Vector3d a = n.unitOrthogonal();
+        const Eigen::Vector3d b = n.cross(a);
+        std::vector<Eigen::Vector3f> pts;
+        for (double u = -20.0; u <= 20.0; u += 0.25) {
+            for (double v = -20.0; v <= 20.0; v += 0.25) {
+                pts.push_back((-c * n + u * a + v * b).cast<float>());
+            }
+        }
+        map.insert(pts.data(), pts.size());
+    }
+    static MapConfig make_config() {
+        MapConfig m;
+        m.filter_size_map_m = 0.2;
+        m.max_points_per_voxel = 40;
+        return m;
+    }
+    double distance(const Eigen::Vector3d& p) const { return n.dot(p) + c; }
+};
+
+NavState pose() {
+    NavState x;
+    x.pos_world_m = Eigen::Vector3d(0.5, -1.0, 0.3);
+    x.R_world_imu = so3_exp(Eigen::Vector3d(0.1, -0.05, 0.7));
+    x.R_imu_lidar = so3_exp(Eigen::Vector3d(0.02, 0.01, -0.03));
+    x.t_imu_lidar_m = Eigen::Vector3d(0.25, -0.05, 0.18);
+    return x;
+}
+
+// A LiDAR-frame point whose world image lies `offset_m` off the plane at state x.
+Eigen::Vector3f lidar_point_near_plane(const PlaneMap& pm, const NavState& x, double offset_m) {
+    const Eigen::Vector3d target = -pm.c * pm.n + Eigen::Vector3d(3.0, 2.0, 0.0) -
+                                   pm.n * pm.n.dot(Eigen::Vector3d(3.0, 2.0, 0.0)) +
+                                   offset_m * pm.n;
+    const Eigen::Vector3d p_imu = x.R_world_imu.transpose() * (target - x.pos_world_m);
+    return (x.R_imu_lidar.transpose() * (p_imu - x.t_imu_lidar_m)).cast<float>();
+}
+
+TEST(PointToPlane, JacobianMatchesNumericalDifferentiation) {
+    const PlaneMap pm;
+    const NavState x = pose();
+    const Eigen::Vector3f p = lidar_point_near_plane(pm, x, 0.03);
+    UpdateConfig cfg;
+    PointToPlane m(cfg, 1);
+    m.search(x, &p, 1, pm.map);
+    ASSERT_EQ(m.planes_found(), 1);
+    NormalEquations ne;
+    m.accumulate(x, true, &ne);
+    ASSERT_EQ(ne.effective, 1);
+    // One point: hth = h h^T / R and htz = -d h / R, so h = -htz R / d.
+    const double d = std::sqrt(ne.sum_sq_residual_m2);
+    const double signed_d = pm.distance(x.R_world_imu *
+                                            (x.R_imu_lidar * p.cast<double>() + x.t_imu_lidar_m) +
+                                        x.pos_world_m);
+    ASSERT_NEAR(std::abs(signed_d), d, 1e-3);
+    const Eigen::Matrix<double, 12, 1> h = -ne.htz * cfg.lidar_meas_cov_m2 / signed_d;
+    EXPECT_LT((h * h.transpose() / cfg.lidar_meas_cov_m2 - ne.hth).norm(), 1e-6 * ne.hth.norm());
+
+    // Numerical d(n . p_world)/d(dx) with the fitted plane, over the 12 measurement columns of
+    // the 23D layout (p, theta, extR, extT are its leading blocks).
+    using L = LayoutOnline;
+    constexpr double kEps = 1e-6;
+    for (int i = 0; i < 12; ++i) {
+        Tangent<L> dx = Tangent<L>::Zero();
+        dx(i) = kEps;
+        const NavState xp = boxplus<L>(x, dx);
+        const auto world = [&](const NavState& s) {
+            return s.R_world_imu * (s.R_imu_lidar * p.cast<double>() + s.t_imu_lidar_m) +
+                   s.pos_world_m;
+        };
+        const double numeric = (pm.distance(world(xp)) - pm.distance(world(x))) / kEps;
+        EXPECT_NEAR(h(i), numeric, 2e-4 * std::max(1.0, std::abs(numeric))) << "column " << i;
+    }
+
+    // Without online extrinsic estimation the extrinsic columns are exactly zero.
+    m.accumulate(x, false, &ne);
+    EXPECT_EQ((ne.hth.block<6, 6>(6, 6).norm()), 0.0);
+    EXPECT_EQ(ne.htz.segment<6>(6).norm(), 0.0);
+}
+
+TEST(PointToPlane, ScoreTestRejectsFarFromPlanePoints) {
+    const PlaneMap pm;
+    const NavState x = pose();
+    // |d| = 0.5 m at a few metres range: s = 1 - 0.9 |d| / sqrt(|p|) < 0.9.
+    const Eigen::Vector3f p = lidar_point_near_plane(pm, x, 0.5);
+    UpdateConfig cfg;
+    PointToPlane m(cfg, 1);
+    m.search(x, &p, 1, pm.map);
+    NormalEquations ne;
+    m.accumulate(x, false, &ne);
+    EXPECT_EQ(ne.effective, 0);
+}
+
+TEST(PointToPlane, NoNeighboursMeansNoPlane) {
+    const PlaneMap pm;
+    const NavState x = pose();
+    const Eigen::Vector3f far(500.0F, 500.0F, 500.0F);
+    UpdateConfig cfg;
+    PointToPlane m(cfg, 1);
+    m.search(x, &far, 1, pm.map);
+    EXPECT_EQ(m.planes_found(), 0);
+}
+
+TEST(FitPlane, RecoversPlaneAndRejectsOutliersAndLines) {
+    std::array<Eigen::Vector3f, 5> pts = {Eigen::Vector3f(0, 0, 1), Eigen::Vector3f(1, 0, 1),
+                                          Eigen::Vector3f(0, 1, 1), Eigen::Vector3f(1, 1, 1),
+                                          Eigen::Vector3f(0.5F, 0.5F, 1)};
+    Eigen::Vector3d n;
+    double off = 0.0;
+    ASSERT_TRUE(fit_plane(pts.data(), 5, 0.1, &n, &off));
+    EXPECT_NEAR(std::abs(n.z()), 1.0, 1e-9);
+    EXPECT_NEAR(n.z() * 1.0 + off, 0.0, 1e-9);
+    pts[4].z() = 1.3F;  // one neighbour 0.3 m off: FAST-LIO2's 0.1 m test fails
+    EXPECT_FALSE(fit_plane(pts.data(), 5, 0.1, &n, &off));
+    std::array<Eigen::Vector3f, 5> line;
+    for (int i = 0; i < 5; ++i) line[static_cast<std::size_t>(i)] = Eigen::Vector3f(i, 2 * i, 0);
+    EXPECT_FALSE(fit_plane(line.data(), 5, 0.1, &n, &off));
+}
+
+}  // namespace
+}  // namespace plumb::core
