@@ -58,10 +58,13 @@ struct RunSummary {
 };
 
 // Feeds IMU at 200 Hz and a scan every 0.1 s for `duration_s`, polling after each event.
-RunSummary run(LayoutId layout, double duration_s, int warmup_scans = 30) {
+RunSummary run(LayoutId layout, double duration_s, int warmup_scans = 30,
+               const ProxyConfig& proxy = ProxyConfig{}) {
     SyntheticRig imu_rig(42);
     SyntheticRig scan_rig(43);
-    Estimator est(rig_config(imu_rig, layout));
+    EstimatorConfig config = rig_config(imu_rig, layout);
+    config.proxy = proxy;
+    Estimator est(config);
     RunSummary out;
     const double t_begin = 1.7e9;  // an absolute epoch, as real stamps are
     const int n_scans = static_cast<int>(duration_s * 10.0);
@@ -160,6 +163,26 @@ INSTANTIATE_TEST_SUITE_P(AllLayouts, ClosedLoop,
                                            LayoutId::kFixGNoExt, LayoutId::kFixBaNoExt,
                                            LayoutId::kFixGBaNoExt),
                          [](const auto& info) { return std::string(layout_name(info.param)); });
+
+// The study's correction-nulling control: 23D, covariance updated, but g and b_a never
+// receive a correction, so they stay bit-exact (unlike the online layout above).
+TEST(Proxy, NulledBlocksStayBitExactInTheFullState) {
+    ProxyConfig proxy;
+    proxy.enabled = true;
+    proxy.null_gravity = true;
+    proxy.null_bias_acc = true;
+    const RunSummary s = run(LayoutId::kOnline, 8.0, 30, proxy);
+    EXPECT_EQ(s.final_state.gravity_world_mps2, s.first_state.gravity_world_mps2);
+    EXPECT_EQ(s.final_state.bias_acc_mps2, s.first_state.bias_acc_mps2);
+    EXPECT_NE(s.final_state.bias_gyr_radps, s.first_state.bias_gyr_radps);
+    EXPECT_GE(s.corrected, 60);
+    EXPECT_LT(s.final_pos_error_m, 0.05);
+    ProxyConfig only_g = proxy;
+    only_g.null_bias_acc = false;
+    const RunSummary g = run(LayoutId::kOnline, 8.0, 30, only_g);
+    EXPECT_EQ(g.final_state.gravity_world_mps2, g.first_state.gravity_world_mps2);
+    EXPECT_NE(g.final_state.bias_acc_mps2, g.first_state.bias_acc_mps2);
+}
 
 // --- malformed input ---------------------------------------------------------------------
 
