@@ -1,0 +1,143 @@
+// Replay on a short simulated bag: the first vertical slice (simulated bag in, scored
+// trajectory out), its determinism, its outputs, and bad input.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "plumb/bench/eval.hpp"
+#include "plumb/bench/replay.hpp"
+#include "plumb/bench/sim/simulator.hpp"
+#include "plumb/io/bag_source.hpp"
+#include "plumb/io/config.hpp"
+#include "plumb/io/trajectory_io.hpp"
+
+namespace plumb::bench {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string slurp(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+class ReplayTest : public ::testing::Test {
+protected:
+    static void SetUpTestSuite() {
+        dir_ = (fs::temp_directory_path() / "plumb_replay_test").string();
+        fs::remove_all(dir_);
+        fs::create_directories(dir_);
+        sim::SimSpec spec;
+        spec.scene = sim::SceneKind::kHall;
+        spec.motion = sim::MotionKind::kHandheld;
+        spec.lidar = sim::LidarKind::kVlp16;
+        spec.duration_s = 15.0;
+        spec.seed = 3;
+        bag_ = dir_ + "/hall.bag";
+        auto summary = sim::simulate_to_bag(spec, bag_);
+        ASSERT_TRUE(summary.ok()) << summary.error();
+        gt_ = sim::ground_truth_path(bag_);
+        path_length_m_ = summary->path_length_m;
+    }
+
+    static ReplaySummary replay(const std::string& out, bool timing) {
+        auto config = io::load_config(std::string(PLUMB_SOURCE_DIR) + "/config/vlp16.yaml");
+        EXPECT_TRUE(config.ok()) << config.error();
+        auto source = io::BagSource::open(bag_, *config);
+        EXPECT_TRUE(source.ok()) << source.error();
+        ReplayOptions opt;
+        opt.input_path = bag_;
+        opt.config_path = std::string(PLUMB_SOURCE_DIR) + "/config/vlp16.yaml";
+        opt.out_dir = out;
+        opt.gt_path = gt_;
+        opt.progress = false;
+        opt.timing = timing;
+        auto result = run_replay(**source, *config, opt);
+        EXPECT_TRUE(result.ok()) << result.error();
+        return *result;
+    }
+
+    static std::string dir_, bag_, gt_;
+    static double path_length_m_;
+};
+std::string ReplayTest::dir_, ReplayTest::bag_, ReplayTest::gt_;
+double ReplayTest::path_length_m_ = 0.0;
+
+TEST_F(ReplayTest, SimulatedBagInScoredTrajectoryOut) {
+    const ReplaySummary s = replay(dir_ + "/run_a", true);
+    EXPECT_EQ(s.outcome, "ok");
+    EXPECT_EQ(s.scan_events, 150U);
+    // Scans before the 1 s initialisation window are refused, all later ones corrected.
+    EXPECT_GE(s.corrected, 135U);
+    EXPECT_GT(s.imu_events, 2900U);
+    ASSERT_TRUE(s.has_eval);
+    std::printf("hall/handheld 15 s: path %.1f m, ATE %.4f m, RMSE_z %.4f m, x%.1f real time\n",
+                s.gt_path_length_m, s.ate_rmse_m, s.rmse_z_m, s.realtime_factor);
+    EXPECT_LT(s.ate_rmse_m, 0.005 * path_length_m_ + 0.02);
+    EXPECT_NEAR(s.est_path_length_m / s.gt_path_length_m, 1.0, 0.05);
+    // The run directory holds the three outputs with their contracts.
+    const std::string csv = slurp(dir_ + "/run_a/scans.csv");
+    EXPECT_EQ(csv.rfind("stamp_s,status,points_in,points_down,effective,iterations,converged,dim,"
+                        "gap_s,pre_ms,core_ms,match_ms,jacobian_ms,algebra_ms,map_points\n",
+                        0),
+              0U);
+    const std::string manifest = slurp(dir_ + "/run_a/manifest.json");
+    for (const char* key : {"\"binary_hash\"", "\"config_hash\"", "\"input_hash\"", "\"layout\"",
+                            "\"outcome\": \"ok\"", "\"ate_rmse_m\"", "\"scan_before_init\""}) {
+        EXPECT_NE(manifest.find(key), std::string::npos) << key;
+    }
+    auto est = io::read_trajectory(dir_ + "/run_a/trajectory.tum", io::TrajectoryFormat::kTum);
+    ASSERT_TRUE(est.ok()) << est.error();
+    EXPECT_EQ(est->size(), s.scans_processed);
+}
+
+TEST_F(ReplayTest, SameInputSameBytes) {
+    replay(dir_ + "/run_b", false);
+    replay(dir_ + "/run_c", false);
+    EXPECT_EQ(slurp(dir_ + "/run_b/trajectory.tum"), slurp(dir_ + "/run_c/trajectory.tum"));
+    EXPECT_EQ(slurp(dir_ + "/run_b/scans.csv"), slurp(dir_ + "/run_c/scans.csv"));
+    EXPECT_FALSE(slurp(dir_ + "/run_b/trajectory.tum").empty());
+}
+
+TEST_F(ReplayTest, EveryLayoutRunsTheSameBag) {
+    auto config = io::load_config(std::string(PLUMB_SOURCE_DIR) + "/config/vlp16.yaml");
+    ASSERT_TRUE(config.ok());
+    for (core::LayoutId id : {core::LayoutId::kFixG, core::LayoutId::kFixBa,
+                              core::LayoutId::kFixGBa}) {
+        io::PlumbConfig c = *config;
+        c.estimator.layout = id;
+        auto source = io::BagSource::open(bag_, c);
+        ASSERT_TRUE(source.ok());
+        ReplayOptions opt;
+        opt.out_dir = dir_ + "/layout_" + std::string(core::layout_name(id));
+        opt.gt_path = gt_;
+        opt.progress = false;
+        auto r = run_replay(**source, c, opt);
+        ASSERT_TRUE(r.ok()) << r.error();
+        EXPECT_EQ(r->outcome, "ok");
+        EXPECT_TRUE(r->has_eval);
+        EXPECT_LT(r->ate_rmse_m, 0.005 * path_length_m_ + 0.02) << core::layout_name(id);
+        EXPECT_NE(slurp(opt.out_dir + "/manifest.json").find(
+                      "\"dim\": " + std::to_string(core::layout_dim(id))),
+                  std::string::npos);
+    }
+}
+
+TEST_F(ReplayTest, TruncatedBagIsAClearErrorNotACrash) {
+    const std::string cut = dir_ + "/cut.bag";
+    const std::string bytes = slurp(bag_);
+    std::ofstream(cut, std::ios::binary) << bytes.substr(0, bytes.size() / 2);
+    auto config = io::load_config(std::string(PLUMB_SOURCE_DIR) + "/config/vlp16.yaml");
+    ASSERT_TRUE(config.ok());
+    auto source = io::BagSource::open(cut, *config);
+    ASSERT_FALSE(source.ok());
+    EXPECT_NE(source.error().find("cut.bag"), std::string::npos) << source.error();
+}
+
+}  // namespace
+}  // namespace plumb::bench
