@@ -1,10 +1,10 @@
 // Core timings (issue "Estimator core"): IMU propagation per layout (ns per sample) and one
 // full iterated scan update per layout (ms) on a VLP-16-like scan of ~2,000 downsampled points
 // against a 100k-point map. Single-threaded.
+#include <benchmark/benchmark.h>
+
 #include <random>
 #include <vector>
-
-#include <benchmark/benchmark.h>
 
 #include "plumb/core/iekf.hpp"
 #include "plumb/core/imu_propagation.hpp"

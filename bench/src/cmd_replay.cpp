@@ -107,14 +107,14 @@ int cmd_replay(int argc, char** argv) {
     }
     opt.expected_events = (*source)->total_messages();
 
-    std::printf("plumb replay\n  input   %s\n  source  %s\n  config  %s\n  layout  %s (%dD)\n"
-                "  out     %s\n  rate    %s\n  gt      %s\n",
-                opt.input_path.c_str(), (*source)->describe().c_str(), opt.config_path.c_str(),
-                std::string(core::layout_name(config->estimator.layout)).c_str(),
-                core::layout_dim(config->estimator.layout), opt.out_dir.c_str(),
-                opt.rate > 0.0 ? (std::to_string(opt.rate) + "x real time").c_str()
-                               : "as fast as possible",
-                opt.gt_path.empty() ? "(none)" : opt.gt_path.c_str());
+    std::printf(
+        "plumb replay\n  input   %s\n  source  %s\n  config  %s\n  layout  %s (%dD)\n"
+        "  out     %s\n  rate    %s\n  gt      %s\n",
+        opt.input_path.c_str(), (*source)->describe().c_str(), opt.config_path.c_str(),
+        std::string(core::layout_name(config->estimator.layout)).c_str(),
+        core::layout_dim(config->estimator.layout), opt.out_dir.c_str(),
+        opt.rate > 0.0 ? (std::to_string(opt.rate) + "x real time").c_str() : "as fast as possible",
+        opt.gt_path.empty() ? "(none)" : opt.gt_path.c_str());
     std::printf("--- effective configuration ---\n%s-------------------------------\n",
                 io::dump_config(*config).c_str());
     std::fflush(stdout);

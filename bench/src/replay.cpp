@@ -25,7 +25,7 @@ using Clock = std::chrono::steady_clock;
 
 // Per-phase wall time of one scan, read at the core's phase boundaries.
 class PhaseTimer final : public core::PhaseObserver {
-public:
+  public:
     void reset() { total_ms_.fill(0.0); }
     void on_phase(core::Phase phase, bool begin) noexcept override {
         const auto i = static_cast<std::size_t>(phase);
@@ -43,30 +43,41 @@ public:
         return sum;
     }
 
-private:
+  private:
     std::array<Clock::time_point, core::kNumPhases> start_{};
     std::array<double, core::kNumPhases> total_ms_{};
 };
 
 const char* status_name(core::ScanStatus s) {
     switch (s) {
-        case core::ScanStatus::kCorrected: return "corrected";
-        case core::ScanStatus::kMapInitialized: return "map_initialized";
-        case core::ScanStatus::kRejectedTooFewPoints: return "rejected_too_few_points";
-        case core::ScanStatus::kRejectedNonFinite: return "rejected_nonfinite";
-        case core::ScanStatus::kRejectedNoPoints: return "rejected_no_points";
+        case core::ScanStatus::kCorrected:
+            return "corrected";
+        case core::ScanStatus::kMapInitialized:
+            return "map_initialized";
+        case core::ScanStatus::kRejectedTooFewPoints:
+            return "rejected_too_few_points";
+        case core::ScanStatus::kRejectedNonFinite:
+            return "rejected_nonfinite";
+        case core::ScanStatus::kRejectedNoPoints:
+            return "rejected_no_points";
     }
     return "unknown";
 }
 
 const char* queue_reason(core::ScanQueueStatus s) {
     switch (s) {
-        case core::ScanQueueStatus::kQueued: return "";
-        case core::ScanQueueStatus::kRejectedNotInitialized: return "scan_before_init";
-        case core::ScanQueueStatus::kRejectedEmpty: return "scan_empty_after_preprocess";
-        case core::ScanQueueStatus::kRejectedNoPointTime: return "scan_no_point_time";
-        case core::ScanQueueStatus::kRejectedTimeBackwards: return "scan_time_backwards";
-        case core::ScanQueueStatus::kDroppedOldest: return "scan_dropped_late";
+        case core::ScanQueueStatus::kQueued:
+            return "";
+        case core::ScanQueueStatus::kRejectedNotInitialized:
+            return "scan_before_init";
+        case core::ScanQueueStatus::kRejectedEmpty:
+            return "scan_empty_after_preprocess";
+        case core::ScanQueueStatus::kRejectedNoPointTime:
+            return "scan_no_point_time";
+        case core::ScanQueueStatus::kRejectedTimeBackwards:
+            return "scan_time_backwards";
+        case core::ScanQueueStatus::kDroppedOldest:
+            return "scan_dropped_late";
     }
     return "unknown";
 }
@@ -74,10 +85,14 @@ const char* queue_reason(core::ScanQueueStatus s) {
 const char* imu_reason(core::ImuStatus s) {
     switch (s) {
         case core::ImuStatus::kAccepted:
-        case core::ImuStatus::kUsedForInit: return "";
-        case core::ImuStatus::kRejectedNonFinite: return "imu_nonfinite";
-        case core::ImuStatus::kRejectedTimeNotIncreasing: return "imu_time_not_increasing_core";
-        case core::ImuStatus::kRejectedBufferFull: return "imu_buffer_full";
+        case core::ImuStatus::kUsedForInit:
+            return "";
+        case core::ImuStatus::kRejectedNonFinite:
+            return "imu_nonfinite";
+        case core::ImuStatus::kRejectedTimeNotIncreasing:
+            return "imu_time_not_increasing_core";
+        case core::ImuStatus::kRejectedBufferFull:
+            return "imu_buffer_full";
     }
     return "unknown";
 }
@@ -111,7 +126,7 @@ bool write_pcd(const std::string& path, const core::VoxelMap& map) {
 }
 
 class Progress {
-public:
+  public:
     Progress(bool enabled, std::uint64_t total) : enabled_(enabled), total_(total) {
         tty_ = isatty(fileno(stderr)) != 0;
     }
@@ -138,7 +153,7 @@ public:
         }
     }
 
-private:
+  private:
     bool enabled_;
     std::uint64_t total_;
     bool tty_ = false;
@@ -213,7 +228,8 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
         ++summary.scans_processed;
         ++summary.scan_status[status_name(r.status)];
         double gap = 0.0;
-        if (r.status == core::ScanStatus::kCorrected || r.status == core::ScanStatus::kMapInitialized) {
+        if (r.status == core::ScanStatus::kCorrected ||
+            r.status == core::ScanStatus::kMapInitialized) {
             if (std::isfinite(last_correction_s)) gap = r.stamp_s - last_correction_s;
             last_correction_s = r.stamp_s;
             if (r.status == core::ScanStatus::kCorrected) ++summary.corrected;
@@ -230,13 +246,12 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
         const double core_total = timer.total_ms();
         if (r.status == core::ScanStatus::kCorrected) core_ms.push_back(core_total);
         const bool t = options.timing;
-        std::fprintf(csv, "%.9f,%s,%d,%zu,%d,%d,%d,%d,%.6f,%.4f,%.4f,%.4f,%.4f,%.4f,%zu\n",
-                     r.stamp_s, status_name(r.status), r.points_in, last_points_down,
-                     r.effective_points, r.iterations, r.converged ? 1 : 0, estimator.dim(), gap,
-                     t ? pre_ms : 0.0, t ? core_total : 0.0,
-                     t ? timer.ms(core::Phase::kMatch) : 0.0,
-                     t ? timer.ms(core::Phase::kJacobian) : 0.0,
-                     t ? timer.ms(core::Phase::kSolve) : 0.0, r.map_points);
+        std::fprintf(
+            csv, "%.9f,%s,%d,%zu,%d,%d,%d,%d,%.6f,%.4f,%.4f,%.4f,%.4f,%.4f,%zu\n", r.stamp_s,
+            status_name(r.status), r.points_in, last_points_down, r.effective_points, r.iterations,
+            r.converged ? 1 : 0, estimator.dim(), gap, t ? pre_ms : 0.0, t ? core_total : 0.0,
+            t ? timer.ms(core::Phase::kMatch) : 0.0, t ? timer.ms(core::Phase::kJacobian) : 0.0,
+            t ? timer.ms(core::Phase::kSolve) : 0.0, r.map_points);
     };
     auto poll_all = [&](bool flush) {
         core::UpdateResult r;
@@ -293,14 +308,15 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
 
     summary.wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
     summary.sensor_duration_s = std::isfinite(first_stamp) ? last_stamp - first_stamp : 0.0;
-    summary.realtime_factor = summary.wall_s > 0.0 ? summary.sensor_duration_s / summary.wall_s : 0.0;
+    summary.realtime_factor =
+        summary.wall_s > 0.0 ? summary.sensor_duration_s / summary.wall_s : 0.0;
     // The runtime audit excludes the first 100 scans (DESIGN.md §6).
     if (core_ms.size() > 200) core_ms.erase(core_ms.begin(), core_ms.begin() + 100);
     summary.core_ms_p50 = percentile(core_ms, 0.5);
     summary.core_ms_p99 = percentile(core_ms, 0.99);
     diag.merge(source.diagnostics());
     summary.rejections = diag.counts();
-    summary.outcome = !estimator.initialized()      ? "not_initialized"
+    summary.outcome = !estimator.initialized()       ? "not_initialized"
                       : summary.scans_processed == 0 ? "no_scans"
                                                      : "ok";
 

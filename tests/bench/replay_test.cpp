@@ -1,14 +1,15 @@
 // Replay on a short simulated bag: the first vertical slice (simulated bag in, scored
 // trajectory out), its determinism, its outputs, and bad input.
+#include "plumb/bench/replay.hpp"
+
+#include <gtest/gtest.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
-#include <gtest/gtest.h>
-
 #include "plumb/bench/eval.hpp"
-#include "plumb/bench/replay.hpp"
 #include "plumb/bench/sim/simulator.hpp"
 #include "plumb/io/bag_source.hpp"
 #include "plumb/io/config.hpp"
@@ -27,7 +28,7 @@ std::string slurp(const std::string& path) {
 }
 
 class ReplayTest : public ::testing::Test {
-protected:
+  protected:
     static void SetUpTestSuite() {
         dir_ = (fs::temp_directory_path() / "plumb_replay_test").string();
         fs::remove_all(dir_);
@@ -107,8 +108,8 @@ TEST_F(ReplayTest, SameInputSameBytes) {
 TEST_F(ReplayTest, EveryLayoutRunsTheSameBag) {
     auto config = io::load_config(std::string(PLUMB_SOURCE_DIR) + "/config/vlp16.yaml");
     ASSERT_TRUE(config.ok());
-    for (core::LayoutId id : {core::LayoutId::kFixG, core::LayoutId::kFixBa,
-                              core::LayoutId::kFixGBa}) {
+    for (core::LayoutId id :
+         {core::LayoutId::kFixG, core::LayoutId::kFixBa, core::LayoutId::kFixGBa}) {
         io::PlumbConfig c = *config;
         c.estimator.layout = id;
         auto source = io::BagSource::open(bag_, c);
@@ -122,8 +123,8 @@ TEST_F(ReplayTest, EveryLayoutRunsTheSameBag) {
         EXPECT_EQ(r->outcome, "ok");
         EXPECT_TRUE(r->has_eval);
         EXPECT_LT(r->ate_rmse_m, 0.005 * path_length_m_ + 0.02) << core::layout_name(id);
-        EXPECT_NE(slurp(opt.out_dir + "/manifest.json").find(
-                      "\"dim\": " + std::to_string(core::layout_dim(id))),
+        EXPECT_NE(slurp(opt.out_dir + "/manifest.json")
+                      .find("\"dim\": " + std::to_string(core::layout_dim(id))),
                   std::string::npos);
     }
 }

@@ -1,15 +1,18 @@
 // Closed loop on synthetic scans for every layout: convergence, accuracy, removed states
 // bit-exact, zero heap allocations after warm-up, and malformed input.
+#include "plumb/core/estimator.hpp"
+
+#include <gtest/gtest.h>
+
 #include <atomic>
 #include <cstdlib>
 #include <new>
 
-#include <gtest/gtest.h>
-
 #include "core/synthetic_rig.hpp"
-#include "plumb/core/estimator.hpp"
 
-// A counting global operator new: the hot path must not allocate after warm-up.
+// A counting global operator new: the hot path must not allocate after warm-up. GCC cannot see
+// that these replacements pair malloc with free, hence the pragma.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 namespace {
 std::atomic<long> g_allocations{0};
 }  // namespace
@@ -122,9 +125,12 @@ class ClosedLoop : public ::testing::TestWithParam<LayoutId> {};
 TEST_P(ClosedLoop, ConvergesAndTracksWithinFiveCentimetres) {
     const LayoutId layout = GetParam();
     const RunSummary s = run(layout, 20.0);
-    std::printf("%-16s corrected %d, not converged %d, rejected %d, final error %.4f m (%+.4f %+.4f %+.4f), max %.4f m\n",
-                std::string(layout_name(layout)).c_str(), s.corrected, s.not_converged,
-                s.rejected, s.final_pos_error_m, s.final_error_m.x(), s.final_error_m.y(), s.final_error_m.z(), s.max_pos_error_m);
+    std::printf(
+        "%-16s corrected %d, not converged %d, rejected %d, final error %.4f m (%+.4f %+.4f "
+        "%+.4f), max %.4f m\n",
+        std::string(layout_name(layout)).c_str(), s.corrected, s.not_converged, s.rejected,
+        s.final_pos_error_m, s.final_error_m.x(), s.final_error_m.y(), s.final_error_m.z(),
+        s.max_pos_error_m);
     EXPECT_GE(s.corrected, 170);
     EXPECT_EQ(s.rejected, 0);
     EXPECT_LE(s.not_converged, s.corrected / 10);
@@ -162,7 +168,9 @@ INSTANTIATE_TEST_SUITE_P(AllLayouts, ClosedLoop,
                                            LayoutId::kFixGBa, LayoutId::kOnlineNoExt,
                                            LayoutId::kFixGNoExt, LayoutId::kFixBaNoExt,
                                            LayoutId::kFixGBaNoExt),
-                         [](const auto& info) { return std::string(layout_name(info.param)); });
+                         [](const auto& param_info) {
+                             return std::string(layout_name(param_info.param));
+                         });
 
 // The study's correction-nulling control: 23D, covariance updated, but g and b_a never
 // receive a correction, so they stay bit-exact (unlike the online layout above).
@@ -187,7 +195,7 @@ TEST(Proxy, NulledBlocksStayBitExactInTheFullState) {
 // --- malformed input ---------------------------------------------------------------------
 
 class MalformedInput : public ::testing::Test {
-protected:
+  protected:
     void SetUp() override {
         est_ = std::make_unique<Estimator>(rig_config(rig_, LayoutId::kOnline));
         // 1.2 s of static IMU initialises; then two scans build and correct the map.

@@ -1,16 +1,16 @@
 // Propagation Jacobian F by perturbation for every layout, the block-sparse covariance
 // propagation against the dense product, and the real EuRoC V1_02 IMU propagated from ground
 // truth (../shared/testdata/euroc_v1_02).
+#include "plumb/core/imu_propagation.hpp"
+
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <fstream>
 #include <random>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
-
-#include "plumb/core/imu_propagation.hpp"
 
 namespace plumb::core {
 namespace {
@@ -38,9 +38,9 @@ ImuStep test_step() {
 
 template <class L>
 class PropagationTest : public ::testing::Test {};
-using AllLayouts = ::testing::Types<LayoutOnline, LayoutFixG, LayoutFixBa, LayoutFixGBa,
-                                    LayoutOnlineNoExt, LayoutFixGNoExt, LayoutFixBaNoExt,
-                                    LayoutFixGBaNoExt>;
+using AllLayouts =
+    ::testing::Types<LayoutOnline, LayoutFixG, LayoutFixBa, LayoutFixGBa, LayoutOnlineNoExt,
+                     LayoutFixGNoExt, LayoutFixBaNoExt, LayoutFixGBaNoExt>;
 TYPED_TEST_SUITE(PropagationTest, AllLayouts);
 
 TYPED_TEST(PropagationTest, JacobianMatchesNumericalDifferentiation) {
@@ -59,7 +59,8 @@ TYPED_TEST(PropagationTest, JacobianMatchesNumericalDifferentiation) {
         propagate_mean(u, &xp);
         numeric.col(i) = boxminus<L>(xp, fx) / kEps;
     }
-    EXPECT_LT((numeric - f).cwiseAbs().maxCoeff(), 2e-6) << "F:\n" << f << "\nnumeric:\n"
+    EXPECT_LT((numeric - f).cwiseAbs().maxCoeff(), 2e-6) << "F:\n"
+                                                         << f << "\nnumeric:\n"
                                                          << numeric;
 }
 
@@ -118,7 +119,7 @@ std::vector<std::vector<double>> read_csv(const std::string& path) {
 }
 
 class EurocTest : public ::testing::Test {
-protected:
+  protected:
     void SetUp() override {
         const std::string dir = std::string(PLUMB_SHARED_TESTDATA) + "/euroc_v1_02";
         if (!std::ifstream(dir + "/imu0.csv").good()) {
@@ -180,8 +181,7 @@ protected:
         }
         const GtRow g1 = gt_at(imu_[i].t_s);
         const double att = so3_log(g1.q.toRotationMatrix().transpose() * x.R_world_imu).norm();
-        return {(x.pos_world_m - g1.p).norm(), (x.vel_world_mps - g1.v).norm(),
-                att * 180.0 / M_PI};
+        return {(x.pos_world_m - g1.p).norm(), (x.vel_world_mps - g1.v).norm(), att * 180.0 / M_PI};
     }
 
     std::vector<ImuRow> imu_;

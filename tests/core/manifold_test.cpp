@@ -1,7 +1,7 @@
 // Manifold operations of every layout: boxplus/boxminus round trips and the S2 tangent basis.
-#include <random>
-
 #include <gtest/gtest.h>
+
+#include <random>
 
 #include "plumb/core/layout.hpp"
 #include "plumb/core/so3.hpp"
@@ -28,9 +28,9 @@ NavState random_state(std::mt19937* rng) {
 template <class L>
 class ManifoldTest : public ::testing::Test {};
 
-using AllLayouts = ::testing::Types<LayoutOnline, LayoutFixG, LayoutFixBa, LayoutFixGBa,
-                                    LayoutOnlineNoExt, LayoutFixGNoExt, LayoutFixBaNoExt,
-                                    LayoutFixGBaNoExt>;
+using AllLayouts =
+    ::testing::Types<LayoutOnline, LayoutFixG, LayoutFixBa, LayoutFixGBa, LayoutOnlineNoExt,
+                     LayoutFixGNoExt, LayoutFixBaNoExt, LayoutFixGBaNoExt>;
 TYPED_TEST_SUITE(ManifoldTest, AllLayouts);
 
 TYPED_TEST(ManifoldTest, BoxplusThenBoxminusRecoversTheStep) {
@@ -45,8 +45,7 @@ TYPED_TEST(ManifoldTest, BoxplusThenBoxminusRecoversTheStep) {
         const Tangent<L> back = boxminus<L>(y, x);
         EXPECT_LT((back - dx).norm(), 1e-9) << "trial " << trial;
         EXPECT_NEAR(y.gravity_world_mps2.norm(), 9.809, 1e-12);
-        EXPECT_LT((y.R_world_imu.transpose() * y.R_world_imu - Eigen::Matrix3d::Identity())
-                      .norm(),
+        EXPECT_LT((y.R_world_imu.transpose() * y.R_world_imu - Eigen::Matrix3d::Identity()).norm(),
                   1e-12);
     }
 }
@@ -73,8 +72,12 @@ TYPED_TEST(ManifoldTest, RemovedBlocksAreUntouchedByBoxplus) {
     const NavState x = random_state(&rng);
     Tangent<L> dx = Tangent<L>::Constant(0.2);
     const NavState y = boxplus<L>(x, dx);
-    if constexpr (!L::kHasG) EXPECT_EQ(y.gravity_world_mps2, x.gravity_world_mps2);
-    if constexpr (!L::kHasBa) EXPECT_EQ(y.bias_acc_mps2, x.bias_acc_mps2);
+    if constexpr (!L::kHasG) {
+        EXPECT_EQ(y.gravity_world_mps2, x.gravity_world_mps2);
+    }
+    if constexpr (!L::kHasBa) {
+        EXPECT_EQ(y.bias_acc_mps2, x.bias_acc_mps2);
+    }
     if constexpr (!L::kHasExt) {
         EXPECT_EQ(y.R_imu_lidar, x.R_imu_lidar);
         EXPECT_EQ(y.t_imu_lidar_m, x.t_imu_lidar_m);

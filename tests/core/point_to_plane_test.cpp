@@ -1,10 +1,11 @@
 // The point-to-plane measurement: plane fit and its tests, and the Jacobian H checked by
 // perturbation on the p, theta, extR and extT columns.
-#include <random>
+#include "plumb/core/point_to_plane.hpp"
 
 #include <gtest/gtest.h>
 
-#include "plumb/core/point_to_plane.hpp"
+#include <random>
+
 #include "plumb/core/state.hpp"
 
 namespace plumb::core {
@@ -67,9 +68,8 @@ TEST(PointToPlane, JacobianMatchesNumericalDifferentiation) {
     ASSERT_EQ(ne.effective, 1);
     // One point: hth = h h^T / R and htz = -d h / R, so h = -htz R / d.
     const double d = std::sqrt(ne.sum_sq_residual_m2);
-    const double signed_d = pm.distance(x.R_world_imu *
-                                            (x.R_imu_lidar * p.cast<double>() + x.t_imu_lidar_m) +
-                                        x.pos_world_m);
+    const double signed_d = pm.distance(
+        x.R_world_imu * (x.R_imu_lidar * p.cast<double>() + x.t_imu_lidar_m) + x.pos_world_m);
     ASSERT_NEAR(std::abs(signed_d), d, 1e-3);
     const Eigen::Matrix<double, 12, 1> h = -ne.htz * cfg.lidar_meas_cov_m2 / signed_d;
     EXPECT_LT((h * h.transpose() / cfg.lidar_meas_cov_m2 - ne.hth).norm(), 1e-6 * ne.hth.norm());

@@ -3,14 +3,13 @@
 // per-point time. Self-contained so that core tests depend on the core only.
 #pragma once
 
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
 #include <vector>
-
-#include <Eigen/Core>
-#include <Eigen/Geometry>
 
 #include "plumb/core/so3.hpp"
 #include "plumb/core/types.hpp"
@@ -22,20 +21,18 @@ struct Box {
 };
 
 class SyntheticRig {
-public:
+  public:
     static constexpr double kGravity = 9.809;
     static constexpr double kStaticS = 2.0;
 
     explicit SyntheticRig(unsigned seed = 42, bool noise = true) : rng_(seed), noise_(noise) {
         // A hall whose ceiling the +15 deg ring reaches (z is then seen from above and below).
         room_ = {{-25.0, -20.0, 0.0}, {25.0, 20.0, 5.0}};
-        boxes_ = {{{-8.0, -6.0, 0.0}, {-5.0, -2.0, 3.0}},
-                  {{6.0, 4.0, 0.0}, {9.0, 8.0, 5.0}},
-                  {{-2.0, 8.0, 0.0}, {2.0, 10.0, 2.0}},
-                  {{10.0, -12.0, 0.0}, {14.0, -9.0, 6.0}},
-                  {{-15.0, 10.0, 2.5}, {-11.0, 13.0, 4.0}},
-                  {{15.0, 8.0, 0.0}, {17.0, 10.0, 1.2}},
-                  {{-18.0, -14.0, 0.0}, {-15.0, -11.0, 1.5}}};
+        boxes_ = {
+            {{-8.0, -6.0, 0.0}, {-5.0, -2.0, 3.0}},    {{6.0, 4.0, 0.0}, {9.0, 8.0, 5.0}},
+            {{-2.0, 8.0, 0.0}, {2.0, 10.0, 2.0}},      {{10.0, -12.0, 0.0}, {14.0, -9.0, 6.0}},
+            {{-15.0, 10.0, 2.5}, {-11.0, 13.0, 4.0}},  {{15.0, 8.0, 0.0}, {17.0, 10.0, 1.2}},
+            {{-18.0, -14.0, 0.0}, {-15.0, -11.0, 1.5}}};
         R_imu_lidar = (Eigen::AngleAxisd(2.0 * M_PI / 180, Eigen::Vector3d::UnitZ()) *
                        Eigen::AngleAxisd(-1.5 * M_PI / 180, Eigen::Vector3d::UnitY()) *
                        Eigen::AngleAxisd(1.0 * M_PI / 180, Eigen::Vector3d::UnitX()))
@@ -155,7 +152,7 @@ public:
     double acc_sigma = 0.02;
     double range_sigma = 0.01;
 
-private:
+  private:
     Box room_;
     std::vector<Box> boxes_;
     std::mt19937 rng_;

@@ -15,14 +15,14 @@
 namespace plumb::bench {
 
 struct ReplayOptions {
-    std::string input_path;      // for the manifest (hashed)
-    std::string config_path;     // for the manifest (hashed)
-    std::string out_dir;         // created if missing
-    double rate = 0.0;           // 0: as fast as possible; 1: real time; 2: twice real time
-    std::string save_map_pcd;    // write the final map as binary PCD when set
-    std::string gt_path;         // TUM ground truth to score against (optional)
-    bool progress = true;        // progress bar on a terminal, plain lines otherwise
-    bool timing = true;          // false: timing columns are written as 0 (byte-stable CSV)
+    std::string input_path;             // for the manifest (hashed)
+    std::string config_path;            // for the manifest (hashed)
+    std::string out_dir;                // created if missing
+    double rate = 0.0;                  // 0: as fast as possible; 1: real time; 2: twice real time
+    std::string save_map_pcd;           // write the final map as binary PCD when set
+    std::string gt_path;                // TUM ground truth to score against (optional)
+    bool progress = true;               // progress bar on a terminal, plain lines otherwise
+    bool timing = true;                 // false: timing columns are written as 0 (byte-stable CSV)
     std::uint64_t expected_events = 0;  // messages the source will deliver (progress), 0: unknown
 };
 
@@ -31,15 +31,15 @@ struct ReplaySummary {
     std::uint64_t scan_events = 0;
     std::uint64_t scans_processed = 0;
     std::uint64_t corrected = 0;
-    std::map<std::string, std::uint64_t> scan_status;   // per core status name
-    std::map<std::string, std::uint64_t> rejections;    // counted rejections by reason
+    std::map<std::string, std::uint64_t> scan_status;  // per core status name
+    std::map<std::string, std::uint64_t> rejections;   // counted rejections by reason
     double sensor_duration_s = 0.0;
     double wall_s = 0.0;
     double realtime_factor = 0.0;
     double core_ms_p50 = 0.0;
     double core_ms_p99 = 0.0;
     double longest_gap_s = 0.0;
-    std::string outcome;         // "ok", "not_initialized", "no_scans"
+    std::string outcome;  // "ok", "not_initialized", "no_scans"
     bool has_eval = false;
     double ate_rmse_m = 0.0;
     double rmse_z_m = 0.0;

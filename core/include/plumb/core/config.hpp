@@ -3,51 +3,50 @@
 // nothing it cannot act on and never reads files.
 #pragma once
 
-#include <cstddef>
-
 #include <Eigen/Core>
+#include <cstddef>
 
 #include "plumb/core/layout.hpp"
 
 namespace plumb::core {
 
 struct ImuNoiseConfig {
-    double gyr_cov = 0.1;        // (rad/s)^2 per sample, FAST-LIO2 mapping.gyr_cov
-    double acc_cov = 0.1;        // (m/s^2)^2 per sample, mapping.acc_cov
-    double b_gyr_cov = 0.0001;   // gyro bias random walk, mapping.b_gyr_cov
-    double b_acc_cov = 0.0001;   // acc bias random walk, mapping.b_acc_cov
+    double gyr_cov = 0.1;       // (rad/s)^2 per sample, FAST-LIO2 mapping.gyr_cov
+    double acc_cov = 0.1;       // (m/s^2)^2 per sample, mapping.acc_cov
+    double b_gyr_cov = 0.0001;  // gyro bias random walk, mapping.b_gyr_cov
+    double b_acc_cov = 0.0001;  // acc bias random walk, mapping.b_acc_cov
 };
 
 struct InitConfig {
-    double window_s = 1.0;                 // static window averaged for g0 and b_g0
-    double gravity_magnitude_mps2 = 9.809; // |g| used on S2 (the study's value)
-    double max_acc_std_mps2 = 0.3;         // above this the window counts as moving
-    double max_gyr_std_radps = 0.05;       // idem for gyro
-    double give_up_s = 10.0;               // initialise anyway after this long moving (<=0: never)
-    bool gravity_aligned_world = true;     // world z against g0 (roll/pitch from g0, yaw 0)
-    bool rescale_acc = false;              // FAST-LIO2's hidden 9.81/|mean_acc| scale, off
+    double window_s = 1.0;                  // static window averaged for g0 and b_g0
+    double gravity_magnitude_mps2 = 9.809;  // |g| used on S2 (the study's value)
+    double max_acc_std_mps2 = 0.3;          // above this the window counts as moving
+    double max_gyr_std_radps = 0.05;        // idem for gyro
+    double give_up_s = 10.0;                // initialise anyway after this long moving (<=0: never)
+    bool gravity_aligned_world = true;      // world z against g0 (roll/pitch from g0, yaw 0)
+    bool rescale_acc = false;               // FAST-LIO2's hidden 9.81/|mean_acc| scale, off
     double acc_scale_detect_tolerance = 0.3;  // |mean acc| within 1 +- this means g units
 };
 
 struct MapConfig {
-    double voxel_size_m = 1.0;          // hash cell edge: 2x the on-map grid, so a cell holds 8
-                                        // sub-voxels and 19 cells cover the sqrt(5) m k-NN radius
-    int max_points_per_voxel = 20;      // points kept in one cell
+    double voxel_size_m = 1.0;      // hash cell edge: 2x the on-map grid, so a cell holds 8
+                                    // sub-voxels and 19 cells cover the sqrt(5) m k-NN radius
+    int max_points_per_voxel = 20;  // points kept in one cell
     std::size_t capacity_voxels = 200000;  // cells held; least recently used evicted beyond
-    double filter_size_map_m = 0.5;     // on-map downsampling grid (FAST-LIO2 filter_size_map)
-    int nearby = 19;                    // neighbour cells searched: 1, 7, 19 or 27
+    double filter_size_map_m = 0.5;        // on-map downsampling grid (FAST-LIO2 filter_size_map)
+    int nearby = 19;                       // neighbour cells searched: 1, 7, 19 or 27
 };
 
 struct UpdateConfig {
-    int max_iteration = 3;              // IEKF iterates up to max_iteration + 1 times
-    double converge_limit = 1e-3;       // every |dx_i| below this means converged
-    double lidar_meas_cov_m2 = 0.001;   // point-to-plane residual noise
-    int num_match_points = 5;           // k of k-NN
+    int max_iteration = 3;                         // IEKF iterates up to max_iteration + 1 times
+    double converge_limit = 1e-3;                  // every |dx_i| below this means converged
+    double lidar_meas_cov_m2 = 0.001;              // point-to-plane residual noise
+    int num_match_points = 5;                      // k of k-NN
     double max_match_dist_m = 2.2360679774997896;  // sqrt(5): 5th neighbour farther -> reject
-    double plane_threshold_m = 0.1;     // any neighbour farther from the plane -> reject
-    double min_score = 0.9;             // s = 1 - 0.9 |d| / sqrt(|p_L|) must exceed this
-    int min_effective_points = 20;      // fewer: the scan is a rejection, not a correction
-    bool estimate_extrinsic = false;    // online extrinsic (only in layouts that carry it)
+    double plane_threshold_m = 0.1;                // any neighbour farther from the plane -> reject
+    double min_score = 0.9;                        // s = 1 - 0.9 |d| / sqrt(|p_L|) must exceed this
+    int min_effective_points = 20;    // fewer: the scan is a rejection, not a correction
+    bool estimate_extrinsic = false;  // online extrinsic (only in layouts that carry it)
 };
 
 // The study's correction-nulling control: stays 23D but zeroes the correction of chosen
@@ -65,21 +64,21 @@ struct EstimatorConfig {
     MapConfig map;
     UpdateConfig update;
     ProxyConfig proxy;
-    Eigen::Matrix3d R_imu_lidar = Eigen::Matrix3d::Identity();   // extrinsic (LiDAR to IMU)
+    Eigen::Matrix3d R_imu_lidar = Eigen::Matrix3d::Identity();  // extrinsic (LiDAR to IMU)
     Eigen::Vector3d t_imu_lidar_m = Eigen::Vector3d::Zero();
-    Eigen::Vector3d bias_acc0_mps2 = Eigen::Vector3d::Zero();    // b_a0 for fix_ba layouts
-    double init_pos_cov = 1e-6;          // initial P diagonal blocks (FAST-LIO2-like)
-    double init_rot_cov = 1e-4;          // ~0.6 deg: tilt from a biased mean acc is this good
+    Eigen::Vector3d bias_acc0_mps2 = Eigen::Vector3d::Zero();  // b_a0 for fix_ba layouts
+    double init_pos_cov = 1e-6;  // initial P diagonal blocks (FAST-LIO2-like)
+    double init_rot_cov = 1e-4;  // ~0.6 deg: tilt from a biased mean acc is this good
     double init_ext_rot_cov = 1e-5;
     double init_ext_pos_cov = 1e-5;
     double init_vel_cov = 1.0;
     double init_bias_gyr_cov = 1e-4;
     double init_bias_acc_cov = 1e-3;
     double init_gravity_cov = 1e-5;
-    std::size_t max_scan_points = 200000;  // capacity of per-scan work buffers
+    std::size_t max_scan_points = 200000;    // capacity of per-scan work buffers
     std::size_t imu_buffer_capacity = 4096;  // IMU samples held between two polls
-    double scan_period_s = 0.1;           // sweep length, for the yaw-based time fallback
-    bool deskew_yaw_fallback = false;     // allow scans without per-point time (no deskew)
+    double scan_period_s = 0.1;              // sweep length, for the yaw-based time fallback
+    bool deskew_yaw_fallback = false;        // allow scans without per-point time (no deskew)
 };
 
 }  // namespace plumb::core

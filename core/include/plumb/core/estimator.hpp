@@ -6,13 +6,12 @@
 // threads, clocks or logs; statuses say what happened and the caller decides how to report it.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <variant>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "plumb/core/config.hpp"
 #include "plumb/core/iekf.hpp"
@@ -26,19 +25,19 @@ namespace plumb::core {
 
 enum class ImuStatus : std::uint8_t {
     kAccepted = 0,
-    kUsedForInit,           // consumed by the initialiser
+    kUsedForInit,  // consumed by the initialiser
     kRejectedNonFinite,
     kRejectedTimeNotIncreasing,
-    kRejectedBufferFull,    // the caller did not poll; the sample is refused, not lost silently
+    kRejectedBufferFull,  // the caller did not poll; the sample is refused, not lost silently
 };
 
 enum class ScanQueueStatus : std::uint8_t {
     kQueued = 0,
     kRejectedNotInitialized,  // before the IMU initialisation finished
     kRejectedEmpty,
-    kRejectedNoPointTime,     // no per-point time and no yaw fallback configured
-    kRejectedTimeBackwards,   // ends before the last processed scan
-    kDroppedOldest,           // queued, but the oldest pending scan was dropped whole
+    kRejectedNoPointTime,    // no per-point time and no yaw fallback configured
+    kRejectedTimeBackwards,  // ends before the last processed scan
+    kDroppedOldest,          // queued, but the oldest pending scan was dropped whole
 };
 
 enum class ScanStatus : std::uint8_t {
@@ -61,9 +60,9 @@ enum ScanFlags : std::uint32_t {
 struct UpdateResult {
     ScanStatus status = ScanStatus::kRejectedNoPoints;
     std::uint32_t flags = 0;
-    double stamp_s = 0.0;        // scan end: the time of the state after this scan
-    int points_in = 0;           // points handed to the core
-    int points_used = 0;         // finite points deskewed and matched
+    double stamp_s = 0.0;  // scan end: the time of the state after this scan
+    int points_in = 0;     // points handed to the core
+    int points_used = 0;   // finite points deskewed and matched
     int effective_points = 0;
     int iterations = 0;
     bool converged = false;
@@ -71,7 +70,7 @@ struct UpdateResult {
 };
 
 class Estimator {
-public:
+  public:
     explicit Estimator(const EstimatorConfig& config);
 
     ImuStatus add_imu(const ImuSample& sample) noexcept;
@@ -95,11 +94,10 @@ public:
     std::size_t pending_scans() const noexcept { return pending_count_; }
     const EstimatorConfig& config() const noexcept { return config_; }
 
-private:
+  private:
     using Filter = std::variant<Iekf<LayoutOnline>, Iekf<LayoutFixG>, Iekf<LayoutFixBa>,
-                                Iekf<LayoutFixGBa>, Iekf<LayoutOnlineNoExt>,
-                                Iekf<LayoutFixGNoExt>, Iekf<LayoutFixBaNoExt>,
-                                Iekf<LayoutFixGBaNoExt>>;
+                                Iekf<LayoutFixGBa>, Iekf<LayoutOnlineNoExt>, Iekf<LayoutFixGNoExt>,
+                                Iekf<LayoutFixBaNoExt>, Iekf<LayoutFixGBaNoExt>>;
 
     // IMU state at the start of one propagation step, with that step's bias-free inputs.
     struct PoseRecord {
@@ -132,9 +130,9 @@ private:
     std::size_t imu_head_ = 0;
     std::size_t imu_count_ = 0;
     bool have_last_imu_ = false;
-    ImuSample last_imu_;            // newest sample accepted (for time checks)
-    ImuSample prop_imu_;            // sample the propagation last stepped from
-    double state_stamp_s_ = 0.0;    // time of the filter state
+    ImuSample last_imu_;          // newest sample accepted (for time checks)
+    ImuSample prop_imu_;          // sample the propagation last stepped from
+    double state_stamp_s_ = 0.0;  // time of the filter state
     double acc_scale_ = 1.0;
 
     // Pending scans, a small ring of reserved buffers.
@@ -145,7 +143,7 @@ private:
     double last_scan_end_s_ = -1e300;
 
     std::vector<PoseRecord> poses_;
-    std::vector<Eigen::Vector3f> points_lidar_;   // deskewed to scan end
+    std::vector<Eigen::Vector3f> points_lidar_;  // deskewed to scan end
     std::vector<Eigen::Vector3f> points_world_;
 };
 

@@ -3,9 +3,8 @@
 // nothing here allocates. The eight layouts are explicitly instantiated in core/src.
 #pragma once
 
-#include <cstddef>
-
 #include <Eigen/Core>
+#include <cstddef>
 
 #include "plumb/core/config.hpp"
 #include "plumb/core/imu_propagation.hpp"
@@ -28,16 +27,16 @@ struct UpdateInputs {
 };
 
 struct IekfUpdateResult {
-    bool applied = false;     // the posterior replaced the prior
+    bool applied = false;  // the posterior replaced the prior
     bool converged = false;
-    bool nonfinite = false;   // the solve produced non-finite numbers; prior kept
+    bool nonfinite = false;  // the solve produced non-finite numbers; prior kept
     int iterations = 0;
     int effective_points = 0;
 };
 
 template <class L>
 class Iekf {
-public:
+  public:
     using Layout = L;
     static constexpr int kDim = L::kDim;
     using TangentT = Tangent<L>;
@@ -58,7 +57,7 @@ public:
     const CovT& covariance() const noexcept { return p_; }
     CovT& mutable_covariance() noexcept { return p_; }
 
-private:
+  private:
     NavState x_;
     CovT p_ = CovT::Identity();
 };

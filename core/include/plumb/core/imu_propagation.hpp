@@ -33,10 +33,10 @@ inline void propagate_mean(const ImuStep& u, NavState* x) {
 // with A_th = -R [a]x, A_ba = -R, A_g = -[g]x B(g). `x` is the state before the step.
 template <class L>
 struct TransitionBlocks {
-    Eigen::Matrix3d rot_rot;        // Exp(-w dt)
-    Eigen::Matrix3d rot_bg;         // -Jr(w dt) dt
-    Eigen::Matrix3d acc_rot;        // A_th
-    Eigen::Matrix3d acc_ba;         // A_ba
+    Eigen::Matrix3d rot_rot;            // Exp(-w dt)
+    Eigen::Matrix3d rot_bg;             // -Jr(w dt) dt
+    Eigen::Matrix3d acc_rot;            // A_th
+    Eigen::Matrix3d acc_ba;             // A_ba
     Eigen::Matrix<double, 3, 2> acc_g;  // A_g
     double dt_s;
 
@@ -54,7 +54,8 @@ struct TransitionBlocks {
     template <class In, class Out>
     void apply_left(const Eigen::MatrixBase<In>& in, Eigen::MatrixBase<Out>& out) const {
         out = in;
-        Eigen::Matrix<double, 3, In::ColsAtCompileTime> acc = acc_rot * in.template middleRows<3>(L::kRot);
+        Eigen::Matrix<double, 3, In::ColsAtCompileTime> acc =
+            acc_rot * in.template middleRows<3>(L::kRot);
         if constexpr (L::kHasBa) acc.noalias() += acc_ba * in.template middleRows<3>(L::kBiasAcc);
         if constexpr (L::kHasG) acc.noalias() += acc_g * in.template middleRows<2>(L::kGravity);
         out.template middleRows<3>(L::kPos) +=

@@ -57,14 +57,14 @@ struct Layout {
     static_assert(kMeasDim <= kDim, "measurement block must fit the state");
 };
 
-using LayoutOnline = Layout<true, true, true>;            // 23D
-using LayoutFixG = Layout<true, true, false>;             // 21D
-using LayoutFixBa = Layout<true, false, true>;            // 20D
-using LayoutFixGBa = Layout<true, false, false>;          // 18D
-using LayoutOnlineNoExt = Layout<false, true, true>;      // 17D
-using LayoutFixGNoExt = Layout<false, true, false>;       // 15D
-using LayoutFixBaNoExt = Layout<false, false, true>;      // 14D
-using LayoutFixGBaNoExt = Layout<false, false, false>;    // 12D
+using LayoutOnline = Layout<true, true, true>;          // 23D
+using LayoutFixG = Layout<true, true, false>;           // 21D
+using LayoutFixBa = Layout<true, false, true>;          // 20D
+using LayoutFixGBa = Layout<true, false, false>;        // 18D
+using LayoutOnlineNoExt = Layout<false, true, true>;    // 17D
+using LayoutFixGNoExt = Layout<false, true, false>;     // 15D
+using LayoutFixBaNoExt = Layout<false, false, true>;    // 14D
+using LayoutFixGBaNoExt = Layout<false, false, false>;  // 12D
 
 static_assert(LayoutOnline::kDim == 23 && LayoutFixG::kDim == 21 && LayoutFixBa::kDim == 20 &&
               LayoutFixGBa::kDim == 18);
@@ -86,7 +86,7 @@ inline constexpr int kNumLayouts = 8;
 
 constexpr std::string_view layout_name(LayoutId id) {
     constexpr std::array<std::string_view, kNumLayouts> kNames = {
-        "online", "fix_g", "fix_ba", "fix_g_ba",
+        "online",       "fix_g",       "fix_ba",       "fix_g_ba",
         "online_noext", "fix_g_noext", "fix_ba_noext", "fix_g_ba_noext"};
     return kNames[static_cast<int>(id)];
 }

@@ -9,10 +9,10 @@ enum class Phase : int { kPropagate = 0, kDeskew, kMatch, kJacobian, kSolve, kMa
 inline constexpr int kNumPhases = 6;
 
 class PhaseObserver {
-public:
+  public:
     virtual void on_phase(Phase phase, bool begin) noexcept = 0;
 
-protected:
+  protected:
     PhaseObserver() = default;
     PhaseObserver(const PhaseObserver&) = default;
     PhaseObserver& operator=(const PhaseObserver&) = default;
@@ -21,7 +21,7 @@ protected:
 
 // RAII bracket for a phase; a null observer costs one branch.
 class PhaseScope {
-public:
+  public:
     PhaseScope(PhaseObserver* observer, Phase phase) noexcept : observer_(observer), phase_(phase) {
         if (observer_ != nullptr) observer_->on_phase(phase_, true);
     }
@@ -31,7 +31,7 @@ public:
     PhaseScope(const PhaseScope&) = delete;
     PhaseScope& operator=(const PhaseScope&) = delete;
 
-private:
+  private:
     PhaseObserver* observer_;
     Phase phase_;
 };

@@ -4,11 +4,10 @@
 // matrix ever exists. The filter embeds them into its own dimension.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "plumb/core/config.hpp"
 #include "plumb/core/state.hpp"
@@ -19,12 +18,12 @@ namespace plumb::core {
 struct NormalEquations {
     Eigen::Matrix<double, 12, 12> hth = Eigen::Matrix<double, 12, 12>::Zero();  // H^T R^-1 H
     Eigen::Matrix<double, 12, 1> htz = Eigen::Matrix<double, 12, 1>::Zero();    // H^T R^-1 z
-    int effective = 0;           // points that passed every test at this iterate
+    int effective = 0;  // points that passed every test at this iterate
     double sum_sq_residual_m2 = 0.0;
 };
 
 class PointToPlane {
-public:
+  public:
     PointToPlane(const UpdateConfig& config, std::size_t max_points);
 
     // k-NN and plane fit for every point at iterate `x` (the "re-search" of FAST-LIO2). Points
@@ -40,7 +39,7 @@ public:
     // Points whose last search gave a valid plane.
     int planes_found() const noexcept { return planes_found_; }
 
-private:
+  private:
     struct Plane {
         Eigen::Vector3d normal_world;  // unit
         double offset_m;               // n . p + offset = 0 on the plane

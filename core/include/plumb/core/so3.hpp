@@ -2,10 +2,9 @@
 // Jacobian, and the orthonormal tangent basis of S2 (FAST-LIO2 / IKFoM conventions).
 #pragma once
 
-#include <cmath>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cmath>
 
 namespace plumb::core {
 
@@ -45,8 +44,8 @@ inline Eigen::Matrix3d so3_jr_inv(const Eigen::Vector3d& w) {
     const Eigen::Matrix3d k = skew(w);
     if (theta < 1e-6) return Eigen::Matrix3d::Identity() + 0.5 * k;
     return Eigen::Matrix3d::Identity() + 0.5 * k +
-           (1.0 / (theta * theta) - (1.0 + std::cos(theta)) / (2.0 * theta * std::sin(theta))) *
-               k * k;
+           (1.0 / (theta * theta) - (1.0 + std::cos(theta)) / (2.0 * theta * std::sin(theta))) * k *
+               k;
 }
 
 // Orthonormal basis B (3x2) of the tangent plane of S2 at direction g (any length). The helper

@@ -11,13 +11,13 @@
 namespace plumb::core {
 
 struct NavState {
-    Eigen::Vector3d pos_world_m = Eigen::Vector3d::Zero();         // p: IMU position in world
-    Eigen::Matrix3d R_world_imu = Eigen::Matrix3d::Identity();     // R
-    Eigen::Matrix3d R_imu_lidar = Eigen::Matrix3d::Identity();     // R_LI: LiDAR to IMU
-    Eigen::Vector3d t_imu_lidar_m = Eigen::Vector3d::Zero();       // t_LI: LiDAR origin in IMU
-    Eigen::Vector3d vel_world_mps = Eigen::Vector3d::Zero();       // v
-    Eigen::Vector3d bias_gyr_radps = Eigen::Vector3d::Zero();      // b_g
-    Eigen::Vector3d bias_acc_mps2 = Eigen::Vector3d::Zero();       // b_a
+    Eigen::Vector3d pos_world_m = Eigen::Vector3d::Zero();      // p: IMU position in world
+    Eigen::Matrix3d R_world_imu = Eigen::Matrix3d::Identity();  // R
+    Eigen::Matrix3d R_imu_lidar = Eigen::Matrix3d::Identity();  // R_LI: LiDAR to IMU
+    Eigen::Vector3d t_imu_lidar_m = Eigen::Vector3d::Zero();    // t_LI: LiDAR origin in IMU
+    Eigen::Vector3d vel_world_mps = Eigen::Vector3d::Zero();    // v
+    Eigen::Vector3d bias_gyr_radps = Eigen::Vector3d::Zero();   // b_g
+    Eigen::Vector3d bias_acc_mps2 = Eigen::Vector3d::Zero();    // b_a
     Eigen::Vector3d gravity_world_mps2 = Eigen::Vector3d(0.0, 0.0, -9.809);  // g on S2(|g|)
 };
 
@@ -58,7 +58,8 @@ Tangent<L> boxminus(const NavState& x1, const NavState& x0) {
     }
     d.template segment<3>(L::kVel) = x1.vel_world_mps - x0.vel_world_mps;
     d.template segment<3>(L::kBiasGyr) = x1.bias_gyr_radps - x0.bias_gyr_radps;
-    if constexpr (L::kHasBa) d.template segment<3>(L::kBiasAcc) = x1.bias_acc_mps2 - x0.bias_acc_mps2;
+    if constexpr (L::kHasBa)
+        d.template segment<3>(L::kBiasAcc) = x1.bias_acc_mps2 - x0.bias_acc_mps2;
     if constexpr (L::kHasG) {
         d.template segment<2>(L::kGravity) =
             s2_boxminus(x1.gravity_world_mps2, x0.gravity_world_mps2);

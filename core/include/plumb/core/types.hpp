@@ -2,11 +2,10 @@
 // service rings need it; every field carries its unit and frame.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace plumb::core {
 

@@ -10,7 +10,7 @@
 namespace plumb::io {
 
 class Diagnostics {
-public:
+  public:
     // Counts one rejection under `reason` (a short stable key such as "imu_time_not_increasing")
     // and keeps the first few messages per reason for the log and the manifest.
     void reject(const std::string& reason, const std::string& topic, double stamp_s,
@@ -27,7 +27,7 @@ public:
 
     static constexpr int kMaxMessagesPerReason = 5;
 
-private:
+  private:
     std::map<std::string, std::uint64_t> counts_;
     std::map<std::string, int> kept_;
     std::vector<std::string> messages_;

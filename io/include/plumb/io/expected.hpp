@@ -14,8 +14,8 @@ struct Error {
 
 template <class T>
 class Expected {
-public:
-    Expected(T value) : value_(std::move(value)) {}           // NOLINT: implicit by design
+  public:
+    Expected(T value) : value_(std::move(value)) {}              // NOLINT: implicit by design
     Expected(Error error) : error_(std::move(error.message)) {}  // NOLINT: implicit by design
 
     bool ok() const { return value_.has_value(); }
@@ -29,7 +29,7 @@ public:
     T* operator->() { return &*value_; }
     const std::string& error() const { return error_; }
 
-private:
+  private:
     std::optional<T> value_;
     std::string error_;
 };

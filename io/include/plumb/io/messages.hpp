@@ -3,13 +3,12 @@
 // decoder is tested once and used for every transport.
 #pragma once
 
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <Eigen/Geometry>
 
 namespace plumb::io {
 
@@ -23,7 +22,13 @@ struct Header {
 
 // sensor_msgs/PointField datatypes.
 enum class PointFieldType : std::uint8_t {
-    kInt8 = 1, kUint8 = 2, kInt16 = 3, kUint16 = 4, kInt32 = 5, kUint32 = 6, kFloat32 = 7,
+    kInt8 = 1,
+    kUint8 = 2,
+    kInt16 = 3,
+    kUint16 = 4,
+    kInt32 = 5,
+    kUint32 = 6,
+    kFloat32 = 7,
     kFloat64 = 8,
 };
 

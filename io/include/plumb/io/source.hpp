@@ -2,10 +2,9 @@
 // through it; the daemon feeds DDS or CAN input through it; stream modifiers wrap it.
 #pragma once
 
-#include <string>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <string>
 
 #include "plumb/core/types.hpp"
 #include "plumb/io/diagnostics.hpp"
@@ -24,15 +23,15 @@ struct GroundTruthPose {
 // so a consumer that copies what it needs before the next call allocates nothing per scan.
 struct SourceEvent {
     EventKind kind = EventKind::kImu;
-    core::ImuSample imu;              // kImu (acc in the unit the sensor sent; see the core)
+    core::ImuSample imu;  // kImu (acc in the unit the sensor sent; see the core)
     Eigen::Quaterniond imu_orientation = Eigen::Quaterniond::Identity();
     bool imu_orientation_valid = false;
-    core::Scan scan;                  // kScan: decoded points with per-point time offsets
-    GroundTruthPose ground_truth;     // kGroundTruth
+    core::Scan scan;               // kScan: decoded points with per-point time offsets
+    GroundTruthPose ground_truth;  // kGroundTruth
 };
 
 class Source {
-public:
+  public:
     virtual ~Source() = default;
     // Fills the next event in arrival (recorded) order; false at the end of the stream.
     // Bad messages are skipped, counted in diagnostics() and never reach the caller.
