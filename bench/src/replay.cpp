@@ -202,9 +202,12 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
         return io::Error{"cannot write into " + options.out_dir};
     }
     std::fprintf(traj, "# plumb trajectory: t x y z qx qy qz qw (IMU frame in world)\n");
-    std::fprintf(csv,
-                 "stamp_s,status,points_in,points_down,effective,iterations,converged,dim,gap_s,"
-                 "pre_ms,core_ms,match_ms,jacobian_ms,algebra_ms,map_points\n");
+    std::fprintf(
+        csv,
+        "stamp_s,status,points_in,points_down,effective,iterations,converged,dim,gap_s,"
+        "pre_ms,core_ms,match_ms,jacobian_ms,algebra_ms,map_points,vel_x_mps,vel_y_mps,vel_z_mps,"
+        "bg_x_radps,bg_y_radps,bg_z_radps,ba_x_mps2,ba_y_mps2,ba_z_mps2,g_x_mps2,g_y_mps2,"
+        "g_z_mps2\n");
 
     core::Estimator estimator(config.estimator);
     io::Preprocessor preprocessor(config.preprocess, config.estimator.max_scan_points);
@@ -246,12 +249,18 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
         const double core_total = timer.total_ms();
         if (r.status == core::ScanStatus::kCorrected) core_ms.push_back(core_total);
         const bool t = options.timing;
-        std::fprintf(
-            csv, "%.9f,%s,%d,%zu,%d,%d,%d,%d,%.6f,%.4f,%.4f,%.4f,%.4f,%.4f,%zu\n", r.stamp_s,
-            status_name(r.status), r.points_in, last_points_down, r.effective_points, r.iterations,
-            r.converged ? 1 : 0, estimator.dim(), gap, t ? pre_ms : 0.0, t ? core_total : 0.0,
-            t ? timer.ms(core::Phase::kMatch) : 0.0, t ? timer.ms(core::Phase::kJacobian) : 0.0,
-            t ? timer.ms(core::Phase::kSolve) : 0.0, r.map_points);
+        std::fprintf(csv, "%.9f,%s,%d,%zu,%d,%d,%d,%d,%.6f,%.4f,%.4f,%.4f,%.4f,%.4f,%zu", r.stamp_s,
+                     status_name(r.status), r.points_in, last_points_down, r.effective_points,
+                     r.iterations, r.converged ? 1 : 0, estimator.dim(), gap, t ? pre_ms : 0.0,
+                     t ? core_total : 0.0, t ? timer.ms(core::Phase::kMatch) : 0.0,
+                     t ? timer.ms(core::Phase::kJacobian) : 0.0,
+                     t ? timer.ms(core::Phase::kSolve) : 0.0, r.map_points);
+        // State traces (velocity, biases, gravity) for plots and audits.
+        for (const Eigen::Vector3d* v :
+             {&x.vel_world_mps, &x.bias_gyr_radps, &x.bias_acc_mps2, &x.gravity_world_mps2}) {
+            std::fprintf(csv, ",%.9g,%.9g,%.9g", v->x(), v->y(), v->z());
+        }
+        std::fputc('\n', csv);
     };
     auto poll_all = [&](bool flush) {
         core::UpdateResult r;

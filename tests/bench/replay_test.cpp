@@ -84,7 +84,7 @@ TEST_F(ReplayTest, SimulatedBagInScoredTrajectoryOut) {
     // The run directory holds the three outputs with their contracts.
     const std::string csv = slurp(dir_ + "/run_a/scans.csv");
     EXPECT_EQ(csv.rfind("stamp_s,status,points_in,points_down,effective,iterations,converged,dim,"
-                        "gap_s,pre_ms,core_ms,match_ms,jacobian_ms,algebra_ms,map_points\n",
+                        "gap_s,pre_ms,core_ms,match_ms,jacobian_ms,algebra_ms,map_points,",
                         0),
               0U);
     const std::string manifest = slurp(dir_ + "/run_a/manifest.json");
