@@ -129,6 +129,7 @@ void print_json(const Args& a, std::size_t gt_poses, std::size_t est_poses, cons
         .field("max_diff_s", a.options.max_diff_s)
         .field("alignment", to_string(a.options.alignment))
         .field("align_poses", r.align_poses)
+        .field("align_spread_ratio", r.align_spread_ratio)
         .field("pairs", r.pairs)
         .field("unmatched_est", r.unmatched_est)
         .field("ate_rmse_m", r.ate_rmse_m)
@@ -149,6 +150,9 @@ void print_json(const Args& a, std::size_t gt_poses, std::size_t est_poses, cons
     std::fputs(w.str().c_str(), stdout);
 }
 
+// Below this spread ratio the alignment is reported as ill-conditioned.
+constexpr double kCollinearSpreadRatio = 0.05;
+
 void print_table(const Args& a, std::size_t gt_poses, std::size_t est_poses, const EvalResult& r) {
     std::printf("plumb eval\n");
     std::printf("  gt           %s (%s, %zu poses)\n", a.gt_path.c_str(),
@@ -157,8 +161,15 @@ void print_table(const Args& a, std::size_t gt_poses, std::size_t est_poses, con
                 io::to_string(a.est_format), est_poses);
     std::printf("  association  %s (max diff %g s)\n", to_string(a.options.association),
                 a.options.max_diff_s);
-    std::printf("  alignment    %s, fitted on %zu poses\n\n", to_string(a.options.alignment),
-                r.align_poses);
+    std::printf("  alignment    %s, fitted on %zu poses (spread ratio %.3f)\n",
+                to_string(a.options.alignment), r.align_poses, r.align_spread_ratio);
+    if (r.align_poses > 0 && r.align_spread_ratio < kCollinearSpreadRatio) {
+        std::printf(
+            "  warning      the alignment poses are nearly collinear: the rotation about\n"
+            "               their line is not determined, so RMSE_z/ATE grow with\n"
+            "               distance from the prefix; compare with --align all\n");
+    }
+    std::printf("\n");
     std::printf("  %-22s %12zu\n", "pairs", r.pairs);
     std::printf("  %-22s %12zu\n", "unmatched estimates", r.unmatched_est);
     std::printf("  %-22s %12.6f\n", "ATE RMSE [m]", r.ate_rmse_m);

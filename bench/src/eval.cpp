@@ -1,5 +1,6 @@
 #include "plumb/bench/eval.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
@@ -280,7 +281,21 @@ EvalResult evaluate_associated(const AssociatedPoses& poses, const EvalOptions& 
         p_est[i] = poses.est[i].pos_m;
         p_gt[i] = poses.gt[i].pos_m;
     }
-    if (result.align_poses > 0) result.T_gt_est = umeyama_rigid(p_est, p_gt, result.align_poses);
+    if (result.align_poses > 0) {
+        result.T_gt_est = umeyama_rigid(p_est, p_gt, result.align_poses);
+        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+        for (std::size_t i = 0; i < result.align_poses; ++i) mean += p_gt[i];
+        mean /= static_cast<double>(result.align_poses);
+        Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+        for (std::size_t i = 0; i < result.align_poses; ++i) {
+            cov += (p_gt[i] - mean) * (p_gt[i] - mean).transpose();
+        }
+        const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov)
+                                       .eigenvalues()
+                                       .cwiseMax(0.0)
+                                       .cwiseSqrt();
+        result.align_spread_ratio = ev(2) > 0.0 ? ev(1) / ev(2) : 0.0;
+    }
 
     result.errors_m.resize(n);
     double sum_sq = 0.0;

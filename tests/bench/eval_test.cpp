@@ -592,3 +592,32 @@ TEST(EvalCommand, KittiFilesPairByIndex) {
 
 }  // namespace
 }  // namespace plumb::bench
+
+namespace plumb::bench {
+namespace {
+
+// A straight prefix leaves the rotation about the line undetermined: the spread ratio says so.
+TEST(EvalConditioning, SpreadRatioFlagsCollinearAlignmentPoses) {
+    io::Trajectory line;
+    io::Trajectory circle;
+    for (int i = 0; i < 200; ++i) {
+        const double t = 0.1 * i;
+        io::StampedPose p;
+        p.stamp_s = t;
+        p.pos_m = Eigen::Vector3d(5.0 * t, 0.0, 0.001 * std::sin(t));
+        line.push_back(p);
+        p.pos_m = Eigen::Vector3d(10.0 * std::cos(0.3 * t), 10.0 * std::sin(0.3 * t), 0.0);
+        circle.push_back(p);
+    }
+    EvalOptions opt;
+    opt.alignment = AlignmentMode::kAll;
+    const EvalResult a = evaluate(line, line, opt);
+    ASSERT_TRUE(a.ok()) << a.message;
+    EXPECT_LT(a.align_spread_ratio, 1e-3);
+    const EvalResult b = evaluate(circle, circle, opt);
+    ASSERT_TRUE(b.ok()) << b.message;
+    EXPECT_NEAR(b.align_spread_ratio, 1.0, 0.1);
+}
+
+}  // namespace
+}  // namespace plumb::bench

@@ -74,7 +74,11 @@ struct EvalResult {
     EvalStatus status = EvalStatus::kOk;
     std::string message;  // why, when status != kOk
     std::size_t pairs = 0;
-    std::size_t align_poses = 0;    // poses the alignment was fitted on (0 for kNone)
+    std::size_t align_poses = 0;  // poses the alignment was fitted on (0 for kNone)
+    // Second over first principal spread (sqrt of covariance eigenvalues) of the GT positions
+    // the alignment was fitted on. Near 0 the poses are collinear and the rotation about their
+    // line is not determined by positions: a straight prefix makes RMSE_z and ATE unreliable.
+    double align_spread_ratio = 0.0;
     std::size_t unmatched_est = 0;  // estimate poses that found no GT partner
     RigidTransform T_gt_est;        // applied to the estimate
     // Translation error |T_gt_est * p_est - p_gt| over all pairs; NaN unless ok().
