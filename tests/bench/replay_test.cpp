@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "plumb/bench/eval.hpp"
+#include "plumb/bench/json.hpp"
 #include "plumb/bench/sim/simulator.hpp"
 #include "plumb/io/bag_source.hpp"
 #include "plumb/io/config.hpp"
@@ -127,6 +128,39 @@ TEST_F(ReplayTest, EveryLayoutRunsTheSameBag) {
                       .find("\"dim\": " + std::to_string(core::layout_dim(id))),
                   std::string::npos);
     }
+}
+
+// An independent reader (Debian's python3-rosbag, not librosbag-storage) sees in a bag that
+// `plumb sim` wrote the same topics, counts and first/last values.
+TEST_F(ReplayTest, PythonRosbagReadsWhatTheSimulatorWrote) {
+    const std::string out = dir_ + "/crosscheck.json";
+    const std::string cmd = std::string(PLUMB_PYTHON) + " " + PLUMB_SOURCE_DIR +
+                            "/tests/io/rosbag_crosscheck.py " + bag_ + " > " + out;
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    auto json = parse_json(slurp(out));
+    ASSERT_TRUE(json.ok()) << json.error();
+    const JsonValue* topics = json->find("topics");
+    ASSERT_NE(topics, nullptr);
+    const JsonValue* cloud = topics->find("/velodyne_points");
+    const JsonValue* imu = topics->find("/imu/data");
+    const JsonValue* gt = topics->find("/ground_truth");
+    ASSERT_TRUE(cloud != nullptr && imu != nullptr && gt != nullptr);
+    EXPECT_EQ(cloud->find("type")->string, "sensor_msgs/PointCloud2");
+    EXPECT_EQ(cloud->find("count")->number, 150.0);
+    EXPECT_EQ(cloud->find("md5sum")->string, cloud->find("md5sum_from_definition")->string);
+    // The simulator's IMU and ground truth: one sample every 5 ms over 15 s, both ends included.
+    EXPECT_EQ(imu->find("count")->number, 3001.0);
+    EXPECT_EQ(gt->find("count")->number, 3001.0);
+    // First and last stamps agree with the TUM ground truth written next to the bag.
+    auto tum = io::read_trajectory(gt_, io::TrajectoryFormat::kTum);
+    ASSERT_TRUE(tum.ok());
+    const double first_ns = gt->find("first")->find("time_ns")->number;
+    const double last_ns = gt->find("last")->find("time_ns")->number;
+    EXPECT_NEAR(first_ns * 1e-9, tum->front().stamp_s, 1e-6);
+    EXPECT_NEAR(last_ns * 1e-9, tum->back().stamp_s, 1e-6);
+    const JsonValue* pos = gt->find("last")->find("msg")->find("pose")->find("position");
+    EXPECT_NEAR(pos->find("x")->number, tum->back().pos_m.x(), 1e-6);
+    EXPECT_NEAR(pos->find("z")->number, tum->back().pos_m.z(), 1e-6);
 }
 
 TEST_F(ReplayTest, TruncatedBagIsAClearErrorNotACrash) {
