@@ -46,14 +46,30 @@ Estimator::Estimator(const EstimatorConfig& config)
       initializer_(config.init),
       imu_ring_(std::max<std::size_t>(config.imu_buffer_capacity, 16)) {
     switch (layout_) {
-        case LayoutId::kOnline: filter_.emplace<Iekf<LayoutOnline>>(); break;
-        case LayoutId::kFixG: filter_.emplace<Iekf<LayoutFixG>>(); break;
-        case LayoutId::kFixBa: filter_.emplace<Iekf<LayoutFixBa>>(); break;
-        case LayoutId::kFixGBa: filter_.emplace<Iekf<LayoutFixGBa>>(); break;
-        case LayoutId::kOnlineNoExt: filter_.emplace<Iekf<LayoutOnlineNoExt>>(); break;
-        case LayoutId::kFixGNoExt: filter_.emplace<Iekf<LayoutFixGNoExt>>(); break;
-        case LayoutId::kFixBaNoExt: filter_.emplace<Iekf<LayoutFixBaNoExt>>(); break;
-        case LayoutId::kFixGBaNoExt: filter_.emplace<Iekf<LayoutFixGBaNoExt>>(); break;
+        case LayoutId::kOnline:
+            filter_.emplace<Iekf<LayoutOnline>>();
+            break;
+        case LayoutId::kFixG:
+            filter_.emplace<Iekf<LayoutFixG>>();
+            break;
+        case LayoutId::kFixBa:
+            filter_.emplace<Iekf<LayoutFixBa>>();
+            break;
+        case LayoutId::kFixGBa:
+            filter_.emplace<Iekf<LayoutFixGBa>>();
+            break;
+        case LayoutId::kOnlineNoExt:
+            filter_.emplace<Iekf<LayoutOnlineNoExt>>();
+            break;
+        case LayoutId::kFixGNoExt:
+            filter_.emplace<Iekf<LayoutFixGNoExt>>();
+            break;
+        case LayoutId::kFixBaNoExt:
+            filter_.emplace<Iekf<LayoutFixBaNoExt>>();
+            break;
+        case LayoutId::kFixGBaNoExt:
+            filter_.emplace<Iekf<LayoutFixGBaNoExt>>();
+            break;
     }
     for (auto& scan : pending_) scan.points.reserve(config.max_scan_points);
     poses_.reserve(imu_ring_.size() + 4);

@@ -1,9 +1,8 @@
 #include "plumb/core/point_to_plane.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
-
-#include <Eigen/Eigenvalues>
 
 namespace plumb::core {
 
@@ -38,8 +37,8 @@ bool fit_plane(const Eigen::Vector3f* points, int count, double threshold_m,
 PointToPlane::PointToPlane(const UpdateConfig& config, std::size_t max_points)
     : config_(config), planes_(max_points) {}
 
-void PointToPlane::search(const NavState& x, const Eigen::Vector3f* points_lidar,
-                          std::size_t count, const VoxelMap& map) noexcept {
+void PointToPlane::search(const NavState& x, const Eigen::Vector3f* points_lidar, std::size_t count,
+                          const VoxelMap& map) noexcept {
     points_ = points_lidar;
     count_ = std::min(count, planes_.size());
     planes_found_ = 0;
