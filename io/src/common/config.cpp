@@ -614,8 +614,9 @@ bool walk(const YAML::Node& map, const std::string& prefix, std::vector<Assignme
           ConfigError* err) {
     std::set<std::string> seen;
     for (auto it = map.begin(); it != map.end(); ++it) {
-        const YAML::Node& key = it->first;
-        const YAML::Node& value = it->second;
+        // yaml-cpp iterators yield temporaries: hold the nodes by value, not by reference.
+        const YAML::Node key = it->first;
+        const YAML::Node value = it->second;
         if (!key.IsScalar()) {
             *err = {line_of(key), prefix, "keys must be plain names"};
             return false;
