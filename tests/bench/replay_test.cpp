@@ -3,6 +3,7 @@
 #include "plumb/bench/replay.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -31,7 +32,10 @@ std::string slurp(const std::string& path) {
 class ReplayTest : public ::testing::Test {
   protected:
     static void SetUpTestSuite() {
-        dir_ = (fs::temp_directory_path() / "plumb_replay_test").string();
+        // One directory per process: ctest runs the tests of this suite in parallel processes.
+        dir_ = (fs::temp_directory_path() /
+                ("plumb_replay_test_" + std::to_string(static_cast<long>(::getpid()))))
+                   .string();
         fs::remove_all(dir_);
         fs::create_directories(dir_);
         sim::SimSpec spec;
@@ -45,6 +49,11 @@ class ReplayTest : public ::testing::Test {
         ASSERT_TRUE(summary.ok()) << summary.error();
         gt_ = sim::ground_truth_path(bag_);
         path_length_m_ = summary->path_length_m;
+    }
+
+    static void TearDownTestSuite() {
+        std::error_code ec;
+        fs::remove_all(dir_, ec);
     }
 
     static ReplaySummary replay(const std::string& out, bool timing) {
