@@ -10,27 +10,10 @@
 
 #include "core/synthetic_rig.hpp"
 
-// A counting global operator new: the hot path must not allocate after warm-up. GCC cannot see
-// that these replacements pair malloc with free, hence the pragma.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
+// A counting global operator new: the hot path must not allocate after warm-up.
+#include "common/counting_new.hpp"
 
-void* operator new(std::size_t n) {
-    g_allocations.fetch_add(1, std::memory_order_relaxed);
-    if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-    throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-    g_allocations.fetch_add(1, std::memory_order_relaxed);
-    if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-    throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+using plumb::test_support::g_allocations;
 
 namespace plumb::core {
 namespace {
@@ -115,7 +98,7 @@ RunSummary run(LayoutId layout, double duration_s, int warmup_scans = 30,
             out.max_pos_error_m = std::max(out.max_pos_error_m, err);
         }
     }
-    out.allocations_after_warmup = g_allocations.load();
+    out.allocations_after_warmup = static_cast<long>(g_allocations.load());
     out.final_state = est.state();
     return out;
 }

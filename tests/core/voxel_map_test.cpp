@@ -20,35 +20,9 @@
 #include <utility>
 #include <vector>
 
-// Counting global allocation functions: every operator new of the process goes through here,
-// so a window with no increment proves the code inside it did not allocate.
-namespace {
-std::atomic<std::size_t> g_allocations{0};
-}  // namespace
+#include "common/counting_new.hpp"
 
-// GCC 12 pairs the inlined malloc of these definitions with the free of the deletes and warns
-// of a mismatch that is not there (both sides are ours).
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-void* operator new(std::size_t size) {
-    g_allocations.fetch_add(1, std::memory_order_relaxed);
-    if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-    throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) {
-    g_allocations.fetch_add(1, std::memory_order_relaxed);
-    if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-    throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic pop
-#endif
+using plumb::test_support::g_allocations;
 
 namespace plumb::core {
 namespace {
