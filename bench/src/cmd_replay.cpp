@@ -126,6 +126,20 @@ int cmd_replay(int argc, char** argv) {
     }
     const ReplaySummary& s = *result;
     std::printf("\n%-22s %s\n", "outcome", s.outcome.c_str());
+    if (s.imu_g_units) {
+        std::printf("%-22s accelerometer in g units detected: every sample scaled by %.4f\n", "imu",
+                    s.acc_scale);
+    } else if (s.acc_scale != 1.0) {
+        std::printf("%-22s accelerometer rescaled by %.6f (init.rescale_acc)\n", "imu",
+                    s.acc_scale);
+    }
+    if (s.init_gave_up) {
+        std::printf("%-22s never static: initialised anyway after %d moving windows\n", "init",
+                    s.init_moving_windows);
+    } else if (s.init_moving_windows > 0) {
+        std::printf("%-22s waited %d moving windows for a static one\n", "init",
+                    s.init_moving_windows);
+    }
     std::printf("%-22s %llu imu, %llu scans\n", "events",
                 static_cast<unsigned long long>(s.imu_events),
                 static_cast<unsigned long long>(s.scan_events));

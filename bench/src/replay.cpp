@@ -325,6 +325,10 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
     summary.core_ms_p99 = percentile(core_ms, 0.99);
     diag.merge(source.diagnostics());
     summary.rejections = diag.counts();
+    summary.imu_g_units = estimator.init_report().g_units;
+    summary.acc_scale = estimator.init_report().acc_scale;
+    summary.init_gave_up = estimator.init_report().state == core::InitState::kReadyGaveUp;
+    summary.init_moving_windows = estimator.init_report().moving_windows;
     summary.outcome = !estimator.initialized()       ? "not_initialized"
                       : summary.scans_processed == 0 ? "no_scans"
                                                      : "ok";

@@ -172,6 +172,33 @@ TEST_F(ReplayTest, PythonRosbagReadsWhatTheSimulatorWrote) {
     EXPECT_NEAR(pos->find("z")->number, tum->back().pos_m.z(), 1e-6);
 }
 
+// An IMU in g units is detected at initialisation, scaled, reported, and tracks as well.
+TEST_F(ReplayTest, ImuInGUnitsIsDetectedAndScaled) {
+    sim::SimSpec spec;
+    spec.scene = sim::SceneKind::kHall;
+    spec.motion = sim::MotionKind::kHandheld;
+    spec.duration_s = 8.0;
+    spec.seed = 4;
+    spec.imu_g_units = true;
+    const std::string bag = dir_ + "/g_units.bag";
+    ASSERT_TRUE(sim::simulate_to_bag(spec, bag).ok());
+    auto config = io::load_config(std::string(PLUMB_SOURCE_DIR) + "/config/vlp16.yaml");
+    ASSERT_TRUE(config.ok());
+    auto source = io::BagSource::open(bag, *config);
+    ASSERT_TRUE(source.ok()) << source.error();
+    ReplayOptions opt;
+    opt.out_dir = dir_ + "/g_units";
+    opt.gt_path = sim::ground_truth_path(bag);
+    opt.progress = false;
+    auto r = run_replay(**source, *config, opt);
+    ASSERT_TRUE(r.ok()) << r.error();
+    EXPECT_TRUE(r->imu_g_units);
+    EXPECT_DOUBLE_EQ(r->acc_scale, config->estimator.init.gravity_magnitude_mps2);
+    ASSERT_TRUE(r->has_eval);
+    EXPECT_LT(r->ate_rmse_m, 0.05);
+    EXPECT_NE(slurp(opt.out_dir + "/manifest.json").find("\"g_units\": true"), std::string::npos);
+}
+
 TEST_F(ReplayTest, TruncatedBagIsAClearErrorNotACrash) {
     const std::string cut = dir_ + "/cut.bag";
     const std::string bytes = slurp(bag_);

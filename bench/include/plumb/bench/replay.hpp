@@ -39,7 +39,11 @@ struct ReplaySummary {
     double core_ms_p50 = 0.0;
     double core_ms_p99 = 0.0;
     double longest_gap_s = 0.0;
-    std::string outcome;  // "ok", "not_initialized", "no_scans"
+    std::string outcome;        // "ok", "not_initialized", "no_scans"
+    bool imu_g_units = false;   // the initialiser found the accelerometer in g and scaled it
+    double acc_scale = 1.0;     // factor applied to every accelerometer sample
+    bool init_gave_up = false;  // never static: initialised anyway after init.give_up_s
+    int init_moving_windows = 0;
     bool has_eval = false;
     double ate_rmse_m = 0.0;
     double rmse_z_m = 0.0;
