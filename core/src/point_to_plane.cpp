@@ -68,9 +68,14 @@ void PointToPlane::search(const NavState& x, const Eigen::Vector3f* points_lidar
 void PointToPlane::accumulate(const NavState& x, bool with_extrinsic,
                               NormalEquations* out) noexcept {
     *out = NormalEquations{};
-    const double inv_r = 1.0 / config_.lidar_meas_cov_m2;
     const Eigen::Matrix3d& r_wi = x.R_world_imu;
     const Eigen::Matrix3d r_wl = r_wi * x.R_imu_lidar;
+    // Sums of h h^T and h z; R^-1 (one scalar for every point) is applied once at the end. Without
+    // extrinsic estimation only the p, theta block is accumulated: the rest is exactly zero.
+    Eigen::Matrix<double, 12, 12> hth = Eigen::Matrix<double, 12, 12>::Zero();
+    Eigen::Matrix<double, 12, 1> htz = Eigen::Matrix<double, 12, 1>::Zero();
+    Eigen::Matrix<double, 6, 6> hth6 = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> htz6 = Eigen::Matrix<double, 6, 1>::Zero();
     Eigen::Matrix<double, 12, 1> h;
     for (std::size_t i = 0; i < count_; ++i) {
         const Plane& plane = planes_[i];
@@ -86,18 +91,28 @@ void PointToPlane::accumulate(const NavState& x, bool with_extrinsic,
         const Eigen::Vector3d n_imu = r_wi.transpose() * plane.normal_world;
         h.segment<3>(0) = plane.normal_world;
         h.segment<3>(3) = p_imu.cross(n_imu);
+        const double z = -d;
         if (with_extrinsic) {
             const Eigen::Vector3d n_lidar = r_wl.transpose() * plane.normal_world;
             h.segment<3>(6) = p_lidar.cross(n_lidar);
             h.segment<3>(9) = n_imu;
+            hth.noalias() += h * h.transpose();
+            htz.noalias() += z * h;
         } else {
-            h.segment<6>(6).setZero();
+            const auto h6 = h.head<6>();
+            hth6.noalias() += h6 * h6.transpose();
+            htz6.noalias() += z * h6;
         }
-        const double z = -d;
-        out->hth.noalias() += (inv_r * h) * h.transpose();
-        out->htz.noalias() += (inv_r * z) * h;
         out->sum_sq_residual_m2 += d * d;
         ++out->effective;
+    }
+    const double inv_r = 1.0 / config_.lidar_meas_cov_m2;
+    if (with_extrinsic) {
+        out->hth = inv_r * hth;
+        out->htz = inv_r * htz;
+    } else {
+        out->hth.topLeftCorner<6, 6>() = inv_r * hth6;
+        out->htz.head<6>() = inv_r * htz6;
     }
 }
 
