@@ -13,3 +13,6 @@ mkdir -p "$out"
 "$plumb" replay "$out/vehicle_urban_vlp16.bag" --config "$here/config/vlp16.yaml" \
     --out "$out/run"
 "$plumb" eval --gt "$out/vehicle_urban_vlp16.gt.tum" --est "$out/run/trajectory.tum"
+# The same trajectory aligned on all poses (evo's convention), for comparison with the study's
+# prefix alignment above.
+"$plumb" eval --gt "$out/vehicle_urban_vlp16.gt.tum" --est "$out/run/trajectory.tum" --align all
