@@ -38,6 +38,56 @@ double scan_end(const Scan& scan, double scan_period_s) {
 
 }  // namespace
 
+const char* to_string(ImuStatus status) noexcept {
+    switch (status) {
+        case ImuStatus::kAccepted:
+            return "imu_accepted";
+        case ImuStatus::kUsedForInit:
+            return "imu_used_for_init";
+        case ImuStatus::kRejectedNonFinite:
+            return "imu_nonfinite";
+        case ImuStatus::kRejectedTimeNotIncreasing:
+            return "imu_time_not_increasing_core";
+        case ImuStatus::kRejectedBufferFull:
+            return "imu_buffer_full";
+    }
+    return "imu_unknown_status";
+}
+
+const char* to_string(ScanQueueStatus status) noexcept {
+    switch (status) {
+        case ScanQueueStatus::kQueued:
+            return "scan_queued";
+        case ScanQueueStatus::kRejectedNotInitialized:
+            return "scan_before_init";
+        case ScanQueueStatus::kRejectedEmpty:
+            return "scan_empty_after_preprocess";
+        case ScanQueueStatus::kRejectedNoPointTime:
+            return "scan_no_point_time";
+        case ScanQueueStatus::kRejectedTimeBackwards:
+            return "scan_time_backwards";
+        case ScanQueueStatus::kDroppedOldest:
+            return "scan_dropped_late";
+    }
+    return "scan_unknown_status";
+}
+
+const char* to_string(ScanStatus status) noexcept {
+    switch (status) {
+        case ScanStatus::kCorrected:
+            return "corrected";
+        case ScanStatus::kMapInitialized:
+            return "map_initialized";
+        case ScanStatus::kRejectedTooFewPoints:
+            return "rejected_too_few_points";
+        case ScanStatus::kRejectedNonFinite:
+            return "rejected_nonfinite";
+        case ScanStatus::kRejectedNoPoints:
+            return "rejected_no_points";
+    }
+    return "unknown";
+}
+
 Estimator::Estimator(const EstimatorConfig& config)
     : config_(config),
       layout_(config.layout),
@@ -196,20 +246,21 @@ ScanQueueStatus Estimator::add_scan(const Scan& scan) noexcept {
 
 bool Estimator::poll(UpdateResult* result, PhaseObserver* observer) noexcept {
     if (pending_count_ == 0) return false;
-    const Scan& scan = pending_[pending_head_];
-    if (!have_last_imu_ || last_imu_.stamp_s < scan.end_stamp_s()) return false;
-    process(scan, result, observer);
-    pending_head_ = (pending_head_ + 1) % kMaxPendingScans;
-    --pending_count_;
+    if (!have_last_imu_ || last_imu_.stamp_s < pending_[pending_head_].end_stamp_s()) return false;
+    process_oldest(result, observer);
     return true;
 }
 
 bool Estimator::flush(UpdateResult* result, PhaseObserver* observer) noexcept {
     if (pending_count_ == 0) return false;
+    process_oldest(result, observer);
+    return true;
+}
+
+void Estimator::process_oldest(UpdateResult* result, PhaseObserver* observer) noexcept {
     process(pending_[pending_head_], result, observer);
     pending_head_ = (pending_head_ + 1) % kMaxPendingScans;
     --pending_count_;
-    return true;
 }
 
 void Estimator::record_pose(double stamp_s, const ImuStep& step) noexcept {

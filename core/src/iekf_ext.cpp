@@ -8,7 +8,5 @@ template class Iekf<LayoutOnline>;
 template class Iekf<LayoutFixG>;
 template class Iekf<LayoutFixBa>;
 template class Iekf<LayoutFixGBa>;
-template Cov<LayoutOnline> prior_tangent_map<LayoutOnline>(const NavState&, const NavState&,
-                                                           const Tangent<LayoutOnline>&);
 
 }  // namespace plumb::core

@@ -14,6 +14,9 @@ void Iekf<L>::propagate(const ImuStep& step, const ImuNoiseConfig& noise) noexce
     propagate_covariance<L>(step, before, noise, &p_);
 }
 
+// The prior's tangent-space correction J^-1 at iterate xk (FAST-LIO2 eq. (17)): maps
+// coordinates at the prior x0 to coordinates at xk. Identity except the SO(3) blocks (right
+// Jacobian of the rotation difference) and the S2 block (transport between tangent planes).
 template <class L>
 Cov<L> prior_tangent_map(const NavState& xk, const NavState& x0, const Tangent<L>& e) {
     Cov<L> j = Cov<L>::Identity();

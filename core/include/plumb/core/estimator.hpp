@@ -69,6 +69,11 @@ struct UpdateResult {
     std::size_t map_points = 0;
 };
 
+// Stable names of the statuses: rejection keys in replay manifests and (later) Health.
+const char* to_string(ImuStatus status) noexcept;
+const char* to_string(ScanQueueStatus status) noexcept;
+const char* to_string(ScanStatus status) noexcept;
+
 class Estimator {
   public:
     explicit Estimator(const EstimatorConfig& config);
@@ -111,6 +116,8 @@ class Estimator {
 
     void initialize(const InitReport& report) noexcept;
     void process(const Scan& scan, UpdateResult* result, PhaseObserver* observer) noexcept;
+    // Processes and pops the oldest pending scan.
+    void process_oldest(UpdateResult* result, PhaseObserver* observer) noexcept;
     void propagate_to(double stamp_s, UpdateResult* result) noexcept;
     void record_pose(double stamp_s, const ImuStep& step) noexcept;
     void deskew(const Scan& scan, UpdateResult* result) noexcept;

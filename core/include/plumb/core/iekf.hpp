@@ -62,12 +62,6 @@ class Iekf {
     CovT p_ = CovT::Identity();
 };
 
-// The prior's tangent-space correction J^-1 at iterate xk (FAST-LIO2 eq. (17)): maps
-// coordinates at the prior x0 to coordinates at xk. Identity except the SO(3) blocks (right
-// Jacobian of the rotation difference) and the S2 block (transport between tangent planes).
-template <class L>
-Cov<L> prior_tangent_map(const NavState& xk, const NavState& x0, const Tangent<L>& e);
-
 extern template class Iekf<LayoutOnline>;
 extern template class Iekf<LayoutFixG>;
 extern template class Iekf<LayoutFixBa>;
