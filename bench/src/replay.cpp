@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <thread>
@@ -47,55 +48,6 @@ class PhaseTimer final : public core::PhaseObserver {
     std::array<Clock::time_point, core::kNumPhases> start_{};
     std::array<double, core::kNumPhases> total_ms_{};
 };
-
-const char* status_name(core::ScanStatus s) {
-    switch (s) {
-        case core::ScanStatus::kCorrected:
-            return "corrected";
-        case core::ScanStatus::kMapInitialized:
-            return "map_initialized";
-        case core::ScanStatus::kRejectedTooFewPoints:
-            return "rejected_too_few_points";
-        case core::ScanStatus::kRejectedNonFinite:
-            return "rejected_nonfinite";
-        case core::ScanStatus::kRejectedNoPoints:
-            return "rejected_no_points";
-    }
-    return "unknown";
-}
-
-const char* queue_reason(core::ScanQueueStatus s) {
-    switch (s) {
-        case core::ScanQueueStatus::kQueued:
-            return "";
-        case core::ScanQueueStatus::kRejectedNotInitialized:
-            return "scan_before_init";
-        case core::ScanQueueStatus::kRejectedEmpty:
-            return "scan_empty_after_preprocess";
-        case core::ScanQueueStatus::kRejectedNoPointTime:
-            return "scan_no_point_time";
-        case core::ScanQueueStatus::kRejectedTimeBackwards:
-            return "scan_time_backwards";
-        case core::ScanQueueStatus::kDroppedOldest:
-            return "scan_dropped_late";
-    }
-    return "unknown";
-}
-
-const char* imu_reason(core::ImuStatus s) {
-    switch (s) {
-        case core::ImuStatus::kAccepted:
-        case core::ImuStatus::kUsedForInit:
-            return "";
-        case core::ImuStatus::kRejectedNonFinite:
-            return "imu_nonfinite";
-        case core::ImuStatus::kRejectedTimeNotIncreasing:
-            return "imu_time_not_increasing_core";
-        case core::ImuStatus::kRejectedBufferFull:
-            return "imu_buffer_full";
-    }
-    return "unknown";
-}
 
 double percentile(std::vector<double> v, double q) {
     if (v.empty()) return 0.0;
@@ -219,8 +171,14 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
     down.points.reserve(config.estimator.max_scan_points);
     io::SourceEvent event;
     double last_correction_s = std::nan("");
-    double pre_ms = 0.0;
-    std::size_t last_points_down = 0;
+    // Preprocessing facts of each scan the estimator holds, oldest first: the estimator
+    // processes (or drops) its pending scans in the same order, so the front belongs to the next
+    // result.
+    struct QueuedScan {
+        std::size_t points_raw;
+        double pre_ms;
+    };
+    std::deque<QueuedScan> queued;
     double first_stamp = std::nan("");
     double last_stamp = 0.0;
     const auto wall0 = Clock::now();
@@ -229,7 +187,12 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
 
     auto handle_result = [&](const core::UpdateResult& r) {
         ++summary.scans_processed;
-        ++summary.scan_status[status_name(r.status)];
+        ++summary.scan_status[core::to_string(r.status)];
+        QueuedScan info{0, 0.0};
+        if (!queued.empty()) {
+            info = queued.front();
+            queued.pop_front();
+        }
         double gap = 0.0;
         if (r.status == core::ScanStatus::kCorrected ||
             r.status == core::ScanStatus::kMapInitialized) {
@@ -249,9 +212,10 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
         const double core_total = timer.total_ms();
         if (r.status == core::ScanStatus::kCorrected) core_ms.push_back(core_total);
         const bool t = options.timing;
-        std::fprintf(csv, "%.9f,%s,%d,%zu,%d,%d,%d,%d,%.6f,%.4f,%.4f,%.4f,%.4f,%.4f,%zu", r.stamp_s,
-                     status_name(r.status), r.points_in, last_points_down, r.effective_points,
-                     r.iterations, r.converged ? 1 : 0, estimator.dim(), gap, t ? pre_ms : 0.0,
+        std::fprintf(csv, "%.9f,%s,%zu,%zu,%d,%d,%d,%d,%.6f,%.4f,%.4f,%.4f,%.4f,%.4f,%zu",
+                     r.stamp_s, core::to_string(r.status), info.points_raw,
+                     static_cast<std::size_t>(r.points_in), r.effective_points, r.iterations,
+                     r.converged ? 1 : 0, estimator.dim(), gap, t ? info.pre_ms : 0.0,
                      t ? core_total : 0.0, t ? timer.ms(core::Phase::kMatch) : 0.0,
                      t ? timer.ms(core::Phase::kJacobian) : 0.0,
                      t ? timer.ms(core::Phase::kSolve) : 0.0, r.map_points);
@@ -279,20 +243,25 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
             stamp = event.imu.stamp_s;
             ++summary.imu_events;
             const core::ImuStatus s = estimator.add_imu(event.imu);
-            if (const char* why = imu_reason(s); *why != '\0') {
-                diag.reject(why, config.common.imu_topic, stamp, "refused by the estimator");
+            if (s != core::ImuStatus::kAccepted && s != core::ImuStatus::kUsedForInit) {
+                diag.reject(core::to_string(s), config.common.imu_topic, stamp,
+                            "refused by the estimator");
             }
         } else if (event.kind == io::EventKind::kScan) {
             stamp = event.scan.start_stamp_s;
             ++summary.scan_events;
             const auto t0 = Clock::now();
             const io::PreprocessStats st = preprocessor.run(event.scan, &down);
-            pre_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-            last_points_down = st.points_down;
+            const double pre_ms =
+                std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
             if (st.nonfinite > 0) diag.count("cloud_nonfinite_points_preprocess", st.nonfinite);
             const core::ScanQueueStatus q = estimator.add_scan(down);
-            if (const char* why = queue_reason(q); *why != '\0') {
-                diag.reject(why, config.common.lid_topic, stamp,
+            if (q == core::ScanQueueStatus::kDroppedOldest && !queued.empty()) queued.pop_front();
+            if (q == core::ScanQueueStatus::kQueued || q == core::ScanQueueStatus::kDroppedOldest) {
+                queued.push_back({st.points_in, pre_ms});
+            }
+            if (q != core::ScanQueueStatus::kQueued) {
+                diag.reject(core::to_string(q), config.common.lid_topic, stamp,
                             std::to_string(st.points_down) + " points after preprocessing");
             }
         } else {
