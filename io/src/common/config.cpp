@@ -22,272 +22,258 @@
 #include <utility>
 #include <variant>
 
+#include "config_schema.hpp"
+
 namespace plumb::io {
+namespace config_detail {
+
+int CrossCheck::line(std::string_view path) const {
+    const auto it = lines_.find(std::string(path));
+    return it == lines_.end() ? -1 : it->second;
+}
+
+bool CrossCheck::fail(std::initializer_list<const char*> paths, std::string message,
+                      ConfigError* err) const {
+    // Blame the key written last in the file; if none was written, the first one named.
+    std::pair<int, std::string> best{-1, *paths.begin()};
+    for (const char* p : paths) {
+        if (line(p) > best.first) best = {line(p), p};
+    }
+    *err = {best.first, best.second, std::move(message)};
+    return false;
+}
+
+}  // namespace config_detail
+
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
+using namespace config_detail;  // NOLINT(google-build-using-namespace): this file's own schema
+
 // extrinsic_R must be a rotation: |R R^T - I|_max and |det R - 1| within this.
 constexpr double kRotationTolerance = 1e-6;
 // Smallest non-zero input leaf: PCL's VoxelGrid indexes voxels with int32.
 constexpr double kMinLeafM = 1e-3;
 
-enum class Kind {
-    kDouble,
-    kInt,
-    kSize,
-    kBool,
-    kFalseOnly,  // a FAST-LIO2 switch plumb accepts only when off
-    kString,
-    kVec3,
-    kRotation,   // 9 numbers, row-major, checked orthonormal with det +1
-    kLayout,     // core::parse_layout names
-    kLidarType,  // 1..5
-    kTimeUnit,   // 0..3
-    kNearby,     // 1, 7, 19 or 27 cells
-};
-
-struct Limits {
-    double lo = -kInf;
-    double hi = kInf;
-    bool lo_open = false;  // lo itself excluded
-};
-constexpr Limits kAnyValue{};
-constexpr Limits kNonNegative{0.0, kInf, false};
-constexpr Limits kPositive{0.0, kInf, true};
-constexpr Limits closed(double lo, double hi) { return Limits{lo, hi, false}; }
-constexpr Limits left_open(double lo, double hi) { return Limits{lo, hi, true}; }
-
-template <class T>
-using Field = T& (*)(PlumbConfig&);
-using Dest =
-    std::variant<std::monostate, Field<double>, Field<int>, Field<std::size_t>, Field<bool>,
-                 Field<std::string>, Field<Eigen::Vector3d>, Field<Eigen::Matrix3d>,
-                 Field<core::LayoutId>, Field<LidarType>, Field<TimeUnit>>;
-
-// `+` turns the capture-less lambda into the plain function pointer the variant holds.
-#define PLUMB_FIELD(member)         \
-    +[](PlumbConfig & c) -> auto& { \
-        return c.member;            \
-    }
-
-enum class Role {
-    kCanonical,  // plumb's own key for the field; written by dump_config
-    kAlias,      // FAST-LIO2 spelling of a field set elsewhere; a later row wins
-    kUnused,     // accepted and type-checked so FAST-LIO2 files load, but plumb ignores it
-};
-
-struct KeySpec {
-    std::string_view path;
-    Kind kind;
-    Limits limits;
-    Dest dest;
-    Role role;
-    std::string_view note;
-};
-
 // Order matters where rows share a destination: rows are applied in table order, so FAST-LIO2's
 // launch-file spellings (top level, then mapping.*) come first and plumb's own keys override.
 const std::vector<KeySpec>& schema() {
-    static const std::vector<KeySpec> kRows = {
-        // FAST-LIO2 launch parameters, accepted at the top level.
-        {"point_filter_num", Kind::kInt, closed(1, 1000), PLUMB_FIELD(preprocess.point_filter_num),
-         Role::kAlias, "FAST-LIO2 launch parameter; same as preprocess.point_filter_num"},
-        {"max_iteration", Kind::kInt, closed(0, 100), PLUMB_FIELD(estimator.update.max_iteration),
-         Role::kAlias, "FAST-LIO2 launch parameter; same as estimator.update.max_iteration"},
-        {"filter_size_surf", Kind::kDouble, closed(0, 100),
-         PLUMB_FIELD(preprocess.filter_size_surf_m), Role::kAlias,
-         "m; FAST-LIO2 launch parameter; same as preprocess.filter_size_surf"},
-        {"filter_size_map", Kind::kDouble, closed(0, 100),
-         PLUMB_FIELD(estimator.map.filter_size_map_m), Role::kAlias,
-         "m; FAST-LIO2 launch parameter; same as estimator.map.filter_size_map"},
-        {"cube_side_length", Kind::kDouble, kPositive, std::monostate{}, Role::kUnused,
-         "m; unused: plumb's map is bounded by estimator.map.capacity_voxels instead"},
-        {"runtime_pos_log_enable", Kind::kBool, kAnyValue, std::monostate{}, Role::kUnused,
-         "unused: timings go to the per-scan CSV"},
-        {"feature_extract_enable", Kind::kFalseOnly, kAnyValue, std::monostate{}, Role::kUnused,
-         "plumb matches raw downsampled points; it has no feature extraction"},
+    static const std::vector<KeySpec> kRows = [] {
+        std::vector<KeySpec> rows = {
+            // FAST-LIO2 launch parameters, accepted at the top level.
+            {"point_filter_num", Kind::kInt, closed(1, 1000),
+             PLUMB_FIELD(preprocess.point_filter_num), Role::kAlias,
+             "FAST-LIO2 launch parameter; same as preprocess.point_filter_num"},
+            {"max_iteration", Kind::kInt, closed(0, 100),
+             PLUMB_FIELD(estimator.update.max_iteration), Role::kAlias,
+             "FAST-LIO2 launch parameter; same as estimator.update.max_iteration"},
+            {"filter_size_surf", Kind::kDouble, closed(0, 100),
+             PLUMB_FIELD(preprocess.filter_size_surf_m), Role::kAlias,
+             "m; FAST-LIO2 launch parameter; same as preprocess.filter_size_surf"},
+            {"filter_size_map", Kind::kDouble, closed(0, 100),
+             PLUMB_FIELD(estimator.map.filter_size_map_m), Role::kAlias,
+             "m; FAST-LIO2 launch parameter; same as estimator.map.filter_size_map"},
+            {"cube_side_length", Kind::kDouble, kPositive, std::monostate{}, Role::kUnused,
+             "m; unused: plumb's map is bounded by estimator.map.capacity_voxels instead"},
+            {"runtime_pos_log_enable", Kind::kBool, kAnyValue, std::monostate{}, Role::kUnused,
+             "unused: timings go to the per-scan CSV"},
+            {"feature_extract_enable", Kind::kFalseOnly, kAnyValue, std::monostate{}, Role::kUnused,
+             "plumb matches raw downsampled points; it has no feature extraction"},
 
-        {"common.lid_topic", Kind::kString, kAnyValue, PLUMB_FIELD(common.lid_topic),
-         Role::kCanonical, "LiDAR topic"},
-        {"common.imu_topic", Kind::kString, kAnyValue, PLUMB_FIELD(common.imu_topic),
-         Role::kCanonical, "IMU topic"},
-        {"common.gt_topic", Kind::kString, kAnyValue, PLUMB_FIELD(common.gt_topic),
-         Role::kCanonical, "ground truth topic, empty for none"},
-        {"common.time_sync_en", Kind::kFalseOnly, kAnyValue, std::monostate{}, Role::kUnused,
-         "plumb does not support FAST-LIO2's software time sync; synchronise the clocks (PTP, "
-         "hardware trigger) or set common.time_offset_lidar_to_imu"},
-        {"common.time_offset_lidar_to_imu", Kind::kDouble, closed(-10, 10),
-         PLUMB_FIELD(common.time_offset_lidar_to_imu_s), Role::kCanonical,
-         "s, added to LiDAR stamps"},
+            {"common.lid_topic", Kind::kString, kAnyValue, PLUMB_FIELD(common.lid_topic),
+             Role::kCanonical, "LiDAR topic"},
+            {"common.imu_topic", Kind::kString, kAnyValue, PLUMB_FIELD(common.imu_topic),
+             Role::kCanonical, "IMU topic"},
+            {"common.gt_topic", Kind::kString, kAnyValue, PLUMB_FIELD(common.gt_topic),
+             Role::kCanonical, "ground truth topic, empty for none"},
+            {"common.time_sync_en", Kind::kFalseOnly, kAnyValue, std::monostate{}, Role::kUnused,
+             "plumb does not support FAST-LIO2's software time sync; synchronise the clocks (PTP, "
+             "hardware trigger) or set common.time_offset_lidar_to_imu"},
+            {"common.time_offset_lidar_to_imu", Kind::kDouble, closed(-10, 10),
+             PLUMB_FIELD(common.time_offset_lidar_to_imu_s), Role::kCanonical,
+             "s, added to LiDAR stamps"},
 
-        {"mapping.point_filter_num", Kind::kInt, closed(1, 1000),
-         PLUMB_FIELD(preprocess.point_filter_num), Role::kAlias,
-         "same as preprocess.point_filter_num"},
-        {"mapping.max_iteration", Kind::kInt, closed(0, 100),
-         PLUMB_FIELD(estimator.update.max_iteration), Role::kAlias,
-         "same as estimator.update.max_iteration"},
-        {"mapping.filter_size_surf", Kind::kDouble, closed(0, 100),
-         PLUMB_FIELD(preprocess.filter_size_surf_m), Role::kAlias,
-         "m; same as preprocess.filter_size_surf"},
-        {"mapping.filter_size_map", Kind::kDouble, closed(0, 100),
-         PLUMB_FIELD(estimator.map.filter_size_map_m), Role::kAlias,
-         "m; same as estimator.map.filter_size_map"},
-        {"mapping.cube_side_length", Kind::kDouble, kPositive, std::monostate{}, Role::kUnused,
-         "m; unused: plumb's map is bounded by estimator.map.capacity_voxels instead"},
-        {"mapping.det_range", Kind::kDouble, left_open(0, 1000),
-         PLUMB_FIELD(preprocess.det_range_m), Role::kAlias,
-         "m; FAST-LIO2's local-map range; plumb uses it as the point range cap "
-         "(preprocess.det_range wins when both are given)"},
-        {"mapping.acc_cov", Kind::kDouble, kNonNegative, PLUMB_FIELD(estimator.noise.acc_cov),
-         Role::kCanonical, "(m/s^2)^2 per sample, accelerometer white noise"},
-        {"mapping.gyr_cov", Kind::kDouble, kNonNegative, PLUMB_FIELD(estimator.noise.gyr_cov),
-         Role::kCanonical, "(rad/s)^2 per sample, gyro white noise"},
-        {"mapping.b_acc_cov", Kind::kDouble, kNonNegative, PLUMB_FIELD(estimator.noise.b_acc_cov),
-         Role::kCanonical, "accelerometer bias random walk"},
-        {"mapping.b_gyr_cov", Kind::kDouble, kNonNegative, PLUMB_FIELD(estimator.noise.b_gyr_cov),
-         Role::kCanonical, "gyro bias random walk"},
-        {"mapping.fov_degree", Kind::kDouble, left_open(0, 360), std::monostate{}, Role::kUnused,
-         "deg; unused, as in FAST-LIO2 (the FoV is whatever the points cover)"},
-        {"mapping.extrinsic_est_en", Kind::kBool, kAnyValue,
-         PLUMB_FIELD(estimator.update.estimate_extrinsic), Role::kCanonical,
-         "online LiDAR-IMU extrinsic estimation (layouts with extrinsic only)"},
-        {"mapping.extrinsic_T", Kind::kVec3, kAnyValue, PLUMB_FIELD(estimator.t_imu_lidar_m),
-         Role::kCanonical, "m, t_imu_lidar: p_imu = R_imu_lidar p_lidar + t_imu_lidar"},
-        {"mapping.extrinsic_R", Kind::kRotation, kAnyValue, PLUMB_FIELD(estimator.R_imu_lidar),
-         Role::kCanonical, "R_imu_lidar, row-major"},
+            {"mapping.point_filter_num", Kind::kInt, closed(1, 1000),
+             PLUMB_FIELD(preprocess.point_filter_num), Role::kAlias,
+             "same as preprocess.point_filter_num"},
+            {"mapping.max_iteration", Kind::kInt, closed(0, 100),
+             PLUMB_FIELD(estimator.update.max_iteration), Role::kAlias,
+             "same as estimator.update.max_iteration"},
+            {"mapping.filter_size_surf", Kind::kDouble, closed(0, 100),
+             PLUMB_FIELD(preprocess.filter_size_surf_m), Role::kAlias,
+             "m; same as preprocess.filter_size_surf"},
+            {"mapping.filter_size_map", Kind::kDouble, closed(0, 100),
+             PLUMB_FIELD(estimator.map.filter_size_map_m), Role::kAlias,
+             "m; same as estimator.map.filter_size_map"},
+            {"mapping.cube_side_length", Kind::kDouble, kPositive, std::monostate{}, Role::kUnused,
+             "m; unused: plumb's map is bounded by estimator.map.capacity_voxels instead"},
+            {"mapping.det_range", Kind::kDouble, left_open(0, 1000),
+             PLUMB_FIELD(preprocess.det_range_m), Role::kAlias,
+             "m; FAST-LIO2's local-map range; plumb uses it as the point range cap "
+             "(preprocess.det_range wins when both are given)"},
+            {"mapping.acc_cov", Kind::kDouble, kNonNegative, PLUMB_FIELD(estimator.noise.acc_cov),
+             Role::kCanonical, "(m/s^2)^2 per sample, accelerometer white noise"},
+            {"mapping.gyr_cov", Kind::kDouble, kNonNegative, PLUMB_FIELD(estimator.noise.gyr_cov),
+             Role::kCanonical, "(rad/s)^2 per sample, gyro white noise"},
+            {"mapping.b_acc_cov", Kind::kDouble, kNonNegative,
+             PLUMB_FIELD(estimator.noise.b_acc_cov), Role::kCanonical,
+             "accelerometer bias random walk"},
+            {"mapping.b_gyr_cov", Kind::kDouble, kNonNegative,
+             PLUMB_FIELD(estimator.noise.b_gyr_cov), Role::kCanonical, "gyro bias random walk"},
+            {"mapping.fov_degree", Kind::kDouble, left_open(0, 360), std::monostate{},
+             Role::kUnused, "deg; unused, as in FAST-LIO2 (the FoV is whatever the points cover)"},
+            {"mapping.extrinsic_est_en", Kind::kBool, kAnyValue,
+             PLUMB_FIELD(estimator.update.estimate_extrinsic), Role::kCanonical,
+             "online LiDAR-IMU extrinsic estimation (layouts with extrinsic only)"},
+            {"mapping.extrinsic_T", Kind::kVec3, kAnyValue, PLUMB_FIELD(estimator.t_imu_lidar_m),
+             Role::kCanonical, "m, t_imu_lidar: p_imu = R_imu_lidar p_lidar + t_imu_lidar"},
+            {"mapping.extrinsic_R", Kind::kRotation, kAnyValue, PLUMB_FIELD(estimator.R_imu_lidar),
+             Role::kCanonical, "R_imu_lidar, row-major"},
 
-        {"preprocess.lidar_type", Kind::kLidarType, kAnyValue, PLUMB_FIELD(preprocess.lidar_type),
-         Role::kCanonical, "1 Livox, 2 Velodyne, 3 Ouster, 4 Hesai, 5 generic"},
-        {"preprocess.scan_line", Kind::kInt, closed(1, 256), PLUMB_FIELD(preprocess.scan_line),
-         Role::kCanonical, "rings"},
-        {"preprocess.scan_rate", Kind::kDouble, left_open(0, 100),
-         PLUMB_FIELD(preprocess.scan_rate_hz), Role::kCanonical, "Hz, sweeps per second"},
-        {"preprocess.timestamp_unit", Kind::kTimeUnit, kAnyValue,
-         PLUMB_FIELD(preprocess.timestamp_unit), Role::kCanonical,
-         "per-point time unit: 0 s, 1 ms, 2 us, 3 ns"},
-        {"preprocess.blind", Kind::kDouble, closed(0, 100), PLUMB_FIELD(preprocess.blind_m),
-         Role::kCanonical, "m, closer points are dropped"},
-        {"preprocess.time_field", Kind::kString, kAnyValue, PLUMB_FIELD(preprocess.time_field),
-         Role::kCanonical, "per-point time field name, empty for the type's default"},
-        {"preprocess.time_absolute", Kind::kBool, kAnyValue, PLUMB_FIELD(preprocess.time_absolute),
-         Role::kCanonical, "per-point time is absolute rather than an offset from the scan start"},
-        {"preprocess.point_filter_num", Kind::kInt, closed(1, 1000),
-         PLUMB_FIELD(preprocess.point_filter_num), Role::kCanonical, "keep every n-th point"},
-        {"preprocess.filter_size_surf", Kind::kDouble, closed(0, 100),
-         PLUMB_FIELD(preprocess.filter_size_surf_m), Role::kCanonical,
-         "m, input voxel leaf; 0 disables downsampling"},
-        {"preprocess.det_range", Kind::kDouble, left_open(0, 1000),
-         PLUMB_FIELD(preprocess.det_range_m), Role::kCanonical, "m, farther points are dropped"},
+            {"preprocess.lidar_type", Kind::kLidarType, kAnyValue,
+             PLUMB_FIELD(preprocess.lidar_type), Role::kCanonical,
+             "1 Livox, 2 Velodyne, 3 Ouster, 4 Hesai, 5 generic"},
+            {"preprocess.scan_line", Kind::kInt, closed(1, 256), PLUMB_FIELD(preprocess.scan_line),
+             Role::kCanonical, "rings"},
+            {"preprocess.scan_rate", Kind::kDouble, left_open(0, 100),
+             PLUMB_FIELD(preprocess.scan_rate_hz), Role::kCanonical, "Hz, sweeps per second"},
+            {"preprocess.timestamp_unit", Kind::kTimeUnit, kAnyValue,
+             PLUMB_FIELD(preprocess.timestamp_unit), Role::kCanonical,
+             "per-point time unit: 0 s, 1 ms, 2 us, 3 ns"},
+            {"preprocess.blind", Kind::kDouble, closed(0, 100), PLUMB_FIELD(preprocess.blind_m),
+             Role::kCanonical, "m, closer points are dropped"},
+            {"preprocess.time_field", Kind::kString, kAnyValue, PLUMB_FIELD(preprocess.time_field),
+             Role::kCanonical, "per-point time field name, empty for the type's default"},
+            {"preprocess.time_absolute", Kind::kBool, kAnyValue,
+             PLUMB_FIELD(preprocess.time_absolute), Role::kCanonical,
+             "per-point time is absolute rather than an offset from the scan start"},
+            {"preprocess.point_filter_num", Kind::kInt, closed(1, 1000),
+             PLUMB_FIELD(preprocess.point_filter_num), Role::kCanonical, "keep every n-th point"},
+            {"preprocess.filter_size_surf", Kind::kDouble, closed(0, 100),
+             PLUMB_FIELD(preprocess.filter_size_surf_m), Role::kCanonical,
+             "m, input voxel leaf; 0 disables downsampling"},
+            {"preprocess.det_range", Kind::kDouble, left_open(0, 1000),
+             PLUMB_FIELD(preprocess.det_range_m), Role::kCanonical,
+             "m, farther points are dropped"},
 
-        {"publish.path_en", Kind::kBool, kAnyValue, std::monostate{}, Role::kUnused,
-         "unused: outputs are configured in plumb's dds section"},
-        {"publish.scan_publish_en", Kind::kBool, kAnyValue, std::monostate{}, Role::kUnused,
-         "unused"},
-        {"publish.dense_publish_en", Kind::kBool, kAnyValue, std::monostate{}, Role::kUnused,
-         "unused"},
-        {"publish.scan_bodyframe_pub_en", Kind::kBool, kAnyValue, std::monostate{}, Role::kUnused,
-         "unused"},
-        {"publish.effect_map_en", Kind::kBool, kAnyValue, std::monostate{}, Role::kUnused,
-         "unused"},
-        {"publish.map_en", Kind::kBool, kAnyValue, std::monostate{}, Role::kUnused, "unused"},
-        {"pcd_save.pcd_save_en", Kind::kBool, kAnyValue, std::monostate{}, Role::kUnused,
-         "unused: plumb writes no PCD maps"},
-        {"pcd_save.interval", Kind::kInt, closed(-1, 1e9), std::monostate{}, Role::kUnused,
-         "unused"},
+            {"publish.path_en", Kind::kBool, kAnyValue, std::monostate{}, Role::kUnused,
+             "unused: outputs are configured in plumb's dds section"},
+            {"publish.scan_publish_en", Kind::kBool, kAnyValue, std::monostate{}, Role::kUnused,
+             "unused"},
+            {"publish.dense_publish_en", Kind::kBool, kAnyValue, std::monostate{}, Role::kUnused,
+             "unused"},
+            {"publish.scan_bodyframe_pub_en", Kind::kBool, kAnyValue, std::monostate{},
+             Role::kUnused, "unused"},
+            {"publish.effect_map_en", Kind::kBool, kAnyValue, std::monostate{}, Role::kUnused,
+             "unused"},
+            {"publish.map_en", Kind::kBool, kAnyValue, std::monostate{}, Role::kUnused, "unused"},
+            {"pcd_save.pcd_save_en", Kind::kBool, kAnyValue, std::monostate{}, Role::kUnused,
+             "unused: plumb writes no PCD maps"},
+            {"pcd_save.interval", Kind::kInt, closed(-1, 1e9), std::monostate{}, Role::kUnused,
+             "unused"},
 
-        {"estimator.layout", Kind::kLayout, kAnyValue, PLUMB_FIELD(estimator.layout),
-         Role::kCanonical, "state layout (DESIGN.md §2)"},
-        {"estimator.gravity_mps2", Kind::kDouble, left_open(0, 20),
-         PLUMB_FIELD(estimator.init.gravity_magnitude_mps2), Role::kCanonical, "m/s^2, |g|"},
-        {"estimator.bias_acc0", Kind::kVec3, kAnyValue, PLUMB_FIELD(estimator.bias_acc0_mps2),
-         Role::kCanonical, "m/s^2, b_a used by the fix_ba layouts"},
-        {"estimator.max_scan_points", Kind::kSize, closed(1000, 1e7),
-         PLUMB_FIELD(estimator.max_scan_points), Role::kCanonical,
-         "capacity of the per-scan buffers"},
-        {"estimator.imu_buffer_capacity", Kind::kSize, closed(16, 1e7),
-         PLUMB_FIELD(estimator.imu_buffer_capacity), Role::kCanonical,
-         "IMU samples held between two polls"},
-        {"estimator.deskew_yaw_fallback", Kind::kBool, kAnyValue,
-         PLUMB_FIELD(estimator.deskew_yaw_fallback), Role::kCanonical,
-         "accept scans without per-point time (no deskew)"},
-        {"estimator.init.window_s", Kind::kDouble, left_open(0, 60),
-         PLUMB_FIELD(estimator.init.window_s), Role::kCanonical, "s, static averaging window"},
-        {"estimator.init.max_acc_std", Kind::kDouble, kPositive,
-         PLUMB_FIELD(estimator.init.max_acc_std_mps2), Role::kCanonical,
-         "m/s^2, above: the window counts as moving"},
-        {"estimator.init.max_gyr_std", Kind::kDouble, kPositive,
-         PLUMB_FIELD(estimator.init.max_gyr_std_radps), Role::kCanonical,
-         "rad/s, above: the window counts as moving"},
-        {"estimator.init.give_up_s", Kind::kDouble, closed(-1e6, 1e6),
-         PLUMB_FIELD(estimator.init.give_up_s), Role::kCanonical,
-         "s, initialise anyway after this long moving (<= 0: never)"},
-        {"estimator.init.gravity_aligned_world", Kind::kBool, kAnyValue,
-         PLUMB_FIELD(estimator.init.gravity_aligned_world), Role::kCanonical, "world z against g0"},
-        {"estimator.init.rescale_acc", Kind::kBool, kAnyValue,
-         PLUMB_FIELD(estimator.init.rescale_acc), Role::kCanonical,
-         "FAST-LIO2's 9.81/|mean acc| scale"},
-        {"estimator.init.acc_scale_detect_tolerance", Kind::kDouble, closed(0, 0.9),
-         PLUMB_FIELD(estimator.init.acc_scale_detect_tolerance), Role::kCanonical,
-         "|mean acc| within 1 +- this means g units"},
-        {"estimator.map.voxel_size", Kind::kDouble, left_open(0, 100),
-         PLUMB_FIELD(estimator.map.voxel_size_m), Role::kCanonical, "m, hash cell edge"},
-        {"estimator.map.max_points_per_voxel", Kind::kInt, closed(1, 1000),
-         PLUMB_FIELD(estimator.map.max_points_per_voxel), Role::kCanonical, "points per cell"},
-        {"estimator.map.capacity_voxels", Kind::kSize, closed(1, 1e8),
-         PLUMB_FIELD(estimator.map.capacity_voxels), Role::kCanonical,
-         "cells held, least recently used evicted beyond"},
-        {"estimator.map.nearby", Kind::kNearby, kAnyValue, PLUMB_FIELD(estimator.map.nearby),
-         Role::kCanonical, "neighbour cells searched"},
-        {"estimator.map.filter_size_map", Kind::kDouble, closed(0, 100),
-         PLUMB_FIELD(estimator.map.filter_size_map_m), Role::kCanonical,
-         "m, on-map downsampling grid"},
-        {"estimator.update.max_iteration", Kind::kInt, closed(0, 100),
-         PLUMB_FIELD(estimator.update.max_iteration), Role::kCanonical,
-         "IEKF iterates up to max_iteration + 1 times"},
-        {"estimator.update.converge_limit", Kind::kDouble, left_open(0, 1),
-         PLUMB_FIELD(estimator.update.converge_limit), Role::kCanonical,
-         "every |dx_i| below: converged"},
-        {"estimator.update.lidar_meas_cov", Kind::kDouble, kPositive,
-         PLUMB_FIELD(estimator.update.lidar_meas_cov_m2), Role::kCanonical,
-         "m^2, point-to-plane residual noise"},
-        {"estimator.update.num_match_points", Kind::kInt, closed(3, 32),
-         PLUMB_FIELD(estimator.update.num_match_points), Role::kCanonical,
-         "k of k-NN (a plane needs 3)"},
-        {"estimator.update.max_match_dist", Kind::kDouble, left_open(0, 100),
-         PLUMB_FIELD(estimator.update.max_match_dist_m), Role::kCanonical,
-         "m, k-th neighbour farther: reject"},
-        {"estimator.update.plane_threshold", Kind::kDouble, left_open(0, 10),
-         PLUMB_FIELD(estimator.update.plane_threshold_m), Role::kCanonical,
-         "m, neighbour farther from the plane: reject"},
-        {"estimator.update.min_score", Kind::kDouble, closed(0, 1),
-         PLUMB_FIELD(estimator.update.min_score), Role::kCanonical,
-         "s = 1 - 0.9|d|/sqrt(|p|) must exceed this"},
-        {"estimator.update.min_effective_points", Kind::kInt, closed(1, 1e7),
-         PLUMB_FIELD(estimator.update.min_effective_points), Role::kCanonical,
-         "fewer: the scan is a rejection"},
-        {"estimator.proxy.enabled", Kind::kBool, kAnyValue, PLUMB_FIELD(estimator.proxy.enabled),
-         Role::kCanonical, "correction nulling in 23D (not a state removal)"},
-        {"estimator.proxy.null_gravity", Kind::kBool, kAnyValue,
-         PLUMB_FIELD(estimator.proxy.null_gravity), Role::kCanonical, "zero the g correction"},
-        {"estimator.proxy.null_bias_acc", Kind::kBool, kAnyValue,
-         PLUMB_FIELD(estimator.proxy.null_bias_acc), Role::kCanonical, "zero the b_a correction"},
-        {"estimator.initial_cov.pos", Kind::kDouble, kPositive, PLUMB_FIELD(estimator.init_pos_cov),
-         Role::kCanonical, "m^2"},
-        {"estimator.initial_cov.rot", Kind::kDouble, kPositive, PLUMB_FIELD(estimator.init_rot_cov),
-         Role::kCanonical, "rad^2"},
-        {"estimator.initial_cov.ext_rot", Kind::kDouble, kPositive,
-         PLUMB_FIELD(estimator.init_ext_rot_cov), Role::kCanonical, "rad^2"},
-        {"estimator.initial_cov.ext_pos", Kind::kDouble, kPositive,
-         PLUMB_FIELD(estimator.init_ext_pos_cov), Role::kCanonical, "m^2"},
-        {"estimator.initial_cov.vel", Kind::kDouble, kPositive, PLUMB_FIELD(estimator.init_vel_cov),
-         Role::kCanonical, "(m/s)^2"},
-        {"estimator.initial_cov.bias_gyr", Kind::kDouble, kPositive,
-         PLUMB_FIELD(estimator.init_bias_gyr_cov), Role::kCanonical, "(rad/s)^2"},
-        {"estimator.initial_cov.bias_acc", Kind::kDouble, kPositive,
-         PLUMB_FIELD(estimator.init_bias_acc_cov), Role::kCanonical, "(m/s^2)^2"},
-        {"estimator.initial_cov.gravity", Kind::kDouble, kPositive,
-         PLUMB_FIELD(estimator.init_gravity_cov), Role::kCanonical, "(m/s^2)^2 on the S2 tangent"},
-    };
+            {"estimator.layout", Kind::kLayout, kAnyValue, PLUMB_FIELD(estimator.layout),
+             Role::kCanonical, "state layout (DESIGN.md §2)"},
+            {"estimator.gravity_mps2", Kind::kDouble, left_open(0, 20),
+             PLUMB_FIELD(estimator.init.gravity_magnitude_mps2), Role::kCanonical, "m/s^2, |g|"},
+            {"estimator.bias_acc0", Kind::kVec3, kAnyValue, PLUMB_FIELD(estimator.bias_acc0_mps2),
+             Role::kCanonical, "m/s^2, b_a used by the fix_ba layouts"},
+            {"estimator.max_scan_points", Kind::kSize, closed(1000, 1e7),
+             PLUMB_FIELD(estimator.max_scan_points), Role::kCanonical,
+             "capacity of the per-scan buffers"},
+            {"estimator.imu_buffer_capacity", Kind::kSize, closed(16, 1e7),
+             PLUMB_FIELD(estimator.imu_buffer_capacity), Role::kCanonical,
+             "IMU samples held between two polls"},
+            {"estimator.deskew_yaw_fallback", Kind::kBool, kAnyValue,
+             PLUMB_FIELD(estimator.deskew_yaw_fallback), Role::kCanonical,
+             "accept scans without per-point time (no deskew)"},
+            {"estimator.init.window_s", Kind::kDouble, left_open(0, 60),
+             PLUMB_FIELD(estimator.init.window_s), Role::kCanonical, "s, static averaging window"},
+            {"estimator.init.max_acc_std", Kind::kDouble, kPositive,
+             PLUMB_FIELD(estimator.init.max_acc_std_mps2), Role::kCanonical,
+             "m/s^2, above: the window counts as moving"},
+            {"estimator.init.max_gyr_std", Kind::kDouble, kPositive,
+             PLUMB_FIELD(estimator.init.max_gyr_std_radps), Role::kCanonical,
+             "rad/s, above: the window counts as moving"},
+            {"estimator.init.give_up_s", Kind::kDouble, closed(-1e6, 1e6),
+             PLUMB_FIELD(estimator.init.give_up_s), Role::kCanonical,
+             "s, initialise anyway after this long moving (<= 0: never)"},
+            {"estimator.init.gravity_aligned_world", Kind::kBool, kAnyValue,
+             PLUMB_FIELD(estimator.init.gravity_aligned_world), Role::kCanonical,
+             "world z against g0"},
+            {"estimator.init.rescale_acc", Kind::kBool, kAnyValue,
+             PLUMB_FIELD(estimator.init.rescale_acc), Role::kCanonical,
+             "FAST-LIO2's 9.81/|mean acc| scale"},
+            {"estimator.init.acc_scale_detect_tolerance", Kind::kDouble, closed(0, 0.9),
+             PLUMB_FIELD(estimator.init.acc_scale_detect_tolerance), Role::kCanonical,
+             "|mean acc| within 1 +- this means g units"},
+            {"estimator.map.voxel_size", Kind::kDouble, left_open(0, 100),
+             PLUMB_FIELD(estimator.map.voxel_size_m), Role::kCanonical, "m, hash cell edge"},
+            {"estimator.map.max_points_per_voxel", Kind::kInt, closed(1, 1000),
+             PLUMB_FIELD(estimator.map.max_points_per_voxel), Role::kCanonical, "points per cell"},
+            {"estimator.map.capacity_voxels", Kind::kSize, closed(1, 1e8),
+             PLUMB_FIELD(estimator.map.capacity_voxels), Role::kCanonical,
+             "cells held, least recently used evicted beyond"},
+            {"estimator.map.nearby", Kind::kNearby, kAnyValue, PLUMB_FIELD(estimator.map.nearby),
+             Role::kCanonical, "neighbour cells searched"},
+            {"estimator.map.filter_size_map", Kind::kDouble, closed(0, 100),
+             PLUMB_FIELD(estimator.map.filter_size_map_m), Role::kCanonical,
+             "m, on-map downsampling grid"},
+            {"estimator.update.max_iteration", Kind::kInt, closed(0, 100),
+             PLUMB_FIELD(estimator.update.max_iteration), Role::kCanonical,
+             "IEKF iterates up to max_iteration + 1 times"},
+            {"estimator.update.converge_limit", Kind::kDouble, left_open(0, 1),
+             PLUMB_FIELD(estimator.update.converge_limit), Role::kCanonical,
+             "every |dx_i| below: converged"},
+            {"estimator.update.lidar_meas_cov", Kind::kDouble, kPositive,
+             PLUMB_FIELD(estimator.update.lidar_meas_cov_m2), Role::kCanonical,
+             "m^2, point-to-plane residual noise"},
+            {"estimator.update.num_match_points", Kind::kInt, closed(3, 32),
+             PLUMB_FIELD(estimator.update.num_match_points), Role::kCanonical,
+             "k of k-NN (a plane needs 3)"},
+            {"estimator.update.max_match_dist", Kind::kDouble, left_open(0, 100),
+             PLUMB_FIELD(estimator.update.max_match_dist_m), Role::kCanonical,
+             "m, k-th neighbour farther: reject"},
+            {"estimator.update.plane_threshold", Kind::kDouble, left_open(0, 10),
+             PLUMB_FIELD(estimator.update.plane_threshold_m), Role::kCanonical,
+             "m, neighbour farther from the plane: reject"},
+            {"estimator.update.min_score", Kind::kDouble, closed(0, 1),
+             PLUMB_FIELD(estimator.update.min_score), Role::kCanonical,
+             "s = 1 - 0.9|d|/sqrt(|p|) must exceed this"},
+            {"estimator.update.min_effective_points", Kind::kInt, closed(1, 1e7),
+             PLUMB_FIELD(estimator.update.min_effective_points), Role::kCanonical,
+             "fewer: the scan is a rejection"},
+            {"estimator.proxy.enabled", Kind::kBool, kAnyValue,
+             PLUMB_FIELD(estimator.proxy.enabled), Role::kCanonical,
+             "correction nulling in 23D (not a state removal)"},
+            {"estimator.proxy.null_gravity", Kind::kBool, kAnyValue,
+             PLUMB_FIELD(estimator.proxy.null_gravity), Role::kCanonical, "zero the g correction"},
+            {"estimator.proxy.null_bias_acc", Kind::kBool, kAnyValue,
+             PLUMB_FIELD(estimator.proxy.null_bias_acc), Role::kCanonical,
+             "zero the b_a correction"},
+            {"estimator.initial_cov.pos", Kind::kDouble, kPositive,
+             PLUMB_FIELD(estimator.init_pos_cov), Role::kCanonical, "m^2"},
+            {"estimator.initial_cov.rot", Kind::kDouble, kPositive,
+             PLUMB_FIELD(estimator.init_rot_cov), Role::kCanonical, "rad^2"},
+            {"estimator.initial_cov.ext_rot", Kind::kDouble, kPositive,
+             PLUMB_FIELD(estimator.init_ext_rot_cov), Role::kCanonical, "rad^2"},
+            {"estimator.initial_cov.ext_pos", Kind::kDouble, kPositive,
+             PLUMB_FIELD(estimator.init_ext_pos_cov), Role::kCanonical, "m^2"},
+            {"estimator.initial_cov.vel", Kind::kDouble, kPositive,
+             PLUMB_FIELD(estimator.init_vel_cov), Role::kCanonical, "(m/s)^2"},
+            {"estimator.initial_cov.bias_gyr", Kind::kDouble, kPositive,
+             PLUMB_FIELD(estimator.init_bias_gyr_cov), Role::kCanonical, "(rad/s)^2"},
+            {"estimator.initial_cov.bias_acc", Kind::kDouble, kPositive,
+             PLUMB_FIELD(estimator.init_bias_acc_cov), Role::kCanonical, "(m/s^2)^2"},
+            {"estimator.initial_cov.gravity", Kind::kDouble, kPositive,
+             PLUMB_FIELD(estimator.init_gravity_cov), Role::kCanonical,
+             "(m/s^2)^2 on the S2 tangent"},
+        };
+        append_health_rows(&rows);
+        append_dds_rows(&rows);
+        append_service_rows(&rows);
+        append_can_rows(&rows);
+        return rows;
+    }();
     return kRows;
 }
 
@@ -343,6 +329,11 @@ std::string describe(const KeySpec& row) {
             return "false";
         case Kind::kString:
             return "a string";
+        case Kind::kChoice: {
+            std::string list(row.choices);
+            std::replace(list.begin(), list.end(), '|', ',');
+            return "one of " + list;
+        }
         case Kind::kVec3:
             return "a sequence of 3 numbers";
         case Kind::kRotation:
@@ -359,13 +350,6 @@ std::string describe(const KeySpec& row) {
     }
     return "";
 }
-
-// A located failure; converted to the user's message at the top.
-struct ConfigError {
-    int line = -1;  // 1-based, -1 when unknown
-    std::string key;
-    std::string message;
-};
 
 std::string render(const ConfigError& e, const std::string& origin) {
     std::string s = origin;
@@ -510,6 +494,20 @@ bool apply(const KeySpec& row, const YAML::Node& value, PlumbConfig* config, Con
             if (!value.IsScalar()) return fail(value, "");
             assign(row.dest, config, value.Scalar());
             return true;
+        case Kind::kChoice: {
+            if (!plain_scalar(value)) return fail(value, "");
+            const std::string v = value.Scalar();
+            std::string_view rest = row.choices;
+            for (;;) {
+                const std::size_t bar = rest.find('|');
+                if (rest.substr(0, bar) == v) {
+                    assign(row.dest, config, v);
+                    return true;
+                }
+                if (bar == std::string_view::npos) return fail(value, "");
+                rest.remove_prefix(bar + 1);
+            }
+        }
         case Kind::kVec3: {
             double v[3];
             YAML::Node bad;
@@ -663,61 +661,43 @@ bool walk(const YAML::Node& map, const std::string& prefix, std::vector<Assignme
 
 // Rules that tie several keys together, checked after every key is applied.
 bool check_cross(const PlumbConfig& c, const std::map<std::string, int>& lines, ConfigError* err) {
-    const auto line = [&](const char* path) {
-        const auto it = lines.find(path);
-        return it == lines.end() ? -1 : it->second;
-    };
-    const auto where =
-        [&](std::initializer_list<const char*> paths) -> std::pair<int, std::string> {
-        // Blame the key written last in the file; if none was written, the first one named.
-        std::pair<int, std::string> best{-1, *paths.begin()};
-        for (const char* p : paths) {
-            if (line(p) > best.first) best = {line(p), p};
-        }
-        return best;
-    };
+    const CrossCheck cc(lines);
     const PreprocessConfig& pre = c.preprocess;
     if (pre.det_range_m <= pre.blind_m) {
-        const auto [l, key] =
-            where({"preprocess.det_range", "mapping.det_range", "preprocess.blind"});
-        *err = {l, key,
-                "det_range (" + format_number(pre.det_range_m) + " m) must exceed blind (" +
-                    format_number(pre.blind_m) + " m)"};
-        return false;
+        return cc.fail({"preprocess.det_range", "mapping.det_range", "preprocess.blind"},
+                       "det_range (" + format_number(pre.det_range_m) + " m) must exceed blind (" +
+                           format_number(pre.blind_m) + " m)",
+                       err);
     }
     if (pre.filter_size_surf_m > 0.0 && pre.filter_size_surf_m < kMinLeafM) {
-        const auto [l, key] =
-            where({"preprocess.filter_size_surf", "mapping.filter_size_surf", "filter_size_surf"});
-        *err = {l, key,
-                "expected 0 (no downsampling) or a leaf >= " + format_number(kMinLeafM) +
-                    " m, got " + format_number(pre.filter_size_surf_m)};
-        return false;
+        return cc.fail(
+            {"preprocess.filter_size_surf", "mapping.filter_size_surf", "filter_size_surf"},
+            "expected 0 (no downsampling) or a leaf >= " + format_number(kMinLeafM) + " m, got " +
+                format_number(pre.filter_size_surf_m),
+            err);
     }
     const core::EstimatorConfig& est = c.estimator;
-    const auto proxy_keys = {"estimator.proxy.null_gravity", "estimator.proxy.null_bias_acc"};
     if (!est.proxy.enabled && (est.proxy.null_gravity || est.proxy.null_bias_acc)) {
-        const auto [l, key] = where(proxy_keys);
-        *err = {l, key, "correction nulling needs estimator.proxy.enabled: true"};
-        return false;
+        return cc.fail({"estimator.proxy.null_gravity", "estimator.proxy.null_bias_acc"},
+                       "correction nulling needs estimator.proxy.enabled: true", err);
     }
     if (est.proxy.enabled && est.layout != core::LayoutId::kOnline) {
-        const auto [l, key] = where({"estimator.proxy.enabled", "estimator.layout"});
-        *err = {l, key,
-                "the proxy mode keeps the 23D online layout; got layout " +
-                    std::string(core::layout_name(est.layout))};
-        return false;
+        return cc.fail({"estimator.proxy.enabled", "estimator.layout"},
+                       "the proxy mode keeps the 23D online layout; got layout " +
+                           std::string(core::layout_name(est.layout)),
+                       err);
     }
     const bool has_ext =
         est.layout == core::LayoutId::kOnline || est.layout == core::LayoutId::kFixG ||
         est.layout == core::LayoutId::kFixBa || est.layout == core::LayoutId::kFixGBa;
     if (est.update.estimate_extrinsic && !has_ext) {
-        const auto [l, key] = where({"mapping.extrinsic_est_en", "estimator.layout"});
-        *err = {l, key,
-                "online extrinsic estimation needs a layout that carries the extrinsic; " +
-                    std::string(core::layout_name(est.layout)) + " does not"};
-        return false;
+        return cc.fail({"mapping.extrinsic_est_en", "estimator.layout"},
+                       "online extrinsic estimation needs a layout that carries the extrinsic; " +
+                           std::string(core::layout_name(est.layout)) + " does not",
+                       err);
     }
-    return true;
+    return check_health(c, cc, err) && check_dds(c, cc, err) && check_service(c, cc, err) &&
+           check_can(c, cc, err);
 }
 
 // Sections in first-appearance order (the table's), for dump_config.

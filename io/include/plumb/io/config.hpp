@@ -8,7 +8,11 @@
 #include <vector>
 
 #include "plumb/core/config.hpp"
+#include "plumb/core/health_config.hpp"
+#include "plumb/io/can_config.hpp"
+#include "plumb/io/dds_config.hpp"
 #include "plumb/io/expected.hpp"
+#include "plumb/io/service_config.hpp"
 
 namespace plumb::io {
 
@@ -44,6 +48,10 @@ struct PlumbConfig {
     CommonConfig common;
     PreprocessConfig preprocess;
     core::EstimatorConfig estimator;
+    core::HealthConfig health;
+    DdsConfig dds;
+    ServiceConfig service;
+    CanConfig can;
 };
 
 // Loads and validates a config file. An unknown key, a wrong type, an out-of-range value or a
