@@ -4,6 +4,10 @@ add_library(plumb_bench STATIC ${PLUMB_BENCH_SOURCES})
 target_include_directories(plumb_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(plumb_bench PUBLIC plumb_io_bag plumb_io plumb_core Threads::Threads
   PRIVATE plumb_warnings)
+# `plumb play` and `plumb echo` speak DDS.
+if(TARGET plumb_io_dds)
+  target_link_libraries(plumb_bench PUBLIC plumb_io_dds)
+endif()
 
 add_executable(plumb ${CMAKE_CURRENT_SOURCE_DIR}/tools/plumb_main.cpp)
 target_link_libraries(plumb PRIVATE plumb_bench plumb_warnings)

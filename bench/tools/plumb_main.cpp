@@ -16,6 +16,9 @@ constexpr Command kCommands[] = {
     {"sim", plumb::bench::cmd_sim, "simulate a sensor rig with ground truth into a ROS1 bag"},
     {"replay", plumb::bench::cmd_replay, "run the estimator on a recorded stream"},
     {"eval", plumb::bench::cmd_eval, "score a trajectory against ground truth"},
+    {"play", plumb::bench::cmd_play, "publish a bag onto DDS with its original timing"},
+    {"echo", plumb::bench::cmd_echo, "print odometry or health samples from a DDS topic"},
+    {"stats", plumb::bench::cmd_stats, "paired statistics: TOST, Wilcoxon signed-rank"},
 };
 
 void usage(std::FILE* out) {
