@@ -1,7 +1,13 @@
 #include "plumb/core/estimator.hpp"
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "plumb/core/conditioning.hpp"
 
 namespace plumb::core {
 
@@ -23,6 +29,16 @@ Cov<L> initial_covariance(const EstimatorConfig& c) {
     set(L::kGravity, 2, c.init_gravity_cov);
     return p;
 }
+
+// Run-time id of a compile-time layout (the LayoutId order: ext, then ba, then g removed).
+template <class L>
+constexpr LayoutId layout_id_of() {
+    return static_cast<LayoutId>((L::kHasExt ? 0 : 4) + (L::kHasBa ? 0 : 2) + (L::kHasG ? 0 : 1));
+}
+static_assert(layout_id_of<LayoutOnline>() == LayoutId::kOnline);
+static_assert(layout_id_of<LayoutFixGBa>() == LayoutId::kFixGBa);
+static_assert(layout_id_of<LayoutFixGNoExt>() == LayoutId::kFixGNoExt);
+static_assert(layout_id_of<LayoutFixBaNoExt>() == LayoutId::kFixBaNoExt);
 
 // Wraps an angle into [0, 2 pi).
 double wrap_two_pi(double a) {
@@ -88,13 +104,22 @@ const char* to_string(ScanStatus status) noexcept {
     return "unknown";
 }
 
-Estimator::Estimator(const EstimatorConfig& config)
+Estimator::Estimator(const EstimatorConfig& config, const HealthConfig& health)
     : config_(config),
       layout_(config.layout),
       map_(config.map),
       matcher_(config.update, config.max_scan_points),
       initializer_(config.init),
-      imu_ring_(std::max<std::size_t>(config.imu_buffer_capacity, 16)) {
+      imu_ring_(std::max<std::size_t>(config.imu_buffer_capacity, 16)),
+      health_config_(health) {
+    if (!parse_switch_trigger(health.switch_trigger, &trigger_)) {
+        throw std::invalid_argument("health.switch.trigger: unknown value '" +
+                                    health.switch_trigger + "'");
+    }
+    if (!parse_conditioning(health.switch_conditioning, &conditioning_)) {
+        throw std::invalid_argument("health.switch.conditioning: unknown value '" +
+                                    health.switch_conditioning + "'");
+    }
     switch (layout_) {
         case LayoutId::kOnline:
             filter_.emplace<Iekf<LayoutOnline>>();
@@ -168,6 +193,10 @@ ImuStatus Estimator::add_imu(const ImuSample& sample) noexcept {
     if (have_last_imu_ && !(sample.stamp_s > last_imu_.stamp_s)) {
         return ImuStatus::kRejectedTimeNotIncreasing;
     }
+    if (!have_stream_start_) {
+        have_stream_start_ = true;
+        stream_start_s_ = sample.stamp_s;
+    }
     if (!initialized_) {
         have_last_imu_ = true;
         last_imu_ = sample;
@@ -175,7 +204,12 @@ ImuStatus Estimator::add_imu(const ImuSample& sample) noexcept {
         if (report.state != InitState::kCollecting) initialize(report);
         return ImuStatus::kUsedForInit;
     }
-    if (imu_count_ == imu_ring_.size()) return ImuStatus::kRejectedBufferFull;
+    if (imu_count_ == imu_ring_.size()) {
+        // Nothing to deskew waits for these samples (a LiDAR absence): propagate the older half
+        // now instead of losing IMU. With a scan pending the samples are its deskew record.
+        if (pending_count_ > 0) return ImuStatus::kRejectedBufferFull;
+        advance_imu(imu_ring_.size() / 2);
+    }
     imu_ring_[(imu_head_ + imu_count_) % imu_ring_.size()] = scaled(sample);
     ++imu_count_;
     have_last_imu_ = true;
@@ -205,6 +239,7 @@ void Estimator::initialize(const InitReport& report) noexcept {
     x0.bias_acc_mps2 = config_.bias_acc0_mps2;
     x0.R_imu_lidar = config_.R_imu_lidar;
     x0.t_imu_lidar_m = config_.t_imu_lidar_m;
+    initial_state_ = x0;
     std::visit(
         [&](auto& f) {
             using L = typename std::decay_t<decltype(f)>::Layout;
@@ -276,13 +311,9 @@ void Estimator::record_pose(double stamp_s, const ImuStep& step) noexcept {
     poses_.push_back(r);
 }
 
-void Estimator::propagate_to(double stamp_s, UpdateResult* result) noexcept {
-    poses_.clear();
+void Estimator::step_buffered(double stamp_s, std::size_t max_samples, bool record) noexcept {
     const ImuNoiseConfig& noise = config_.noise;
-    auto step_filter = [&](const ImuStep& step) {
-        std::visit([&](auto& f) { f.propagate(step, noise); }, filter_);
-    };
-    while (imu_count_ > 0) {
+    for (std::size_t n = 0; n < max_samples && imu_count_ > 0; ++n) {
         const ImuSample& b = imu_ring_[imu_head_];
         if (b.stamp_s > stamp_s) break;
         const double dt = b.stamp_s - state_stamp_s_;
@@ -291,14 +322,27 @@ void Estimator::propagate_to(double stamp_s, UpdateResult* result) noexcept {
             step.gyr_radps = 0.5 * (prop_imu_.gyr_radps + b.gyr_radps);
             step.acc_mps2 = 0.5 * (prop_imu_.acc_mps2 + b.acc_mps2);
             step.dt_s = dt;
-            record_pose(state_stamp_s_, step);
-            step_filter(step);
+            if (record) record_pose(state_stamp_s_, step);
+            std::visit([&](auto& f) { f.propagate(step, noise); }, filter_);
             state_stamp_s_ = b.stamp_s;
         }
         prop_imu_ = b;
         imu_head_ = (imu_head_ + 1) % imu_ring_.size();
         --imu_count_;
     }
+}
+
+void Estimator::advance_imu(std::size_t n) noexcept {
+    step_buffered(std::numeric_limits<double>::infinity(), n, false);
+}
+
+void Estimator::propagate_to(double stamp_s, UpdateResult* result) noexcept {
+    poses_.clear();
+    const ImuNoiseConfig& noise = config_.noise;
+    auto step_filter = [&](const ImuStep& step) {
+        std::visit([&](auto& f) { f.propagate(step, noise); }, filter_);
+    };
+    step_buffered(stamp_s, imu_count_, true);
     // The last part of the interval holds the newest sample (FAST-LIO2 does the same).
     const double dt = stamp_s - state_stamp_s_;
     ImuStep hold;
@@ -380,6 +424,7 @@ void Estimator::process(const Scan& scan, UpdateResult* result, PhaseObserver* o
     result->stamp_s = scan.end_stamp_s();
     result->points_in = static_cast<int>(scan.points.size());
     if (scan.points.size() >= config_.max_scan_points) result->flags |= kFlagPointsTruncated;
+    before_frame(scan, result);
     {
         PhaseScope scope(observer, Phase::kPropagate);
         propagate_to(scan.end_stamp_s(), result);
@@ -390,14 +435,18 @@ void Estimator::process(const Scan& scan, UpdateResult* result, PhaseObserver* o
     }
     if (points_lidar_.empty()) {
         result->status = ScanStatus::kRejectedNoPoints;
+        finish_health(result);
         result->map_points = map_.num_points();
         return;
     }
     if (map_.num_points() == 0) {
-        PhaseScope scope(observer, Phase::kMapUpdate);
-        insert_into_map();
+        {
+            PhaseScope scope(observer, Phase::kMapUpdate);
+            insert_into_map();
+        }
         result->status = ScanStatus::kMapInitialized;
         result->converged = true;
+        finish_health(result);
         result->map_points = map_.num_points();
         return;
     }
@@ -410,10 +459,24 @@ void Estimator::process(const Scan& scan, UpdateResult* result, PhaseObserver* o
     in.proxy = &config_.proxy;
     in.observer = observer;
     IekfUpdateResult u;
-    std::visit([&](auto& f) { u = f.update(in); }, filter_);
+    double nis = 0.0;
+    std::visit(
+        [&](auto& f) {
+            using L = typename std::decay_t<decltype(f)>::Layout;
+            const NavState x_prior = f.state();
+            const Cov<L> p_prior = f.covariance();
+            u = f.update(in);
+            if (u.applied) {
+                // Size of the correction in the metric of the prior: the innovation check.
+                const Tangent<L> dx = boxminus<L>(f.state(), x_prior);
+                nis = dx.dot(p_prior.ldlt().solve(dx));
+            }
+        },
+        filter_);
     result->iterations = u.iterations;
     result->effective_points = u.effective_points;
     result->converged = u.converged;
+    result->innovation_nis = nis;
     if (!u.converged) result->flags |= kFlagNotConverged;
     if (u.nonfinite) {
         result->status = ScanStatus::kRejectedNonFinite;
@@ -421,10 +484,227 @@ void Estimator::process(const Scan& scan, UpdateResult* result, PhaseObserver* o
         result->status = ScanStatus::kRejectedTooFewPoints;
     } else {
         result->status = ScanStatus::kCorrected;
+    }
+    // A diverged correction does not go into the map.
+    if (finish_health(result) && result->status == ScanStatus::kCorrected) {
         PhaseScope scope(observer, Phase::kMapUpdate);
         insert_into_map();
     }
     result->map_points = map_.num_points();
+}
+
+// --- health monitor ----------------------------------------------------------------------
+
+HealthStatus Estimator::health() const noexcept {
+    HealthStatus h;
+    h.bits = last_bits_;
+    if (!initialized_) h.bits |= kHealthNotInitialized;
+    h.current_gap_s = have_last_imu_ ? accounting_.current_gap_s(last_imu_.stamp_s) : 0.0;
+    if (h.current_gap_s > health_config_.warn_gap_s) h.bits |= kHealthCorrectionGap;
+    h.level = level_of(h.bits);
+    h.layout = layout_;
+    h.dim = dim();
+    h.switched = switched_;
+    h.resets = reset_events_.total();
+    h.switch_events = switch_events_.total();
+    h.longest_gap_s = accounting_.stats().longest_gap_s;
+    h.corrections = accounting_.stats().corrections;
+    h.rejections = accounting_.stats().rejections_total;
+    return h;
+}
+
+void Estimator::before_frame(const Scan& scan, UpdateResult* result) noexcept {
+    const double t = scan.start_stamp_s;
+    if (!switch_attempted_) {
+        bool due = false;
+        SwitchCause cause = SwitchCause::kRequest;
+        if (switch_requested_) {
+            due = true;
+        } else if (trigger_ == SwitchTrigger::kAtTime) {
+            due = t - stream_start_s_ >= health_config_.switch_at_time_s;
+            cause = SwitchCause::kAtTime;
+        } else if (trigger_ == SwitchTrigger::kFirstCorrectionGap) {
+            due = accounting_.current_gap_s(t) > health_config_.switch_gap_s;
+            cause = SwitchCause::kCorrectionGap;
+        } else if (trigger_ == SwitchTrigger::kGravityConverged) {
+            cause = SwitchCause::kGravityConverged;
+            const Eigen::Matrix<double, 23, 23> p = covariance_full();
+            const bool has_g = p(21, 21) > 0.0;
+            if (has_g &&
+                sigma_deg_of(p.block<2, 2>(21, 21)) < health_config_.switch_gravity_sigma_deg) {
+                if (gravity_converged_since_s_ < 0.0) gravity_converged_since_s_ = t;
+                due = t - gravity_converged_since_s_ >= health_config_.switch_gravity_duration_s;
+            } else {
+                gravity_converged_since_s_ = -1.0;
+            }
+        }
+        if (due) switch_to_fixed_gravity(t, cause, result);
+    }
+    // A LiDAR absence beyond the limit: the propagated state is no longer trusted.
+    const double anchor = std::max(std::isfinite(accounting_.stats().last_anchor_s)
+                                       ? accounting_.stats().last_anchor_s
+                                       : -1e300,
+                                   last_reset_s_);
+    const double gap = t - anchor;
+    if (anchor > -1e299 && gap > health_config_.max_correction_gap_s &&
+        health_config_.reset_enabled) {
+        DivergenceVerdict v;
+        v.diverged = true;
+        v.reason = DivergenceReason::kCorrectionGap;
+        v.value = gap;
+        v.limit = health_config_.max_correction_gap_s;
+        reset_filter(v, result);
+    }
+}
+
+void Estimator::switch_to_fixed_gravity(double stamp_s, SwitchCause cause,
+                                        UpdateResult* result) noexcept {
+    switch_attempted_ = true;
+    SwitchEvent e;
+    e.stamp_s = stamp_s;
+    e.since_start_s = stamp_s - stream_start_s_;
+    e.cause = cause;
+    e.mode = conditioning_;
+    e.gap_s = accounting_.current_gap_s(stamp_s);
+    e.layout_before = layout_;
+    e.layout_after = layout_;
+    LayoutId after = layout_;
+    std::visit(
+        [&](auto& f) {
+            using L = typename std::decay_t<decltype(f)>::Layout;
+            e.gravity_mps2 = f.state().gravity_world_mps2;
+            if constexpr (L::kHasG) {
+                using Target = Layout<L::kHasExt, L::kHasBa, false>;
+                static_assert(L::kGravity == L::kDim - 2, "gravity is the trailing block");
+                static_assert(Target::kDim == L::kDim - 2, "the target drops exactly g");
+                Cov<Target> p_cond;
+                const ConditioningReport<2> rep =
+                    condition_on_trailing<L::kDim, 2>(f.covariance(), conditioning_, &p_cond);
+                e.p_gg = rep.p_gg;
+                e.cross_norm_f = rep.cross_norm_f;
+                e.min_eigenvalue = rep.min_eigenvalue;
+                e.refusal = rep.refusal;
+                if (rep.accepted) {
+                    // Every value, g included, carries over; g is a constant from here on.
+                    const NavState x = f.state();
+                    e.accepted = true;
+                    after = layout_id_of<Target>();
+                    filter_.template emplace<Iekf<Target>>(x, p_cond);  // `f` is gone now
+                }
+            } else {
+                e.refusal = "the layout does not estimate gravity";
+            }
+        },
+        filter_);
+    layout_ = after;
+    e.layout_after = after;
+    switched_ = e.accepted;
+    switch_refused_ = !e.accepted;
+    result->switched = e.accepted;
+    switch_events_.push(e);
+}
+
+void Estimator::reset_filter(const DivergenceVerdict& verdict, UpdateResult* result) noexcept {
+    ResetEvent e;
+    e.stamp_s = state_stamp_s_;
+    e.reason = verdict.reason;
+    e.value = verdict.value;
+    e.limit = verdict.limit;
+    e.map_cleared = health_config_.reset_clear_map;
+    e.layout = layout_;
+    // Restart from the last pose that passed every check (the initial state before any), with
+    // the initial covariance. The layout stays: a switched filter resets in its reduced form
+    // with the same fixed g.
+    const NavState x = have_healthy_ ? last_healthy_ : initial_state_;
+    e.healthy_stamp_s = have_healthy_ ? last_healthy_s_ : stream_start_s_;
+    e.pos_world_m = x.pos_world_m;
+    std::visit(
+        [&](auto& f) {
+            using L = typename std::decay_t<decltype(f)>::Layout;
+            f.mutable_state() = x;
+            f.mutable_covariance() = initial_covariance<L>(config_);
+        },
+        filter_);
+    if (health_config_.reset_clear_map) map_.clear();
+    low_point_scans_ = 0;
+    gravity_converged_since_s_ = -1.0;
+    last_reset_s_ = state_stamp_s_;
+    reset_events_.push(e);
+    ++resets_by_reason_[static_cast<std::size_t>(verdict.reason)];
+    result->reset = true;
+    result->reset_reason = verdict.reason;
+}
+
+bool Estimator::covariance_healthy(bool* finite) const noexcept {
+    bool pd = false;
+    std::visit(
+        [&](const auto& f) {
+            using L = typename std::decay_t<decltype(f)>::Layout;
+            *finite = f.covariance().allFinite();
+            if (*finite) {
+                const Eigen::LLT<Cov<L>> llt(f.covariance());
+                pd = llt.info() == Eigen::Success;
+            }
+        },
+        filter_);
+    return pd;
+}
+
+bool Estimator::finish_health(UpdateResult* result) noexcept {
+    const double t = result->stamp_s;
+    switch (result->status) {
+        case ScanStatus::kCorrected:
+            result->gap_s = accounting_.on_correction(t, result->converged);
+            break;
+        case ScanStatus::kMapInitialized:
+            result->gap_s = accounting_.on_map_initialized(t);
+            break;
+        case ScanStatus::kRejectedTooFewPoints:
+            result->gap_s = accounting_.on_rejection(t, RejectReason::kTooFewPoints);
+            break;
+        case ScanStatus::kRejectedNonFinite:
+            result->gap_s = accounting_.on_rejection(t, RejectReason::kNonFinite);
+            break;
+        case ScanStatus::kRejectedNoPoints:
+            result->gap_s = accounting_.on_rejection(t, RejectReason::kNoPoints);
+            break;
+    }
+    const bool low = result->status != ScanStatus::kMapInitialized &&
+                     result->effective_points < health_config_.min_effective_points;
+    low_point_scans_ = low ? low_point_scans_ + 1 : 0;
+
+    HealthSample sample;
+    sample.state = &state();
+    sample.covariance_pd = covariance_healthy(&sample.covariance_finite);
+    sample.low_point_scans = low_point_scans_;
+    sample.innovation_nis = result->innovation_nis;
+    const DivergenceVerdict verdict = check_divergence(sample, health_config_);
+    std::uint32_t bits = 0;
+    if (verdict.diverged) {
+        bits |= divergence_bit(verdict.reason);
+        // One reset per scan: a gap reset before this frame already restarted the filter.
+        if (health_config_.reset_enabled && !result->reset) reset_filter(verdict, result);
+    } else if (result->status == ScanStatus::kCorrected ||
+               result->status == ScanStatus::kMapInitialized) {
+        last_healthy_ = state();
+        last_healthy_s_ = state_stamp_s_;
+        have_healthy_ = true;
+    }
+    if (result->reset) bits |= kHealthReset | divergence_bit(result->reset_reason);
+    const bool anchored =
+        result->status == ScanStatus::kCorrected || result->status == ScanStatus::kMapInitialized;
+    if (!anchored && result->gap_s > health_config_.warn_gap_s) bits |= kHealthCorrectionGap;
+    if (result->status != ScanStatus::kCorrected) bits |= kHealthRejected;
+    if (result->status == ScanStatus::kCorrected && !result->converged) {
+        bits |= kHealthNotConverged;
+    }
+    if (switch_refused_) bits |= kHealthSwitchRefused;
+    if (switched_) bits |= kHealthSwitched;
+    result->dim = dim();
+    result->health_bits = bits;
+    result->health_level = level_of(bits);
+    last_bits_ = bits;
+    return !verdict.diverged;
 }
 
 }  // namespace plumb::core

@@ -14,6 +14,8 @@
 #include <vector>
 
 #include "plumb/core/config.hpp"
+#include "plumb/core/health.hpp"
+#include "plumb/core/health_config.hpp"
 #include "plumb/core/iekf.hpp"
 #include "plumb/core/initializer.hpp"
 #include "plumb/core/phase.hpp"
@@ -67,6 +69,15 @@ struct UpdateResult {
     int iterations = 0;
     bool converged = false;
     std::size_t map_points = 0;
+    // Health (DESIGN.md §3), as of the end of this scan.
+    double gap_s = 0.0;           // T_k for a correction, the current gap otherwise
+    double innovation_nis = 0.0;  // dx^T P_prior^-1 dx of the correction (0 when none)
+    int dim = 0;                  // filter dimension after this scan
+    bool switched = false;        // the matched switch happened before this scan's propagation
+    bool reset = false;           // this scan found a divergence and re-initialised the filter
+    DivergenceReason reset_reason = DivergenceReason::kNonFinite;  // valid when reset
+    HealthLevel health_level = HealthLevel::kOk;
+    std::uint32_t health_bits = 0;  // HealthBits
 };
 
 // Stable names of the statuses: rejection keys in replay manifests and (later) Health.
@@ -76,7 +87,9 @@ const char* to_string(ScanStatus status) noexcept;
 
 class Estimator {
   public:
-    explicit Estimator(const EstimatorConfig& config);
+    // Throws std::invalid_argument for a health choice (trigger, conditioning) it does not
+    // know; the config loader rejects those before.
+    explicit Estimator(const EstimatorConfig& config, const HealthConfig& health = HealthConfig{});
 
     ImuStatus add_imu(const ImuSample& sample) noexcept;
     ScanQueueStatus add_scan(const Scan& scan) noexcept;
@@ -98,6 +111,23 @@ class Estimator {
     const VoxelMap& map() const noexcept { return map_; }
     std::size_t pending_scans() const noexcept { return pending_count_; }
     const EstimatorConfig& config() const noexcept { return config_; }
+
+    // --- health monitor (DESIGN.md §3) ---
+    const HealthConfig& health_config() const noexcept { return health_config_; }
+    const CorrectionStats& corrections() const noexcept { return accounting_.stats(); }
+    // Status now: the correction gap is measured to the newest IMU sample.
+    HealthStatus health() const noexcept;
+    const EventLog<SwitchEvent, 8>& switch_events() const noexcept { return switch_events_; }
+    const EventLog<ResetEvent, 32>& reset_events() const noexcept { return reset_events_; }
+    std::uint64_t resets() const noexcept { return reset_events_.total(); }
+    const std::array<std::uint64_t, kNumDivergenceReasons>& resets_by_reason() const noexcept {
+        return resets_by_reason_;
+    }
+    bool switched() const noexcept { return switched_; }
+    // Asks for the matched switch before the next frame's propagation (e.g. an operator
+    // command); a no-op once a switch was attempted.
+    void request_switch() noexcept { switch_requested_ = true; }
+    double stream_start_s() const noexcept { return stream_start_s_; }
 
   private:
     using Filter = std::variant<Iekf<LayoutOnline>, Iekf<LayoutFixG>, Iekf<LayoutFixBa>,
@@ -123,6 +153,17 @@ class Estimator {
     void deskew(const Scan& scan, UpdateResult* result) noexcept;
     void insert_into_map() noexcept;
     ImuSample scaled(const ImuSample& s) const noexcept;
+    // Propagates the oldest `n` buffered IMU samples (ring full, no scan pending).
+    void advance_imu(std::size_t n) noexcept;
+    // Steps the filter through buffered samples up to stamp_s, at most max_samples of them.
+    void step_buffered(double stamp_s, std::size_t max_samples, bool record) noexcept;
+    // Health: the switch trigger and gap check before a frame's propagation, the checks after.
+    void before_frame(const Scan& scan, UpdateResult* result) noexcept;
+    void switch_to_fixed_gravity(double stamp_s, SwitchCause cause, UpdateResult* result) noexcept;
+    void reset_filter(const DivergenceVerdict& verdict, UpdateResult* result) noexcept;
+    bool covariance_healthy(bool* finite) const noexcept;
+    // Books the scan, runs the divergence checks (resetting on one); false when it diverged.
+    bool finish_health(UpdateResult* result) noexcept;
 
     EstimatorConfig config_;
     LayoutId layout_;
@@ -148,6 +189,29 @@ class Estimator {
     std::size_t pending_head_ = 0;
     std::size_t pending_count_ = 0;
     double last_scan_end_s_ = -1e300;
+
+    // Health monitor.
+    HealthConfig health_config_;
+    SwitchTrigger trigger_ = SwitchTrigger::kNever;
+    ConditioningMode conditioning_ = ConditioningMode::kConditioned;
+    CorrectionAccounting accounting_;
+    EventLog<SwitchEvent, 8> switch_events_;
+    EventLog<ResetEvent, 32> reset_events_;
+    std::array<std::uint64_t, kNumDivergenceReasons> resets_by_reason_{};
+    bool have_stream_start_ = false;
+    double stream_start_s_ = 0.0;
+    bool switched_ = false;
+    bool switch_attempted_ = false;
+    bool switch_requested_ = false;
+    bool switch_refused_ = false;
+    double gravity_converged_since_s_ = -1.0;  // < 0: sigma not below the threshold
+    double last_reset_s_ = -1e300;             // a reset also restarts the gap limit
+    int low_point_scans_ = 0;
+    bool have_healthy_ = false;
+    NavState last_healthy_;
+    NavState initial_state_;
+    double last_healthy_s_ = 0.0;
+    std::uint32_t last_bits_ = 0;
 
     std::vector<PoseRecord> poses_;
     std::vector<Eigen::Vector3f> points_lidar_;  // deskewed to scan end
