@@ -21,7 +21,7 @@ void usage(std::FILE* out) {
                  "usage: plumb sim [options] --out X.bag          one sequence (+ X.gt.tum)\n"
                  "       plumb sim --suite core [options] --out DIR   the standard population\n"
                  "\n"
-                 "  --scene urban|hall|campus|corridor   (urban)\n"
+                 "  --scene urban|hall|campus|corridor|tunnel   (urban)\n"
                  "  --motion vehicle|handheld|quadruped  (vehicle)\n"
                  "  --lidar vlp16|os1-64|avia            (vlp16; the rig of config/<lidar>.yaml)\n"
                  "  --start static|dynamic               (static: still for 2 s)\n"

@@ -102,8 +102,8 @@ double smooth_step(double u) {
 }
 
 io::Expected<PlanarPath> PlanarPath::create(const std::vector<Eigen::Vector2d>& waypoints,
-                                            bool closed, double turn_m_per_rad,
-                                            double min_length_m) {
+                                            bool closed, double turn_m_per_rad, double min_length_m,
+                                            double start_before_corner_m) {
     PlanarPath path;
     if (!closed) {
         if (waypoints.size() != 2 || (waypoints[1] - waypoints[0]).norm() < 1e-9) {
@@ -126,7 +126,11 @@ io::Expected<PlanarPath> PlanarPath::create(const std::vector<Eigen::Vector2d>& 
         const Eigen::Vector2d d = waypoints[(k + 1) % n] - waypoints[k % n];
         return std::atan2(d.y(), d.x());
     };
+    const Eigen::Vector2d leg0 = waypoints[1] - waypoints[0];
     Eigen::Vector2d cursor = 0.5 * (waypoints[0] + waypoints[1]);
+    if (start_before_corner_m > 0.0 && start_before_corner_m <= leg0.norm()) {
+        cursor = waypoints[1] - start_before_corner_m * leg0.normalized();
+    }
     double s = 0.0;
     double h_in = leg_heading(0);
     std::size_t corner = 1;

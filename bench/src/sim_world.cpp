@@ -205,7 +205,11 @@ io::Expected<World> build_urban(MotionKind motion, std::uint64_t seed, double le
         wp = {{10.0, 10.0}, {230.0, 10.0}, {230.0, 110.0}, {10.0, 110.0}};
     }
     const MotionParams mp = motion_params(motion);
-    auto path = PlanarPath::create(wp, true, mp.turn_m_per_rad, length_m);
+    // Start shortly before the first corner: the evaluation's alignment prefix (10 s or 30 m)
+    // then holds a turn. A straight prefix leaves the fitted rotation about the street axis
+    // undetermined, and over kilometres that roll shows as metres of height error.
+    const double start_before_m = vehicle ? 1.2 * mp.turn_m_per_rad : 10.0;
+    auto path = PlanarPath::create(wp, true, mp.turn_m_per_rad, length_m, start_before_m);
     if (!path) return io::Error{path.error()};
     const auto route = path->sample(length_m + 20.0, 0.5);
     const Bounds b = route_bounds(route, 130.0);
@@ -357,7 +361,11 @@ io::Expected<World> build_hall(MotionKind motion, std::uint64_t seed, double len
     return finish(std::move(scene), std::move(*path));
 }
 
-io::Expected<World> build_corridor(MotionKind motion, std::uint64_t /*seed*/, double length_m) {
+// `featured` false: the tunnel, a shell uniform along x (exactly degenerate along its axis).
+// true: the corridor, the same shell with sparse fittings (pilasters, cabinets, ceiling beams
+// and lamps) 3 to 9 m apart, so the axis is weakly constrained, as in a real service corridor.
+io::Expected<World> build_corridor(MotionKind motion, std::uint64_t seed, double length_m,
+                                   bool featured) {
     const bool vehicle = motion == MotionKind::kVehicle;
     // Walkers: 2.4 m wide, 2.8 m high. Vehicle: an 8 m wide service tunnel. The ends are 250 m
     // beyond the route, out of every rig's range (Avia: 190 m).
@@ -367,12 +375,12 @@ io::Expected<World> build_corridor(MotionKind motion, std::uint64_t /*seed*/, do
     const double x1 = length_m + 250.0;
     auto path = PlanarPath::create({{0.0, 0.0}, {1.0, 0.0}}, false, 1.0, length_m);
     if (!path) return io::Error{path.error()};
-    Scene scene("corridor", Eigen::Vector2d(x0 - 2.0, -half_w - 2.0),
+    Scene scene(featured ? "corridor" : "tunnel", Eigen::Vector2d(x0 - 2.0, -half_w - 2.0),
                 Eigen::Vector2d(x1 + 2.0, half_w + 2.0), 2.0, GroundShape{}, 0.3F);
     const double cx = 0.5 * (x0 + x1);
     const double hl = 0.5 * (x1 - x0);
     const double t = 0.3;
-    // Every surface is uniform along x: walls, ceiling, baseboards and a cable tray.
+    // The shell is uniform along x: walls, ceiling, baseboards and a cable tray.
     scene.add(Primitive::box(cx, half_w + 0.5 * t, hl, 0.5 * t, -1.0, height + t, 0.0, 0.6F));
     scene.add(Primitive::box(cx, -half_w - 0.5 * t, hl, 0.5 * t, -1.0, height + t, 0.0, 0.6F));
     scene.add(Primitive::box(cx, 0.0, hl, half_w + t, height, height + t, 0.0, 0.5F));
@@ -381,6 +389,32 @@ io::Expected<World> build_corridor(MotionKind motion, std::uint64_t /*seed*/, do
     scene.add(Primitive::box(cx, half_w - 0.25, hl, 0.2, height - 0.35, height - 0.25, 0.0, 0.8F));
     scene.add(Primitive::box(x0 - 0.5 * t, 0.0, 0.5 * t, half_w + t, -1.0, height + t, 0.0, 0.6F));
     scene.add(Primitive::box(x1 + 0.5 * t, 0.0, 0.5 * t, half_w + t, -1.0, height + t, 0.0, 0.6F));
+    if (featured) {
+        Rng rng(seed, RngStream::kScene);
+        const double k = vehicle ? 2.5 : 1.0;  // fittings scale with the tunnel
+        // Fittings protrude at most 0.25 m (0.625 m in the tunnel) from the walls, so the walk
+        // stays clear. Their faces across the axis are at least 0.25 m by 0.35 m: big enough to
+        // survive the 0.5 m downsampling as planes, the only thing that constrains the axis.
+        for (double x = x0 + rng.uniform(2.0, 8.0); x < x1; x += k * rng.uniform(3.0, 9.0)) {
+            const double sy = rng.uniform() < 0.5 ? -1.0 : 1.0;
+            const double wall_y = sy * half_w;
+            const auto F = static_cast<float>(rng.uniform(0.35, 0.9));
+            const double u = rng.uniform();
+            if (u < 0.4) {  // pilaster, floor to ceiling
+                scene.add(Primitive::box(x, wall_y - sy * 0.125 * k, 0.25 * k, 0.125 * k, 0.0,
+                                         height, 0.0, F));
+            } else if (u < 0.6) {  // cabinet (fire hose, electrics)
+                scene.add(Primitive::box(x, wall_y - sy * 0.125 * k, 0.4 * k, 0.125 * k, 0.6 * k,
+                                         1.9 * k, 0.0, F));
+            } else if (u < 0.8) {  // a beam across the ceiling
+                scene.add(
+                    Primitive::box(x, 0.0, 0.15 * k, half_w, height - 0.35 * k, height, 0.0, 0.5F));
+            } else {  // ceiling lamp with its housing
+                scene.add(
+                    Primitive::box(x, 0.0, 0.6 * k, 0.2 * k, height - 0.25 * k, height, 0.0, 0.9F));
+            }
+        }
+    }
     return finish(std::move(scene), std::move(*path));
 }
 
@@ -451,6 +485,8 @@ const char* to_string(SceneKind s) {
             return "campus";
         case SceneKind::kCorridor:
             return "corridor";
+        case SceneKind::kTunnel:
+            return "tunnel";
     }
     return "?";
 }
@@ -460,7 +496,8 @@ io::Expected<SceneKind> parse_scene(const std::string& name) {
     if (name == "hall") return SceneKind::kHall;
     if (name == "campus") return SceneKind::kCampus;
     if (name == "corridor") return SceneKind::kCorridor;
-    return io::Error{"unknown scene '" + name + "' (urban | hall | campus | corridor)"};
+    if (name == "tunnel") return SceneKind::kTunnel;
+    return io::Error{"unknown scene '" + name + "' (urban | hall | campus | corridor | tunnel)"};
 }
 
 io::Expected<World> build_world(SceneKind scene, MotionKind motion, std::uint64_t seed,
@@ -476,7 +513,9 @@ io::Expected<World> build_world(SceneKind scene, MotionKind motion, std::uint64_
         case SceneKind::kCampus:
             return build_campus(motion, seed, path_length_m);
         case SceneKind::kCorridor:
-            return build_corridor(motion, seed, path_length_m);
+            return build_corridor(motion, seed, path_length_m, true);
+        case SceneKind::kTunnel:
+            return build_corridor(motion, seed, path_length_m, false);
     }
     return io::Error{"unknown scene"};
 }

@@ -175,8 +175,8 @@ TEST(SimWorld, UrbanVehicleRouteClimbsTensOfMetres) {
     EXPECT_GT(w->scene.primitives().size(), 1000U);
 }
 
-TEST(SimWorld, CorridorIsLongNarrowAndUniformAlongItsAxis) {
-    auto w = build_world(SceneKind::kCorridor, MotionKind::kHandheld, 1, 80.0);
+TEST(SimWorld, TunnelIsLongNarrowAndUniformAlongItsAxis) {
+    auto w = build_world(SceneKind::kTunnel, MotionKind::kHandheld, 1, 80.0);
     ASSERT_TRUE(w.ok()) << w.error();
     const Eigen::Vector2d span = w->scene.max_xy() - w->scene.min_xy();
     EXPECT_GT(span.x(), 50.0 * span.y());
@@ -201,6 +201,48 @@ TEST(SimWorld, CorridorIsLongNarrowAndUniformAlongItsAxis) {
             }
         }
     }
+}
+
+TEST(SimWorld, CorridorHasSparseFittingsAlongItsAxis) {
+    auto w = build_world(SceneKind::kCorridor, MotionKind::kHandheld, 1, 80.0);
+    ASSERT_TRUE(w.ok()) << w.error();
+    // The 8 shell primitives plus one fitting every 3-9 m over the 580 m long shell.
+    EXPECT_GE(w->scene.primitives().size(), 8U + 580U / 9U);
+    EXPECT_LE(w->scene.primitives().size(), 8U + 580U / 3U + 1U);
+    int textured = 0;
+    for (double x = 0.0; x <= 80.0; x += 0.5) {
+        RayHit hit;
+        // Along the axis the ends stay out of range.
+        const Eigen::Vector3d o(x, 0.0, 1.3);
+        EXPECT_FALSE(w->scene.cast(o, Eigen::Vector3d::UnitX(), 190.0, &hit));
+        // The walk stays clear of the fittings (at most 0.25 m from the walls).
+        for (const double sy : {-1.0, 1.0}) {
+            ASSERT_TRUE(w->scene.cast(o, sy * Eigen::Vector3d::UnitY(), 10.0, &hit));
+            EXPECT_GE(hit.range_m, 0.95 - 1e-9);
+        }
+        // A fan of rays across the section: does anything differ from the bare shell?
+        bool differs = false;
+        for (int k = 0; k < 72 && !differs; ++k) {
+            const double a = 2.0 * M_PI * k / 72.0;
+            const Eigen::Vector3d d(0.0, std::cos(a), std::sin(a));
+            RayHit h;
+            const Eigen::Vector3d lo(x, 0.0, 0.3);
+            for (const Eigen::Vector3d& origin : {o, lo}) {
+                if (!w->scene.cast(origin, d, 10.0, &h)) continue;
+                const Eigen::Vector3d p = origin + h.range_m * d;
+                const bool on_wall = std::abs(std::abs(p.y()) - 1.2) < 1e-6;
+                const bool on_ceiling = std::abs(p.z() - 2.8) < 1e-6;
+                const bool on_floor = std::abs(p.z()) < 0.05;
+                const bool on_trim = (p.z() < 0.13 || (p.z() > 2.44 && p.z() < 2.56)) &&
+                                     std::abs(p.y()) > 0.6;  // baseboard, cable tray
+                if (!on_wall && !on_ceiling && !on_floor && !on_trim) differs = true;
+            }
+        }
+        if (differs) ++textured;
+    }
+    // Sparse: some sections carry a fitting, most are bare shell.
+    EXPECT_GE(textured, 5);
+    EXPECT_LE(textured, 80);
 }
 
 }  // namespace

@@ -33,11 +33,13 @@ double smooth_step(double u);
 class PlanarPath {
   public:
     // `waypoints`: corners of a closed loop (>= 3, ridden repeatedly from the middle of the
-    // first leg) or, when closed is false, exactly 2 points of a straight line (from the first).
-    // Turns take turn_m_per_rad of arc per radian of heading change and must fit between
-    // corners. The path is planned until at least min_length_m.
+    // first leg, or from start_before_corner_m before its end when that is in (0, leg]) or, when
+    // closed is false, exactly 2 points of a straight line (from the first). Turns take
+    // turn_m_per_rad of arc per radian of heading change and must fit between corners. The path
+    // is planned until at least min_length_m.
     static io::Expected<PlanarPath> create(const std::vector<Eigen::Vector2d>& waypoints,
-                                           bool closed, double turn_m_per_rad, double min_length_m);
+                                           bool closed, double turn_m_per_rad, double min_length_m,
+                                           double start_before_corner_m = -1.0);
 
     double heading(double s_m) const;
     Eigen::Vector2d position(double s_m) const;

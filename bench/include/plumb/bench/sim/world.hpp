@@ -12,7 +12,7 @@
 
 namespace plumb::bench::sim {
 
-enum class SceneKind { kUrban, kHall, kCampus, kCorridor };
+enum class SceneKind { kUrban, kHall, kCampus, kCorridor, kTunnel };
 
 const char* to_string(SceneKind s);
 io::Expected<SceneKind> parse_scene(const std::string& name);
@@ -26,8 +26,10 @@ struct World {
 // height varies by tens of metres; the vehicle loops the streets, walkers the sidewalks.
 // hall: an indoor box with a pillar grid, roof beams and machines (a car park for the vehicle).
 // campus: buildings, trees, lamp posts and low walls on gently rolling ground, along a
-// polygonal loop with turns of 48-70 deg. corridor: a long narrow corridor, uniform along x
-// (its degenerate axis) and long enough that its ends stay out of range.
+// polygonal loop with turns of 48-70 deg. corridor: a long narrow corridor whose ends stay out of
+// range, with sparse wall and ceiling fittings: its axis is weakly constrained. tunnel: the same
+// shell with nothing on it, uniform along x: exactly degenerate along its axis (LiDAR
+// corrections cannot fix the position along it; a divergence test scene).
 // path_length_m: how far the motion will travel (the path and the scene cover it).
 io::Expected<World> build_world(SceneKind scene, MotionKind motion, std::uint64_t seed,
                                 double path_length_m);
