@@ -8,6 +8,7 @@
 #include "plumb/bench/replay.hpp"
 #include "plumb/core/layout.hpp"
 #include "plumb/io/bag_source.hpp"
+#include "plumb/io/prefetch_source.hpp"
 #include "plumb/io/config.hpp"
 
 namespace plumb::bench {
@@ -119,7 +120,10 @@ int cmd_replay(int argc, char** argv) {
                 io::dump_config(*config).c_str());
     std::fflush(stdout);
 
-    auto result = run_replay(**source, *config, opt);
+    // Bag reading and decoding run a few events ahead on their own thread (same order, same
+    // outputs); the estimator keeps the replay thread to itself.
+    io::PrefetchSource prefetched(std::move(*source), 16, config->estimator.max_scan_points);
+    auto result = run_replay(prefetched, *config, opt);
     if (!result) {
         std::fprintf(stderr, "plumb replay: %s\n", result.error().c_str());
         return 1;
