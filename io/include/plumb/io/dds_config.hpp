@@ -1,9 +1,45 @@
 // Configuration of the DDS adapters (DESIGN.md §4): domain, topic names, frames, QoS depths.
-// Loaded from the config's `dds` section.
+// Loaded from the config's `dds` section. Topic and type names follow ROS 2's rmw_cyclonedds
+// mapping (io/src/dds/README.md), so ROS 2 nodes interoperate without ROS.
 #pragma once
+
+#include <cstddef>
+#include <string>
 
 namespace plumb::io {
 
-struct DdsConfig {};
+struct DdsConfig {
+    int domain_id = 0;       // DDS domain (ROS_DOMAIN_ID), 0..232
+    std::string config_xml;  // Cyclone DDS XML file; "": CYCLONEDDS_URI or Cyclone's defaults
+
+    // Input topics; "": "rt" + common.lid_topic / common.imu_topic, ROS 2's name for the topic
+    // the bag records (/velodyne_points -> rt/velodyne_points).
+    std::string lidar_topic;
+    std::string imu_topic;
+    // Output topics.
+    std::string odom_topic = "rt/plumb/odom";
+    std::string health_topic = "rt/plumb/health";
+    std::string tf_topic = "rt/tf";
+    std::string cloud_topic = "rt/plumb/cloud_registered";
+
+    // Frames: the odometry's header.frame_id and tf parent, and its child_frame_id (the IMU body
+    // whose pose the estimator tracks).
+    std::string world_frame = "odom";
+    std::string body_frame = "imu_link";
+
+    // QoS (io/src/dds/README.md). Inputs are reliable unless a driver only offers best effort
+    // (ROS 2's SensorDataQoS): a reliable reader does not match a best-effort writer.
+    bool input_best_effort = false;
+    std::size_t imu_depth = 1000;   // keep-last samples: 1 s at 1 kHz, so bursts lose nothing
+    std::size_t cloud_depth = 4;    // keep-last clouds; a stale scan is worth less than a new one
+    std::size_t odom_depth = 100;   // keep-last poses
+    std::size_t tf_depth = 100;     // keep-last transforms
+    std::size_t health_depth = 1;   // transient-local: a late subscriber gets the last state
+
+    // Outputs the daemon publishes (the registered cloud's rate is service.cloud_every_n).
+    bool publish_odom = true;
+    bool publish_health = true;
+    bool publish_tf = true;
+};
 
 }  // namespace plumb::io

@@ -1,0 +1,18 @@
+# plumb_io_dds: the DDS adapters (Cyclone DDS C API). The ROS 2 wire types in io/idl are compiled
+# by idlc at build time; only this target sees Cyclone's and the generated headers.
+find_package(CycloneDDS QUIET)
+if(NOT CycloneDDS_FOUND)
+  message(STATUS "Cyclone DDS not found: plumb_io_dds, plumb play/echo over DDS are not built")
+  return()
+endif()
+
+file(GLOB PLUMB_IDL_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/io/idl/*.idl)
+# ROS 2 types are final (plain CDR, XCDR1), as rmw_cyclonedds writes them.
+idlc_generate(TARGET plumb_dds_types FILES ${PLUMB_IDL_FILES}
+  INCLUDES ${PROJECT_SOURCE_DIR}/io/idl DEFAULT_EXTENSIBILITY final)
+
+file(GLOB PLUMB_IO_DDS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_LIST_DIR}/*.cpp)
+add_library(plumb_io_dds STATIC ${PLUMB_IO_DDS_SOURCES})
+target_include_directories(plumb_io_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(plumb_io_dds PUBLIC plumb_io
+  PRIVATE plumb_warnings plumb_dds_types CycloneDDS::ddsc)
