@@ -1,0 +1,318 @@
+// `plumb play`: publishes a bag's LiDAR and IMU topics onto DDS with the original timing, like
+// rosbag play, so plumbd (or any ROS 2 node) can be fed from a recording.
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "plumb/bench/commands.hpp"
+#include "plumb/io/bag.hpp"
+#include "plumb/io/config.hpp"
+#include "plumb/io/dds.hpp"
+
+namespace plumb::bench {
+namespace {
+
+constexpr const char* kUsage =
+    "usage: plumb play BAG --config FILE [options]\n"
+    "\n"
+    "Publishes the bag's common.lid_topic and common.imu_topic onto DDS (topic names, domain and\n"
+    "QoS from the config's dds section) at the pace of their record times, like rosbag play.\n"
+    "\n"
+    "options:\n"
+    "  --config FILE      plumb YAML config; required\n"
+    "  --rate R           play at R x real time (1); 0: as fast as the writers go\n"
+    "  --loop             start over at the end (stamps repeat, as with rosbag play --loop)\n"
+    "  --wait-readers N   before playing, wait until N readers match each topic (0)\n"
+    "  --wait-s S         give up waiting for readers after S seconds (10)\n"
+    "  --quiet            no configuration or summary lines\n";
+
+std::atomic<bool> g_stop{false};
+
+void on_signal(int /*sig*/) { g_stop.store(true); }
+
+struct PlayOptions {
+    std::string bag_path;
+    std::string config_path;
+    double rate = 1.0;
+    bool loop = false;
+    std::size_t wait_readers = 0;
+    double wait_s = 10.0;
+    bool quiet = false;
+};
+
+bool parse_number(const char* s, double* out) {
+    char* end = nullptr;
+    const double v = std::strtod(s, &end);
+    if (end == s || *end != '\0') return false;
+    *out = v;
+    return true;
+}
+
+// Sleeps until `deadline` in short steps, so Ctrl-C stops a slow-rate play promptly.
+void sleep_until(std::chrono::steady_clock::time_point deadline) {
+    constexpr auto kStep = std::chrono::milliseconds(50);
+    while (!g_stop.load()) {
+        const auto now = std::chrono::steady_clock::now();
+        if (now >= deadline) return;
+        std::this_thread::sleep_for(std::min<std::chrono::steady_clock::duration>(deadline - now,
+                                                                                  kStep));
+    }
+}
+
+}  // namespace
+
+int cmd_play(int argc, char** argv) {
+    PlayOptions opt;
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        auto value = [&](const char* name) -> const char* {
+            if (i + 1 >= argc) {
+                std::fprintf(stderr, "plumb play: %s needs a value\n", name);
+                std::exit(2);
+            }
+            return argv[++i];
+        };
+        if (a == "--help" || a == "-h") {
+            std::fputs(kUsage, stdout);
+            return 0;
+        } else if (a == "--config") {
+            opt.config_path = value("--config");
+        } else if (a == "--rate") {
+            const char* v = value("--rate");
+            if (!parse_number(v, &opt.rate) || !(opt.rate >= 0.0)) {
+                std::fprintf(stderr, "plumb play: --rate needs a number >= 0, got '%s'\n", v);
+                return 2;
+            }
+        } else if (a == "--loop") {
+            opt.loop = true;
+        } else if (a == "--wait-readers") {
+            const char* v = value("--wait-readers");
+            double n = 0.0;
+            if (!parse_number(v, &n) || n < 0.0 || n > 1000.0 || n != static_cast<int>(n)) {
+                std::fprintf(stderr, "plumb play: --wait-readers needs 0..1000, got '%s'\n", v);
+                return 2;
+            }
+            opt.wait_readers = static_cast<std::size_t>(n);
+        } else if (a == "--wait-s") {
+            const char* v = value("--wait-s");
+            if (!parse_number(v, &opt.wait_s) || !(opt.wait_s >= 0.0)) {
+                std::fprintf(stderr, "plumb play: --wait-s needs a number >= 0, got '%s'\n", v);
+                return 2;
+            }
+        } else if (a == "--quiet") {
+            opt.quiet = true;
+        } else if (!a.empty() && a[0] == '-') {
+            std::fprintf(stderr, "plumb play: unknown option '%s'\n\n%s", a.c_str(), kUsage);
+            return 2;
+        } else if (opt.bag_path.empty()) {
+            opt.bag_path = a;
+        } else {
+            std::fprintf(stderr, "plumb play: one bag only ('%s')\n", a.c_str());
+            return 2;
+        }
+    }
+    if (opt.bag_path.empty() || opt.config_path.empty()) {
+        std::fprintf(stderr, "plumb play: BAG and --config are required\n\n%s", kUsage);
+        return 2;
+    }
+
+    auto config = io::load_config(opt.config_path);
+    if (!config) {
+        std::fprintf(stderr, "plumb play: %s\n", config.error().c_str());
+        return 1;
+    }
+    auto bag = io::BagReader::open(opt.bag_path);
+    if (!bag) {
+        std::fprintf(stderr, "plumb play: %s\n", bag.error().c_str());
+        return 1;
+    }
+    const std::string& lid_topic = config->common.lid_topic;
+    const std::string& imu_topic = config->common.imu_topic;
+    const std::optional<io::BagTopicInfo> lid_info = bag->topic(lid_topic);
+    const std::optional<io::BagTopicInfo> imu_info = bag->topic(imu_topic);
+    if (!lid_info && !imu_info) {
+        std::string have;
+        for (const auto& t : bag->topics()) have += " " + t.topic + " (" + t.datatype + ")";
+        std::fprintf(stderr, "plumb play: %s has neither %s nor %s; it has:%s\n",
+                     opt.bag_path.c_str(), lid_topic.c_str(), imu_topic.c_str(), have.c_str());
+        return 1;
+    }
+    const bool livox = lid_info && (lid_info->datatype == io::kLivoxCustomType ||
+                                    lid_info->datatype == io::kLivoxCustomType2);
+    if (lid_info && !livox && lid_info->datatype != io::kPointCloud2Type) {
+        std::fprintf(stderr, "plumb play: %s is %s; expected %s or a Livox CustomMsg\n",
+                     lid_topic.c_str(), lid_info->datatype.c_str(), io::kPointCloud2Type);
+        return 1;
+    }
+    if (imu_info && imu_info->datatype != io::kImuType) {
+        std::fprintf(stderr, "plumb play: %s is %s; expected %s\n", imu_topic.c_str(),
+                     imu_info->datatype.c_str(), io::kImuType);
+        return 1;
+    }
+
+    const io::DdsConfig& dds = config->dds;
+    const io::DdsTopics topics = io::resolve_dds_topics(*config);
+    auto participant = io::DdsParticipant::create(dds);
+    if (!participant) {
+        std::fprintf(stderr, "plumb play: %s\n", participant.error().c_str());
+        return 1;
+    }
+    std::optional<io::DdsWriter<io::PointCloud2Msg>> cloud_writer;
+    std::optional<io::DdsWriter<io::LivoxCustomMsg>> livox_writer;
+    std::optional<io::DdsWriter<io::ImuMsg>> imu_writer;
+    std::string error;
+    if (lid_info && livox) {
+        auto w = io::DdsWriter<io::LivoxCustomMsg>::create(*participant, topics.lidar,
+                                                           io::dds_cloud_qos(dds));
+        if (w) livox_writer.emplace(std::move(w).value());
+        else error = w.error();
+    } else if (lid_info) {
+        auto w = io::DdsWriter<io::PointCloud2Msg>::create(*participant, topics.lidar,
+                                                           io::dds_cloud_qos(dds));
+        if (w) cloud_writer.emplace(std::move(w).value());
+        else error = w.error();
+    }
+    if (imu_info && error.empty()) {
+        auto w = io::DdsWriter<io::ImuMsg>::create(*participant, topics.imu, io::dds_imu_qos(dds));
+        if (w) imu_writer.emplace(std::move(w).value());
+        else error = w.error();
+    }
+    if (!error.empty()) {
+        std::fprintf(stderr, "plumb play: %s\n", error.c_str());
+        return 1;
+    }
+
+    if (!opt.quiet) {
+        std::printf("plumb play configuration\n");
+        std::printf("  %-14s %s\n", "bag", opt.bag_path.c_str());
+        std::printf("  %-14s %s\n", "config", opt.config_path.c_str());
+        std::printf("  %-14s domain %d, xml %s\n", "dds", dds.domain_id,
+                    dds.config_xml.empty() ? "(CYCLONEDDS_URI or defaults)"
+                                           : dds.config_xml.c_str());
+        if (lid_info) {
+            std::printf("  %-14s %s -> %s (%s, %llu msgs, %s depth %zu)\n", "lidar",
+                        lid_topic.c_str(), topics.lidar.c_str(),
+                        livox ? io::kDdsLivoxCustomTypeName : io::kDdsPointCloud2TypeName,
+                        static_cast<unsigned long long>(lid_info->count),
+                        dds.input_best_effort ? "best effort" : "reliable", dds.cloud_depth);
+        }
+        if (imu_info) {
+            std::printf("  %-14s %s -> %s (%s, %llu msgs, %s depth %zu)\n", "imu",
+                        imu_topic.c_str(), topics.imu.c_str(), io::kDdsImuTypeName,
+                        static_cast<unsigned long long>(imu_info->count),
+                        dds.input_best_effort ? "best effort" : "reliable", dds.imu_depth);
+        }
+        std::printf("  %-14s %g%s%s\n", "rate", opt.rate, opt.rate == 0.0 ? " (flat out)" : " x",
+                    opt.loop ? ", loop" : "");
+        std::fflush(stdout);
+    }
+
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+
+    if (opt.wait_readers > 0) {
+        auto matched = [&] {
+            const bool c = !cloud_writer || cloud_writer->matched_readers() >= opt.wait_readers;
+            const bool l = !livox_writer || livox_writer->matched_readers() >= opt.wait_readers;
+            const bool m = !imu_writer || imu_writer->matched_readers() >= opt.wait_readers;
+            return c && l && m;
+        };
+        const auto deadline = std::chrono::steady_clock::now() +
+                              std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                  std::chrono::duration<double>(opt.wait_s));
+        while (!matched() && !g_stop.load()) {
+            if (std::chrono::steady_clock::now() >= deadline) {
+                std::fprintf(stderr, "plumb play: fewer than %zu readers matched within %g s\n",
+                             opt.wait_readers, opt.wait_s);
+                return 1;
+            }
+            std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        }
+    }
+
+    std::uint64_t clouds = 0;
+    std::uint64_t imus = 0;
+    std::uint64_t unreadable = 0;
+    std::uint64_t write_errors = 0;
+    io::PointCloud2Msg cloud;
+    io::LivoxCustomMsg livox_msg;
+    io::BagMessage msg;
+    const auto wall_start = std::chrono::steady_clock::now();
+    do {
+        io::BagCursor cursor = bag->read({lid_topic, imu_topic});
+        std::int64_t bag_t0_ns = -1;
+        const auto pass_start = std::chrono::steady_clock::now();
+        while (!g_stop.load() && cursor.next(&msg)) {
+            if (bag_t0_ns < 0) bag_t0_ns = msg.time_ns();
+            if (opt.rate > 0.0) {
+                const double offset_s = static_cast<double>(msg.time_ns() - bag_t0_ns) * 1e-9;
+                sleep_until(pass_start +
+                            std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                std::chrono::duration<double>(offset_s / opt.rate)));
+                if (g_stop.load()) break;
+            }
+            io::Status st = io::Ok{};
+            if (msg.topic() == lid_topic && cloud_writer) {
+                if (!msg.to_pointcloud2(&cloud)) {
+                    ++unreadable;
+                    continue;
+                }
+                st = cloud_writer->write(cloud);
+                if (st) ++clouds;
+            } else if (msg.topic() == lid_topic && livox_writer) {
+                if (!msg.to_livox(&livox_msg)) {
+                    ++unreadable;
+                    continue;
+                }
+                st = livox_writer->write(livox_msg);
+                if (st) ++clouds;
+            } else if (msg.topic() == imu_topic && imu_writer) {
+                const std::optional<io::ImuMsg> imu = msg.as_imu();
+                if (!imu) {
+                    ++unreadable;
+                    continue;
+                }
+                st = imu_writer->write(*imu);
+                if (st) ++imus;
+            }
+            if (!st) {
+                if (write_errors++ < 5) std::fprintf(stderr, "plumb play: %s\n", st.error().c_str());
+            }
+        }
+        if (cursor.failed()) {
+            std::fprintf(stderr, "plumb play: %s\n", cursor.error().c_str());
+            return 1;
+        }
+    } while (opt.loop && !g_stop.load());
+
+    // Reliable readers get everything before the writers go away.
+    constexpr double kAckTimeoutS = 5.0;
+    bool acked = true;
+    if (cloud_writer) acked = cloud_writer->wait_for_acks(kAckTimeoutS) && acked;
+    if (livox_writer) acked = livox_writer->wait_for_acks(kAckTimeoutS) && acked;
+    if (imu_writer) acked = imu_writer->wait_for_acks(kAckTimeoutS) && acked;
+    const double wall_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    if (!opt.quiet) {
+        std::printf("published %llu clouds and %llu IMU samples in %.2f s%s%s\n",
+                    static_cast<unsigned long long>(clouds), static_cast<unsigned long long>(imus),
+                    wall_s, g_stop.load() ? " (stopped)" : "",
+                    acked ? "" : "; some readers did not acknowledge everything");
+    }
+    if (unreadable > 0) {
+        std::fprintf(stderr, "plumb play: %llu messages could not be read and were skipped\n",
+                     static_cast<unsigned long long>(unreadable));
+    }
+    if (write_errors > 0) {
+        std::fprintf(stderr, "plumb play: %llu messages could not be written\n",
+                     static_cast<unsigned long long>(write_errors));
+    }
+    return write_errors > 0 || unreadable > 0 ? 1 : 0;
+}
+
+}  // namespace plumb::bench

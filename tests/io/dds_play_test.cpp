@@ -1,0 +1,326 @@
+// `plumb play` and `plumb echo` as separate processes against readers and writers in this one,
+// over loopback in a private network namespace: every cloud and IMU sample of a simulated bag
+// arrives, in order, at the bag's pace; echo prints what a writer sends, and a late echo of
+// health gets the last state (transient-local across processes).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/netns.hpp"
+#include "plumb/io/bag.hpp"
+#include "plumb/io/config.hpp"
+#include "plumb/io/dds.hpp"
+#include "plumb/io/decode.hpp"
+
+namespace plumb::io {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kPlumb = std::string(PLUMB_BINARY_DIR) + "/bench/plumb";
+
+// A directory of this process's own (ctest runs the cases in parallel processes).
+class PlayTest : public ::testing::Test {
+  protected:
+    void SetUp() override {
+        ASSERT_TRUE(fs::exists(kPlumb)) << kPlumb << " is not built (cmake --build ... --target "
+                                        << "plumb) and these tests run it";
+        dir_ = fs::temp_directory_path() / ("plumb_dds_play_" + std::to_string(::getpid()));
+        fs::remove_all(dir_);
+        fs::create_directories(dir_);
+    }
+    void TearDown() override { fs::remove_all(dir_); }
+
+    // Runs a command through the shell; its exit status.
+    static int run(const std::string& cmd) {
+        const int st = std::system(cmd.c_str());
+        return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    }
+
+    std::string simulate(const std::string& lidar, double duration_s) {
+        const std::string bag = (dir_ / (lidar + ".bag")).string();
+        const std::string cmd = kPlumb + " sim --scene hall --motion handheld --lidar " + lidar +
+                                " --duration-s " + std::to_string(duration_s) +
+                                " --seed 1 --out " + bag + " > " + (dir_ / "sim.log").string();
+        EXPECT_EQ(run(cmd), 0) << cmd;
+        return bag;
+    }
+
+    // A config naming the bag's topics and the loopback XML.
+    std::string write_config(const std::string& lid_topic, const std::string& imu_topic) {
+        const std::string path = (dir_ / "play.yaml").string();
+        std::ofstream(path) << "common:\n  lid_topic: " << lid_topic << "\n  imu_topic: "
+                            << imu_topic << "\ndds:\n  config_xml: " << test::loopback_dds_xml()
+                            << "\n";
+        return path;
+    }
+
+    fs::path dir_;
+};
+
+DdsConfig loopback_config() {
+    DdsConfig cfg;
+    cfg.config_xml = test::loopback_dds_xml();
+    return cfg;
+}
+
+// Stamps in arrival order, thread-safe.
+class StampLog {
+  public:
+    void add(std::int64_t stamp_ns) {
+        const std::lock_guard<std::mutex> lock(mutex_);
+        stamps_.push_back(stamp_ns);
+    }
+    std::vector<std::int64_t> stamps() {
+        const std::lock_guard<std::mutex> lock(mutex_);
+        return stamps_;
+    }
+
+  private:
+    std::mutex mutex_;
+    std::vector<std::int64_t> stamps_;
+};
+
+struct BagStamps {
+    std::vector<std::int64_t> lidar;
+    std::vector<std::int64_t> imu;
+    double span_s = 0.0;  // first to last record time
+};
+
+BagStamps read_bag(const std::string& path, const std::string& lid, const std::string& imu) {
+    BagStamps out;
+    auto bag = BagReader::open(path);
+    EXPECT_TRUE(bag.ok()) << bag.error();
+    if (!bag) return out;
+    std::int64_t first = -1;
+    std::int64_t last = 0;
+    const Status st = bag->visit({lid, imu}, [&](const BagMessage& m) {
+        if (first < 0) first = m.time_ns();
+        last = m.time_ns();
+        if (m.topic() == imu) {
+            out.imu.push_back(m.as_imu()->header.stamp_ns);
+        } else if (m.datatype() == kPointCloud2Type) {
+            out.lidar.push_back(m.as_pointcloud2()->header.stamp_ns);
+        } else {
+            out.lidar.push_back(m.as_livox()->header.stamp_ns);
+        }
+        return true;
+    });
+    EXPECT_TRUE(st.ok()) << st.error();
+    out.span_s = static_cast<double>(last - first) * 1e-9;
+    return out;
+}
+
+TEST_F(PlayTest, VelodyneBagArrivesCompleteInOrderAtTheBagsPace) {
+    const std::string bag = simulate("vlp16", 5.0);
+    const std::string config_path = write_config("/velodyne_points", "/imu/data");
+    const BagStamps expected = read_bag(bag, "/velodyne_points", "/imu/data");
+    ASSERT_EQ(expected.lidar.size(), 50U);  // 10 Hz for 5 s
+    ASSERT_GT(expected.imu.size(), 900U);   // 200 Hz
+
+    auto config = load_config(config_path);
+    ASSERT_TRUE(config.ok()) << config.error();
+    const DdsTopics topics = resolve_dds_topics(*config);
+    ASSERT_EQ(topics.lidar, "rt/velodyne_points");
+    auto participant = DdsParticipant::create(config->dds);
+    ASSERT_TRUE(participant.ok()) << participant.error();
+
+    StampLog clouds;
+    StampLog imus;
+    Diagnostics diag;
+    std::mutex diag_mutex;
+    std::size_t decoded_points = 0;
+    auto cloud_reader = DdsReader<PointCloud2Msg>::create(
+        *participant, topics.lidar, dds_cloud_qos(config->dds), [&](const PointCloud2Msg& m) {
+            clouds.add(m.header.stamp_ns);
+            core::Scan scan;
+            const std::lock_guard<std::mutex> lock(diag_mutex);
+            if (decode_pointcloud2(m, config->preprocess, topics.lidar, &scan, &diag)) {
+                decoded_points += scan.points.size();
+            }
+        });
+    ASSERT_TRUE(cloud_reader.ok()) << cloud_reader.error();
+    auto imu_reader = DdsReader<ImuMsg>::create(*participant, topics.imu,
+                                                dds_imu_qos(config->dds),
+                                                [&](const ImuMsg& m) { imus.add(m.header.stamp_ns); });
+    ASSERT_TRUE(imu_reader.ok()) << imu_reader.error();
+
+    constexpr double kRate = 4.0;
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::string cmd = kPlumb + " play " + bag + " --config " + config_path +
+                            " --rate 4 --wait-readers 1 --wait-s 20 > " +
+                            (dir_ / "play.log").string() + " 2>&1";
+    ASSERT_EQ(run(cmd), 0) << cmd << "\n" << std::ifstream(dir_ / "play.log").rdbuf();
+    const double wall_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+    // play waits for acknowledgements before it exits, so everything is here.
+    EXPECT_EQ(clouds.stamps(), expected.lidar);
+    EXPECT_EQ(imus.stamps(), expected.imu);
+    EXPECT_EQ(cloud_reader->stats().dropped, 0U);
+    EXPECT_EQ(diag.total(), 0U) << "clouds the decoder refused";
+    EXPECT_GT(decoded_points, 50U * 20000U);  // ~28,500 returns per simulated VLP-16 sweep
+    // The bag's pace, scaled: not faster than its span / rate.
+    EXPECT_GE(wall_s, expected.span_s / kRate * 0.95) << "span " << expected.span_s << " s";
+
+    const std::string log = [&] {
+        std::stringstream ss;
+        ss << std::ifstream(dir_ / "play.log").rdbuf();
+        return ss.str();
+    }();
+    EXPECT_NE(log.find("published 50 clouds and " + std::to_string(expected.imu.size()) +
+                       " IMU samples"),
+              std::string::npos)
+        << log;
+}
+
+TEST_F(PlayTest, LivoxBagArrivesAsCustomMsgAsFastAsPossible) {
+    const std::string bag = simulate("avia", 1.5);
+    const std::string config_path = write_config("/livox/lidar", "/livox/imu");
+    const BagStamps expected = read_bag(bag, "/livox/lidar", "/livox/imu");
+    ASSERT_EQ(expected.lidar.size(), 15U);
+
+    DdsConfig cfg = loopback_config();
+    auto participant = DdsParticipant::create(cfg);
+    ASSERT_TRUE(participant.ok()) << participant.error();
+    StampLog clouds;
+    StampLog imus;
+    std::mutex points_mutex;
+    std::size_t points = 0;
+    auto livox_reader = DdsReader<LivoxCustomMsg>::create(
+        *participant, "rt/livox/lidar", dds_cloud_qos(cfg), [&](const LivoxCustomMsg& m) {
+            clouds.add(m.header.stamp_ns);
+            const std::lock_guard<std::mutex> lock(points_mutex);
+            points += m.points.size();
+        });
+    ASSERT_TRUE(livox_reader.ok()) << livox_reader.error();
+    auto imu_reader =
+        DdsReader<ImuMsg>::create(*participant, "rt/livox/imu", dds_imu_qos(cfg),
+                                  [&](const ImuMsg& m) { imus.add(m.header.stamp_ns); });
+    ASSERT_TRUE(imu_reader.ok()) << imu_reader.error();
+
+    const std::string cmd = kPlumb + " play " + bag + " --config " + config_path +
+                            " --rate 0 --wait-readers 1 --quiet > " +
+                            (dir_ / "play.log").string() + " 2>&1";
+    ASSERT_EQ(run(cmd), 0) << cmd << "\n" << std::ifstream(dir_ / "play.log").rdbuf();
+    EXPECT_EQ(clouds.stamps(), expected.lidar);
+    EXPECT_EQ(imus.stamps(), expected.imu);
+    EXPECT_GT(points, 15U * 10000U);
+}
+
+TEST_F(PlayTest, PlayRefusesABagWithoutTheConfiguredTopics) {
+    const std::string bag = simulate("vlp16", 1.0);
+    const std::string config_path = write_config("/nope/points", "/nope/imu");
+    const std::string log = (dir_ / "play.log").string();
+    EXPECT_EQ(run(kPlumb + " play " + bag + " --config " + config_path + " > " + log + " 2>&1"),
+              1);
+    std::stringstream ss;
+    ss << std::ifstream(log).rdbuf();
+    EXPECT_NE(ss.str().find("has neither /nope/points nor /nope/imu"), std::string::npos)
+        << ss.str();
+    EXPECT_NE(ss.str().find("/velodyne_points (sensor_msgs/PointCloud2)"), std::string::npos);
+}
+
+// Reads all of a popen'ed command's output and its exit status.
+int drain(std::FILE* p, std::string* out) {
+    char buf[4096];
+    std::size_t n = 0;
+    while ((n = std::fread(buf, 1, sizeof(buf), p)) > 0) out->append(buf, n);
+    const int st = ::pclose(p);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+std::vector<std::string> lines_of(const std::string& text) {
+    std::vector<std::string> lines;
+    std::stringstream ss(text);
+    for (std::string line; std::getline(ss, line);) lines.push_back(line);
+    return lines;
+}
+
+TEST_F(PlayTest, EchoPrintsOdometryLines) {
+    const std::string config_path = write_config("/velodyne_points", "/imu/data");
+    std::FILE* echo = ::popen((kPlumb + " echo odom --config " + config_path +
+                               " --count 3 --timeout-s 20 2>&1")
+                                  .c_str(),
+                              "r");
+    ASSERT_NE(echo, nullptr);
+    DdsConfig cfg = loopback_config();
+    auto participant = DdsParticipant::create(cfg);
+    ASSERT_TRUE(participant.ok()) << participant.error();
+    auto writer = DdsWriter<OdometrySample>::create(*participant, cfg.odom_topic,
+                                                    dds_odom_qos(cfg));
+    ASSERT_TRUE(writer.ok()) << writer.error();
+    ASSERT_TRUE(writer->wait_for_readers(1, 20.0));
+    for (int k = 0; k < 4; ++k) {  // one more than --count: echo stops at 3
+        OdometrySample m;
+        m.header.stamp_ns = 10000000000LL + k * 100000000LL;
+        m.header.frame_id = "odom";
+        m.child_frame_id = "imu_link";
+        m.position_m = Eigen::Vector3d(1.0 + k, -2.0, 0.5);
+        m.pose_covariance[0] = 0.04;  // sigma x 0.2 m
+        ASSERT_TRUE(writer->write(m).ok());
+    }
+    std::string out;
+    ASSERT_EQ(drain(echo, &out), 0) << out;
+    const auto lines = lines_of(out);
+    ASSERT_EQ(lines.size(), 3U) << out;
+    EXPECT_EQ(lines[0].rfind("odom stamp=10.000000000 frame=odom child=imu_link "
+                             "p=[1.0000 -2.0000 0.5000] q=[0.00000 0.00000 0.00000 1.00000]",
+                             0),
+              0U)
+        << lines[0];
+    EXPECT_NE(lines[0].find("sigma_pose=[0.2 0 0 0 0 0]"), std::string::npos) << lines[0];
+    EXPECT_NE(lines[2].find("stamp=10.200000000"), std::string::npos) << lines[2];
+    EXPECT_NE(lines[2].find("p=[3.0000 -2.0000"), std::string::npos) << lines[2];
+}
+
+TEST_F(PlayTest, LateEchoOfHealthGetsTheLastStateFromAnotherProcess) {
+    const std::string config_path = write_config("/velodyne_points", "/imu/data");
+    DdsConfig cfg = loopback_config();
+    auto participant = DdsParticipant::create(cfg);
+    ASSERT_TRUE(participant.ok()) << participant.error();
+    auto writer =
+        DdsWriter<HealthSample>::create(*participant, cfg.health_topic, dds_health_qos(cfg));
+    ASSERT_TRUE(writer.ok()) << writer.error();
+    for (std::uint32_t k = 1; k <= 2; ++k) {
+        HealthSample h;
+        h.stamp_ns = 5000000000LL * k;
+        h.level = k == 2 ? HealthLevel::kError : HealthLevel::kOk;
+        h.layout = "online";
+        h.dim = 23;
+        h.resets = k;
+        h.last_reset_reason = "divergence";
+        h.message = "state " + std::to_string(k);
+        ASSERT_TRUE(writer->write(h).ok());
+    }
+    // echo starts after both were written and gets the second only.
+    std::string out;
+    const int rc = drain(::popen((kPlumb + " echo health --config " + config_path +
+                                  " --count 1 --timeout-s 20 2>&1")
+                                     .c_str(),
+                                 "r"),
+                         &out);
+    ASSERT_EQ(rc, 0) << out;
+    const auto lines = lines_of(out);
+    ASSERT_EQ(lines.size(), 1U) << out;
+    EXPECT_EQ(lines[0].rfind("health stamp=10.000000000 level=ERROR status=0x0 layout=online "
+                             "dim=23",
+                             0),
+              0U)
+        << lines[0];
+    EXPECT_NE(lines[0].find("resets=2 (divergence)"), std::string::npos) << lines[0];
+    EXPECT_NE(lines[0].find("msg=\"state 2\""), std::string::npos) << lines[0];
+}
+
+}  // namespace
+}  // namespace plumb::io
