@@ -23,6 +23,8 @@ packages=(
   python3-rosbag python3-numpy python3-scipy python3-matplotlib
   # network namespaces for DDS tests
   iproute2 util-linux
+  # SocketCAN VM test (tests/can_vm): qemu boots Debian's kernel from an initramfs
+  qemu-system-x86 cpio xz-utils
 )
 
 SUDO=""
@@ -33,5 +35,6 @@ $SUDO apt-get install -y --no-install-recommends "${packages[@]}"
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${1:-$here/build}"
+$SUDO "$here/scripts/setup_can_vm.sh" "${PLUMB_CAN_VM_CACHE:-/var/cache/plumb/can_vm}"
 cmake -S "$here" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DPython3_EXECUTABLE=/usr/bin/python3
 cmake --build "$build" --parallel "$(nproc)"
