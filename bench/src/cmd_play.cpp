@@ -1,5 +1,6 @@
 // `plumb play`: publishes a bag's LiDAR and IMU topics onto DDS with the original timing, like
 // rosbag play, so plumbd (or any ROS 2 node) can be fed from a recording.
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -30,6 +31,11 @@ constexpr const char* kUsage =
     "  --wait-readers N   before playing, wait until N readers match each topic (0)\n"
     "  --wait-s S         give up waiting for readers after S seconds (10)\n"
     "  --quiet            no configuration or summary lines\n";
+
+// A recording is played without loss: a deep writer history lets the reliable protocol repair
+// what a busy reader's socket dropped, and makes the writer wait at Cyclone's high-water mark
+// instead of overwriting clouds never acknowledged (keep-last cloud_depth would, at --rate 0).
+constexpr std::size_t kPlayCloudDepth = 64;
 
 std::atomic<bool> g_stop{false};
 
@@ -157,6 +163,8 @@ int cmd_play(int argc, char** argv) {
 
     const io::DdsConfig& dds = config->dds;
     const io::DdsTopics topics = io::resolve_dds_topics(*config);
+    io::DdsQos cloud_qos = io::dds_cloud_qos(dds);
+    cloud_qos.depth = std::max(cloud_qos.depth, kPlayCloudDepth);
     auto participant = io::DdsParticipant::create(dds);
     if (!participant) {
         std::fprintf(stderr, "plumb play: %s\n", participant.error().c_str());
@@ -167,13 +175,11 @@ int cmd_play(int argc, char** argv) {
     std::optional<io::DdsWriter<io::ImuMsg>> imu_writer;
     std::string error;
     if (lid_info && livox) {
-        auto w = io::DdsWriter<io::LivoxCustomMsg>::create(*participant, topics.lidar,
-                                                           io::dds_cloud_qos(dds));
+        auto w = io::DdsWriter<io::LivoxCustomMsg>::create(*participant, topics.lidar, cloud_qos);
         if (w) livox_writer.emplace(std::move(w).value());
         else error = w.error();
     } else if (lid_info) {
-        auto w = io::DdsWriter<io::PointCloud2Msg>::create(*participant, topics.lidar,
-                                                           io::dds_cloud_qos(dds));
+        auto w = io::DdsWriter<io::PointCloud2Msg>::create(*participant, topics.lidar, cloud_qos);
         if (w) cloud_writer.emplace(std::move(w).value());
         else error = w.error();
     }
@@ -199,7 +205,7 @@ int cmd_play(int argc, char** argv) {
                         lid_topic.c_str(), topics.lidar.c_str(),
                         livox ? io::kDdsLivoxCustomTypeName : io::kDdsPointCloud2TypeName,
                         static_cast<unsigned long long>(lid_info->count),
-                        dds.input_best_effort ? "best effort" : "reliable", dds.cloud_depth);
+                        cloud_qos.reliable ? "reliable" : "best effort", cloud_qos.depth);
         }
         if (imu_info) {
             std::printf("  %-14s %s -> %s (%s, %llu msgs, %s depth %zu)\n", "imu",
