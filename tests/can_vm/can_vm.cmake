@@ -21,4 +21,6 @@ set_target_properties(can_vm_init PROPERTIES COMPILE_OPTIONS "" LINK_OPTIONS "-s
 add_test(NAME can_vm
   COMMAND ${CMAKE_CURRENT_LIST_DIR}/run_can_vm.sh $<TARGET_FILE:can_vm_init> ${PLUMB_CAN_VM_CACHE}
           ${CMAKE_CURRENT_BINARY_DIR}/can_vm)
-set_tests_properties(can_vm PROPERTIES TIMEOUT 180)
+# Alone: the heartbeat-rate and stop-latency checks time an emulated machine, which a loaded host
+# slows down.
+set_tests_properties(can_vm PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)

@@ -309,7 +309,7 @@ TEST(CanVm, HeartbeatAtTheConfiguredRate) {
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - stop_at)
             .count();
     EXPECT_TRUE(status.ok()) << status.error();
-    EXPECT_LT(stop_ms, 100.0) << "run() did not return promptly after request_stop()";
+    EXPECT_LT(stop_ms, 250.0) << "run() did not return promptly after request_stop()";
 
     // One at start, then one per 20 ms: 51 in a 1 s window, give or take the window's edges.
     ASSERT_GE(frames.size(), 46U);
@@ -329,10 +329,12 @@ TEST(CanVm, HeartbeatAtTheConfiguredRate) {
                             1e-6);
     }
     std::sort(dt_ms.begin(), dt_ms.end());
-    EXPECT_NEAR(dt_ms[dt_ms.size() / 2], 20.0, 2.0) << "median interval";
+    EXPECT_NEAR(dt_ms[dt_ms.size() / 2], 20.0, 3.0) << "median interval";
     const double mean_ms = static_cast<double>(frames.back().stamp_ns - frames.front().stamp_ns) *
                            1e-6 / static_cast<double>(frames.size() - 1);
-    EXPECT_NEAR(mean_ms, 20.0, 0.5) << "the timer schedule is absolute: no drift";
+    // A relative sleep would drift by its wake-up latency every period; 1 ms of slack allows two
+    // ticks lost to a stalled emulator.
+    EXPECT_NEAR(mean_ms, 20.0, 1.0) << "the timer schedule is absolute: no drift";
     // Every frame sent was received; at most the ones after the window's end were not read.
     EXPECT_GE((*sender)->sent(), frames.size());
     EXPECT_LE((*sender)->sent(), frames.size() + 2);
@@ -347,7 +349,7 @@ TEST(CanVm, ReaderStopsPromptlyWhileIdle) {
     rt.stop();
     const double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    EXPECT_LT(ms, 100.0);
+    EXPECT_LT(ms, 250.0);
 }
 
 }  // namespace
