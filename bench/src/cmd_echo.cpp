@@ -51,11 +51,10 @@ void print_odom(const io::OdometryMsg& m) {
         "odom stamp=%.9f frame=%s child=%s p=[%.4f %.4f %.4f] q=[%.5f %.5f %.5f %.5f] "
         "v=[%.4f %.4f %.4f] w=[%.4f %.4f %.4f] sigma_pose=%s\n",
         seconds(m.header.stamp_ns), m.header.frame_id.c_str(), m.child_frame_id.c_str(),
-        m.position_m.x(), m.position_m.y(), m.position_m.z(), m.orientation.x(),
-        m.orientation.y(), m.orientation.z(), m.orientation.w(), m.linear_velocity_mps.x(),
-        m.linear_velocity_mps.y(), m.linear_velocity_mps.z(), m.angular_velocity_radps.x(),
-        m.angular_velocity_radps.y(), m.angular_velocity_radps.z(),
-        sigmas(m.pose_covariance).c_str());
+        m.position_m.x(), m.position_m.y(), m.position_m.z(), m.orientation.x(), m.orientation.y(),
+        m.orientation.z(), m.orientation.w(), m.linear_velocity_mps.x(), m.linear_velocity_mps.y(),
+        m.linear_velocity_mps.z(), m.angular_velocity_radps.x(), m.angular_velocity_radps.y(),
+        m.angular_velocity_radps.z(), sigmas(m.pose_covariance).c_str());
 }
 
 void print_health(const io::HealthSample& h) {
@@ -113,12 +112,11 @@ struct Counter {
 };
 
 template <class Msg, class Print>
-int run_echo(const io::DdsParticipant& participant, const std::string& topic,
-             const io::DdsQos& qos, Print print, std::uint64_t count, double timeout_s) {
+int run_echo(const io::DdsParticipant& participant, const std::string& topic, const io::DdsQos& qos,
+             Print print, std::uint64_t count, double timeout_s) {
     Counter counter;
     counter.limit = count;
-    auto reader = io::DdsReader<Msg>::create(participant, topic, qos,
-                                             counter.make<Msg>(print));
+    auto reader = io::DdsReader<Msg>::create(participant, topic, qos, counter.make<Msg>(print));
     if (!reader) {
         std::fprintf(stderr, "plumb echo: %s\n", reader.error().c_str());
         return 1;
@@ -183,8 +181,7 @@ int cmd_echo(int argc, char** argv) {
             char* end = nullptr;
             timeout_s = std::strtod(v, &end);
             if (end == v || *end != '\0' || !(timeout_s >= 0.0)) {
-                std::fprintf(stderr, "plumb echo: --timeout-s needs a number >= 0, got '%s'\n",
-                             v);
+                std::fprintf(stderr, "plumb echo: --timeout-s needs a number >= 0, got '%s'\n", v);
                 return 2;
             }
         } else if (!a.empty() && a[0] == '-') {
@@ -234,8 +231,8 @@ int cmd_echo(int argc, char** argv) {
             return run_echo<io::HealthSample>(*participant, topic, io::dds_health_qos(dds),
                                               print_health, count, timeout_s);
         case EchoType::kTf:
-            return run_echo<io::TransformSample>(*participant, topic, io::dds_tf_qos(dds),
-                                                 print_tf, count, timeout_s);
+            return run_echo<io::TransformSample>(*participant, topic, io::dds_tf_qos(dds), print_tf,
+                                                 count, timeout_s);
         case EchoType::kOdom:
             break;
     }

@@ -65,8 +65,8 @@ void sleep_until(std::chrono::steady_clock::time_point deadline) {
     while (!g_stop.load()) {
         const auto now = std::chrono::steady_clock::now();
         if (now >= deadline) return;
-        std::this_thread::sleep_for(std::min<std::chrono::steady_clock::duration>(deadline - now,
-                                                                                  kStep));
+        std::this_thread::sleep_for(
+            std::min<std::chrono::steady_clock::duration>(deadline - now, kStep));
     }
 }
 
@@ -176,17 +176,23 @@ int cmd_play(int argc, char** argv) {
     std::string error;
     if (lid_info && livox) {
         auto w = io::DdsWriter<io::LivoxCustomMsg>::create(*participant, topics.lidar, cloud_qos);
-        if (w) livox_writer.emplace(std::move(w).value());
-        else error = w.error();
+        if (w)
+            livox_writer.emplace(std::move(w).value());
+        else
+            error = w.error();
     } else if (lid_info) {
         auto w = io::DdsWriter<io::PointCloud2Msg>::create(*participant, topics.lidar, cloud_qos);
-        if (w) cloud_writer.emplace(std::move(w).value());
-        else error = w.error();
+        if (w)
+            cloud_writer.emplace(std::move(w).value());
+        else
+            error = w.error();
     }
     if (imu_info && error.empty()) {
         auto w = io::DdsWriter<io::ImuMsg>::create(*participant, topics.imu, io::dds_imu_qos(dds));
-        if (w) imu_writer.emplace(std::move(w).value());
-        else error = w.error();
+        if (w)
+            imu_writer.emplace(std::move(w).value());
+        else
+            error = w.error();
     }
     if (!error.empty()) {
         std::fprintf(stderr, "plumb play: %s\n", error.c_str());
@@ -197,9 +203,9 @@ int cmd_play(int argc, char** argv) {
         std::printf("plumb play configuration\n");
         std::printf("  %-14s %s\n", "bag", opt.bag_path.c_str());
         std::printf("  %-14s %s\n", "config", opt.config_path.c_str());
-        std::printf("  %-14s domain %d, xml %s\n", "dds", dds.domain_id,
-                    dds.config_xml.empty() ? "(CYCLONEDDS_URI or defaults)"
-                                           : dds.config_xml.c_str());
+        std::printf(
+            "  %-14s domain %d, xml %s\n", "dds", dds.domain_id,
+            dds.config_xml.empty() ? "(CYCLONEDDS_URI or defaults)" : dds.config_xml.c_str());
         if (lid_info) {
             std::printf("  %-14s %s -> %s (%s, %llu msgs, %s depth %zu)\n", "lidar",
                         lid_topic.c_str(), topics.lidar.c_str(),
@@ -287,7 +293,8 @@ int cmd_play(int argc, char** argv) {
                 if (st) ++imus;
             }
             if (!st) {
-                if (write_errors++ < 5) std::fprintf(stderr, "plumb play: %s\n", st.error().c_str());
+                if (write_errors++ < 5)
+                    std::fprintf(stderr, "plumb play: %s\n", st.error().c_str());
             }
         }
         if (cursor.failed()) {

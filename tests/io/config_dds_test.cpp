@@ -55,7 +55,9 @@ TEST(ConfigDds, EveryKeyIsApplied) {
     const std::string yaml =
         "dds:\n"
         "  domain_id: 42\n"
-        "  config_xml: " + kXml + "\n"
+        "  config_xml: " +
+        kXml +
+        "\n"
         "  lidar_topic: rt/points_raw\n"
         "  imu_topic: rt/imu_raw\n"
         "  odom_topic: rt/vehicle/odom\n"
@@ -131,8 +133,8 @@ TEST(ConfigDds, CrossRulesBlameTheRightKey) {
 }
 
 TEST(ConfigDds, ShippedLoopbackXmlIsAcceptedAndInputTopicsMayBeEmpty) {
-    const auto c = parse_config("dds:\n  config_xml: " + kXml + "\n  lidar_topic: \"\"\n",
-                                "dds.yaml");
+    const auto c =
+        parse_config("dds:\n  config_xml: " + kXml + "\n  lidar_topic: \"\"\n", "dds.yaml");
     ASSERT_TRUE(c.ok()) << c.error();
     EXPECT_EQ(resolve_dds_topics(*c).lidar, "rt/velodyne_points");
 }
@@ -143,7 +145,9 @@ TEST(ConfigDds, KeyListingHasTheSection) {
         if (k.path.rfind("dds.", 0) != 0) continue;
         ++n;
         EXPECT_FALSE(k.note.empty()) << k.path;
-        if (k.path == "dds.domain_id") EXPECT_EQ(k.expected, "an integer in [0, 232]");
+        if (k.path == "dds.domain_id") {
+            EXPECT_EQ(k.expected, "an integer in [0, 232]");
+        }
     }
     EXPECT_EQ(n, 19);
 }

@@ -50,8 +50,8 @@ class PlayTest : public ::testing::Test {
     std::string simulate(const std::string& lidar, double duration_s) {
         const std::string bag = (dir_ / (lidar + ".bag")).string();
         const std::string cmd = kPlumb + " sim --scene hall --motion handheld --lidar " + lidar +
-                                " --duration-s " + std::to_string(duration_s) +
-                                " --seed 1 --out " + bag + " > " + (dir_ / "sim.log").string();
+                                " --duration-s " + std::to_string(duration_s) + " --seed 1 --out " +
+                                bag + " > " + (dir_ / "sim.log").string();
         EXPECT_EQ(run(cmd), 0) << cmd;
         return bag;
     }
@@ -59,9 +59,9 @@ class PlayTest : public ::testing::Test {
     // A config naming the bag's topics and the loopback XML.
     std::string write_config(const std::string& lid_topic, const std::string& imu_topic) {
         const std::string path = (dir_ / "play.yaml").string();
-        std::ofstream(path) << "common:\n  lid_topic: " << lid_topic << "\n  imu_topic: "
-                            << imu_topic << "\ndds:\n  config_xml: " << test::loopback_dds_xml()
-                            << "\n";
+        std::ofstream(path) << "common:\n  lid_topic: " << lid_topic
+                            << "\n  imu_topic: " << imu_topic
+                            << "\ndds:\n  config_xml: " << test::loopback_dds_xml() << "\n";
         return path;
     }
 
@@ -150,9 +150,9 @@ TEST_F(PlayTest, VelodyneBagArrivesCompleteInOrderAtTheBagsPace) {
             }
         });
     ASSERT_TRUE(cloud_reader.ok()) << cloud_reader.error();
-    auto imu_reader = DdsReader<ImuMsg>::create(*participant, topics.imu,
-                                                dds_imu_qos(config->dds),
-                                                [&](const ImuMsg& m) { imus.add(m.header.stamp_ns); });
+    auto imu_reader =
+        DdsReader<ImuMsg>::create(*participant, topics.imu, dds_imu_qos(config->dds),
+                                  [&](const ImuMsg& m) { imus.add(m.header.stamp_ns); });
     ASSERT_TRUE(imu_reader.ok()) << imu_reader.error();
 
     constexpr double kRate = 4.0;
@@ -178,9 +178,9 @@ TEST_F(PlayTest, VelodyneBagArrivesCompleteInOrderAtTheBagsPace) {
         ss << std::ifstream(dir_ / "play.log").rdbuf();
         return ss.str();
     }();
-    EXPECT_NE(log.find("published 50 clouds and " + std::to_string(expected.imu.size()) +
-                       " IMU samples"),
-              std::string::npos)
+    EXPECT_NE(
+        log.find("published 50 clouds and " + std::to_string(expected.imu.size()) + " IMU samples"),
+        std::string::npos)
         << log;
 }
 
@@ -210,8 +210,8 @@ TEST_F(PlayTest, LivoxBagArrivesAsCustomMsgAsFastAsPossible) {
     ASSERT_TRUE(imu_reader.ok()) << imu_reader.error();
 
     const std::string cmd = kPlumb + " play " + bag + " --config " + config_path +
-                            " --rate 0 --wait-readers 1 --quiet > " +
-                            (dir_ / "play.log").string() + " 2>&1";
+                            " --rate 0 --wait-readers 1 --quiet > " + (dir_ / "play.log").string() +
+                            " 2>&1";
     ASSERT_EQ(run(cmd), 0) << cmd << "\n" << std::ifstream(dir_ / "play.log").rdbuf();
     EXPECT_EQ(clouds.stamps(), expected.lidar);
     EXPECT_EQ(imus.stamps(), expected.imu);
@@ -222,8 +222,7 @@ TEST_F(PlayTest, PlayRefusesABagWithoutTheConfiguredTopics) {
     const std::string bag = simulate("vlp16", 1.0);
     const std::string config_path = write_config("/nope/points", "/nope/imu");
     const std::string log = (dir_ / "play.log").string();
-    EXPECT_EQ(run(kPlumb + " play " + bag + " --config " + config_path + " > " + log + " 2>&1"),
-              1);
+    EXPECT_EQ(run(kPlumb + " play " + bag + " --config " + config_path + " > " + log + " 2>&1"), 1);
     std::stringstream ss;
     ss << std::ifstream(log).rdbuf();
     EXPECT_NE(ss.str().find("has neither /nope/points nor /nope/imu"), std::string::npos)
@@ -249,16 +248,15 @@ std::vector<std::string> lines_of(const std::string& text) {
 
 TEST_F(PlayTest, EchoPrintsOdometryLines) {
     const std::string config_path = write_config("/velodyne_points", "/imu/data");
-    std::FILE* echo = ::popen((kPlumb + " echo odom --config " + config_path +
-                               " --count 3 --timeout-s 20 2>&1")
-                                  .c_str(),
-                              "r");
+    std::FILE* echo = ::popen(
+        (kPlumb + " echo odom --config " + config_path + " --count 3 --timeout-s 20 2>&1").c_str(),
+        "r");
     ASSERT_NE(echo, nullptr);
     DdsConfig cfg = loopback_config();
     auto participant = DdsParticipant::create(cfg);
     ASSERT_TRUE(participant.ok()) << participant.error();
-    auto writer = DdsWriter<OdometrySample>::create(*participant, cfg.odom_topic,
-                                                    dds_odom_qos(cfg));
+    auto writer =
+        DdsWriter<OdometrySample>::create(*participant, cfg.odom_topic, dds_odom_qos(cfg));
     ASSERT_TRUE(writer.ok()) << writer.error();
     ASSERT_TRUE(writer->wait_for_readers(1, 20.0));
     for (int k = 0; k < 4; ++k) {  // one more than --count: echo stops at 3
@@ -305,11 +303,11 @@ TEST_F(PlayTest, LateEchoOfHealthGetsTheLastStateFromAnotherProcess) {
     }
     // echo starts after both were written and gets the second only.
     std::string out;
-    const int rc = drain(::popen((kPlumb + " echo health --config " + config_path +
-                                  " --count 1 --timeout-s 20 2>&1")
-                                     .c_str(),
-                                 "r"),
-                         &out);
+    const int rc = drain(
+        ::popen((kPlumb + " echo health --config " + config_path + " --count 1 --timeout-s 20 2>&1")
+                    .c_str(),
+                "r"),
+        &out);
     ASSERT_EQ(rc, 0) << out;
     const auto lines = lines_of(out);
     ASSERT_EQ(lines.size(), 1U) << out;

@@ -46,16 +46,16 @@ namespace plumb::io::config_detail {
 
 void append_dds_rows(std::vector<KeySpec>* rows) {
     const std::initializer_list<KeySpec> dds = {
-        {"dds.domain_id", Kind::kInt, closed(0, 232), PLUMB_FIELD(dds.domain_id),
-         Role::kCanonical, "DDS domain (ROS_DOMAIN_ID)"},
-        {"dds.config_xml", Kind::kString, kAnyValue, PLUMB_FIELD(dds.config_xml),
-         Role::kCanonical, "Cyclone DDS XML file; empty: CYCLONEDDS_URI or Cyclone's defaults"},
+        {"dds.domain_id", Kind::kInt, closed(0, 232), PLUMB_FIELD(dds.domain_id), Role::kCanonical,
+         "DDS domain (ROS_DOMAIN_ID)"},
+        {"dds.config_xml", Kind::kString, kAnyValue, PLUMB_FIELD(dds.config_xml), Role::kCanonical,
+         "Cyclone DDS XML file; empty: CYCLONEDDS_URI or Cyclone's defaults"},
         {"dds.lidar_topic", Kind::kString, kAnyValue, PLUMB_FIELD(dds.lidar_topic),
          Role::kCanonical, "LiDAR input topic; empty: rt + common.lid_topic"},
         {"dds.imu_topic", Kind::kString, kAnyValue, PLUMB_FIELD(dds.imu_topic), Role::kCanonical,
          "IMU input topic; empty: rt + common.imu_topic"},
-        {"dds.odom_topic", Kind::kString, kAnyValue, PLUMB_FIELD(dds.odom_topic),
-         Role::kCanonical, "nav_msgs/Odometry output topic"},
+        {"dds.odom_topic", Kind::kString, kAnyValue, PLUMB_FIELD(dds.odom_topic), Role::kCanonical,
+         "nav_msgs/Odometry output topic"},
         {"dds.health_topic", Kind::kString, kAnyValue, PLUMB_FIELD(dds.health_topic),
          Role::kCanonical, "plumb_msgs/Health output topic (transient-local)"},
         {"dds.tf_topic", Kind::kString, kAnyValue, PLUMB_FIELD(dds.tf_topic), Role::kCanonical,
@@ -64,8 +64,8 @@ void append_dds_rows(std::vector<KeySpec>* rows) {
          Role::kCanonical, "registered sensor_msgs/PointCloud2 output topic"},
         {"dds.world_frame", Kind::kString, kAnyValue, PLUMB_FIELD(dds.world_frame),
          Role::kCanonical, "odometry frame_id and tf parent"},
-        {"dds.body_frame", Kind::kString, kAnyValue, PLUMB_FIELD(dds.body_frame),
-         Role::kCanonical, "odometry child_frame_id and tf child (the IMU body)"},
+        {"dds.body_frame", Kind::kString, kAnyValue, PLUMB_FIELD(dds.body_frame), Role::kCanonical,
+         "odometry child_frame_id and tf child (the IMU body)"},
         {"dds.input_best_effort", Kind::kBool, kAnyValue, PLUMB_FIELD(dds.input_best_effort),
          Role::kCanonical, "read inputs best effort (drivers publishing SensorDataQoS)"},
         {"dds.imu_depth", Kind::kSize, closed(1, 100000), PLUMB_FIELD(dds.imu_depth),
@@ -82,8 +82,8 @@ void append_dds_rows(std::vector<KeySpec>* rows) {
          Role::kCanonical, "publish odometry"},
         {"dds.publish_health", Kind::kBool, kAnyValue, PLUMB_FIELD(dds.publish_health),
          Role::kCanonical, "publish health"},
-        {"dds.publish_tf", Kind::kBool, kAnyValue, PLUMB_FIELD(dds.publish_tf),
-         Role::kCanonical, "publish the world -> body transform on the tf topic"},
+        {"dds.publish_tf", Kind::kBool, kAnyValue, PLUMB_FIELD(dds.publish_tf), Role::kCanonical,
+         "publish the world -> body transform on the tf topic"},
     };
     rows->insert(rows->end(), dds);
 }
@@ -105,17 +105,17 @@ bool check_dds(const PlumbConfig& c, const CrossCheck& cc, ConfigError* err) {
     const DdsConfig& d = c.dds;
     // (key, value, may be empty)
     const std::pair<const char*, const std::string*> names[] = {
-        {"dds.lidar_topic", &d.lidar_topic},   {"dds.imu_topic", &d.imu_topic},
-        {"dds.odom_topic", &d.odom_topic},     {"dds.health_topic", &d.health_topic},
-        {"dds.tf_topic", &d.tf_topic},         {"dds.cloud_topic", &d.cloud_topic},
-        {"dds.world_frame", &d.world_frame},   {"dds.body_frame", &d.body_frame},
+        {"dds.lidar_topic", &d.lidar_topic}, {"dds.imu_topic", &d.imu_topic},
+        {"dds.odom_topic", &d.odom_topic},   {"dds.health_topic", &d.health_topic},
+        {"dds.tf_topic", &d.tf_topic},       {"dds.cloud_topic", &d.cloud_topic},
+        {"dds.world_frame", &d.world_frame}, {"dds.body_frame", &d.body_frame},
     };
     for (const auto& [key, value] : names) {
         if (has_space_or_control(*value)) {
             return cc.fail({key}, "expected a name without spaces, got \"" + *value + "\"", err);
         }
-        const bool may_be_empty = key == std::string("dds.lidar_topic") ||
-                                  key == std::string("dds.imu_topic");
+        const bool may_be_empty =
+            key == std::string("dds.lidar_topic") || key == std::string("dds.imu_topic");
         if (value->empty() && !may_be_empty) return cc.fail({key}, "must not be empty", err);
     }
     if (d.world_frame == d.body_frame) {
@@ -140,8 +140,7 @@ bool check_dds(const PlumbConfig& c, const CrossCheck& cc, ConfigError* err) {
         }
     }
     if (!d.config_xml.empty() && !std::ifstream(d.config_xml).good()) {
-        return cc.fail({"dds.config_xml"}, "cannot read Cyclone DDS XML file " + d.config_xml,
-                       err);
+        return cc.fail({"dds.config_xml"}, "cannot read Cyclone DDS XML file " + d.config_xml, err);
     }
     return true;
 }

@@ -91,11 +91,11 @@ Status acquire_domain(int domain_id, const std::string& config_xml) {
             return Error{"cannot read Cyclone DDS XML file " + config_xml};
         }
         const std::string uri = "file://" + config_xml;
-        const dds_entity_t d = dds_create_domain(static_cast<dds_domainid_t>(domain_id),
-                                                 uri.c_str());
+        const dds_entity_t d =
+            dds_create_domain(static_cast<dds_domainid_t>(domain_id), uri.c_str());
         if (d < 0) {
-            return Error{dds_error(("creating DDS domain " + std::to_string(domain_id) +
-                                    " from " + config_xml)
+            return Error{dds_error(("creating DDS domain " + std::to_string(domain_id) + " from " +
+                                    config_xml)
                                        .c_str(),
                                    d) +
                          (d == DDS_RETCODE_PRECONDITION_NOT_MET
@@ -272,8 +272,8 @@ struct Wire<PointCloud2Msg> {
         if (points > 0 && w.data._length / w.point_step < points) {
             r->reason = kCloudBadDataSize;
             r->detail = std::to_string(w.data._length) + " data bytes for " +
-                        std::to_string(w.width) + " x " + std::to_string(w.height) +
-                        " points of " + std::to_string(w.point_step) + " bytes";
+                        std::to_string(w.width) + " x " + std::to_string(w.height) + " points of " +
+                        std::to_string(w.point_step) + " bytes";
             return false;
         }
         header_from_wire(w.header, &out->header);
@@ -416,8 +416,8 @@ struct Wire<ImuMsg> {
         std::copy(m.angular_velocity_covariance.begin(), m.angular_velocity_covariance.end(),
                   w->angular_velocity_covariance);
         vec_to_wire(m.linear_acceleration_mps2, &w->linear_acceleration);
-        std::copy(m.linear_acceleration_covariance.begin(),
-                  m.linear_acceleration_covariance.end(), w->linear_acceleration_covariance);
+        std::copy(m.linear_acceleration_covariance.begin(), m.linear_acceleration_covariance.end(),
+                  w->linear_acceleration_covariance);
         return Ok{};
     }
 
@@ -614,8 +614,8 @@ dds_qos_t* make_qos(const DdsQos& q, bool for_writer) {
                          DDS_SECS(1));
     dds_qset_history(qos, DDS_HISTORY_KEEP_LAST,
                      static_cast<int32_t>(std::min<std::size_t>(q.depth, INT32_MAX)));
-    dds_qset_durability(qos, q.transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL
-                                               : DDS_DURABILITY_VOLATILE);
+    dds_qset_durability(
+        qos, q.transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
     if (for_writer) {
         // Plain CDR, what ROS 2 (rmw_cyclonedds) writes and reads.
         const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
@@ -677,8 +677,7 @@ Expected<DdsParticipant> DdsParticipant::create(const DdsConfig& cfg) {
     if (pp < 0) {
         release_domain(cfg.domain_id);
         return Error{dds_error(
-            ("creating a DDS participant in domain " + std::to_string(cfg.domain_id)).c_str(),
-            pp)};
+            ("creating a DDS participant in domain " + std::to_string(cfg.domain_id)).c_str(), pp)};
     }
     auto impl = std::make_shared<Impl>();
     impl->domain_id = cfg.domain_id;
@@ -787,8 +786,8 @@ Expected<DdsReader<Msg>> DdsReader<Msg>::create(const DdsParticipant& participan
     dds_qos_t* q = make_qos(qos, false);
     dds_listener_t* listener = dds_create_listener(impl.get());
     dds_lset_data_available(listener, &Impl::on_data_available);
-    const dds_entity_t rd = dds_create_reader(impl->participant->handle, impl->topic_handle, q,
-                                              listener);
+    const dds_entity_t rd =
+        dds_create_reader(impl->participant->handle, impl->topic_handle, q, listener);
     dds_delete_listener(listener);
     dds_delete_qos(q);
     if (rd < 0) {
@@ -867,8 +866,8 @@ Expected<DdsWriter<Msg>> DdsWriter<Msg>::create(const DdsParticipant& participan
     if (!t) return Error{t.error()};
     impl->topic_handle = *t;
     dds_qos_t* q = make_qos(qos, true);
-    const dds_entity_t wr = dds_create_writer(impl->participant->handle, impl->topic_handle, q,
-                                              nullptr);
+    const dds_entity_t wr =
+        dds_create_writer(impl->participant->handle, impl->topic_handle, q, nullptr);
     dds_delete_qos(q);
     if (wr < 0) {
         return Error{dds_error(("creating a DDS writer on \"" + topic + "\"").c_str(), wr)};

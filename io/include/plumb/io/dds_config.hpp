@@ -30,11 +30,11 @@ struct DdsConfig {
     // QoS (io/src/dds/README.md). Inputs are reliable unless a driver only offers best effort
     // (ROS 2's SensorDataQoS): a reliable reader does not match a best-effort writer.
     bool input_best_effort = false;
-    std::size_t imu_depth = 1000;   // keep-last samples: 1 s at 1 kHz, so bursts lose nothing
-    std::size_t cloud_depth = 4;    // keep-last clouds; a stale scan is worth less than a new one
-    std::size_t odom_depth = 100;   // keep-last poses
-    std::size_t tf_depth = 100;     // keep-last transforms
-    std::size_t health_depth = 1;   // transient-local: a late subscriber gets the last state
+    std::size_t imu_depth = 1000;  // keep-last samples: 1 s at 1 kHz, so bursts lose nothing
+    std::size_t cloud_depth = 4;   // keep-last clouds; a stale scan is worth less than a new one
+    std::size_t odom_depth = 100;  // keep-last poses
+    std::size_t tf_depth = 100;    // keep-last transforms
+    std::size_t health_depth = 1;  // transient-local: a late subscriber gets the last state
 
     // Outputs the daemon publishes (the registered cloud's rate is service.cloud_every_n).
     bool publish_odom = true;
