@@ -55,10 +55,10 @@ TEST(Config, UnknownKeyNamesPathLineAndKnownKeys) {
 }
 
 TEST(Config, UnknownSectionListsTheKnownOnes) {
-    expect_error("common:\n  lid_topic: /a\nhealth:\n  enabled: true\n", "", 3,
-                 "unknown section 'health'; known sections: common, mapping, preprocess, "
-                 "publish, pcd_save, estimator");
-    expect_error("dds:\n  domain: 0\n", "", 1, "point_filter_num");
+    expect_error("common:\n  lid_topic: /a\nhelth:\n  enabled: true\n", "", 3,
+                 "unknown section 'helth'; known sections: common, mapping, preprocess, "
+                 "publish, pcd_save, estimator, health, dds, service, can");
+    expect_error("ros:\n  domain: 0\n", "", 1, "point_filter_num");
 }
 
 TEST(Config, WrongTypeNamesKeyLineAndExpectation) {
