@@ -61,6 +61,18 @@ TEST(Config, UnknownSectionListsTheKnownOnes) {
     expect_error("ros:\n  domain: 0\n", "", 1, "point_filter_num");
 }
 
+TEST(Config, IntegersMayBeHexadecimal) {
+    auto c = parse_config("preprocess:\n  scan_line: 0x20\n", "test");
+    ASSERT_TRUE(c.ok()) << c.error();
+    EXPECT_EQ(c->preprocess.scan_line, 32);
+    expect_error("preprocess:\n  scan_line: 0x\n", "preprocess.scan_line", 2,
+                 "expected an integer");
+    expect_error("preprocess:\n  scan_line: 0x1G\n", "preprocess.scan_line", 2,
+                 "expected an integer");
+    expect_error("preprocess:\n  scan_line: 0x101\n", "preprocess.scan_line", 2,
+                 "expected an integer in [1, 256]");
+}
+
 TEST(Config, WrongTypeNamesKeyLineAndExpectation) {
     expect_error("mapping:\n  acc_cov: abc\n", "mapping.acc_cov", 2,
                  "expected a number >= 0, got 'abc'");

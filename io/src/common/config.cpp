@@ -398,8 +398,14 @@ bool to_integer(const YAML::Node& node, long long* out) {
     if (!plain_scalar(node)) return false;
     std::string_view text = node.Scalar();
     if (!text.empty() && text.front() == '+') text.remove_prefix(1);
+    // Hexadecimal as YAML 1.2 writes it (0x1A0): CAN ids are given that way.
+    int base = 10;
+    if (text.size() > 2 && text[0] == '0' && (text[1] == 'x' || text[1] == 'X')) {
+        text.remove_prefix(2);
+        base = 16;
+    }
     long long v = 0;
-    const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+    const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v, base);
     if (ec != std::errc() || ptr != text.data() + text.size()) return false;
     *out = v;
     return true;
