@@ -17,6 +17,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "plumb/io/dds_config.hpp"
 #include "plumb/io/dds_types.hpp"
@@ -152,6 +153,14 @@ class DdsWriter {
     explicit DdsWriter(std::unique_ptr<Impl> impl);
     std::unique_ptr<Impl> impl_;
 };
+
+// `msg` serialised exactly as a DdsWriter<Msg> puts it on the wire: the 4-byte encapsulation
+// header (00 01 00 00: plain CDR, little endian) then the CDR body. Goes through a writer and a
+// reader of a private topic of `participant`, so it is slow: for wire-compatibility tests and
+// tools, not for the data path. Msg is any type DdsWriter takes.
+template <class Msg>
+Expected<std::vector<std::uint8_t>> dds_serialize(const DdsParticipant& participant,
+                                                  const Msg& msg);
 
 extern template class DdsReader<PointCloud2Msg>;
 extern template class DdsReader<LivoxCustomMsg>;

@@ -1,0 +1,190 @@
+// The bytes plumb's writers put on the wire equal ROS 2's CDR for the same message, built here
+// by hand from the ROS 2 .msg definitions (field order, types, XCDR1 alignment: each primitive
+// aligned to its size, counted from the start of the body after the 4-byte encapsulation
+// header; strings as uint32 length including the NUL, then the bytes and the NUL; sequences as
+// uint32 count then the elements). A field out of order or of the wrong width changes bytes.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "common/netns.hpp"
+#include "plumb/io/dds.hpp"
+
+namespace plumb::io {
+namespace {
+
+// Little-endian XCDR1 writer for the expected bytes.
+class Cdr {
+  public:
+    Cdr() : bytes_{0x00, 0x01, 0x00, 0x00} {}  // encapsulation CDR_LE, no options
+
+    Cdr& u8(std::uint8_t v) { return raw(&v, 1); }
+    Cdr& boolean(bool v) { return u8(v ? 1 : 0); }
+    Cdr& u32(std::uint32_t v) { return raw(&v, 4); }
+    Cdr& i32(std::int32_t v) { return raw(&v, 4); }
+    Cdr& u64(std::uint64_t v) { return raw(&v, 8); }
+    Cdr& f32(float v) { return raw(&v, 4); }
+    Cdr& f64(double v) { return raw(&v, 8); }
+    Cdr& str(const std::string& s) {
+        u32(static_cast<std::uint32_t>(s.size() + 1));
+        bytes_.insert(bytes_.end(), s.begin(), s.end());
+        bytes_.push_back(0);
+        return *this;
+    }
+    Cdr& header(std::int32_t sec, std::uint32_t nanosec, const std::string& frame) {
+        return i32(sec).u32(nanosec).str(frame);
+    }
+    Cdr& f64s(const double* v, int n) {
+        for (int i = 0; i < n; ++i) f64(v[i]);
+        return *this;
+    }
+    // The body ends padded to 4 bytes, as DDSI carries it.
+    std::vector<std::uint8_t> done() const {
+        std::vector<std::uint8_t> b = bytes_;
+        while ((b.size() - 4) % 4 != 0) b.push_back(0);
+        return b;
+    }
+
+  private:
+    Cdr& raw(const void* p, std::size_t n) {
+        while ((bytes_.size() - 4) % n != 0) bytes_.push_back(0);
+        const auto* c = static_cast<const std::uint8_t*>(p);
+        bytes_.insert(bytes_.end(), c, c + n);
+        return *this;
+    }
+    std::vector<std::uint8_t> bytes_;
+};
+
+class WireTest : public ::testing::Test {
+  protected:
+    void SetUp() override {
+        DdsConfig cfg;
+        cfg.config_xml = test::loopback_dds_xml();
+        auto p = DdsParticipant::create(cfg);
+        ASSERT_TRUE(p.ok()) << p.error();
+        participant_ = std::make_unique<DdsParticipant>(std::move(p).value());
+    }
+
+    // The serialised sample with the encapsulation's options bytes (padding bookkeeping, not
+    // data) cleared and the body padded to 4 bytes, so it compares with Cdr::done.
+    template <class Msg>
+    std::vector<std::uint8_t> serialize(const Msg& msg) {
+        auto bytes = dds_serialize(*participant_, msg);
+        EXPECT_TRUE(bytes.ok()) << bytes.error();
+        if (!bytes) return {};
+        std::vector<std::uint8_t> b = std::move(bytes).value();
+        EXPECT_GE(b.size(), 4U);
+        if (b.size() >= 4) {
+            EXPECT_EQ(b[0], 0x00);
+            EXPECT_EQ(b[1], 0x01) << "not plain little-endian CDR (XCDR1)";
+            b[2] = 0;
+            b[3] = 0;
+        }
+        while ((b.size() - 4) % 4 != 0) b.push_back(0);
+        return b;
+    }
+
+    std::unique_ptr<DdsParticipant> participant_;
+};
+
+TEST_F(WireTest, ImuIsRos2Cdr) {
+    ImuMsg m;
+    m.header.stamp_ns = 1700000000LL * 1000000000LL + 123456789;
+    m.header.frame_id = "imu";  // 4 bytes with NUL: the quaternion then needs 4 bytes of padding
+    m.orientation = Eigen::Quaterniond(0.9, 0.1, 0.2, 0.3);
+    m.angular_velocity_radps = Eigen::Vector3d(1, 2, 3);
+    m.linear_acceleration_mps2 = Eigen::Vector3d(4, 5, 6);
+    for (int i = 0; i < 9; ++i) {
+        m.orientation_covariance[i] = i;
+        m.angular_velocity_covariance[i] = 10 + i;
+        m.linear_acceleration_covariance[i] = 20 + i;
+    }
+    Cdr e;
+    e.header(1700000000, 123456789, "imu");
+    e.f64(0.1).f64(0.2).f64(0.3).f64(0.9);  // geometry_msgs/Quaternion is x y z w
+    e.f64s(m.orientation_covariance.data(), 9);
+    e.f64(1).f64(2).f64(3);
+    e.f64s(m.angular_velocity_covariance.data(), 9);
+    e.f64(4).f64(5).f64(6);
+    e.f64s(m.linear_acceleration_covariance.data(), 9);
+    EXPECT_EQ(serialize(m), e.done());
+}
+
+TEST_F(WireTest, PointCloud2IsRos2Cdr) {
+    PointCloud2Msg m;
+    m.header.stamp_ns = 5000000007;
+    m.header.frame_id = "velodyne";
+    m.height = 1;
+    m.width = 2;
+    m.fields = {{"x", 0, 7, 1}, {"ring", 4, 4, 1}};
+    m.is_bigendian = false;
+    m.point_step = 6;
+    m.row_step = 12;
+    m.data = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12};
+    m.is_dense = true;
+    Cdr e;
+    e.header(5, 7, "velodyne").u32(1).u32(2);
+    e.u32(2);  // fields
+    e.str("x").u32(0).u8(7).u32(1);
+    e.str("ring").u32(4).u8(4).u32(1);
+    e.boolean(false).u32(6).u32(12);
+    e.u32(12);
+    for (std::uint8_t b : m.data) e.u8(b);
+    e.boolean(true);
+    EXPECT_EQ(serialize(m), e.done());
+}
+
+TEST_F(WireTest, LivoxCustomMsgIsLivoxRos2DriverCdr) {
+    LivoxCustomMsg m;
+    m.header.stamp_ns = 2000000000;
+    m.header.frame_id = "livox";  // 6 bytes: timebase needs padding to 8
+    m.timebase_ns = 2000000000ULL;
+    m.point_num = 1;
+    m.lidar_id = 9;
+    m.rsvd = {1, 2, 3};
+    m.points = {{500, 1.0F, 2.0F, 3.0F, 40, 0x10, 2}};
+    Cdr e;
+    e.header(2, 0, "livox").u64(2000000000ULL).u32(1).u8(9).u8(1).u8(2).u8(3);
+    e.u32(1).u32(500).f32(1.0F).f32(2.0F).f32(3.0F).u8(40).u8(0x10).u8(2);
+    EXPECT_EQ(serialize(m), e.done());
+}
+
+TEST_F(WireTest, OdometryIsRos2Cdr) {
+    OdometryMsg m;
+    m.header.stamp_ns = 3000000000;
+    m.header.frame_id = "odom";
+    m.child_frame_id = "imu_link";
+    m.position_m = Eigen::Vector3d(1, 2, 3);
+    m.orientation = Eigen::Quaterniond(1, 0, 0, 0);
+    m.linear_velocity_mps = Eigen::Vector3d(4, 5, 6);
+    m.angular_velocity_radps = Eigen::Vector3d(7, 8, 9);
+    for (int i = 0; i < 36; ++i) {
+        m.pose_covariance[i] = 0.5 * i;
+        m.twist_covariance[i] = -0.25 * i;
+    }
+    Cdr e;
+    e.header(3, 0, "odom").str("imu_link");
+    e.f64(1).f64(2).f64(3).f64(0).f64(0).f64(0).f64(1);
+    e.f64s(m.pose_covariance.data(), 36);
+    e.f64(4).f64(5).f64(6).f64(7).f64(8).f64(9);
+    e.f64s(m.twist_covariance.data(), 36);
+    EXPECT_EQ(serialize(m), e.done());
+}
+
+TEST_F(WireTest, TfMessageIsRos2Cdr) {
+    TransformSample t;
+    t.stamp_ns = 4000000001;
+    t.parent_frame_id = "odom";
+    t.child_frame_id = "imu_link";
+    t.translation_m = Eigen::Vector3d(1, 2, 3);
+    t.rotation = Eigen::Quaterniond(0.5, 0.5, 0.5, 0.5);
+    Cdr e;
+    e.u32(1).header(4, 1, "odom").str("imu_link");
+    e.f64(1).f64(2).f64(3).f64(0.5).f64(0.5).f64(0.5).f64(0.5);
+    EXPECT_EQ(serialize(t), e.done());
+}
+
+}  // namespace
+}  // namespace plumb::io
