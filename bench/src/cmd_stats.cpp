@@ -81,9 +81,11 @@ constexpr const char* kDirUsage =
     "\n"
     "Reads every manifest.json under DIR (sequence: the manifest's \"sequence\", else the\n"
     "stem of its \"input\"), groups runs by sequence and layout (the median over repeats of a\n"
-    "cell), and prints the TOST of each layout against the baseline layout for ATE and RMSE_z.\n"
+    "cell), and prints the TOST of each layout against the baseline layout for ATE and RMSE_z,\n"
+    "and the factorial interaction (Wilcoxon) when online, fix_g, fix_ba, fix_g_ba all ran.\n"
     "Runs with outcome \"R\" are resets: counted and shown, kept out of the accuracy pairs, as\n"
-    "are other outcomes than \"ok\" and runs without metrics.\n"
+    "are other outcomes than \"ok\" and \"A\" and runs without metrics. \"A\" runs (path length\n"
+    "implausible) keep their metrics in the pairs and are counted.\n"
     "\n"
     "options:\n"
     "  --margin M             equivalence margin as a fraction (default 0.05)\n"
@@ -543,7 +545,7 @@ int run_dir(int argc, char** argv) {
         for (const auto& [layout, c] : stats->counts) {
             w.key(layout).begin_object();
             w.field("runs", c.runs).field("accuracy_runs", c.accuracy_runs);
-            w.field("resets", c.resets);
+            w.field("resets", c.resets).field("arc_flagged", c.arc_flagged);
             w.key("other").begin_object();
             for (const auto& [outcome, count] : c.other) w.field(outcome, count);
             w.end_object().end_object();
@@ -565,6 +567,23 @@ int run_dir(int argc, char** argv) {
             w.end_object();
         }
         w.end_array();
+        w.key("interactions").begin_array();
+        for (const auto& in : stats->interactions) {
+            w.begin_object().field("metric", to_string(in.metric));
+            if (in.has_result) {
+                w.field("n", in.result.sequences.size());
+                write_summary(w, "interaction", in.result.interaction_summary);
+                w.key("wilcoxon").begin_object();
+                write_wilcoxon_fields(w, in.result.wilcoxon);
+                w.end_object();
+            } else {
+                w.field("why_not", in.why_not);
+            }
+            write_excluded(w, in.excluded);
+            write_unpaired(w, in.unpaired);
+            w.end_object();
+        }
+        w.end_array();
         w.end_object();
         std::fputs(w.str().c_str(), stdout);
         return 0;
@@ -578,12 +597,13 @@ int run_dir(int argc, char** argv) {
         std::printf("  repeats    %zu (sequence, layout) cells have repeats: median used\n",
                     stats->repeated_cells);
     }
-    std::printf("\n  %-16s %6s %9s %7s  %s\n", "layout", "runs", "accuracy", "resets",
-                "other outcomes");
+    std::printf("\n  %-16s %6s %9s %7s %6s  %s\n", "layout", "runs", "accuracy", "resets (R)", "A",
+                "other outcomes (not paired)");
     for (const auto& [layout, c] : stats->counts) {
-        std::printf("  %-16s %6zu %9zu %7zu  %s\n", layout.c_str(), c.runs, c.accuracy_runs,
-                    c.resets, outcome_counts_text(c).c_str());
+        std::printf("  %-16s %6zu %9zu %10zu %6zu  %s\n", layout.c_str(), c.runs, c.accuracy_runs,
+                    c.resets, c.arc_flagged, outcome_counts_text(c).c_str());
     }
+    std::printf("  (R: reset, no accuracy value; A: path length implausible, metrics kept)\n");
     std::printf("\n  %-16s %-7s %4s %9s %21s %10s %-6s %14s\n", "layout", "metric", "n", "mean %",
                 "90% CI %", "p", "equiv", "median B-A m");
     for (const auto& cmp : stats->comparisons) {
@@ -598,6 +618,21 @@ int run_dir(int argc, char** argv) {
         std::printf("  %-16s %-7s %4zu %+9.2f %21s %10.3g %-6s %+14.6g\n", cmp.layout.c_str(),
                     to_string(cmp.metric), r.n, r.mean_effect_pct, ci, r.p,
                     r.equivalent ? "yes" : "no", r.diff_m.median);
+    }
+    if (!stats->interactions.empty()) {
+        std::printf("\n  interaction I = D(g,ba) - D(g) - D(ba), D(x) = x - online, Wilcoxon:\n");
+        std::printf("  %-7s %4s %14s %14s %10s %s\n", "metric", "n", "mean I m", "median I m", "p",
+                    "method");
+    }
+    for (const auto& in : stats->interactions) {
+        if (!in.has_result) {
+            std::printf("  %-7s (%s)\n", to_string(in.metric), in.why_not.c_str());
+            continue;
+        }
+        const InteractionResult& r = in.result;
+        std::printf("  %-7s %4zu %+14.6g %+14.6g %10.3g %s\n", to_string(in.metric),
+                    r.sequences.size(), r.interaction_summary.mean, r.interaction_summary.median,
+                    r.wilcoxon.p, to_string(r.wilcoxon.method));
     }
     bool header = false;
     for (const auto& cmp : stats->comparisons) {

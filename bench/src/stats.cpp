@@ -290,7 +290,7 @@ io::Expected<WilcoxonResult> wilcoxon_signed_rank(const std::vector<double>& d,
         }
         const std::uint64_t doubled = (i + 1) + (j + 1);
         for (std::size_t k = i; k <= j; ++k) rank2[order[k]] = doubled;
-        const double t = static_cast<double>(j - i + 1);
+        const auto t = static_cast<double>(j - i + 1);
         if (j > i) {
             ++r.tie_groups;
             tie_term += t * (t * t - 1.0);
@@ -308,7 +308,7 @@ io::Expected<WilcoxonResult> wilcoxon_signed_rank(const std::vector<double>& d,
     r.w_minus = 0.5 * static_cast<double>(w2_total - w2_plus);
     r.statistic = std::min(r.w_plus, r.w_minus);
 
-    const double n = static_cast<double>(r.n);
+    const auto n = static_cast<double>(r.n);
     if (r.n <= options.exact_max_n) {
         r.method = WilcoxonMethod::kExact;
         // counts[s]: sign assignments whose doubled positive rank sum is s. Integers, so the
@@ -334,9 +334,10 @@ io::Expected<WilcoxonResult> wilcoxon_signed_rank(const std::vector<double>& d,
         const double mean = n * (n + 1.0) / 4.0;
         const double sd = std::sqrt((n * (n + 1.0) * (2.0 * n + 1.0) - 0.5 * tie_term) / 24.0);
         const double diff = r.statistic - mean;
-        const double correction = options.continuity_correction
-                                      ? 0.5 * static_cast<double>((diff > 0) - (diff < 0))
-                                      : 0.0;
+        const double correction = !options.continuity_correction ? 0.0
+                                  : diff > 0                     ? 0.5
+                                  : diff < 0                     ? -0.5
+                                                                 : 0.0;
         r.z = (diff - correction) / sd;
         const boost::math::normal_distribution<double> normal;
         r.p =
@@ -361,7 +362,9 @@ io::Expected<InteractionResult> factorial_interaction(const std::vector<std::str
     }
     InteractionResult r;
     r.sequences = sequences;
-    std::vector<double> dg(n), dba(n), dgba(n);
+    std::vector<double> dg(n);
+    std::vector<double> dba(n);
+    std::vector<double> dgba(n);
     for (std::size_t i = 0; i < n; ++i) {
         if (!std::isfinite(online[i]) || !std::isfinite(fix_g[i]) || !std::isfinite(fix_ba[i]) ||
             !std::isfinite(fix_g_ba[i])) {

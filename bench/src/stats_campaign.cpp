@@ -59,7 +59,7 @@ io::Expected<RunRecord> parse_run_manifest(const std::string& text, const std::s
                input != nullptr && input->is_string() && !input->string.empty()) {
         run.sequence = fs::path(input->string).stem().string();
     }
-    if (run.sequence.empty()) return io::Error{"neither a \"sequence\" nor an \"input\" string"};
+    if (run.sequence.empty()) return io::Error{R"(neither a "sequence" nor an "input" string)"};
     if (const JsonValue* eval = json->find("eval"); eval != nullptr) {
         if (!eval->is_object()) return io::Error{"\"eval\" is not an object"};
         auto ate = eval_number(*eval, "ate_rmse_m");
@@ -125,11 +125,12 @@ io::Expected<CampaignStats> campaign_stats(const std::vector<RunRecord>& runs,
         ++c.runs;
         if (run.outcome == "R") {
             ++c.resets;
-        } else if (run.outcome != "ok") {
+        } else if (run.outcome != "ok" && run.outcome != "A") {
             ++c.other[run.outcome];
         } else if (!run.has_eval) {
             ++c.other["no_eval"];
         } else {
+            if (run.outcome == "A") ++c.arc_flagged;
             ++c.accuracy_runs;
             ate[run.layout][run.sequence].push_back(run.ate_rmse_m);
             rmse_z[run.layout][run.sequence].push_back(run.rmse_z_m);
@@ -184,6 +185,31 @@ io::Expected<CampaignStats> campaign_stats(const std::vector<RunRecord>& runs,
             }
             stats.comparisons.push_back(std::move(cmp));
         }
+    }
+
+    const char* const factorial[] = {"online", "fix_g", "fix_ba", "fix_g_ba"};
+    for (const char* layout : factorial) {
+        if (stats.counts.count(layout) == 0) return stats;
+    }
+    for (const CampaignMetric metric : {CampaignMetric::kAte, CampaignMetric::kRmseZ}) {
+        const Cells& cells = metric == CampaignMetric::kAte ? ate : rmse_z;
+        std::vector<SampleSet> sets;
+        for (const char* layout : factorial) sets.push_back(sample_set(cells, layout));
+        auto table = pair_by_sequence(sets, ValueRule::kFinite);
+        if (!table) return io::Error{table.error()};
+        CampaignInteraction in;
+        in.metric = metric;
+        in.unpaired = table->unpaired;
+        in.excluded = table->excluded;
+        auto r = factorial_interaction(table->sequences, table->columns[0], table->columns[1],
+                                       table->columns[2], table->columns[3]);
+        if (r) {
+            in.has_result = true;
+            in.result = std::move(*r);
+        } else {
+            in.why_not = r.error();
+        }
+        stats.interactions.push_back(std::move(in));
     }
     return stats;
 }

@@ -621,8 +621,10 @@ TEST(CampaignStats, GroupsBySequenceAndLayoutCountsResetsAndMatchesDirectTost) {
     for (std::size_t i = 0; i < seqs.size(); ++i) {
         dir.file("online/" + seqs[i] + "/manifest.json",
                  manifest("/bags/" + seqs[i] + ".bag", "online", "ok", online_ate[i], online_z[i]));
+        // A path-length anomaly ("A") keeps its metrics in the pairs and is counted.
         dir.file("fix_g/" + seqs[i] + "/manifest.json",
-                 manifest("/bags/" + seqs[i] + ".bag", "fix_g", "ok", fixg_ate[i], fixg_z[i]));
+                 manifest("/bags/" + seqs[i] + ".bag", "fix_g", i == 2 ? "A" : "ok", fixg_ate[i],
+                          fixg_z[i]));
     }
     // A repeat of one online cell: the median of 1.0 and 3.0 (2.0) replaces it.
     dir.file("online/urban_a_r2/manifest.json",
@@ -654,6 +656,9 @@ TEST(CampaignStats, GroupsBySequenceAndLayoutCountsResetsAndMatchesDirectTost) {
     EXPECT_EQ(ba.other.at("not_initialized"), 1u);
     EXPECT_EQ(ba.other.at("no_eval"), 1u);
     EXPECT_EQ(stats->counts.at("online").runs, 5u);
+    EXPECT_EQ(stats->counts.at("fix_g").arc_flagged, 1u);
+    EXPECT_EQ(stats->counts.at("fix_g").accuracy_runs, 4u);
+    EXPECT_EQ(ba.arc_flagged, 0u);
 
     // fix_ba then fix_g (name order), ATE then RMSE_z.
     ASSERT_EQ(stats->comparisons.size(), 4u);
@@ -686,6 +691,44 @@ TEST(CampaignStats, GroupsBySequenceAndLayoutCountsResetsAndMatchesDirectTost) {
     EXPECT_NE(missing.error().find("layouts found: fix_ba, fix_g, online"), std::string::npos)
         << missing.error();
     EXPECT_FALSE(scan_campaign(dir.str() + "/absent").ok());
+}
+
+TEST(CampaignStats, FactorialInteractionWhenAllFourLayoutsRan) {
+    std::vector<RunRecord> runs;
+    const auto add = [&](const std::string& seq, const std::string& layout, double ate,
+                         const std::string& outcome = "ok") {
+        runs.push_back({"m", seq, layout, outcome, true, ate, ate / 10.0});
+    };
+    // I = GB - G - B + O: s1 +0.5, s2 +1.0, s3 -0.25, s4 reset in fix_g_ba (not paired).
+    add("s1", "online", 1.0), add("s1", "fix_g", 1.5), add("s1", "fix_ba", 1.0);
+    add("s1", "fix_g_ba", 2.0);
+    add("s2", "online", 2.0), add("s2", "fix_g", 2.0), add("s2", "fix_ba", 2.5);
+    add("s2", "fix_g_ba", 3.5);
+    add("s3", "online", 3.0), add("s3", "fix_g", 3.25), add("s3", "fix_ba", 3.0);
+    add("s3", "fix_g_ba", 3.0);
+    add("s4", "online", 1.0), add("s4", "fix_g", 1.0), add("s4", "fix_ba", 1.0);
+    add("s4", "fix_g_ba", 0.0, "R");
+    auto stats = campaign_stats(runs);
+    ASSERT_TRUE(stats.ok()) << stats.error();
+    ASSERT_EQ(stats->interactions.size(), 2u);
+    const CampaignInteraction& ate = stats->interactions[0];
+    ASSERT_EQ(ate.metric, CampaignMetric::kAte);
+    ASSERT_TRUE(ate.has_result) << ate.why_not;
+    EXPECT_EQ(ate.result.sequences, (std::vector<std::string>{"s1", "s2", "s3"}));
+    EXPECT_EQ(ate.result.interaction, (std::vector<double>{0.5, 1.0, -0.25}));
+    ASSERT_EQ(ate.unpaired.size(), 1u);
+    EXPECT_EQ(ate.unpaired[0].sequence, "s4");
+    EXPECT_EQ(ate.unpaired[0].missing_from, (std::vector<std::string>{"fix_g_ba"}));
+    // Ranks 2, 3, 1 with signs +, +, -: W+ = 5, W- = 1; P(W+ <= 1) = 2/8 -> p = 0.5.
+    EXPECT_EQ(ate.result.wilcoxon.w_plus, 5.0);
+    EXPECT_DOUBLE_EQ(ate.result.wilcoxon.p, 0.5);
+    ASSERT_TRUE(stats->interactions[1].has_result);
+    EXPECT_NEAR(stats->interactions[1].result.interaction[1], 0.1, 1e-15);
+
+    runs.erase(std::remove_if(runs.begin(), runs.end(),
+                              [](const RunRecord& r) { return r.layout == "fix_ba"; }),
+               runs.end());
+    EXPECT_TRUE(campaign_stats(runs)->interactions.empty());
 }
 
 TEST(CampaignStats, ManifestSequenceFieldWinsAndNullMetricsAreReported) {

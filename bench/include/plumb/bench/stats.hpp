@@ -185,7 +185,7 @@ struct RunRecord {
     std::string path;      // of the manifest
     std::string sequence;  // manifest "sequence", else the stem of "input"
     std::string layout;    // manifest "layout"
-    std::string outcome;   // manifest "outcome"; "R" is a reset
+    std::string outcome;   // manifest "outcome": "ok", "R" reset, "A" path-length anomaly, ...
     bool has_eval = false;
     double ate_rmse_m = 0.0;
     double rmse_z_m = 0.0;
@@ -214,10 +214,13 @@ const char* to_string(CampaignMetric metric);
 // How the runs of one layout fared.
 struct LayoutCounts {
     std::size_t runs = 0;
-    std::size_t resets = 0;                    // outcome "R"
-    std::map<std::string, std::size_t> other;  // other outcomes than "ok" and "R", and
-                                               // "no_eval" for ok runs without metrics
-    std::size_t accuracy_runs = 0;             // ok with metrics
+    std::size_t resets = 0;  // outcome "R": a stability outcome, no accuracy value
+    // Outcome "A" (estimated path length implausible against the reference): its metrics are
+    // kept in the pairs, as the replay keeps them, and the count is shown.
+    std::size_t arc_flagged = 0;
+    // Other outcomes than "ok", "A" and "R", and "no_eval" for runs without metrics: not paired.
+    std::map<std::string, std::size_t> other;
+    std::size_t accuracy_runs = 0;  // runs whose metrics enter the pairs ("ok" and "A")
 };
 
 // One layout against the baseline for one metric.
@@ -232,6 +235,17 @@ struct CampaignComparison {
     TostResult tost;
 };
 
+// The 2x2 factorial interaction over the layouts online, fix_g, fix_ba and fix_g_ba, for one
+// metric, on the sequences all four have accuracy values for.
+struct CampaignInteraction {
+    CampaignMetric metric = CampaignMetric::kAte;
+    std::vector<UnpairedSequence> unpaired;
+    std::vector<ExcludedValue> excluded;
+    bool has_result = false;
+    std::string why_not;  // when !has_result
+    InteractionResult result;
+};
+
 struct CampaignOptions {
     std::string baseline_layout = "online";
     TostOptions tost;
@@ -241,13 +255,16 @@ struct CampaignStats {
     std::string baseline_layout;
     std::map<std::string, LayoutCounts> counts;   // by layout
     std::vector<CampaignComparison> comparisons;  // layouts in name order, ATE then RMSE_z
+    // ATE then RMSE_z, when all four factorial layouts have runs; empty otherwise.
+    std::vector<CampaignInteraction> interactions;
     // (sequence, layout) cells with more than one accuracy run: the median is used.
     std::size_t repeated_cells = 0;
 };
 
 // Groups runs by sequence and layout (median over repeats of a cell), keeps resets and other
-// outcomes out of the accuracy pairs while counting them, and runs TOST for every layout
-// against the baseline for ATE and RMSE_z. Errors only when the baseline layout has no runs.
+// failed outcomes out of the accuracy pairs while counting them (an "A" run stays in, counted),
+// runs TOST for every layout against the baseline for ATE and RMSE_z, and the factorial
+// interaction when all four layouts are there. Errors only when the baseline layout has no runs.
 io::Expected<CampaignStats> campaign_stats(const std::vector<RunRecord>& runs,
                                            const CampaignOptions& options = {});
 
