@@ -19,6 +19,7 @@ constexpr Command kCommands[] = {
     {"play", plumb::bench::cmd_play, "publish a bag onto DDS with its original timing"},
     {"echo", plumb::bench::cmd_echo, "print odometry or health samples from a DDS topic"},
     {"stats", plumb::bench::cmd_stats, "paired statistics: TOST, Wilcoxon signed-rank"},
+    {"study", plumb::bench::cmd_study, "campaigns: run, admission, runtime audit, report"},
 };
 
 void usage(std::FILE* out) {
