@@ -332,6 +332,15 @@ void Estimator::step_buffered(double stamp_s, std::size_t max_samples, bool reco
     }
 }
 
+void Estimator::skip_imu_until(double stamp_s) noexcept {
+    while (imu_count_ > 0 && imu_ring_[imu_head_].stamp_s <= stamp_s) {
+        prop_imu_ = imu_ring_[imu_head_];
+        state_stamp_s_ = std::max(state_stamp_s_, prop_imu_.stamp_s);
+        imu_head_ = (imu_head_ + 1) % imu_ring_.size();
+        --imu_count_;
+    }
+}
+
 void Estimator::advance_imu(std::size_t n) noexcept {
     step_buffered(std::numeric_limits<double>::infinity(), n, false);
 }
@@ -553,6 +562,9 @@ void Estimator::before_frame(const Scan& scan, UpdateResult* result) noexcept {
         v.reason = DivergenceReason::kCorrectionGap;
         v.value = gap;
         v.limit = health_config_.max_correction_gap_s;
+        // The IMU before this frame was propagated from a state that is no longer trusted:
+        // the restart begins at the frame, not where the buffered propagation stopped.
+        skip_imu_until(t);
         reset_filter(v, result);
     }
 }

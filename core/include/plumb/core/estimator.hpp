@@ -155,6 +155,8 @@ class Estimator {
     ImuSample scaled(const ImuSample& s) const noexcept;
     // Propagates the oldest `n` buffered IMU samples (ring full, no scan pending).
     void advance_imu(std::size_t n) noexcept;
+    // Drops buffered samples up to stamp_s without propagating (the start of a reset).
+    void skip_imu_until(double stamp_s) noexcept;
     // Steps the filter through buffered samples up to stamp_s, at most max_samples of them.
     void step_buffered(double stamp_s, std::size_t max_samples, bool record) noexcept;
     // Health: the switch trigger and gap check before a frame's propagation, the checks after.

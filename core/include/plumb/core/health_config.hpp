@@ -22,12 +22,14 @@ struct HealthConfig {
     double warn_gap_s = 0.5;  // no accepted correction for longer than this
 
     // --- divergence: any of these resets the filter (level ERROR) ---
-    double max_speed_mps = 70.0;        // |v|; 250 km/h covers road vehicles and drones
-    double max_bias_acc_mps2 = 3.0;     // |b_a|; MEMS accelerometers stay well below
-    double max_bias_gyr_radps = 1.0;    // |b_g|; MEMS gyros stay well below
-    int min_effective_points = 5;       // a scan with fewer effective points counts as lost ...
-    int max_low_point_scans = 30;       // ... and this many in a row is a divergence (3 s at 10 Hz)
-    double max_innovation_nis = 1.0e4;  // dx^T P_prior^-1 dx of one accepted correction
+    double max_speed_mps = 70.0;      // |v|; 250 km/h covers road vehicles and drones
+    double max_bias_acc_mps2 = 3.0;   // |b_a|; MEMS accelerometers stay well below
+    double max_bias_gyr_radps = 1.0;  // |b_g|; MEMS gyros stay well below
+    int min_effective_points = 5;     // a scan with fewer effective points counts as lost ...
+    int max_low_point_scans = 30;     // ... and this many in a row is a divergence (3 s at 10 Hz)
+    // dx^T P_prior^-1 dx of one accepted correction; clean runs reach ~2e3 (the synthetic rig's
+    // first corrections), so only a jump far beyond the prior trips it.
+    double max_innovation_nis = 1.0e5;
     double max_correction_gap_s = 10.0;  // no correction for longer (e.g. LiDAR absent)
 
     // --- reset ---
