@@ -10,6 +10,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <mutex>
@@ -93,7 +94,9 @@ Status acquire_domain(int domain_id, const std::string& config_xml) {
         if (!std::ifstream(config_xml).good()) {
             return Error{"cannot read Cyclone DDS XML file " + config_xml};
         }
-        const std::string uri = "file://" + config_xml;
+        // Absolute, so the file:// URI does not depend on how Cyclone resolves relative ones.
+        std::error_code ec;
+        const std::string uri = "file://" + std::filesystem::absolute(config_xml, ec).string();
         const dds_entity_t d =
             dds_create_domain(static_cast<dds_domainid_t>(domain_id), uri.c_str());
         if (d < 0) {

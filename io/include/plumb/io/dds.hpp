@@ -6,9 +6,10 @@
 //
 // Threads: a reader's callback runs on a Cyclone listener thread, one sample at a time, in
 // arrival order; it must return quickly (convert and push into a ring) and must not destroy its
-// own reader. Destroying a reader waits for a running callback to return. Writers may be used
-// from any one thread at a time each. A malformed sample is counted in the reader's stats and
-// dropped, never delivered and never fatal.
+// own reader. The sample it gets is the reader's reused buffer (so steady-state samples
+// allocate little): valid during the call only, copy what must outlive it. Destroying a reader
+// waits for a running callback to return. Writers are thread-safe (one write at a time). A
+// malformed sample is counted in the reader's stats and dropped, never delivered, never fatal.
 #pragma once
 
 #include <cstddef>
