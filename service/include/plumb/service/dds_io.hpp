@@ -1,0 +1,87 @@
+// The daemon's DDS edges (built with plumb_io_dds): DdsInput's reader callbacks decode IMU and
+// cloud samples with the same decoders and ordering checks as the bag source and push them into
+// the pipeline; DdsOutput is the publisher-side sink that writes Odometry, tf and Health.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include "plumb/io/config.hpp"
+#include "plumb/io/dds.hpp"
+#include "plumb/io/diagnostics.hpp"
+#include "plumb/io/expected.hpp"
+#include "plumb/service/pipeline.hpp"
+
+namespace plumb::service {
+
+class DdsInput {
+  public:
+    // Readers on the configured LiDAR and IMU topics, feeding `pipeline` (which must outlive
+    // this object). Nothing is received before create() returns.
+    static io::Expected<std::unique_ptr<DdsInput>> create(const io::DdsParticipant& participant,
+                                                          const io::PlumbConfig& config,
+                                                          Pipeline* pipeline);
+    ~DdsInput();
+    // Bad samples counted by the decoders and the ordering checks (a copy, thread-safe).
+    io::Diagnostics diagnostics() const;
+    std::uint64_t rejected() const;  // decoder / order rejections plus malformed wire samples
+    std::size_t matched_writers() const;
+    bool wait_for_writers(std::size_t n, double timeout_s) const;
+    std::string describe() const;
+
+  private:
+    DdsInput(const io::PlumbConfig& config, Pipeline* pipeline);
+    void on_imu(const io::ImuMsg& msg);
+    void on_cloud(const io::PointCloud2Msg& msg);
+    void on_livox(const io::LivoxCustomMsg& msg);
+    void deliver_scan(const std::string& topic);
+
+    io::PlumbConfig config_;
+    Pipeline* pipeline_;
+    io::DdsTopics topics_;
+    mutable std::mutex diag_mutex_;
+    io::Diagnostics diag_;
+    double last_imu_stamp_s_ = -1.0;
+    double last_scan_stamp_s_ = -1.0;
+    core::Scan scan_;  // decode buffer, reserved once (cloud callback thread)
+    std::optional<io::DdsReader<io::ImuMsg>> imu_reader_;
+    std::optional<io::DdsReader<io::PointCloud2Msg>> cloud_reader_;
+    std::optional<io::DdsReader<io::LivoxCustomMsg>> livox_reader_;
+};
+
+class DdsOutput final : public OutputSink {
+  public:
+    static io::Expected<std::unique_ptr<DdsOutput>> create(const io::DdsParticipant& participant,
+                                                           const io::PlumbConfig& config);
+    // Reader-side rejections to report in Health (may be null).
+    void set_input(const DdsInput* input) { input_ = input; }
+    // Latency statistics for Health (may be null).
+    void set_pipeline(const Pipeline* pipeline) { pipeline_ = pipeline; }
+
+    void publish(const OutputRecord& record, const PublishInfo& info) override;
+    void finish(const CountersSnapshot& counters) override;
+    std::uint64_t write_errors() const { return write_errors_; }
+    const std::string& last_error() const { return last_error_; }
+
+  private:
+    explicit DdsOutput(const io::PlumbConfig& config) : config_(config) {}
+    io::HealthSample health(const OutputRecord& r, const CountersSnapshot& c, double latency_ms);
+    void note(const io::Status& st);
+
+    io::PlumbConfig config_;
+    const DdsInput* input_ = nullptr;
+    const Pipeline* pipeline_ = nullptr;
+    std::optional<io::DdsWriter<io::OdometrySample>> odom_;
+    std::optional<io::DdsWriter<io::TransformSample>> tf_;
+    std::optional<io::DdsWriter<io::HealthSample>> health_;
+    bool have_last_ = false;
+    OutputRecord last_;
+    double longest_gap_s_ = 0.0;
+    std::uint64_t write_errors_ = 0;
+    std::string last_error_;
+};
+
+}  // namespace plumb::service

@@ -1,0 +1,164 @@
+// The daemon's pipeline (DESIGN.md §5): reader threads push IMU samples and scans into SPSC
+// rings; the estimator thread reads them through a RingSource (an io::Source, like replay's
+// bag) and drives the estimator with EstimatorLoop; results go through a third ring to the
+// publisher thread, which hands them to the sinks (DDS writers, the TUM file, tests' fakes).
+//
+// Overflow policy: an IMU sample that finds its ring full is refused and counted as an error
+// (the ring is sized for bursts, so this means the estimator stalled); a scan that finds its
+// ring full, is larger than the buffers, or arrives late is dropped whole and counted; a
+// result the publisher has no room for is counted. Nothing blocks the estimator thread.
+//
+// Thread contract: one thread calls push_imu, one (possibly the same) calls push_scan; start,
+// close_input, stop and the getters are for the owning thread.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "plumb/core/types.hpp"
+#include "plumb/io/config.hpp"
+#include "plumb/io/preprocess.hpp"
+#include "plumb/service/doorbell.hpp"
+#include "plumb/service/estimator_loop.hpp"
+#include "plumb/service/log.hpp"
+#include "plumb/service/records.hpp"
+#include "plumb/service/ring_source.hpp"
+#include "plumb/service/spsc_ring.hpp"
+
+namespace plumb::service {
+
+// Plain copy of the counters for sinks and status lines.
+struct CountersSnapshot {
+    std::uint64_t imu_in = 0, imu_ring_full = 0, imu_processed = 0, imu_rejected = 0;
+    std::uint64_t scan_in = 0, scan_ring_full = 0, scan_oversized = 0, scan_late = 0;
+    std::uint64_t scan_queue_rejected = 0;  // refused or dropped by Estimator::add_scan
+    std::uint64_t scans_processed = 0, corrected = 0, output_ring_full = 0, published = 0;
+    std::uint64_t log_dropped = 0;
+    std::uint64_t drops() const {
+        return imu_ring_full + scan_ring_full + scan_oversized + scan_late + output_ring_full;
+    }
+};
+CountersSnapshot snapshot(const PipelineCounters& c);
+
+struct PublishInfo {
+    double latency_ms = 0.0;  // scan end (or reader receipt) to this publish
+    CountersSnapshot counters;
+};
+
+// Receives results on the publisher thread (may block briefly, may allocate).
+class OutputSink {
+  public:
+    virtual ~OutputSink() = default;
+    virtual void publish(const OutputRecord& record, const PublishInfo& info) = 0;
+    // Once, after the last result, before the publisher thread ends (final health).
+    virtual void finish(const CountersSnapshot& counters) { static_cast<void>(counters); }
+};
+
+struct LatencyStats {
+    std::uint64_t samples = 0;
+    double p50_ms = 0.0, p99_ms = 0.0, max_ms = 0.0;
+    double rate_hz = 0.0;  // results over the last window
+};
+
+class Pipeline final : private ResultHandler {
+  public:
+    explicit Pipeline(const io::PlumbConfig& config);
+    ~Pipeline() override;
+    Pipeline(const Pipeline&) = delete;
+    Pipeline& operator=(const Pipeline&) = delete;
+
+    // Before start().
+    void add_sink(OutputSink* sink) { sinks_.push_back(sink); }
+    void set_logger(Logger* logger);
+    // Latency is measured from the scan end in the sensor clock, converted with
+    // steady_clock_s = stamp_s + offset (the demo knows it); otherwise from reader receipt.
+    void set_sensor_clock_offset(double steady_minus_sensor_s);
+
+    // Starts the estimator and publisher threads, applying the configured SCHED_FIFO priority
+    // and CPU affinity to the estimator thread. Returns warnings (failures to get them).
+    std::vector<std::string> start();
+
+    // Reader side. push_imu: false when the IMU ring is full (counted). push_scan preprocesses
+    // on the calling thread straight into a ring slot; false when dropped (counted).
+    bool push_imu(const core::ImuSample& imu);
+    bool push_scan(const core::Scan& raw);
+    // A scan some other stage already preprocessed (same rules; copied into a reserved slot,
+    // so this allocates nothing).
+    bool push_preprocessed(const core::Scan& down, const ScanFacts& facts);
+    // Queued entries (producers use them for back-pressure when replaying a recording).
+    std::size_t imu_queued() const { return imu_ring_.size(); }
+    std::size_t scan_queued() const { return scan_ring_.size(); }
+    std::size_t scan_capacity() const { return scan_ring_.capacity(); }
+    // Producers are done: the estimator drains the rings, flushes and the publisher drains.
+    void close_input();
+    // Waits until both threads have finished after close_input(); false on timeout.
+    bool wait_finished(double timeout_s);
+    // Clean shutdown: close the input, give the threads `drain_timeout_s` to finish, then stop
+    // them where they are; joins both. Idempotent.
+    void stop(double drain_timeout_s = 0.5);
+
+    const PipelineCounters& counters() const { return counters_; }
+    std::uint64_t heartbeat() const { return source_.heartbeat(); }
+    // Steady-clock ns of the last result the estimator produced (0: none yet).
+    std::int64_t last_result_ns() const { return last_result_ns_.load(); }
+    // Rings currently holding input (for the stall rule).
+    bool input_pending() const { return !imu_ring_.empty() || !scan_ring_.empty(); }
+    LatencyStats latency(bool whole_run = false) const;
+    // The last result published (for the status line), false before any.
+    bool last_output(OutputRecord* out) const;
+    const core::Estimator& estimator() const { return loop_.estimator(); }
+    std::size_t max_raw_points() const { return max_raw_points_; }
+
+  private:
+    void on_result(const OutputRecord& record) noexcept override;
+    void estimator_main();
+    void publisher_main();
+
+    io::PlumbConfig config_;
+    std::size_t max_raw_points_;
+    PipelineCounters counters_;
+    SpscRing<ImuRecord> imu_ring_;
+    SpscRing<ScanRecord> scan_ring_;
+    SpscRing<OutputRecord> out_ring_;
+    Doorbell input_bell_;
+    Doorbell output_bell_;
+    RingSource source_;
+    EstimatorLoop loop_;
+    io::Preprocessor preprocessor_;  // reader side (push_scan's thread)
+    LogQueue log_queue_;
+    Logger* logger_ = nullptr;
+    std::vector<OutputSink*> sinks_;
+    bool have_offset_ = false;
+    double offset_s_ = 0.0;
+
+    std::thread estimator_thread_;
+    std::thread publisher_thread_;
+    std::atomic<bool> estimator_done_{false};
+    std::atomic<bool> publisher_done_{false};
+    std::atomic<bool> publisher_stop_{false};
+    std::atomic<std::int64_t> last_result_ns_{0};
+    std::atomic<int> sched_result_{0};  // set by the estimator thread: 1 done, -1 warnings
+    std::vector<std::string> sched_warnings_;
+    bool started_ = false;
+    bool stopped_ = false;
+
+    mutable std::mutex stats_mutex_;         // publisher writes, owner reads
+    std::vector<double> latency_window_ms_;  // ring of the last kWindow
+    std::size_t latency_next_ = 0;
+    std::vector<double> latency_all_ms_;  // whole run, up to kAllCapacity
+    std::vector<std::int64_t> publish_ns_window_;
+    double latency_max_ms_ = 0.0;
+    bool have_last_ = false;
+    OutputRecord last_;
+};
+
+// SCHED_FIFO at `priority` (0: leave the policy) and affinity to `cpus` (empty: leave it) for
+// the calling thread. Returns one warning per failure; never fails hard.
+std::vector<std::string> apply_thread_scheduling(int priority, const std::vector<int>& cpus);
+
+}  // namespace plumb::service

@@ -1,0 +1,278 @@
+// Compiled only when plumb_io_dds exists (service/CMakeLists.txt defines PLUMB_HAVE_DDS).
+#ifdef PLUMB_HAVE_DDS
+
+#include "plumb/service/dds_io.hpp"
+
+#include <cmath>
+
+#include "plumb/io/decode.hpp"
+
+namespace plumb::service {
+
+namespace {
+
+std::int64_t to_ns(double stamp_s) { return std::llround(stamp_s * 1e9); }
+
+// The bag source's keys for out-of-order input, so live and replay count alike.
+constexpr const char* kImuTimeNotIncreasing = "imu_time_not_increasing";
+constexpr const char* kLidarTimeNotIncreasing = "lidar_time_not_increasing";
+
+}  // namespace
+
+DdsInput::DdsInput(const io::PlumbConfig& config, Pipeline* pipeline)
+    : config_(config), pipeline_(pipeline), topics_(io::resolve_dds_topics(config)) {
+    scan_.points.reserve(pipeline->max_raw_points());
+}
+
+DdsInput::~DdsInput() {
+    // Readers first: destroying one waits for its running callback.
+    imu_reader_.reset();
+    cloud_reader_.reset();
+    livox_reader_.reset();
+}
+
+io::Expected<std::unique_ptr<DdsInput>> DdsInput::create(const io::DdsParticipant& participant,
+                                                         const io::PlumbConfig& config,
+                                                         Pipeline* pipeline) {
+    std::unique_ptr<DdsInput> in(new DdsInput(config, pipeline));
+    io::DdsReaderLimits limits;
+    limits.max_points = pipeline->max_raw_points();
+    DdsInput* self = in.get();
+    auto imu =
+        io::DdsReader<io::ImuMsg>::create(participant, in->topics_.imu, io::dds_imu_qos(config.dds),
+                                          [self](const io::ImuMsg& m) { self->on_imu(m); });
+    if (!imu) return io::Error{imu.error()};
+    in->imu_reader_.emplace(std::move(*imu));
+    if (config.preprocess.lidar_type == io::LidarType::kLivox) {
+        auto r = io::DdsReader<io::LivoxCustomMsg>::create(
+            participant, in->topics_.lidar, io::dds_cloud_qos(config.dds),
+            [self](const io::LivoxCustomMsg& m) { self->on_livox(m); }, limits);
+        if (!r) return io::Error{r.error()};
+        in->livox_reader_.emplace(std::move(*r));
+    } else {
+        auto r = io::DdsReader<io::PointCloud2Msg>::create(
+            participant, in->topics_.lidar, io::dds_cloud_qos(config.dds),
+            [self](const io::PointCloud2Msg& m) { self->on_cloud(m); }, limits);
+        if (!r) return io::Error{r.error()};
+        in->cloud_reader_.emplace(std::move(*r));
+    }
+    return in;
+}
+
+void DdsInput::on_imu(const io::ImuMsg& msg) {
+    core::ImuSample s;
+    {
+        std::lock_guard<std::mutex> lock(diag_mutex_);
+        if (!io::decode_imu(msg, topics_.imu, &s, &diag_)) return;
+        if (last_imu_stamp_s_ >= 0.0 && s.stamp_s <= last_imu_stamp_s_) {
+            diag_.reject(
+                kImuTimeNotIncreasing, topics_.imu, s.stamp_s,
+                "stamp does not increase (previous " + std::to_string(last_imu_stamp_s_) + " s)");
+            return;
+        }
+        last_imu_stamp_s_ = s.stamp_s;
+    }
+    pipeline_->push_imu(s);
+}
+
+void DdsInput::on_cloud(const io::PointCloud2Msg& msg) {
+    bool ok = false;
+    {
+        std::lock_guard<std::mutex> lock(diag_mutex_);
+        ok = io::decode_pointcloud2(msg, config_.preprocess, topics_.lidar, &scan_, &diag_,
+                                    config_.estimator.deskew_yaw_fallback);
+    }
+    if (ok) deliver_scan(topics_.lidar);
+}
+
+void DdsInput::on_livox(const io::LivoxCustomMsg& msg) {
+    bool ok = false;
+    {
+        std::lock_guard<std::mutex> lock(diag_mutex_);
+        ok = io::decode_livox(msg, topics_.lidar, &scan_, &diag_);
+    }
+    if (ok) deliver_scan(topics_.lidar);
+}
+
+void DdsInput::deliver_scan(const std::string& topic) {
+    scan_.start_stamp_s += config_.common.time_offset_lidar_to_imu_s;
+    {
+        std::lock_guard<std::mutex> lock(diag_mutex_);
+        const double stamp_s = scan_.start_stamp_s;
+        if (last_scan_stamp_s_ >= 0.0 && stamp_s <= last_scan_stamp_s_) {
+            diag_.reject(kLidarTimeNotIncreasing, topic, stamp_s,
+                         "scan start does not increase (previous " +
+                             std::to_string(last_scan_stamp_s_) + " s)");
+            return;
+        }
+        last_scan_stamp_s_ = stamp_s;
+    }
+    pipeline_->push_scan(scan_);
+}
+
+io::Diagnostics DdsInput::diagnostics() const {
+    std::lock_guard<std::mutex> lock(diag_mutex_);
+    return diag_;
+}
+
+std::uint64_t DdsInput::rejected() const {
+    std::uint64_t n = 0;
+    {
+        std::lock_guard<std::mutex> lock(diag_mutex_);
+        n = diag_.total();
+    }
+    if (imu_reader_) n += imu_reader_->stats().dropped;
+    if (cloud_reader_) n += cloud_reader_->stats().dropped;
+    if (livox_reader_) n += livox_reader_->stats().dropped;
+    return n;
+}
+
+std::size_t DdsInput::matched_writers() const {
+    std::size_t n = imu_reader_ ? imu_reader_->matched_writers() : 0;
+    if (cloud_reader_) n += cloud_reader_->matched_writers();
+    if (livox_reader_) n += livox_reader_->matched_writers();
+    return n;
+}
+
+bool DdsInput::wait_for_writers(std::size_t n, double timeout_s) const {
+    const bool imu = imu_reader_ && imu_reader_->wait_for_writers(n, timeout_s);
+    const bool lidar = (cloud_reader_ && cloud_reader_->wait_for_writers(n, timeout_s)) ||
+                       (livox_reader_ && livox_reader_->wait_for_writers(n, timeout_s));
+    return imu && lidar;
+}
+
+std::string DdsInput::describe() const {
+    return "dds " + topics_.lidar + " + " + topics_.imu + " (domain " +
+           std::to_string(config_.dds.domain_id) + ")";
+}
+
+io::Expected<std::unique_ptr<DdsOutput>> DdsOutput::create(const io::DdsParticipant& participant,
+                                                           const io::PlumbConfig& config) {
+    std::unique_ptr<DdsOutput> out(new DdsOutput(config));
+    const io::DdsTopics t = io::resolve_dds_topics(config);
+    if (config.dds.publish_odom) {
+        auto w = io::DdsWriter<io::OdometrySample>::create(participant, t.odom,
+                                                           io::dds_odom_qos(config.dds));
+        if (!w) return io::Error{w.error()};
+        out->odom_.emplace(std::move(*w));
+    }
+    if (config.dds.publish_tf) {
+        auto w = io::DdsWriter<io::TransformSample>::create(participant, t.tf,
+                                                            io::dds_tf_qos(config.dds));
+        if (!w) return io::Error{w.error()};
+        out->tf_.emplace(std::move(*w));
+    }
+    if (config.dds.publish_health) {
+        auto w = io::DdsWriter<io::HealthSample>::create(participant, t.health,
+                                                         io::dds_health_qos(config.dds));
+        if (!w) return io::Error{w.error()};
+        out->health_.emplace(std::move(*w));
+    }
+    return out;
+}
+
+void DdsOutput::note(const io::Status& st) {
+    if (st) return;
+    ++write_errors_;
+    last_error_ = st.error();
+}
+
+io::HealthSample DdsOutput::health(const OutputRecord& r, const CountersSnapshot& c,
+                                   double latency_ms) {
+    io::HealthSample h;
+    h.stamp_ns = to_ns(r.stamp_s);
+    h.frame_id = config_.dds.body_frame;
+    const std::uint64_t in_rejected = input_ != nullptr ? input_->rejected() : 0;
+    // The monitor's level, raised to ERROR when IMU was lost (the estimator's input is then
+    // incomplete) and to WARN for dropped scans or results.
+    auto level = static_cast<io::HealthLevel>(static_cast<int>(r.health.level));
+    std::string message = "ok";
+    if (c.imu_ring_full > 0) {
+        level = io::HealthLevel::kError;
+        message = std::to_string(c.imu_ring_full) + " IMU samples refused (ring full)";
+    } else if (r.health.level != core::HealthLevel::kOk) {
+        message = std::string("health ") + core::to_string(r.health.level) + ", bits 0x" + [&] {
+            char b[16];
+            std::snprintf(b, sizeof(b), "%x", r.health.bits);
+            return std::string(b);
+        }();
+    } else if (c.drops() > 0 && level == io::HealthLevel::kOk) {
+        level = io::HealthLevel::kWarn;
+        message = std::to_string(c.drops()) + " inputs or results dropped";
+    }
+    h.level = level;
+    h.status_bits = r.health.bits;
+    h.message = message;
+    h.layout = std::string(core::layout_name(r.layout));
+    h.dim = static_cast<std::uint32_t>(r.dim);
+    h.gravity_mps2 = r.gravity_world_mps2;
+    h.gravity_norm_mps2 = r.gravity_world_mps2.norm();
+    h.bias_acc_mps2 = r.bias_acc_mps2;
+    h.bias_gyr_radps = r.bias_gyr_radps;
+    h.velocity_mps = r.vel_world_mps;
+    h.correction_gap_s = r.correction_gap_s;
+    longest_gap_s_ = std::max(longest_gap_s_, r.health.longest_gap_s);
+    h.correction_gap_longest_s = longest_gap_s_;
+    h.effective_points = static_cast<std::uint32_t>(std::max(0, r.result.effective_points));
+    h.corrections = r.health.corrections;
+    h.rejections = r.health.rejections;
+    h.resets = static_cast<std::uint32_t>(r.health.resets);
+    if (r.result.reset) h.last_reset_reason = core::to_string(r.result.reset_reason);
+    h.switches = static_cast<std::uint32_t>(r.health.switch_events);
+    h.imu_received = c.imu_in;
+    h.scans_received = c.scan_in;
+    h.imu_dropped = c.imu_ring_full;
+    h.scans_dropped = c.scan_ring_full + c.scan_late + c.scan_oversized;
+    h.imu_rejected = c.imu_rejected;
+    h.scans_rejected = c.scan_queue_rejected + in_rejected;
+    h.core_ms_last = r.core_ms;
+    h.latency_ms_last = latency_ms;
+    if (pipeline_ != nullptr) {
+        const LatencyStats l = pipeline_->latency();
+        h.latency_ms_p50 = l.p50_ms;
+        h.latency_ms_p99 = l.p99_ms;
+        h.scan_rate_hz = l.rate_hz;
+    }
+    return h;
+}
+
+void DdsOutput::publish(const OutputRecord& r, const PublishInfo& info) {
+    const std::int64_t stamp_ns = to_ns(r.stamp_s);
+    if (odom_) {
+        io::OdometrySample o;
+        o.header.stamp_ns = stamp_ns;
+        o.header.frame_id = config_.dds.world_frame;
+        o.child_frame_id = config_.dds.body_frame;
+        o.position_m = r.pos_world_m;
+        o.orientation = r.q_world_imu;
+        o.pose_covariance = r.pose_cov;
+        o.linear_velocity_mps = r.vel_imu_mps;
+        o.angular_velocity_radps = r.gyr_imu_radps;
+        o.twist_covariance = r.twist_cov;
+        note(odom_->write(o));
+    }
+    if (tf_) {
+        io::TransformSample t;
+        t.stamp_ns = stamp_ns;
+        t.parent_frame_id = config_.dds.world_frame;
+        t.child_frame_id = config_.dds.body_frame;
+        t.translation_m = r.pos_world_m;
+        t.rotation = r.q_world_imu;
+        note(tf_->write(t));
+    }
+    if (health_) note(health_->write(health(r, info.counters, info.latency_ms)));
+    last_ = r;
+    have_last_ = true;
+}
+
+void DdsOutput::finish(const CountersSnapshot& counters) {
+    // The final health: the last state with the final counters (transient-local, so a late
+    // subscriber still reads how the run ended).
+    if (health_ && have_last_) note(health_->write(health(last_, counters, 0.0)));
+    if (odom_) odom_->wait_for_acks(0.5);
+    if (health_) health_->wait_for_acks(0.5);
+}
+
+}  // namespace plumb::service
+
+#endif  // PLUMB_HAVE_DDS

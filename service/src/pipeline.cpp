@@ -1,0 +1,336 @@
+#include "plumb/service/pipeline.hpp"
+
+#include <pthread.h>
+#include <sched.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+
+namespace plumb::service {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr std::size_t kLatencyWindow = 1024;
+constexpr std::size_t kLatencyAllCapacity = 1 << 17;  // 3.6 h at 10 Hz
+
+std::int64_t now_ns() {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
+        .count();
+}
+
+double percentile(std::vector<double> v, double q) {
+    if (v.empty()) return 0.0;
+    std::sort(v.begin(), v.end());
+    const double pos = q * static_cast<double>(v.size() - 1);
+    const auto lo = static_cast<std::size_t>(std::floor(pos));
+    const std::size_t hi = std::min(lo + 1, v.size() - 1);
+    return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+std::uint64_t load(const std::atomic<std::uint64_t>& a) {
+    return a.load(std::memory_order_relaxed);
+}
+
+RingSourceOptions ring_options(const io::ServiceConfig& s) {
+    RingSourceOptions o;
+    o.sync_wait_s = s.sync_wait_s;
+    o.late_scan_s = s.late_scan_s;
+    return o;
+}
+
+}  // namespace
+
+CountersSnapshot snapshot(const PipelineCounters& c) {
+    CountersSnapshot s;
+    s.imu_in = load(c.imu_in);
+    s.imu_ring_full = load(c.imu_ring_full);
+    s.imu_processed = load(c.imu_processed);
+    for (std::size_t i = 0; i < c.imu_status.size(); ++i) {
+        const auto st = static_cast<core::ImuStatus>(i);
+        if (st != core::ImuStatus::kAccepted && st != core::ImuStatus::kUsedForInit) {
+            s.imu_rejected += load(c.imu_status[i]);
+        }
+    }
+    s.scan_in = load(c.scan_in);
+    s.scan_ring_full = load(c.scan_ring_full);
+    s.scan_oversized = load(c.scan_oversized);
+    s.scan_late = load(c.scan_late);
+    for (std::size_t i = 0; i < c.scan_queue_status.size(); ++i) {
+        if (static_cast<core::ScanQueueStatus>(i) != core::ScanQueueStatus::kQueued) {
+            s.scan_queue_rejected += load(c.scan_queue_status[i]);
+        }
+    }
+    s.scans_processed = load(c.scans_processed);
+    s.corrected = load(c.corrected);
+    s.output_ring_full = load(c.output_ring_full);
+    s.published = load(c.published);
+    s.log_dropped = load(c.log_ring_full);
+    return s;
+}
+
+Pipeline::Pipeline(const io::PlumbConfig& config)
+    : config_(config),
+      max_raw_points_(config.service.max_scan_points > 0 ? config.service.max_scan_points
+                                                         : config.estimator.max_scan_points),
+      imu_ring_(config.service.imu_ring_capacity),
+      scan_ring_(
+          config.service.scan_ring_capacity,
+          [&config](ScanRecord& r) { r.scan.points.reserve(config.estimator.max_scan_points); }),
+      out_ring_(config.service.output_ring_capacity),
+      source_(&imu_ring_, &scan_ring_, &input_bell_, &counters_, ring_options(config.service)),
+      loop_(config, &counters_, this),
+      preprocessor_(config.preprocess, config.estimator.max_scan_points),
+      log_queue_(config.service.log_ring_capacity) {
+    latency_window_ms_.reserve(kLatencyWindow);
+    publish_ns_window_.reserve(kLatencyWindow);
+    latency_all_ms_.reserve(kLatencyAllCapacity);
+}
+
+Pipeline::~Pipeline() { stop(0.0); }
+
+void Pipeline::set_logger(Logger* logger) {
+    logger_ = logger;
+    if (logger_ != nullptr) logger_->attach(&log_queue_);
+}
+
+void Pipeline::set_sensor_clock_offset(double steady_minus_sensor_s) {
+    have_offset_ = true;
+    offset_s_ = steady_minus_sensor_s;
+}
+
+std::vector<std::string> Pipeline::start() {
+    if (started_) return {};
+    started_ = true;
+    estimator_thread_ = std::thread([this] { estimator_main(); });
+    publisher_thread_ = std::thread([this] { publisher_main(); });
+    // The estimator thread sets its own scheduling first thing; wait for its verdict so the
+    // caller can log it (bounded: it does nothing else before).
+    const auto deadline = Clock::now() + std::chrono::seconds(2);
+    while (sched_result_.load(std::memory_order_acquire) == 0 && Clock::now() < deadline) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    return sched_result_.load(std::memory_order_acquire) < 0 ? sched_warnings_
+                                                             : std::vector<std::string>{};
+}
+
+bool Pipeline::push_imu(const core::ImuSample& imu) {
+    counters_.imu_in.fetch_add(1, std::memory_order_relaxed);
+    const bool ok = imu_ring_.try_push(ImuRecord{imu, now_ns()});
+    if (!ok) {
+        counters_.imu_ring_full.fetch_add(1, std::memory_order_relaxed);
+        return false;
+    }
+    input_bell_.ring();
+    return true;
+}
+
+bool Pipeline::push_scan(const core::Scan& raw) {
+    counters_.scan_in.fetch_add(1, std::memory_order_relaxed);
+    const std::int64_t arrival = now_ns();
+    if (raw.points.size() > max_raw_points_) {
+        counters_.scan_oversized.fetch_add(1, std::memory_order_relaxed);
+        return false;
+    }
+    const bool ok = scan_ring_.try_push_with([&](ScanRecord& slot) {
+        const auto t0 = Clock::now();
+        const io::PreprocessStats st = preprocessor_.run(raw, &slot.scan);
+        slot.facts.points_raw = st.points_in;
+        slot.facts.points_nonfinite = st.nonfinite;
+        slot.facts.pre_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+        slot.facts.arrival_ns = arrival;
+        return true;
+    });
+    if (!ok) {
+        counters_.scan_ring_full.fetch_add(1, std::memory_order_relaxed);
+        return false;
+    }
+    input_bell_.ring();
+    return true;
+}
+
+bool Pipeline::push_preprocessed(const core::Scan& down, const ScanFacts& facts) {
+    counters_.scan_in.fetch_add(1, std::memory_order_relaxed);
+    if (down.points.size() > config_.estimator.max_scan_points) {
+        counters_.scan_oversized.fetch_add(1, std::memory_order_relaxed);
+        return false;
+    }
+    const bool ok = scan_ring_.try_push_with([&](ScanRecord& slot) {
+        slot.scan = down;
+        slot.facts = facts;
+        return true;
+    });
+    if (!ok) {
+        counters_.scan_ring_full.fetch_add(1, std::memory_order_relaxed);
+        return false;
+    }
+    input_bell_.ring();
+    return true;
+}
+
+void Pipeline::close_input() { source_.close(); }
+
+bool Pipeline::wait_finished(double timeout_s) {
+    const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
+    while (!(estimator_done_.load() && publisher_done_.load())) {
+        if (Clock::now() >= deadline) return false;
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    return true;
+}
+
+void Pipeline::stop(double drain_timeout_s) {
+    if (stopped_) return;
+    stopped_ = true;
+    if (!started_) return;
+    close_input();
+    if (!wait_finished(drain_timeout_s)) {
+        source_.request_stop();
+        publisher_stop_.store(true);
+        output_bell_.ring();
+    }
+    estimator_thread_.join();
+    publisher_thread_.join();
+}
+
+void Pipeline::estimator_main() {
+    std::vector<int> cpus;
+    if (auto parsed = io::parse_cpu_list(config_.service.cpu_affinity)) cpus = *parsed;
+    sched_warnings_ = apply_thread_scheduling(config_.service.sched_fifo_priority, cpus);
+    sched_result_.store(sched_warnings_.empty() ? 1 : -1, std::memory_order_release);
+
+    io::SourceEvent event;
+    source_.reserve(&event, config_.estimator.max_scan_points);
+    bool was_initialized = false;
+    while (source_.next(&event)) {
+        if (event.kind == io::EventKind::kImu) {
+            loop_.on_imu(event.imu);
+        } else if (event.kind == io::EventKind::kScan) {
+            loop_.on_scan(event.scan, source_.last_scan_facts());
+        }
+        if (!was_initialized && loop_.estimator().initialized()) {
+            was_initialized = true;
+            log_queue_.post(LogLevel::kInfo, "estimator initialised at t=%.3f s (%s, %dD)",
+                            loop_.estimator().init_report().stamp_s,
+                            core::layout_name(loop_.estimator().layout()).data(),
+                            loop_.estimator().dim());
+        }
+    }
+    loop_.finish();
+    estimator_done_.store(true);
+    output_bell_.ring();
+}
+
+void Pipeline::on_result(const OutputRecord& record) noexcept {
+    last_result_ns_.store(record.done_ns, std::memory_order_relaxed);
+    if (!out_ring_.try_push(record)) {
+        counters_.output_ring_full.fetch_add(1, std::memory_order_relaxed);
+        log_queue_.post(LogLevel::kWarn, "publisher behind: result at t=%.3f s not published",
+                        record.stamp_s);
+    } else {
+        output_bell_.ring();
+    }
+    if (record.result.status != core::ScanStatus::kCorrected &&
+        record.result.status != core::ScanStatus::kMapInitialized) {
+        log_queue_.post(LogLevel::kWarn, "scan at t=%.3f s: %s (%d effective points)",
+                        record.stamp_s, core::to_string(record.result.status),
+                        record.result.effective_points);
+    }
+}
+
+void Pipeline::publisher_main() {
+    OutputRecord rec;
+    for (;;) {
+        const std::uint32_t seen = output_bell_.value();
+        const bool done = estimator_done_.load();
+        if (publisher_stop_.load()) break;
+        if (!out_ring_.try_pop(&rec)) {
+            if (done) break;  // estimator_done_ was read before the ring: nothing more comes
+            output_bell_.wait(seen, 0.1);
+            continue;
+        }
+        PublishInfo info;
+        const std::int64_t now = now_ns();
+        if (have_offset_) {
+            info.latency_ms = 1e3 * (1e-9 * static_cast<double>(now) - (rec.stamp_s + offset_s_));
+        } else {
+            info.latency_ms = 1e-6 * static_cast<double>(now - rec.scan_arrival_ns);
+        }
+        info.counters = snapshot(counters_);
+        for (OutputSink* s : sinks_) s->publish(rec, info);
+        counters_.published.fetch_add(1, std::memory_order_relaxed);
+        std::lock_guard<std::mutex> lock(stats_mutex_);
+        if (latency_window_ms_.size() < kLatencyWindow) {
+            latency_window_ms_.push_back(info.latency_ms);
+            publish_ns_window_.push_back(now);
+        } else {
+            latency_window_ms_[latency_next_] = info.latency_ms;
+            publish_ns_window_[latency_next_] = now;
+        }
+        latency_next_ = (latency_next_ + 1) % kLatencyWindow;
+        if (latency_all_ms_.size() < kLatencyAllCapacity)
+            latency_all_ms_.push_back(info.latency_ms);
+        latency_max_ms_ = std::max(latency_max_ms_, info.latency_ms);
+        last_ = rec;
+        have_last_ = true;
+    }
+    const CountersSnapshot final_counters = snapshot(counters_);
+    for (OutputSink* s : sinks_) s->finish(final_counters);
+    publisher_done_.store(true);
+}
+
+LatencyStats Pipeline::latency(bool whole_run) const {
+    std::lock_guard<std::mutex> lock(stats_mutex_);
+    LatencyStats st;
+    const std::vector<double>& v = whole_run ? latency_all_ms_ : latency_window_ms_;
+    st.samples = v.size();
+    st.p50_ms = percentile(v, 0.5);
+    st.p99_ms = percentile(v, 0.99);
+    st.max_ms = v.empty() ? 0.0 : *std::max_element(v.begin(), v.end());
+    if (publish_ns_window_.size() >= 2) {
+        const auto [lo, hi] =
+            std::minmax_element(publish_ns_window_.begin(), publish_ns_window_.end());
+        const double span_s = 1e-9 * static_cast<double>(*hi - *lo);
+        if (span_s > 0.0) st.rate_hz = static_cast<double>(publish_ns_window_.size() - 1) / span_s;
+    }
+    return st;
+}
+
+bool Pipeline::last_output(OutputRecord* out) const {
+    std::lock_guard<std::mutex> lock(stats_mutex_);
+    if (!have_last_) return false;
+    *out = last_;
+    return true;
+}
+
+std::vector<std::string> apply_thread_scheduling(int priority, const std::vector<int>& cpus) {
+    std::vector<std::string> warnings;
+    if (priority > 0) {
+        sched_param p{};
+        p.sched_priority = priority;
+        const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &p);
+        if (rc != 0) {
+            warnings.push_back("SCHED_FIFO priority " + std::to_string(priority) +
+                               " not granted (" + std::strerror(rc) +
+                               "); running with normal scheduling");
+        }
+    }
+    if (!cpus.empty()) {
+        cpu_set_t set;
+        CPU_ZERO(&set);
+        for (int c : cpus) {
+            if (c >= 0 && c < CPU_SETSIZE) CPU_SET(c, &set);
+        }
+        const int rc = pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
+        if (rc != 0) {
+            warnings.push_back(std::string("CPU affinity not applied (") + std::strerror(rc) +
+                               "); the estimator thread may run on any CPU");
+        }
+    }
+    return warnings;
+}
+
+}  // namespace plumb::service

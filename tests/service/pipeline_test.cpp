@@ -1,0 +1,409 @@
+// The daemon pipeline without DDS: a fake reader (this test thread) pushes a synthetic rig's
+// IMU and scans into the rings, a fake sink collects what the publisher hands out.
+// - the trajectory equals the one EstimatorLoop gives when called directly (bit for bit);
+// - overflow of small rings is counted exactly, a late scan is dropped whole;
+// - after warm-up the whole process allocates nothing while the pipeline runs;
+// - stop() returns within a bounded time with the threads joined.
+#include "plumb/service/pipeline.hpp"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstring>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "common/counting_new.hpp"
+#include "core/synthetic_rig.hpp"
+#include "plumb/io/preprocess.hpp"
+#include "plumb/service/ring_source.hpp"
+
+namespace plumb::service {
+namespace {
+
+using core::testing::SyntheticRig;
+using plumb::test_support::g_allocations;
+using Clock = std::chrono::steady_clock;
+
+constexpr double kEpoch = 1.7e9;
+
+io::PlumbConfig rig_config() {
+    const SyntheticRig rig(42);
+    io::PlumbConfig c;
+    c.estimator.R_imu_lidar = rig.R_imu_lidar;
+    c.estimator.t_imu_lidar_m = rig.t_imu_lidar;
+    c.estimator.max_scan_points = 8000;
+    c.estimator.map.capacity_voxels = 40000;
+    c.estimator.init.window_s = 1.0;
+    c.preprocess.point_filter_num = 1;
+    c.preprocess.filter_size_surf_m = 0.3;
+    c.service.imu_ring_capacity = 4096;
+    c.service.scan_ring_capacity = 4;
+    c.service.output_ring_capacity = 64;
+    c.service.max_scan_points = 8000;
+    return c;
+}
+
+// One recording in bag order: every IMU sample stamped at or before a scan's end precedes it.
+struct Recording {
+    struct Event {
+        bool is_scan;
+        std::size_t index;
+    };
+    std::vector<core::ImuSample> imu;
+    std::vector<core::Scan> scans;
+    std::vector<Event> order;
+};
+
+Recording make_recording(double duration_s) {
+    SyntheticRig imu_rig(42);
+    SyntheticRig scan_rig(43);
+    Recording r;
+    const int n_scans = static_cast<int>(duration_s * 10.0);
+    for (int k = 0; k < n_scans; ++k) {
+        r.scans.push_back(scan_rig.scan(0.1 * k));
+        r.scans.back().start_stamp_s += kEpoch;
+    }
+    for (int i = 0; i <= static_cast<int>(duration_s * 200.0) + 40; ++i) {
+        r.imu.push_back(imu_rig.imu(0.005 * i));
+        r.imu.back().stamp_s += kEpoch;
+    }
+    std::size_t next_imu = 0;
+    for (std::size_t k = 0; k < r.scans.size(); ++k) {
+        while (next_imu < r.imu.size() && r.imu[next_imu].stamp_s <= r.scans[k].end_stamp_s()) {
+            r.order.push_back({false, next_imu++});
+        }
+        r.order.push_back({true, k});
+    }
+    while (next_imu < r.imu.size()) r.order.push_back({false, next_imu++});
+    return r;
+}
+
+struct Pose {
+    double stamp_s;
+    Eigen::Vector3d p;
+    Eigen::Quaterniond q;
+    core::ScanStatus status;
+};
+
+bool same(const Pose& a, const Pose& b) {
+    return a.stamp_s == b.stamp_s && a.p == b.p && a.q.coeffs() == b.q.coeffs() &&
+           a.status == b.status;
+}
+
+class CollectingHandler final : public ResultHandler {
+  public:
+    void on_result(const OutputRecord& r) noexcept override {
+        poses.push_back({r.stamp_s, r.pos_world_m, r.q_world_imu, r.result.status});
+    }
+    std::vector<Pose> poses;
+};
+
+// Publisher-side fake; reserves its storage so that it allocates nothing per result.
+class CollectingSink final : public OutputSink {
+  public:
+    explicit CollectingSink(std::size_t capacity) { poses.reserve(capacity); }
+    void publish(const OutputRecord& r, const PublishInfo& info) override {
+        if (poses.size() < poses.capacity()) {
+            poses.push_back({r.stamp_s, r.pos_world_m, r.q_world_imu, r.result.status});
+        }
+        last_info = info;
+    }
+    void finish(const CountersSnapshot& c) override {
+        finished = true;
+        final_counters = c;
+    }
+    std::vector<Pose> poses;
+    PublishInfo last_info;
+    bool finished = false;
+    CountersSnapshot final_counters;
+};
+
+// Direct path: the same loop, one thread, no rings.
+std::vector<Pose> run_direct(const io::PlumbConfig& config, const Recording& rec) {
+    PipelineCounters counters;
+    CollectingHandler handler;
+    EstimatorLoop loop(config, &counters, &handler);
+    io::Preprocessor pre(config.preprocess, config.estimator.max_scan_points);
+    core::Scan down;
+    down.points.reserve(config.estimator.max_scan_points);
+    for (const auto& e : rec.order) {
+        if (e.is_scan) {
+            const io::PreprocessStats st = pre.run(rec.scans[e.index], &down);
+            ScanFacts f;
+            f.points_raw = st.points_in;
+            loop.on_scan(down, f);
+        } else {
+            loop.on_imu(rec.imu[e.index]);
+        }
+    }
+    loop.finish();
+    return handler.poses;
+}
+
+// Feeds the recording as fast as the rings take it, waiting (not dropping) when they are full.
+void feed(Pipeline& p, const Recording& rec) {
+    for (const auto& e : rec.order) {
+        if (e.is_scan) {
+            while (p.scan_queued() >= p.scan_capacity()) std::this_thread::yield();
+            ASSERT_TRUE(p.push_scan(rec.scans[e.index]));
+        } else {
+            while (p.imu_queued() >= 4000) std::this_thread::yield();
+            ASSERT_TRUE(p.push_imu(rec.imu[e.index]));
+        }
+    }
+}
+
+TEST(Pipeline, SameTrajectoryAsTheEstimatorCalledDirectly) {
+    const io::PlumbConfig config = rig_config();
+    const Recording rec = make_recording(8.0);
+    const std::vector<Pose> direct = run_direct(config, rec);
+    ASSERT_GE(direct.size(), 60U);
+
+    Pipeline p(config);
+    CollectingSink sink(1000);
+    p.add_sink(&sink);
+    EXPECT_TRUE(p.start().empty());
+    feed(p, rec);
+    p.close_input();
+    ASSERT_TRUE(p.wait_finished(60.0));
+    p.stop();
+
+    ASSERT_EQ(sink.poses.size(), direct.size());
+    std::size_t corrected = 0;
+    for (std::size_t i = 0; i < direct.size(); ++i) {
+        EXPECT_TRUE(same(sink.poses[i], direct[i]))
+            << "pose " << i << " at " << direct[i].stamp_s << ": " << sink.poses[i].p.transpose()
+            << " vs " << direct[i].p.transpose();
+        if (direct[i].status == core::ScanStatus::kCorrected) ++corrected;
+    }
+    EXPECT_GE(corrected, direct.size() - 12);  // the rig is well conditioned after init
+    const CountersSnapshot c = sink.final_counters;
+    EXPECT_TRUE(sink.finished);
+    EXPECT_EQ(c.drops(), 0U);
+    EXPECT_EQ(c.imu_in, rec.imu.size());
+    EXPECT_EQ(c.imu_processed, rec.imu.size());
+    EXPECT_EQ(c.scan_in, rec.scans.size());
+    EXPECT_EQ(c.published, direct.size());
+    EXPECT_EQ(c.scans_processed, direct.size());
+}
+
+TEST(Pipeline, OverflowOfSmallRingsIsCountedExactly) {
+    io::PlumbConfig config = rig_config();
+    config.service.imu_ring_capacity = 8;
+    config.service.scan_ring_capacity = 2;
+    config.service.max_scan_points = 6000;
+    const Recording rec = make_recording(1.0);
+    Pipeline p(config);
+    CollectingSink sink(100);
+    p.add_sink(&sink);
+    // Not started: nothing consumes, so a burst of 20 samples fills the 8 slots and the other
+    // 12 are refused and counted.
+    int refused = 0;
+    for (int i = 0; i < 20; ++i)
+        refused += p.push_imu(rec.imu[static_cast<std::size_t>(i)]) ? 0 : 1;
+    EXPECT_EQ(refused, 12);
+    // Scans: 2 slots, 3 more refused; one with more raw points than max_scan_points dropped.
+    core::Scan big = rec.scans[0];
+    big.points.resize(6001);
+    EXPECT_FALSE(p.push_scan(big));
+    for (int k = 0; k < 5; ++k)
+        static_cast<void>(p.push_scan(rec.scans[static_cast<std::size_t>(k)]));
+    const CountersSnapshot before = snapshot(p.counters());
+    EXPECT_EQ(before.imu_in, 20U);
+    EXPECT_EQ(before.imu_ring_full, 12U);
+    EXPECT_EQ(before.scan_in, 6U);
+    EXPECT_EQ(before.scan_oversized, 1U);
+    EXPECT_EQ(before.scan_ring_full, 3U);
+    static_cast<void>(p.start());
+    p.close_input();
+    ASSERT_TRUE(p.wait_finished(10.0));
+    const CountersSnapshot after = snapshot(p.counters());
+    EXPECT_EQ(after.imu_processed, 8U);  // what the ring held, no more and no less
+    EXPECT_EQ(after.imu_in, after.imu_processed + after.imu_ring_full);
+}
+
+TEST(Pipeline, LateScanIsDroppedWholeAndCounted) {
+    io::PlumbConfig config = rig_config();
+    config.service.late_scan_s = 0.5;
+    Pipeline p(config);
+    CollectingSink sink(100);
+    p.add_sink(&sink);
+    static_cast<void>(p.start());
+    SyntheticRig rig(42);
+    // 3 s of IMU, handed on before any scan arrives.
+    for (int i = 0; i <= 600; ++i) {
+        core::ImuSample s = rig.imu(0.005 * i);
+        s.stamp_s += kEpoch;
+        ASSERT_TRUE(p.push_imu(s));
+    }
+    const auto deadline = Clock::now() + std::chrono::seconds(10);
+    while (p.counters().imu_processed.load() < 601 && Clock::now() < deadline) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    ASSERT_EQ(p.counters().imu_processed.load(), 601U);
+    SyntheticRig scan_rig(43);
+    core::Scan late = scan_rig.scan(2.0);  // ends at 2.1 s, 0.9 s behind the IMU: late
+    late.start_stamp_s += kEpoch;
+    core::Scan fresh = scan_rig.scan(2.6);  // ends at 2.7 s, 0.3 s behind: in time
+    fresh.start_stamp_s += kEpoch;
+    ASSERT_TRUE(p.push_scan(late));
+    ASSERT_TRUE(p.push_scan(fresh));
+    p.close_input();
+    ASSERT_TRUE(p.wait_finished(10.0));
+    const PipelineCounters& c = p.counters();
+    EXPECT_EQ(c.scan_late.load(), 1U);
+    // Only the fresh scan reached the estimator (add_scan saw exactly one scan).
+    std::uint64_t seen = 0;
+    for (const auto& n : c.scan_queue_status) seen += n.load();
+    EXPECT_EQ(seen, 1U);
+}
+
+// Everything pushed so far went through the estimator and the publisher.
+bool wait_idle(const Pipeline& p, double timeout_s) {
+    const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
+    for (;;) {
+        const PipelineCounters& c = p.counters();
+        const bool idle = c.imu_processed.load() == c.imu_in.load() && p.scan_queued() == 0 &&
+                          c.published.load() == c.scans_processed.load();
+        if (idle) return true;
+        if (Clock::now() > deadline) return false;
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+}
+
+TEST(Pipeline, NoAllocationAfterWarmUp) {
+    io::PlumbConfig config = rig_config();
+    const Recording rec = make_recording(9.0);
+    // Preprocess up front (PCL allocates; in the daemon it runs on the reader thread), so that
+    // the counter below covers every thread of the process: feeder, estimator, publisher.
+    io::Preprocessor pre(config.preprocess, config.estimator.max_scan_points);
+    std::vector<core::Scan> down(rec.scans.size());
+    std::vector<ScanFacts> facts(rec.scans.size());
+    for (std::size_t k = 0; k < rec.scans.size(); ++k) {
+        down[k].points.reserve(config.estimator.max_scan_points);
+        facts[k].points_raw = pre.run(rec.scans[k], &down[k]).points_in;
+    }
+    Pipeline p(config);
+    CollectingSink sink(1000);
+    p.add_sink(&sink);
+    static_cast<void>(p.start());
+    constexpr std::size_t kWarmupScans = 30;
+    std::size_t allocations = 0;
+    std::size_t scans_in_window = 0;
+    bool counting = false;
+    for (const auto& e : rec.order) {
+        if (e.is_scan) {
+            if (e.index == kWarmupScans) {
+                // Let the warm-up scans through the estimator before the window opens.
+                ASSERT_TRUE(wait_idle(p, 30.0));
+                g_allocations.store(0);
+                counting = true;
+            }
+            while (p.scan_queued() >= p.scan_capacity()) std::this_thread::yield();
+            ASSERT_TRUE(p.push_preprocessed(down[e.index], facts[e.index]));
+            if (counting) ++scans_in_window;
+        } else {
+            ASSERT_TRUE(p.push_imu(rec.imu[e.index]));
+        }
+    }
+    // Wait for the estimator and publisher to go through every scan, then close the window.
+    ASSERT_TRUE(wait_idle(p, 60.0));
+    allocations = g_allocations.load();
+    p.stop();
+    EXPECT_GE(scans_in_window, 50U);
+    EXPECT_GE(p.counters().corrected.load(), 60U);
+    EXPECT_EQ(allocations, 0U) << "allocations while " << scans_in_window
+                               << " scans went through the pipeline";
+}
+
+TEST(Pipeline, StopReturnsWithinABoundedTimeWhileInputFlows) {
+    const io::PlumbConfig config = rig_config();
+    const Recording rec = make_recording(4.0);
+    Pipeline p(config);
+    CollectingSink sink(1000);
+    p.add_sink(&sink);
+    static_cast<void>(p.start());
+    std::atomic<bool> run{true};
+    std::thread feeder([&] {
+        // Real-time-ish input that never ends on its own.
+        std::size_t i = 0;
+        while (run.load()) {
+            core::ImuSample s = rec.imu[i % rec.imu.size()];
+            s.stamp_s += 100.0 * static_cast<double>(i / rec.imu.size());
+            static_cast<void>(p.push_imu(s));
+            ++i;
+            std::this_thread::sleep_for(std::chrono::microseconds(500));
+        }
+    });
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    const auto t0 = Clock::now();
+    run.store(false);
+    feeder.join();
+    p.stop(0.5);
+    const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+    EXPECT_LT(s, 1.0);
+    EXPECT_TRUE(sink.finished);  // final counters handed to the sinks
+    EXPECT_GT(p.counters().imu_processed.load(), 100U);
+    EXPECT_GT(p.heartbeat(), 0U);
+}
+
+// RingSource alone: events leave in the recording's order however the rings were filled.
+TEST(RingSource, MergesRingsInRecordedOrder) {
+    SpscRing<ImuRecord> imu(64);
+    SpscRing<ScanRecord> scans(4, [](ScanRecord& r) { r.scan.points.reserve(16); });
+    Doorbell bell;
+    PipelineCounters counters;
+    RingSourceOptions opt;
+    opt.sync_wait_s = 0.05;
+    RingSource src(&imu, &scans, &bell, &counters, opt);
+    // A scan [0.0, 0.1] pushed before any IMU, then IMU at 0.00 .. 0.20 every 0.05.
+    ScanRecord s;
+    s.scan.start_stamp_s = 0.0;
+    s.scan.duration_s = 0.1;
+    ASSERT_TRUE(scans.try_push(s));
+    for (int i = 0; i <= 4; ++i) {
+        ImuRecord r;
+        r.imu.stamp_s = 0.05 * i;
+        ASSERT_TRUE(imu.try_push(r));
+    }
+    src.close();
+    io::SourceEvent ev;
+    src.reserve(&ev, 16);
+    std::vector<double> order;  // IMU stamps, and -1 for the scan
+    while (src.next(&ev)) order.push_back(ev.kind == io::EventKind::kScan ? -1.0 : ev.imu.stamp_s);
+    EXPECT_EQ(order, (std::vector<double>{0.0, 0.05, 0.05 * 2, -1.0, 0.05 * 3, 0.05 * 4}));
+}
+
+TEST(RingSource, ScanWaitsForImuAtMostSyncWait) {
+    SpscRing<ImuRecord> imu(8);
+    SpscRing<ScanRecord> scans(2);
+    Doorbell bell;
+    PipelineCounters counters;
+    RingSourceOptions opt;
+    opt.sync_wait_s = 0.1;
+    RingSource src(&imu, &scans, &bell, &counters, opt);
+    ImuRecord r;
+    r.imu.stamp_s = 0.05;
+    ASSERT_TRUE(imu.try_push(r));
+    ScanRecord s;
+    s.scan.start_stamp_s = 0.0;
+    s.scan.duration_s = 0.1;
+    ASSERT_TRUE(scans.try_push(s));
+    io::SourceEvent ev;
+    ASSERT_TRUE(src.next(&ev));
+    EXPECT_EQ(ev.kind, io::EventKind::kImu);
+    // IMU has not reached 0.1 s: the scan waits sync_wait_s, then goes in anyway.
+    const auto t0 = Clock::now();
+    ASSERT_TRUE(src.next(&ev));
+    const double waited = std::chrono::duration<double>(Clock::now() - t0).count();
+    EXPECT_EQ(ev.kind, io::EventKind::kScan);
+    EXPECT_GE(waited, 0.09);
+    EXPECT_LT(waited, 1.0);
+    src.request_stop();
+    EXPECT_FALSE(src.next(&ev));
+}
+
+}  // namespace
+}  // namespace plumb::service
