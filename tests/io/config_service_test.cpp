@@ -108,5 +108,12 @@ TEST(ConfigService, CpuList) {
     EXPECT_FALSE(parse_cpu_list("-1").ok());
 }
 
+TEST(ConfigService, ShippedDaemonConfigLoads) {
+    const auto c = load_config(std::string(PLUMB_SOURCE_DIR) + "/config/plumbd.yaml");
+    ASSERT_TRUE(c.ok()) << c.error();
+    EXPECT_EQ(c->service.status_period_s, 10.0);
+    EXPECT_TRUE(c->service.watchdog);
+}
+
 }  // namespace
 }  // namespace plumb::io
