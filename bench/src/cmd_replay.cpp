@@ -1,4 +1,5 @@
 // `plumb replay BAG --config FILE [--layout NAME] --out DIR ...`
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -8,8 +9,9 @@
 #include "plumb/bench/replay.hpp"
 #include "plumb/core/layout.hpp"
 #include "plumb/io/bag_source.hpp"
-#include "plumb/io/prefetch_source.hpp"
 #include "plumb/io/config.hpp"
+#include "plumb/io/modifiers.hpp"
+#include "plumb/io/prefetch_source.hpp"
 
 namespace plumb::bench {
 
@@ -29,13 +31,66 @@ constexpr const char* kUsage =
     "  --gt FILE          TUM ground truth to score against (default: BAG's X.gt.tum if present)\n"
     "  --save-map FILE    write the final map as a binary PCD\n"
     "  --no-progress      no progress output\n"
-    "  --no-timing        write timing columns as 0 (byte-identical CSV across runs)\n";
+    "  --no-timing        write timing columns as 0 (byte-identical CSV across runs)\n"
+    "\n"
+    "health monitor (override the config's health section):\n"
+    "  --switch SPEC      matched 23D->21D switch: never | at_time_s=T | first_correction_gap_s=G\n"
+    "                     | gravity_converged=SIGMA_DEG[/DURATION_S]\n"
+    "  --conditioning M   conditioned (default) | marginal (labelled control)\n"
+    "  --no-reset         report divergences, never reset\n"
+    "\n"
+    "stream modifiers (IMU and ground truth untouched; counts in the manifest):\n"
+    "  --dropout G/P[@O]  remove whole scans G s every P s from O s after the stream start\n"
+    "  --dropout-legacy   the dropout window is the last G s of each period\n"
+    "  --range-cap R      keep points with |p| < R m (sensor frame)\n"
+    "  --fov-deg D        keep points with |atan2(y, x)| < D deg\n";
+
+bool parse_number(const std::string& text, double* out) {
+    char* end = nullptr;
+    *out = std::strtod(text.c_str(), &end);
+    return !text.empty() && end == text.c_str() + text.size() && std::isfinite(*out);
+}
+
+// "never" | "at_time_s=T" | "first_correction_gap_s=G" | "gravity_converged=S[/D]".
+bool parse_switch(const std::string& spec, core::HealthConfig* h) {
+    if (spec == "never") {
+        h->switch_trigger = "never";
+        return true;
+    }
+    const std::size_t eq = spec.find('=');
+    if (eq == std::string::npos) return false;
+    const std::string name = spec.substr(0, eq);
+    const std::string value = spec.substr(eq + 1);
+    double v = 0.0;
+    if (name == "at_time_s" && parse_number(value, &v) && v >= 0.0) {
+        h->switch_at_time_s = v;
+    } else if (name == "first_correction_gap_s" && parse_number(value, &v) && v > 0.0) {
+        h->switch_gap_s = v;
+    } else if (name == "gravity_converged") {
+        const std::size_t slash = value.find('/');
+        double d = h->switch_gravity_duration_s;
+        if (!parse_number(value.substr(0, slash), &v) || !(v > 0.0)) return false;
+        if (slash != std::string::npos && (!parse_number(value.substr(slash + 1), &d) || d < 0.0)) {
+            return false;
+        }
+        h->switch_gravity_sigma_deg = v;
+        h->switch_gravity_duration_s = d;
+    } else {
+        return false;
+    }
+    h->switch_trigger = name;
+    return true;
+}
 
 }  // namespace
 
 int cmd_replay(int argc, char** argv) {
     ReplayOptions opt;
     std::string layout_override;
+    std::string switch_spec;
+    std::string conditioning;
+    bool no_reset = false;
+    io::ModifierSpec mods;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         auto value = [&](const char* name) -> const char* {
@@ -70,6 +125,37 @@ int cmd_replay(int argc, char** argv) {
             opt.progress = false;
         } else if (a == "--no-timing") {
             opt.timing = false;
+        } else if (a == "--switch") {
+            switch_spec = value("--switch");
+        } else if (a == "--conditioning") {
+            conditioning = value("--conditioning");
+            if (conditioning != "conditioned" && conditioning != "marginal") {
+                std::fprintf(stderr, "plumb replay: --conditioning is conditioned or marginal\n");
+                return 2;
+            }
+        } else if (a == "--no-reset") {
+            no_reset = true;
+        } else if (a == "--dropout") {
+            auto d = io::parse_dropout(value("--dropout"));
+            if (!d) {
+                std::fprintf(stderr, "plumb replay: --dropout %s\n", d.error().c_str());
+                return 2;
+            }
+            const bool legacy = mods.dropout.legacy_last;
+            mods.dropout = *d;
+            mods.dropout.legacy_last = legacy;
+            mods.dropout_enabled = true;
+        } else if (a == "--dropout-legacy") {
+            mods.dropout.legacy_last = true;
+        } else if (a == "--range-cap" || a == "--fov-deg") {
+            const std::string v = value(a.c_str());
+            double x = 0.0;
+            if (!parse_number(v, &x) || !(x > 0.0)) {
+                std::fprintf(stderr, "plumb replay: %s needs a number > 0, got '%s'\n", a.c_str(),
+                             v.c_str());
+                return 2;
+            }
+            (a == "--range-cap" ? mods.range_cap_m : mods.fov_half_deg) = x;
         } else if (!a.empty() && a[0] == '-') {
             std::fprintf(stderr, "plumb replay: unknown option '%s'\n\n%s", a.c_str(), kUsage);
             return 2;
@@ -94,6 +180,15 @@ int cmd_replay(int argc, char** argv) {
         std::fprintf(stderr, "plumb replay: unknown layout '%s'\n", layout_override.c_str());
         return 2;
     }
+    if (!switch_spec.empty() && !parse_switch(switch_spec, &config->health)) {
+        std::fprintf(stderr,
+                     "plumb replay: --switch '%s': expected never, at_time_s=T, "
+                     "first_correction_gap_s=G or gravity_converged=SIGMA_DEG[/DURATION_S]\n",
+                     switch_spec.c_str());
+        return 2;
+    }
+    if (!conditioning.empty()) config->health.switch_conditioning = conditioning;
+    if (no_reset) config->health.reset_enabled = false;
     if (opt.gt_path.empty()) {
         std::string stem = opt.input_path;
         if (stem.size() > 4 && stem.compare(stem.size() - 4, 4, ".bag") == 0) {
@@ -107,11 +202,13 @@ int cmd_replay(int argc, char** argv) {
         return 1;
     }
     opt.expected_events = (*source)->total_messages();
+    io::ModifierChain chain(**source, mods);
+    if (!mods.empty()) opt.modifiers = &chain;
 
     std::printf(
         "plumb replay\n  input   %s\n  source  %s\n  config  %s\n  layout  %s (%dD)\n"
         "  out     %s\n  rate    %s\n  gt      %s\n",
-        opt.input_path.c_str(), (*source)->describe().c_str(), opt.config_path.c_str(),
+        opt.input_path.c_str(), chain.describe().c_str(), opt.config_path.c_str(),
         std::string(core::layout_name(config->estimator.layout)).c_str(),
         core::layout_dim(config->estimator.layout), opt.out_dir.c_str(),
         opt.rate > 0.0 ? (std::to_string(opt.rate) + "x real time").c_str() : "as fast as possible",
@@ -158,13 +255,31 @@ int cmd_replay(int argc, char** argv) {
     std::printf("%-22s p50 %.2f ms, p99 %.2f ms\n", "per-scan core time", s.core_ms_p50,
                 s.core_ms_p99);
     std::printf("%-22s %.2f s\n", "longest gap", s.longest_gap_s);
+    if (s.switch_events > 0) {
+        if (s.switched) {
+            std::printf("%-22s at %.3f s (%s -> 21D family, g fixed)\n", "matched switch",
+                        s.switch_stamp_s, config->health.switch_conditioning.c_str());
+        } else {
+            std::printf("%-22s refused (see manifest.json health.switch_events)\n",
+                        "matched switch");
+        }
+    }
+    if (s.resets > 0) {
+        std::printf("%-22s %llu (outcome R: no accuracy value)\n", "resets",
+                    static_cast<unsigned long long>(s.resets));
+    }
+    if (s.arc_warning) {
+        std::printf("%-22s path length ratio %.3f outside [0.6, 1.6] (outcome A)\n", "warning",
+                    s.est_path_length_m / s.gt_path_length_m);
+    }
     if (s.has_eval) {
         std::printf("%-22s ATE %.4f m, RMSE_z %.4f m, path %.1f m (est %.1f m)\n", "accuracy",
                     s.ate_rmse_m, s.rmse_z_m, s.gt_path_length_m, s.est_path_length_m);
     }
     std::printf("%-22s %s/{trajectory.tum,scans.csv,manifest.json}\n", "written",
                 opt.out_dir.c_str());
-    return s.outcome == "ok" ? 0 : 1;
+    // R and A are outcomes of a completed run, not failures of the tool.
+    return s.outcome == "ok" || s.outcome == "R" || s.outcome == "A" ? 0 : 1;
 }
 
 }  // namespace plumb::bench

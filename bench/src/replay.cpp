@@ -119,7 +119,92 @@ std::string self_exe() {
     return ec ? std::string() : p.string();
 }
 
+void write_vec(JsonWriter* j, const char* key, const Eigen::Vector3d& v) {
+    j->key(key).begin_array();
+    for (int i = 0; i < 3; ++i) j->value(v(i));
+    j->end_array();
+}
+
+// The health monitor's accounting and events (DESIGN.md §3) for the manifest.
+void write_health(JsonWriter* j, const core::Estimator& est, const core::HealthConfig& cfg) {
+    const core::HealthStatus h = est.health();
+    const core::CorrectionStats& c = est.corrections();
+    j->key("health").begin_object();
+    j->field("switch_trigger", cfg.switch_trigger);
+    j->field("conditioning", cfg.switch_conditioning);
+    j->field("level", std::string(core::to_string(h.level)));
+    j->field("bits", static_cast<std::uint64_t>(h.bits));
+    j->field("resets", h.resets);
+    j->key("resets_by_reason").begin_object();
+    for (int i = 0; i < core::kNumDivergenceReasons; ++i) {
+        const auto reason = static_cast<core::DivergenceReason>(i);
+        j->field(core::to_string(reason), est.resets_by_reason()[static_cast<std::size_t>(i)]);
+    }
+    j->end_object();
+    j->key("reset_events").begin_array();
+    for (const core::ResetEvent& e : est.reset_events()) {
+        j->begin_object();
+        j->field("stamp_s", e.stamp_s);
+        j->field("reason", std::string(core::to_string(e.reason)));
+        j->field("value", e.value);
+        j->field("limit", e.limit);
+        j->field("map_cleared", e.map_cleared);
+        j->field("healthy_stamp_s", e.healthy_stamp_s);
+        write_vec(j, "pos_world_m", e.pos_world_m);
+        j->field("layout", std::string(core::layout_name(e.layout)));
+        j->end_object();
+    }
+    j->end_array();
+    j->key("switch_events").begin_array();
+    for (const core::SwitchEvent& e : est.switch_events()) {
+        j->begin_object();
+        j->field("stamp_s", e.stamp_s);
+        j->field("since_start_s", e.since_start_s);
+        j->field("cause", std::string(core::to_string(e.cause)));
+        j->field("accepted", e.accepted);
+        j->field("refusal", std::string(e.refusal != nullptr ? e.refusal : ""));
+        j->field("conditioning", std::string(core::conditioning_name(e.mode)));
+        write_vec(j, "gravity_mps2", e.gravity_mps2);
+        j->key("p_gg_rad2").begin_array();
+        for (int i = 0; i < 4; ++i) j->value(e.p_gg(i / 2, i % 2));
+        j->end_array();
+        j->field("cross_norm_f", e.cross_norm_f);
+        j->field("min_eigenvalue", e.min_eigenvalue);
+        j->field("gap_s", e.gap_s);
+        j->field("layout_before", std::string(core::layout_name(e.layout_before)));
+        j->field("layout_after", std::string(core::layout_name(e.layout_after)));
+        j->end_object();
+    }
+    j->end_array();
+    j->key("corrections").begin_object();
+    j->field("accepted", c.corrections);
+    j->field("not_converged", c.corrections_not_converged);
+    j->field("rejected", c.rejections_total);
+    j->key("rejections").begin_object();
+    for (int i = 0; i < core::kNumRejectReasons; ++i) {
+        j->field(core::to_string(static_cast<core::RejectReason>(i)),
+                 c.rejections[static_cast<std::size_t>(i)]);
+    }
+    j->end_object();
+    j->field("current_gap_s", h.current_gap_s);
+    j->field("longest_gap_s", c.longest_gap_s);
+    j->key("gap_histogram_edges_s").begin_array();
+    for (double e : core::kGapBinEdges) j->value(e);
+    j->end_array();
+    j->key("gap_histogram").begin_array();
+    for (std::uint64_t n : c.gap_histogram) j->value(n);
+    j->end_array();
+    j->end_object();
+    j->end_object();
+}
+
 }  // namespace
+
+bool arc_ratio_ok(double est_path_length_m, double gt_path_length_m) {
+    if (!(gt_path_length_m > 0.0)) return true;  // nothing to compare with
+    const double ratio = est_path_length_m / gt_path_length_m;
+    return ratio >= 0.6 && ratio <= 1.6;
+}
 
 std::string file_hash(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
@@ -159,9 +244,9 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
         "stamp_s,status,points_in,points_down,effective,iterations,converged,dim,gap_s,"
         "pre_ms,core_ms,match_ms,jacobian_ms,algebra_ms,map_points,vel_x_mps,vel_y_mps,vel_z_mps,"
         "bg_x_radps,bg_y_radps,bg_z_radps,ba_x_mps2,ba_y_mps2,ba_z_mps2,g_x_mps2,g_y_mps2,"
-        "g_z_mps2\n");
+        "g_z_mps2,level,resets,switched,current_gap_s,nis\n");
 
-    core::Estimator estimator(config.estimator);
+    core::Estimator estimator(config.estimator, config.health);
     io::Preprocessor preprocessor(config.preprocess, config.estimator.max_scan_points);
     io::Diagnostics diag;
     ReplaySummary summary;
@@ -170,7 +255,6 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
     core::Scan down;
     down.points.reserve(config.estimator.max_scan_points);
     io::SourceEvent event;
-    double last_correction_s = std::nan("");
     // Preprocessing facts of each scan the estimator holds, oldest first: the estimator
     // processes (or drops) its pending scans in the same order, so the front belongs to the next
     // result.
@@ -193,16 +277,10 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
             info = queued.front();
             queued.pop_front();
         }
-        double gap = 0.0;
-        if (r.status == core::ScanStatus::kCorrected ||
-            r.status == core::ScanStatus::kMapInitialized) {
-            if (std::isfinite(last_correction_s)) gap = r.stamp_s - last_correction_s;
-            last_correction_s = r.stamp_s;
-            if (r.status == core::ScanStatus::kCorrected) ++summary.corrected;
-        } else if (std::isfinite(last_correction_s)) {
-            gap = r.stamp_s - last_correction_s;
-        }
-        summary.longest_gap_s = std::max(summary.longest_gap_s, gap);
+        // gap_s: T_k for a correction (or the map's initialisation), the current gap for a
+        // rejection, as the core's correction accounting books it.
+        const double gap = r.gap_s;
+        if (r.status == core::ScanStatus::kCorrected) ++summary.corrected;
         const core::NavState& x = estimator.state();
         io::StampedPose pose;
         pose.stamp_s = r.stamp_s;
@@ -224,7 +302,11 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
              {&x.vel_world_mps, &x.bias_gyr_radps, &x.bias_acc_mps2, &x.gravity_world_mps2}) {
             std::fprintf(csv, ",%.9g,%.9g,%.9g", v->x(), v->y(), v->z());
         }
-        std::fputc('\n', csv);
+        const bool anchored = r.status == core::ScanStatus::kCorrected ||
+                              r.status == core::ScanStatus::kMapInitialized;
+        std::fprintf(csv, ",%s,%llu,%d,%.6f,%.6g\n", core::to_string(r.health_level),
+                     static_cast<unsigned long long>(estimator.resets()), r.switched ? 1 : 0,
+                     anchored ? 0.0 : gap, r.innovation_nis);
     };
     auto poll_all = [&](bool flush) {
         core::UpdateResult r;
@@ -298,8 +380,18 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
     summary.acc_scale = estimator.init_report().acc_scale;
     summary.init_gave_up = estimator.init_report().state == core::InitState::kReadyGaveUp;
     summary.init_moving_windows = estimator.init_report().moving_windows;
+    summary.longest_gap_s = estimator.corrections().longest_gap_s;
+    summary.resets = estimator.resets();
+    summary.switch_events = estimator.switch_events().total();
+    for (const core::SwitchEvent& e : estimator.switch_events()) {
+        if (e.accepted) {
+            summary.switched = true;
+            summary.switch_stamp_s = e.stamp_s;
+        }
+    }
     summary.outcome = !estimator.initialized()       ? "not_initialized"
                       : summary.scans_processed == 0 ? "no_scans"
+                      : summary.resets > 0           ? "R"
                                                      : "ok";
 
     if (!options.save_map_pcd.empty() && !write_pcd(options.save_map_pcd, estimator.map())) {
@@ -312,11 +404,17 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
         auto est = io::read_trajectory(traj_path, io::TrajectoryFormat::kTum);
         if (gt && est) {
             eval = evaluate(*gt, *est, EvalOptions{});
-            summary.has_eval = eval.ok();
+            // A run with a reset is a stability outcome: it has no accuracy value.
+            summary.has_eval = eval.ok() && summary.resets == 0;
             summary.ate_rmse_m = eval.ate_rmse_m;
             summary.rmse_z_m = eval.rmse_z_m;
             summary.gt_path_length_m = eval.gt_path_length_m;
             summary.est_path_length_m = eval.est_path_length_m;
+            if (summary.has_eval &&
+                !arc_ratio_ok(summary.est_path_length_m, summary.gt_path_length_m)) {
+                summary.arc_warning = true;
+                summary.outcome = "A";
+            }
         }
     }
 
@@ -382,6 +480,21 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
     j.field("core_ms_p99", summary.core_ms_p99);
     j.end_object();
     j.field("longest_gap_s", summary.longest_gap_s);
+    write_health(&j, estimator, config.health);
+    j.key("modifiers").begin_array();
+    if (options.modifiers != nullptr) {
+        for (const io::ModifierReport& m : options.modifiers->reports()) {
+            j.begin_object();
+            j.field("name", m.name);
+            j.field("params", m.params);
+            j.field("scans_seen", m.scans_seen);
+            j.field("scans_removed", m.scans_removed);
+            j.field("points_seen", m.points_seen);
+            j.field("points_removed", m.points_removed);
+            j.end_object();
+        }
+    }
+    j.end_array();
     j.field("map_points", estimator.map().num_points());
     if (summary.has_eval) {
         j.key("eval").begin_object();

@@ -10,6 +10,7 @@
 
 #include "plumb/io/config.hpp"
 #include "plumb/io/expected.hpp"
+#include "plumb/io/modifiers.hpp"
 #include "plumb/io/source.hpp"
 
 namespace plumb::bench {
@@ -24,6 +25,8 @@ struct ReplayOptions {
     bool progress = true;               // progress bar on a terminal, plain lines otherwise
     bool timing = true;                 // false: timing columns are written as 0 (byte-stable CSV)
     std::uint64_t expected_events = 0;  // messages the source will deliver (progress), 0: unknown
+    // The stream modifiers wrapped around the source (for the manifest); null when none.
+    const io::ModifierChain* modifiers = nullptr;
 };
 
 struct ReplaySummary {
@@ -39,7 +42,10 @@ struct ReplaySummary {
     double core_ms_p50 = 0.0;
     double core_ms_p99 = 0.0;
     double longest_gap_s = 0.0;
-    std::string outcome;        // "ok", "not_initialized", "no_scans"
+    // "ok"; "R" a reset happened (a stability outcome: no accuracy value); "A" the estimated
+    // path length is outside [0.6, 1.6] x the reference (metrics kept); "not_initialized",
+    // "no_scans".
+    std::string outcome;
     bool imu_g_units = false;   // the initialiser found the accelerometer in g and scaled it
     double acc_scale = 1.0;     // factor applied to every accelerometer sample
     bool init_gave_up = false;  // never static: initialised anyway after init.give_up_s
@@ -49,7 +55,15 @@ struct ReplaySummary {
     double rmse_z_m = 0.0;
     double gt_path_length_m = 0.0;
     double est_path_length_m = 0.0;
+    std::uint64_t resets = 0;
+    bool switched = false;
+    double switch_stamp_s = 0.0;  // frame start of the accepted switch
+    std::uint64_t switch_events = 0;
+    bool arc_warning = false;  // est/gt path length ratio outside [0.6, 1.6]
 };
+
+// The arc check of DESIGN.md §3: estimated / reference path length within [0.6, 1.6].
+bool arc_ratio_ok(double est_path_length_m, double gt_path_length_m);
 
 // Runs `source` through preprocessing and the estimator configured by `config`.
 io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig& config,
