@@ -1,0 +1,108 @@
+// End to end over DDS in a private network namespace: `plumb play` publishes a simulated bag,
+// plumbd (field mode) receives it, runs the pipeline and appends its poses to a TUM file; the
+// file must equal `plumb replay`'s trajectory.tum of the same bag line for line (bit for bit)
+// when nothing was dropped. Runs the built binaries as processes.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/netns.hpp"
+
+namespace {
+
+std::string read_file(const std::string& path) {
+    std::ifstream in(path);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+std::vector<std::string> lines_of(const std::string& text) {
+    std::vector<std::string> out;
+    std::stringstream ss(text);
+    for (std::string line; std::getline(ss, line);) {
+        if (!line.empty() && line[0] != '#') out.push_back(line);
+    }
+    return out;
+}
+
+int run(const std::string& cmd) {
+    const int rc = std::system(cmd.c_str());
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+TEST(DaemonEndToEnd, LiveTrajectoryOverDdsEqualsReplay) {
+    const std::string bin = PLUMB_BINARY_DIR;
+    const std::string plumb = bin + "/bench/plumb";
+    const std::string plumbd = bin + "/service/plumbd";
+    if (access(plumb.c_str(), X_OK) != 0 || access(plumbd.c_str(), X_OK) != 0) {
+        GTEST_SKIP() << "needs " << plumb << " and " << plumbd << " built";
+    }
+    const std::string dir = "/tmp/plumbd_e2e_" + std::to_string(getpid());
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    const std::string bag = dir + "/seq.bag";
+    ASSERT_EQ(run(plumb + " sim --duration-s 8 --seed 3 --out " + bag + " > " + dir + "/sim.log"),
+              0);
+    const std::string live_tum = dir + "/live.tum";
+    const std::string cfg = dir + "/plumbd.yaml";
+    {
+        std::ofstream out(cfg);
+        out << read_file(std::string(PLUMB_SOURCE_DIR) + "/config/sim.yaml") << "\ndds:\n"
+            << "    config_xml: " << plumb::test::loopback_dds_xml() << "\n"
+            << "service:\n    trajectory_path: " << live_tum << "\n    status_period_s: 0\n";
+    }
+    ASSERT_EQ(run(plumb + " replay " + bag + " --config " + cfg + " --out " + dir +
+                  "/replay --no-timing --no-progress > " + dir + "/replay.log 2>&1"),
+              0);
+
+    const std::string daemon_log = dir + "/plumbd.log";
+    const pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+        freopen(daemon_log.c_str(), "w", stdout);
+        freopen(daemon_log.c_str(), "a", stderr);
+        execl(plumbd.c_str(), plumbd.c_str(), "--config", cfg.c_str(), nullptr);
+        _exit(127);
+    }
+    // play waits until plumbd's readers match, then plays at twice the recorded pace.
+    const int play_rc =
+        run(plumb + " play " + bag + " --config " + cfg +
+            " --rate 2 --wait-readers 1 --wait-s 20 --quiet > " + dir + "/play.log 2>&1");
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    kill(pid, SIGTERM);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    ASSERT_EQ(play_rc, 0) << read_file(dir + "/play.log");
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << read_file(daemon_log);
+    const std::string log = read_file(daemon_log);
+    EXPECT_NE(log.find("dropped 0,"), std::string::npos) << log;
+
+    const std::vector<std::string> replay = lines_of(read_file(dir + "/replay/trajectory.tum"));
+    const std::vector<std::string> live = lines_of(read_file(live_tum));
+    ASSERT_GE(replay.size(), 60U);
+    ASSERT_EQ(live.size(), replay.size()) << log;
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < replay.size(); ++i) {
+        if (live[i] != replay[i]) {
+            if (differ < 3)
+                ADD_FAILURE() << "pose " << i << ":\n  " << live[i] << "\n  " << replay[i];
+            ++differ;
+        }
+    }
+    EXPECT_EQ(differ, 0U);
+    if (!HasFailure()) std::filesystem::remove_all(dir);
+}
+
+}  // namespace
