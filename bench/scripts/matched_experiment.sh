@@ -11,7 +11,7 @@ set -euo pipefail
 plumb="$1"; out="$2"; t_switch="${3:-30}"; duration="${4:-120}"; seeds="${5:-1 2 3}"
 conditioning="${6:-conditioned}"
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
-mkdir -p "$out/bags"
+mkdir -p "$out/bags" "$out/runs"
 # The first dropout window opens after the switch, so both arms share the history up to T.
 offset=$(( t_switch + 5 ))
 for seq in vehicle:urban handheld:hall; do

@@ -202,7 +202,10 @@ int cmd_replay(int argc, char** argv) {
         return 1;
     }
     opt.expected_events = (*source)->total_messages();
-    io::ModifierChain chain(**source, mods);
+    // Bag reading and decoding run a few events ahead on their own thread (same order, same
+    // outputs); the estimator keeps the replay thread to itself. The modifiers wrap that.
+    io::PrefetchSource prefetched(std::move(*source), 16, config->estimator.max_scan_points);
+    io::ModifierChain chain(prefetched, mods);
     if (!mods.empty()) opt.modifiers = &chain;
 
     std::printf(
@@ -217,10 +220,7 @@ int cmd_replay(int argc, char** argv) {
                 io::dump_config(*config).c_str());
     std::fflush(stdout);
 
-    // Bag reading and decoding run a few events ahead on their own thread (same order, same
-    // outputs); the estimator keeps the replay thread to itself.
-    io::PrefetchSource prefetched(std::move(*source), 16, config->estimator.max_scan_points);
-    auto result = run_replay(prefetched, *config, opt);
+    auto result = run_replay(chain, *config, opt);
     if (!result) {
         std::fprintf(stderr, "plumb replay: %s\n", result.error().c_str());
         return 1;
