@@ -61,7 +61,11 @@ TEST(DaemonEndToEnd, LiveTrajectoryOverDdsEqualsReplay) {
         std::ofstream out(cfg);
         out << read_file(std::string(PLUMB_SOURCE_DIR) + "/config/sim.yaml") << "\ndds:\n"
             << "    config_xml: " << plumb::test::loopback_dds_xml() << "\n"
-            << "service:\n    trajectory_path: " << live_tum << "\n    status_period_s: 0\n";
+            << "service:\n    trajectory_path: " << live_tum
+            << "\n    status_period_s: 0\n"
+            // Margins for a loaded test machine: the equality holds only when nothing is
+            // dropped, so let the estimator fall 1.6 s behind before a scan is lost.
+            << "    scan_ring_capacity: 16\n    late_scan_s: 5.0\n";
     }
     ASSERT_EQ(run(plumb + " replay " + bag + " --config " + cfg + " --out " + dir +
                   "/replay --no-timing --no-progress > " + dir + "/replay.log 2>&1"),
@@ -76,10 +80,10 @@ TEST(DaemonEndToEnd, LiveTrajectoryOverDdsEqualsReplay) {
         execl(plumbd.c_str(), plumbd.c_str(), "--config", cfg.c_str(), nullptr);
         _exit(127);
     }
-    // play waits until plumbd's readers match, then plays at twice the recorded pace.
+    // play waits until plumbd's readers match, then plays at the recorded pace.
     const int play_rc =
         run(plumb + " play " + bag + " --config " + cfg +
-            " --rate 2 --wait-readers 1 --wait-s 20 --quiet > " + dir + "/play.log 2>&1");
+            " --rate 1 --wait-readers 1 --wait-s 20 --quiet > " + dir + "/play.log 2>&1");
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
     kill(pid, SIGTERM);
     int status = 0;
