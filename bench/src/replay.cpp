@@ -255,6 +255,7 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
     core::Scan down;
     down.points.reserve(config.estimator.max_scan_points);
     io::SourceEvent event;
+    io::Trajectory gt_from_source;  // ground-truth events of the source, if it has any
     // Preprocessing facts of each scan the estimator holds, oldest first: the estimator
     // processes (or drops) its pending scans in the same order, so the front belongs to the next
     // result.
@@ -347,7 +348,14 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
                             std::to_string(st.points_down) + " points after preprocessing");
             }
         } else {
-            continue;  // ground truth travels separately (X.gt.tum)
+            // Ground truth recorded in the bag (common.gt_topic): kept for the evaluation when
+            // no TUM file is given. It is not input to the estimator.
+            io::StampedPose gt_pose;
+            gt_pose.stamp_s = event.ground_truth.stamp_s;
+            gt_pose.pos_m = event.ground_truth.pos_world_m;
+            gt_pose.q = event.ground_truth.q_world_body;
+            gt_from_source.push_back(gt_pose);
+            continue;
         }
         if (!std::isfinite(first_stamp)) first_stamp = stamp;
         last_stamp = std::max(last_stamp, stamp);
@@ -399,8 +407,16 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
     }
 
     EvalResult eval;
-    if (!options.gt_path.empty()) {
-        auto gt = io::read_trajectory(options.gt_path, io::TrajectoryFormat::kTum);
+    // A TUM file wins; otherwise the bag's own ground-truth topic, written next to the run.
+    std::string gt_used = options.gt_path;
+    if (gt_used.empty() && !gt_from_source.empty()) {
+        gt_used = options.out_dir + "/gt_from_source.tum";
+        if (!io::write_tum(gt_used, gt_from_source).ok()) {
+            return io::Error{"cannot write " + gt_used};
+        }
+    }
+    if (!gt_used.empty()) {
+        auto gt = io::read_trajectory(gt_used, io::TrajectoryFormat::kTum);
         auto est = io::read_trajectory(traj_path, io::TrajectoryFormat::kTum);
         if (gt && est) {
             eval = evaluate(*gt, *est, EvalOptions{});
@@ -498,7 +514,7 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
     j.field("map_points", estimator.map().num_points());
     if (summary.has_eval) {
         j.key("eval").begin_object();
-        j.field("gt", options.gt_path);
+        j.field("gt", gt_used);
         j.field("pairs", eval.pairs);
         j.field("rmse_z_m", eval.rmse_z_m);
         j.field("ate_rmse_m", eval.ate_rmse_m);

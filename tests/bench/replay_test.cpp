@@ -79,6 +79,32 @@ class ReplayTest : public ::testing::Test {
 std::string ReplayTest::dir_, ReplayTest::bag_, ReplayTest::gt_;
 double ReplayTest::path_length_m_ = 0.0;
 
+// Without a TUM file, the ground-truth topic recorded in the bag scores the run: the same
+// numbers as the TUM file of the same poses (written with 9 decimals, hence the tolerance).
+TEST_F(ReplayTest, ScoresAgainstTheBagsGroundTruthTopicWithoutATumFile) {
+    auto config = io::load_config(std::string(PLUMB_SOURCE_DIR) + "/config/vlp16.yaml");
+    ASSERT_TRUE(config.ok()) << config.error();
+    config->common.gt_topic = sim::kGroundTruthTopic;
+    auto source = io::BagSource::open(bag_, *config);
+    ASSERT_TRUE(source.ok()) << source.error();
+    ReplayOptions opt;
+    opt.input_path = bag_;
+    opt.out_dir = dir_ + "/gt_topic";
+    opt.progress = false;
+    opt.timing = false;
+    auto from_topic = run_replay(**source, *config, opt);
+    ASSERT_TRUE(from_topic.ok()) << from_topic.error();
+    ASSERT_TRUE(from_topic->has_eval);
+    EXPECT_TRUE(fs::exists(opt.out_dir + "/gt_from_source.tum"));
+    const ReplaySummary from_file = replay(dir_ + "/gt_file", false);
+    ASSERT_TRUE(from_file.has_eval);
+    EXPECT_NEAR(from_topic->ate_rmse_m, from_file.ate_rmse_m, 1e-6 + 1e-6 * from_file.ate_rmse_m);
+    EXPECT_NEAR(from_topic->rmse_z_m, from_file.rmse_z_m, 1e-6 + 1e-6 * from_file.rmse_z_m);
+    EXPECT_NEAR(from_topic->gt_path_length_m, path_length_m_, 0.01 * path_length_m_);
+    const std::string manifest = slurp(opt.out_dir + "/manifest.json");
+    EXPECT_NE(manifest.find("gt_from_source.tum"), std::string::npos);
+}
+
 TEST_F(ReplayTest, SimulatedBagInScoredTrajectoryOut) {
     const ReplaySummary s = replay(dir_ + "/run_a", true);
     EXPECT_EQ(s.outcome, "ok");
