@@ -66,3 +66,25 @@ service:
     stall_timeout_s: 2.0               # s without progress: stop kicking, systemd restarts plumbd
     trajectory_path: ""                # TUM file to append poses to (under /var/lib/plumb), "": none
     cloud_every_n: 0                   # registered cloud every n-th scan, 0: none
+
+# IMU over SocketCAN instead of DDS, and a health heartbeat frame for the vehicle's supervisor.
+# Frame layout (ids, byte offsets, scale, endianness, counter, checksum): io/include/plumb/io/
+# can_config.hpp. With can.enabled the DDS IMU topic is not read.
+can:
+    enabled: false
+    interface: can0
+    imu_map:
+        mode: split                    # split: accel and gyro frames; combined: one frame
+        accel_id: 0x100
+        gyro_id: 0x101
+        value_bytes: 2
+        signed: true
+        big_endian: false
+        accel_scale: [0.001, 0.001, 0.001]    # m/s^2 per count
+        gyro_scale: [1e-4, 1e-4, 1e-4]        # rad/s per count
+        max_pair_dt: 0.002                    # s between the accel and gyro frame of one sample
+    heartbeat:
+        enabled: false
+        id: 0x180
+        rate: 10                       # Hz
+        checksum: xor

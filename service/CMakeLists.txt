@@ -17,6 +17,11 @@ if(PLUMB_SERVICE_SOURCES)
   target_link_libraries(plumbd PRIVATE plumb_service plumb_bench plumb_warnings)
   # Where --demo finds config/sim.yaml and the loopback Cyclone XML in a build tree.
   target_compile_definitions(plumbd PRIVATE PLUMB_SOURCE_DIR_STR="${PROJECT_SOURCE_DIR}")
+  # IMU over SocketCAN and the health heartbeat (io/src/can/can.cmake).
+  if(TARGET plumb_io_can)
+    target_link_libraries(plumbd PRIVATE plumb_io_can)
+    target_compile_definitions(plumbd PRIVATE PLUMB_HAVE_CAN=1)
+  endif()
   install(TARGETS plumbd RUNTIME DESTINATION bin)
   install(FILES ${PROJECT_SOURCE_DIR}/systemd/plumbd.service DESTINATION lib/systemd/system
     OPTIONAL)

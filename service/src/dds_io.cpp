@@ -38,11 +38,14 @@ io::Expected<std::unique_ptr<DdsInput>> DdsInput::create(const io::DdsParticipan
     io::DdsReaderLimits limits;
     limits.max_points = pipeline->max_raw_points();
     DdsInput* self = in.get();
-    auto imu =
-        io::DdsReader<io::ImuMsg>::create(participant, in->topics_.imu, io::dds_imu_qos(config.dds),
-                                          [self](const io::ImuMsg& m) { self->on_imu(m); });
-    if (!imu) return io::Error{imu.error()};
-    in->imu_reader_.emplace(std::move(*imu));
+    // With can.enabled the IMU arrives over SocketCAN, and the IMU ring has one producer only.
+    if (!config.can.enabled) {
+        auto imu = io::DdsReader<io::ImuMsg>::create(
+            participant, in->topics_.imu, io::dds_imu_qos(config.dds),
+            [self](const io::ImuMsg& m) { self->on_imu(m); });
+        if (!imu) return io::Error{imu.error()};
+        in->imu_reader_.emplace(std::move(*imu));
+    }
     if (config.preprocess.lidar_type == io::LidarType::kLivox) {
         auto r = io::DdsReader<io::LivoxCustomMsg>::create(
             participant, in->topics_.lidar, io::dds_cloud_qos(config.dds),
@@ -135,15 +138,16 @@ std::size_t DdsInput::matched_writers() const {
 }
 
 bool DdsInput::wait_for_writers(std::size_t n, double timeout_s) const {
-    const bool imu = imu_reader_ && imu_reader_->wait_for_writers(n, timeout_s);
+    const bool imu = !imu_reader_ || imu_reader_->wait_for_writers(n, timeout_s);
     const bool lidar = (cloud_reader_ && cloud_reader_->wait_for_writers(n, timeout_s)) ||
                        (livox_reader_ && livox_reader_->wait_for_writers(n, timeout_s));
     return imu && lidar;
 }
 
 std::string DdsInput::describe() const {
-    return "dds " + topics_.lidar + " + " + topics_.imu + " (domain " +
-           std::to_string(config_.dds.domain_id) + ")";
+    return "dds " + topics_.lidar + " + " +
+           (imu_reader_ ? topics_.imu : std::string("IMU over CAN ") + config_.can.interface) +
+           " (domain " + std::to_string(config_.dds.domain_id) + ")";
 }
 
 io::Expected<std::unique_ptr<DdsOutput>> DdsOutput::create(const io::DdsParticipant& participant,

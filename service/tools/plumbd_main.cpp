@@ -25,6 +25,9 @@
 #include "plumb/service/pipeline.hpp"
 #include "plumb/service/sd_notify.hpp"
 #include "plumb/service/trajectory_sink.hpp"
+#ifdef PLUMB_HAVE_CAN
+#include "plumb/io/can_socket.hpp"
+#endif
 #ifdef PLUMB_HAVE_DDS
 #include "plumb/io/dds.hpp"
 #include "plumb/service/dds_io.hpp"
@@ -155,6 +158,24 @@ std::string status_line(const plumb::service::Pipeline& p, std::uint64_t rejecte
 
 }  // namespace
 
+#ifdef PLUMB_HAVE_CAN
+// Hands each result's health to the CAN heartbeat sender (set_status is lock-free), from the
+// publisher thread like every other output.
+class CanHeartbeatSink final : public plumb::service::OutputSink {
+  public:
+    explicit CanHeartbeatSink(plumb::io::CanHeartbeatSender* sender) : sender_(sender) {}
+    void publish(const plumb::service::OutputRecord& record,
+                 const plumb::service::PublishInfo& /*info*/) override {
+        const auto level = static_cast<plumb::io::HeartbeatLevel>(record.health.level);
+        sender_->set_status(level, static_cast<int>(record.health.layout),
+                            record.health.current_gap_s, record.health.resets);
+    }
+
+  private:
+    plumb::io::CanHeartbeatSender* sender_;
+};
+#endif
+
 int main(int argc, char** argv) {
     Args args;
     if (const int rc = parse_args(argc, argv, &args); rc >= 0) return rc;
@@ -219,6 +240,21 @@ int main(int argc, char** argv) {
     output.value()->set_pipeline(&pipeline);
     pipeline.add_sink(output.value().get());
 #endif
+#ifdef PLUMB_HAVE_CAN
+    // The heartbeat sink must be in place before the publisher thread starts.
+    std::unique_ptr<plumb::io::CanHeartbeatSender> can_beat;
+    std::unique_ptr<CanHeartbeatSink> can_beat_sink;
+    if (config.can.heartbeat.enabled) {
+        auto b = plumb::io::CanHeartbeatSender::open(config.can);
+        if (!b) {
+            std::fprintf(stderr, "plumbd: CAN heartbeat: %s\n", b.error().c_str());
+            return 1;
+        }
+        can_beat = std::move(*b);
+        can_beat_sink = std::make_unique<CanHeartbeatSink>(can_beat.get());
+        pipeline.add_sink(can_beat_sink.get());
+    }
+#endif
 
     logger.start();
     log(LogLevel::kInfo, "plumbd " + std::string(args.demo ? "demo" : "field") + " mode, config " +
@@ -252,6 +288,42 @@ int main(int argc, char** argv) {
     }
     output.value()->set_input(input.value().get());
     log(LogLevel::kInfo, "input: " + input.value()->describe());
+#endif
+#ifdef PLUMB_HAVE_CAN
+    // IMU over SocketCAN (field mode): the CAN reader is the IMU ring's one producer and the
+    // DDS IMU reader is not created. The heartbeat goes out at its own rate.
+    std::unique_ptr<plumb::io::CanImuReader> can_reader;
+    std::thread can_reader_thread;
+    std::thread can_beat_thread;
+    if (config.can.enabled && args.demo) {
+        log(LogLevel::kError,
+            "can.enabled: the demo sends its IMU over DDS; disable can for --demo");
+        pipeline.stop();
+        logger.stop();
+        return 2;
+    }
+    if (config.can.enabled) {
+        auto r = plumb::io::CanImuReader::open(config.can);
+        if (!r) {
+            log(LogLevel::kError, "CAN IMU input: " + r.error());
+            pipeline.stop();
+            logger.stop();
+            return 1;
+        }
+        can_reader = std::move(*r);
+        can_reader_thread = std::thread([&] {
+            const auto st =
+                can_reader->run([&](const plumb::core::ImuSample& s) { pipeline.push_imu(s); });
+            if (!st) log(LogLevel::kError, "CAN IMU input stopped: " + st.error());
+        });
+        log(LogLevel::kInfo, "IMU input: SocketCAN " + config.can.interface);
+    }
+    if (can_beat) {
+        can_beat_thread = std::thread([&] {
+            const auto st = can_beat->run();
+            if (!st) log(LogLevel::kError, "CAN heartbeat stopped: " + st.error());
+        });
+    }
 #endif
     // Config valid, buffers allocated, readers up: ready.
     if (auto st = notifier.ready(); !st) log(LogLevel::kWarn, st.error());
@@ -388,6 +460,10 @@ int main(int argc, char** argv) {
 #ifdef PLUMB_HAVE_DDS
     input.value().reset();  // no more callbacks into the pipeline
 #endif
+#ifdef PLUMB_HAVE_CAN
+    if (can_reader) can_reader->request_stop();
+    if (can_reader_thread.joinable()) can_reader_thread.join();
+#endif
     pipeline.stop(0.5);
     const double stop_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_stop).count();
     const plumb::service::LatencyStats all = pipeline.latency(true);
@@ -401,6 +477,10 @@ int main(int argc, char** argv) {
                   static_cast<unsigned long long>(c.imu_processed),
                   static_cast<unsigned long long>(c.drops()), all.p50_ms, all.p99_ms, all.max_ms,
                   static_cast<unsigned long long>(all.samples));
+#ifdef PLUMB_HAVE_CAN
+    if (can_beat) can_beat->request_stop();  // after the final health went out
+    if (can_beat_thread.joinable()) can_beat_thread.join();
+#endif
     log(LogLevel::kInfo, summary);
     if (args.demo) std::printf("%s\n", summary);
     logger.stop();

@@ -1,0 +1,68 @@
+// plumbd with IMU over SocketCAN: the host kernel has no AF_CAN (the socket layer itself is
+// tested in the qemu VM, tests/can_vm), so here the daemon's wiring is checked where it can
+// fail: a CAN interface that is not there stops plumbd with a message naming it and a non-zero
+// exit, before READY, and the demo refuses CAN input. It runs in a private network namespace.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "common/netns.hpp"
+
+namespace {
+
+struct DaemonRun {
+    int exit_code = -1;
+    std::string output;
+};
+
+DaemonRun run_plumbd(const std::string& yaml, const std::string& extra_args) {
+    const std::string tag = std::to_string(::getpid());
+    const std::string cfg = "/tmp/plumbd_can_test_" + tag + ".yaml";
+    const std::string log = "/tmp/plumbd_can_test_" + tag + ".log";
+    std::ofstream(cfg) << yaml;
+    const std::string cmd = "CYCLONEDDS_URI=file://" + plumb::test::loopback_dds_xml() +
+                            " timeout 20 " + std::string(PLUMB_BINARY_DIR) +
+                            "/service/plumbd --config " + cfg + " " + extra_args + " > " + log +
+                            " 2>&1";
+    const int status = std::system(cmd.c_str());
+    DaemonRun r;
+    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    std::ifstream in(log);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    r.output = ss.str();
+    std::remove(cfg.c_str());
+    std::remove(log.c_str());
+    return r;
+}
+
+TEST(PlumbdCan, MissingImuInterfaceStopsWithItsName) {
+    const DaemonRun r = run_plumbd("can:\n  enabled: true\n  interface: vcan_absent\n", "");
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_NE(r.output.find("CAN IMU input"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("vcan_absent"), std::string::npos) << r.output;
+    // The DDS IMU reader is not created when the IMU comes over CAN.
+    EXPECT_NE(r.output.find("IMU over CAN vcan_absent"), std::string::npos) << r.output;
+}
+
+TEST(PlumbdCan, MissingHeartbeatInterfaceStopsWithItsName) {
+    const DaemonRun r =
+        run_plumbd("can:\n  interface: vcan_absent\n  heartbeat:\n    enabled: true\n", "");
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_NE(r.output.find("CAN heartbeat"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("vcan_absent"), std::string::npos) << r.output;
+}
+
+TEST(PlumbdCan, DemoRefusesCanInput) {
+    const DaemonRun r =
+        run_plumbd("can:\n  enabled: true\n  interface: vcan_absent\n", "--demo --duration-s 2");
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find("disable can for --demo"), std::string::npos) << r.output;
+}
+
+}  // namespace
