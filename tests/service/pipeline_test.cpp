@@ -189,6 +189,67 @@ TEST(Pipeline, SameTrajectoryAsTheEstimatorCalledDirectly) {
     EXPECT_EQ(c.scans_processed, direct.size());
 }
 
+// The health monitor runs inside the daemon's estimator: a corrupted IMU burst arriving through
+// the rings is detected, reset once, published with the result, and healthy corrections follow.
+class HealthSink final : public OutputSink {
+  public:
+    HealthSink() { records.reserve(1000); }
+    void publish(const OutputRecord& r, const PublishInfo&) override {
+        if (records.size() < records.capacity()) {
+            records.push_back({r.result.status, r.health.resets, r.health.level, r.result.reset,
+                               r.result.reset_reason});
+        }
+    }
+    struct Row {
+        core::ScanStatus status;
+        std::uint64_t resets;
+        core::HealthLevel level;
+        bool reset;
+        core::DivergenceReason reason;
+    };
+    std::vector<Row> records;
+};
+
+TEST(Pipeline, CorruptedImuBurstIsResetOnceAndPublished) {
+    const io::PlumbConfig config = rig_config();
+    Recording rec = make_recording(12.0);
+    // 0.1 s of a 2000 m/s^2 accelerometer spike at 6 s: 200 m/s of false velocity.
+    for (core::ImuSample& s : rec.imu) {
+        const double t = s.stamp_s - kEpoch;
+        if (t >= 6.0 && t < 6.1) s.acc_mps2.x() += 2000.0;
+    }
+    Pipeline p(config);
+    HealthSink sink;
+    p.add_sink(&sink);
+    EXPECT_TRUE(p.start().empty());
+    feed(p, rec);
+    p.close_input();
+    ASSERT_TRUE(p.wait_finished(60.0));
+    p.stop();
+
+    ASSERT_GE(sink.records.size(), 100U);
+    int reset_records = 0;
+    std::size_t first_reset = sink.records.size();
+    for (std::size_t i = 0; i < sink.records.size(); ++i) {
+        if (sink.records[i].reset) {
+            ++reset_records;
+            first_reset = std::min(first_reset, i);
+            EXPECT_EQ(sink.records[i].level, core::HealthLevel::kError);
+            EXPECT_EQ(sink.records[i].reason, core::DivergenceReason::kSpeed);
+        }
+    }
+    EXPECT_EQ(reset_records, 1);  // counted once
+    ASSERT_LT(first_reset, sink.records.size());
+    EXPECT_EQ(sink.records.back().resets, 1U);
+    // Healthy again: the last 3 s are corrected scans at level OK.
+    const std::size_t tail = 30;
+    ASSERT_GT(sink.records.size() - first_reset, tail);
+    for (std::size_t i = sink.records.size() - tail; i < sink.records.size(); ++i) {
+        EXPECT_EQ(sink.records[i].status, core::ScanStatus::kCorrected) << i;
+        EXPECT_EQ(sink.records[i].level, core::HealthLevel::kOk) << i;
+    }
+}
+
 TEST(Pipeline, OverflowOfSmallRingsIsCountedExactly) {
     io::PlumbConfig config = rig_config();
     config.service.imu_ring_capacity = 8;
