@@ -227,7 +227,9 @@ io::HealthSample DdsOutput::health(const OutputRecord& r, const CountersSnapshot
     h.scans_received = c.scan_in;
     h.imu_dropped = c.imu_ring_full;
     h.scans_dropped = c.scan_ring_full + c.scan_late + c.scan_oversized;
-    h.imu_rejected = c.imu_rejected;
+    h.imu_rejected = c.imu_rejected + (extra_imu_rejected_ != nullptr
+                                           ? extra_imu_rejected_->load(std::memory_order_relaxed)
+                                           : 0U);
     h.scans_rejected = c.scan_queue_rejected + in_rejected;
     h.core_ms_last = r.core_ms;
     h.latency_ms_last = latency_ms;

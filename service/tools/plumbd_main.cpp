@@ -241,6 +241,12 @@ int main(int argc, char** argv) {
     pipeline.add_sink(output.value().get());
 #endif
 #ifdef PLUMB_HAVE_CAN
+    // Bad CAN frames (wrong DLC, unknown id, counter jump, checksum, unpaired) reach Health's
+    // imu_rejected through this count, refreshed by the main loop from the reader's stats.
+    std::atomic<std::uint64_t> can_imu_rejected{0};
+#ifdef PLUMB_HAVE_DDS
+    output.value()->set_extra_imu_rejections(&can_imu_rejected);
+#endif
     // The heartbeat sink must be in place before the publisher thread starts.
     std::unique_ptr<plumb::io::CanHeartbeatSender> can_beat;
     std::unique_ptr<CanHeartbeatSink> can_beat_sink;
@@ -420,6 +426,16 @@ int main(int argc, char** argv) {
         if (config.service.watchdog && wd_period_s > 0.0 && progressing) notifier.watchdog();
 #ifdef PLUMB_HAVE_DDS
         rejected_in = input.value()->rejected();
+#endif
+#ifdef PLUMB_HAVE_CAN
+        if (can_reader) {
+            const plumb::io::CanReaderStats cs = can_reader->stats();
+            const std::uint64_t bad = cs.rejects.total();
+            if (bad > can_imu_rejected.load()) {
+                log(LogLevel::kWarn, "CAN: " + std::to_string(bad) + " bad IMU frames rejected");
+            }
+            can_imu_rejected.store(bad);
+        }
 #endif
         // Drops are logged from here (the counters are atomics), never from the real-time side.
         const plumb::service::CountersSnapshot c = plumb::service::snapshot(pipeline.counters());

@@ -3,6 +3,7 @@
 // the pipeline; DdsOutput is the publisher-side sink that writes Odometry, tf and Health.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -60,6 +61,9 @@ class DdsOutput final : public OutputSink {
     void set_input(const DdsInput* input) { input_ = input; }
     // Latency statistics for Health (may be null).
     void set_pipeline(const Pipeline* pipeline) { pipeline_ = pipeline; }
+    // IMU samples rejected by another input (the CAN reader's bad frames), added to Health's
+    // imu_rejected (may be null). Set before the pipeline starts; the owner updates the count.
+    void set_extra_imu_rejections(const std::atomic<std::uint64_t>* n) { extra_imu_rejected_ = n; }
 
     void publish(const OutputRecord& record, const PublishInfo& info) override;
     void finish(const CountersSnapshot& counters) override;
@@ -74,6 +78,7 @@ class DdsOutput final : public OutputSink {
     io::PlumbConfig config_;
     const DdsInput* input_ = nullptr;
     const Pipeline* pipeline_ = nullptr;
+    const std::atomic<std::uint64_t>* extra_imu_rejected_ = nullptr;
     std::optional<io::DdsWriter<io::OdometrySample>> odom_;
     std::optional<io::DdsWriter<io::TransformSample>> tf_;
     std::optional<io::DdsWriter<io::HealthSample>> health_;
