@@ -4,26 +4,16 @@
 
 #include <string>
 
+#include "common/config_expect.hpp"
 #include "plumb/io/can_config_check.hpp"
 #include "plumb/io/config.hpp"
 
 namespace plumb::io {
 namespace {
 
-::testing::AssertionResult contains(const std::string& text, const std::string& part) {
-    if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
-    return ::testing::AssertionFailure() << "\"" << part << "\" not in \"" << text << "\"";
-}
-
 void expect_error(const std::string& yaml, const std::string& key, int line,
                   const std::string& fragment) {
-    const auto result = parse_config(yaml, "can.yaml");
-    ASSERT_FALSE(result.ok()) << "accepted:\n" << yaml;
-    // Without a line (every key involved at its default) the message has none.
-    const std::string where =
-        "can.yaml" + (line > 0 ? ":" + std::to_string(line) : "") + ": error: " + key + ": ";
-    EXPECT_TRUE(contains(result.error(), where)) << result.error();
-    EXPECT_TRUE(contains(result.error(), fragment)) << result.error();
+    test::expect_config_error("can.yaml", yaml, key, line, fragment);
 }
 
 TEST(ConfigCan, DefaultsAreValid) {

@@ -5,26 +5,16 @@
 
 #include <string>
 
+#include "common/config_expect.hpp"
 #include "plumb/io/config.hpp"
 #include "plumb/io/dds_types.hpp"
 
 namespace plumb::io {
 namespace {
 
-::testing::AssertionResult contains(const std::string& text, const std::string& part) {
-    if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
-    return ::testing::AssertionFailure() << "\"" << part << "\" not in \"" << text << "\"";
-}
-
 void expect_error(const std::string& yaml, const std::string& key, int line,
                   const std::string& fragment) {
-    const auto result = parse_config(yaml, "dds.yaml");
-    ASSERT_FALSE(result.ok()) << "accepted:\n" << yaml;
-    // A key the file did not write (line -1) is named without a line.
-    const std::string at = line > 0 ? ":" + std::to_string(line) : "";
-    const std::string where = "dds.yaml" + at + ": error: " + key + ": ";
-    EXPECT_TRUE(contains(result.error(), where)) << result.error();
-    EXPECT_TRUE(contains(result.error(), fragment)) << result.error();
+    test::expect_config_error("dds.yaml", yaml, key, line, fragment);
 }
 
 const std::string kXml = std::string(PLUMB_SOURCE_DIR) + "/config/cyclonedds-loopback.xml";

@@ -6,24 +6,16 @@
 #include <sstream>
 #include <string>
 
+#include "common/config_expect.hpp"
+
 namespace plumb::io {
 namespace {
 
-// gmock is not linked: a plain substring check that prints both strings on failure.
-::testing::AssertionResult contains(const std::string& text, const std::string& part) {
-    if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
-    return ::testing::AssertionFailure() << "\"" << part << "\" not in \"" << text << "\"";
-}
+using test::contains;
 
-// The error must name the file, the 1-based line, the key path and what was expected.
 void expect_error(const std::string& yaml, const std::string& key, int line,
                   const std::string& fragment) {
-    const auto result = parse_config(yaml, "test.yaml");
-    ASSERT_FALSE(result.ok()) << "accepted:\n" << yaml;
-    const std::string& msg = result.error();
-    const std::string where = "test.yaml:" + std::to_string(line) + ": error: ";
-    EXPECT_TRUE(contains(msg, key.empty() ? where : where + key + ": ")) << msg;
-    EXPECT_TRUE(contains(msg, fragment)) << msg;
+    test::expect_config_error("test.yaml", yaml, key, line, fragment);
 }
 
 PlumbConfig parse_ok(const std::string& yaml) {
