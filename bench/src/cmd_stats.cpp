@@ -148,6 +148,25 @@ int require(const Args& args, const std::vector<std::string>& names, const char*
     return 0;
 }
 
+// The common start of the paired subcommands (tost, wilcoxon, interaction): flags, --help, no
+// positional arguments, the required files. Returns -1 to go on, otherwise the exit code.
+int parse_paired(int argc, char** argv, const std::set<std::string>& value_flags,
+                 const std::set<std::string>& bool_flags, const std::vector<std::string>& required,
+                 const char* usage, Args* args) {
+    if (int rc = parse_args(argc, argv, 2, value_flags, bool_flags, usage, args); rc != 0) {
+        return rc;
+    }
+    if (args->help) {
+        std::fputs(usage, stdout);
+        return 0;
+    }
+    if (!args->positional.empty()) {
+        return usage_error(usage, "unexpected argument '" + args->positional[0] + "'");
+    }
+    if (int rc = require(*args, required, usage); rc != 0) return rc;
+    return -1;
+}
+
 int parse_margin(const Args& args, const char* usage, double* margin) {
     const auto it = args.values.find("--margin");
     if (it == args.values.end()) return 0;
@@ -285,19 +304,12 @@ void print_wilcoxon(const WilcoxonResult& r) {
 
 int run_tost(int argc, char** argv) {
     Args args;
-    if (int rc = parse_args(argc, argv, 2, {"--baseline", "--treatment", "--margin"},
-                            {"--json", "--intersect"}, kTostUsage, &args);
-        rc != 0) {
+    if (int rc = parse_paired(argc, argv, {"--baseline", "--treatment", "--margin"},
+                              {"--json", "--intersect"}, {"--baseline", "--treatment"}, kTostUsage,
+                              &args);
+        rc >= 0) {
         return rc;
     }
-    if (args.help) {
-        std::fputs(kTostUsage, stdout);
-        return 0;
-    }
-    if (!args.positional.empty()) {
-        return usage_error(kTostUsage, "unexpected argument '" + args.positional[0] + "'");
-    }
-    if (int rc = require(args, {"--baseline", "--treatment"}, kTostUsage); rc != 0) return rc;
     TostOptions options;
     if (int rc = parse_margin(args, kTostUsage, &options.margin); rc != 0) return rc;
     PairedTable t;
@@ -362,19 +374,12 @@ int run_tost(int argc, char** argv) {
 
 int run_wilcoxon(int argc, char** argv) {
     Args args;
-    if (int rc = parse_args(argc, argv, 2, {"--a", "--b", "--exact-max-n"},
-                            {"--json", "--intersect", "--no-correction"}, kWilcoxonUsage, &args);
-        rc != 0) {
+    if (int rc = parse_paired(argc, argv, {"--a", "--b", "--exact-max-n"},
+                              {"--json", "--intersect", "--no-correction"}, {"--a", "--b"},
+                              kWilcoxonUsage, &args);
+        rc >= 0) {
         return rc;
     }
-    if (args.help) {
-        std::fputs(kWilcoxonUsage, stdout);
-        return 0;
-    }
-    if (!args.positional.empty()) {
-        return usage_error(kWilcoxonUsage, "unexpected argument '" + args.positional[0] + "'");
-    }
-    if (int rc = require(args, {"--a", "--b"}, kWilcoxonUsage); rc != 0) return rc;
     WilcoxonOptions options;
     if (int rc = parse_wilcoxon_options(args, kWilcoxonUsage, &options); rc != 0) return rc;
     PairedTable t;
@@ -418,20 +423,12 @@ int run_wilcoxon(int argc, char** argv) {
 int run_interaction(int argc, char** argv) {
     const std::vector<std::string> files = {"--online", "--fixg", "--fixba", "--fixgba"};
     Args args;
-    if (int rc = parse_args(argc, argv, 2,
-                            {"--online", "--fixg", "--fixba", "--fixgba", "--exact-max-n"},
-                            {"--json", "--intersect", "--no-correction"}, kInteractionUsage, &args);
-        rc != 0) {
+    if (int rc = parse_paired(
+            argc, argv, {"--online", "--fixg", "--fixba", "--fixgba", "--exact-max-n"},
+            {"--json", "--intersect", "--no-correction"}, files, kInteractionUsage, &args);
+        rc >= 0) {
         return rc;
     }
-    if (args.help) {
-        std::fputs(kInteractionUsage, stdout);
-        return 0;
-    }
-    if (!args.positional.empty()) {
-        return usage_error(kInteractionUsage, "unexpected argument '" + args.positional[0] + "'");
-    }
-    if (int rc = require(args, files, kInteractionUsage); rc != 0) return rc;
     WilcoxonOptions options;
     if (int rc = parse_wilcoxon_options(args, kInteractionUsage, &options); rc != 0) return rc;
     PairedTable t;
