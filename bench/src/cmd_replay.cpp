@@ -27,6 +27,7 @@ constexpr const char* kUsage =
     "  --config FILE      plumb YAML config (config/vlp16.yaml, ...); required\n"
     "  --out DIR          run directory (created); required\n"
     "  --layout NAME      override estimator.layout: online fix_g fix_ba fix_g_ba and *_noext\n"
+    "  --set KEY=VALUE    override one config key (repeatable), e.g. --set mapping.acc_cov=0.2\n"
     "  --rate R           replay at R x real time (default: as fast as possible)\n"
     "  --gt FILE          TUM ground truth to score against (default: BAG's X.gt.tum if present)\n"
     "  --save-map FILE    write the final map as a binary PCD\n"
@@ -87,6 +88,7 @@ bool parse_switch(const std::string& spec, core::HealthConfig* h) {
 int cmd_replay(int argc, char** argv) {
     ReplayOptions opt;
     std::string layout_override;
+    std::vector<std::string> overrides;  // --set KEY=VALUE, applied in order
     std::string switch_spec;
     std::string conditioning;
     bool no_reset = false;
@@ -109,6 +111,8 @@ int cmd_replay(int argc, char** argv) {
             opt.out_dir = value("--out");
         } else if (a == "--layout") {
             layout_override = value("--layout");
+        } else if (a == "--set") {
+            overrides.emplace_back(value("--set"));
         } else if (a == "--rate") {
             char* end = nullptr;
             const char* v = value("--rate");
@@ -170,7 +174,7 @@ int cmd_replay(int argc, char** argv) {
         std::fprintf(stderr, "plumb replay: BAG, --config and --out are required\n\n%s", kUsage);
         return 2;
     }
-    auto config = io::load_config(opt.config_path);
+    auto config = io::load_config(opt.config_path, overrides);
     if (!config) {
         std::fprintf(stderr, "plumb replay: %s\n", config.error().c_str());
         return 1;

@@ -12,6 +12,7 @@
 
 #include "plumb/bench/study.hpp"
 #include "plumb/core/layout.hpp"
+#include "plumb/io/config.hpp"
 #include "plumb/io/modifiers.hpp"
 
 namespace plumb::bench {
@@ -108,13 +109,14 @@ void check_replay_args(const std::vector<std::string>& args, const YAML::Node& a
         const std::string& a = args[i];
         if (a == "--dropout-legacy" || a == "--no-reset" || a == "--no-timing") continue;
         const bool takes_value = a == "--dropout" || a == "--range-cap" || a == "--fov-deg" ||
-                                 a == "--switch" || a == "--conditioning";
+                                 a == "--switch" || a == "--conditioning" || a == "--set";
         if (!takes_value) {
-            fail(at, key,
-                 "'" + a +
-                     "' is not a campaign replay flag (--dropout G/P[@O], --dropout-legacy, "
-                     "--range-cap R, --fov-deg D, --switch SPEC, --conditioning M, --no-reset, "
-                     "--no-timing)");
+            fail(
+                at, key,
+                "'" + a +
+                    "' is not a campaign replay flag (--dropout G/P[@O], --dropout-legacy, "
+                    "--range-cap R, --fov-deg D, --switch SPEC, --conditioning M, --set KEY=VALUE, "
+                    "--no-reset, --no-timing)");
         }
         if (i + 1 >= args.size()) fail(at, key, a + " needs a value");
         const std::string& v = args[++i];
@@ -123,6 +125,15 @@ void check_replay_args(const std::vector<std::string>& args, const YAML::Node& a
             if (!d) fail(at, key, "--dropout " + d.error());
         } else if (a == "--range-cap" || a == "--fov-deg") {
             if (!is_number_above_zero(v)) fail(at, key, a + " needs a number > 0, got '" + v + "'");
+        } else if (a == "--set") {
+            // The key must be in the config schema; its value is checked when the job loads it.
+            if (v.find('=') == std::string::npos || v.front() == '=') {
+                fail(at, key, "--set needs KEY=VALUE, got '" + v + "'");
+            }
+            const std::string set_key = v.substr(0, v.find('='));
+            bool known_key = false;
+            for (const auto& info : io::config_keys()) known_key |= info.path == set_key;
+            if (!known_key) fail(at, key, "--set " + set_key + ": not a config key");
         } else if (a == "--conditioning") {
             if (v != "conditioned" && v != "marginal") {
                 fail(at, key, "--conditioning is conditioned or marginal, got '" + v + "'");

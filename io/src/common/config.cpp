@@ -732,9 +732,42 @@ struct DumpTree {
     }
 };
 
+// Turns "a.b.c=VALUE" into the document {a: {b: {c: VALUE}}}. Returns the dotted path, or an
+// error message.
+Expected<std::string> apply_override(YAML::Node* doc, const std::string& text) {
+    const std::size_t eq = text.find('=');
+    if (eq == std::string::npos || eq == 0) {
+        return Error{"--set '" + text + "': expected KEY=VALUE, e.g. mapping.acc_cov=0.2"};
+    }
+    const std::string path = text.substr(0, eq);
+    std::vector<std::string> parts;
+    for (std::size_t start = 0;;) {
+        const std::size_t dot = path.find('.', start);
+        parts.push_back(path.substr(start, dot == std::string::npos ? dot : dot - start));
+        if (parts.back().empty()) return Error{"--set '" + text + "': empty key in '" + path + "'"};
+        if (dot == std::string::npos) break;
+        start = dot + 1;
+    }
+    YAML::Node value;
+    try {
+        value = YAML::Load(text.substr(eq + 1));
+    } catch (const YAML::Exception& e) {
+        return Error{"--set '" + text + "': the value is not YAML: " + e.msg};
+    }
+    if (value.IsNull()) return Error{"--set '" + text + "': no value"};
+    for (std::size_t i = parts.size(); i-- > 0;) {
+        YAML::Node map(YAML::NodeType::Map);
+        map[parts[i]] = value;
+        value = map;
+    }
+    *doc = value;
+    return path;
+}
+
 }  // namespace
 
-Expected<PlumbConfig> parse_config(const std::string& yaml_text, const std::string& origin) {
+Expected<PlumbConfig> parse_config(const std::string& yaml_text, const std::string& origin,
+                                   const std::vector<std::string>& overrides) {
     YAML::Node root;
     try {
         root = YAML::Load(yaml_text);
@@ -744,8 +777,7 @@ Expected<PlumbConfig> parse_config(const std::string& yaml_text, const std::stri
     }
     PlumbConfig config;
     config.source_file = origin;
-    if (root.IsNull()) return config;  // an empty file is the default config
-    if (!root.IsMap()) {
+    if (!root.IsNull() && !root.IsMap()) {
         ConfigError err{line_of(root), "",
                         "expected a mapping of sections (" + names_under("", true) + "), got " +
                             node_text(root)};
@@ -754,7 +786,7 @@ Expected<PlumbConfig> parse_config(const std::string& yaml_text, const std::stri
     std::vector<Assignment> assignments;
     ConfigError err;
     try {
-        if (!walk(root, "", &assignments, &err)) return Error{render(err, origin)};
+        if (root.IsMap() && !walk(root, "", &assignments, &err)) return Error{render(err, origin)};
         // Table order, so that plumb's own keys override FAST-LIO2's aliases of the same field.
         // Indices are sorted, not the nodes: assigning a YAML::Node rebinds the document.
         std::vector<std::size_t> order(assignments.size());
@@ -762,11 +794,31 @@ Expected<PlumbConfig> parse_config(const std::string& yaml_text, const std::stri
         std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
             return assignments[a].row < assignments[b].row;
         });
+        // Overrides come after the whole file, in command-line order, so that one always wins,
+        // alias or not. Each is its own small document, walked against the same table.
+        std::vector<std::string> override_origin(order.size(), origin);
+        for (const std::string& o : overrides) {
+            YAML::Node doc;
+            auto path = apply_override(&doc, o);
+            if (!path) return Error{origin + ": error: " + path.error()};
+            const std::string where = origin + " (--set " + o + ")";
+            if (!walk(doc, "", &assignments, &err)) {
+                err.line = -1;
+                return Error{render(err, where)};
+            }
+            while (order.size() < assignments.size()) {
+                order.push_back(order.size());
+                override_origin.push_back(where);
+            }
+        }
         std::map<std::string, int> lines;
-        for (const std::size_t i : order) {
-            const Assignment& a = assignments[i];
-            if (!apply(*a.row, a.value, &config, &err)) return Error{render(err, origin)};
-            lines[std::string(a.row->path)] = line_of(a.value);
+        for (std::size_t k = 0; k < order.size(); ++k) {
+            const Assignment& a = assignments[order[k]];
+            if (!apply(*a.row, a.value, &config, &err)) {
+                if (override_origin[k] != origin) err.line = -1;
+                return Error{render(err, override_origin[k])};
+            }
+            lines[std::string(a.row->path)] = override_origin[k] == origin ? line_of(a.value) : -1;
         }
         if (!check_cross(config, lines, &err)) return Error{render(err, origin)};
         // The yaw-based time fallback needs the sweep length; FAST-LIO2 derives it the same way.
@@ -779,7 +831,10 @@ Expected<PlumbConfig> parse_config(const std::string& yaml_text, const std::stri
     return config;
 }
 
-Expected<PlumbConfig> load_config(const std::string& path) {
+Expected<PlumbConfig> load_config(const std::string& path) { return load_config(path, {}); }
+
+Expected<PlumbConfig> load_config(const std::string& path,
+                                  const std::vector<std::string>& overrides) {
     std::ifstream in(path, std::ios::binary);
     if (!in) {
         return Error{"cannot open config file '" + path + "': " + std::strerror(errno)};
@@ -787,7 +842,7 @@ Expected<PlumbConfig> load_config(const std::string& path) {
     std::ostringstream text;
     text << in.rdbuf();
     if (in.bad()) return Error{"cannot read config file '" + path + "'"};
-    return parse_config(text.str(), path);
+    return parse_config(text.str(), path, overrides);
 }
 
 std::vector<ConfigKeyInfo> config_keys() {

@@ -58,9 +58,16 @@ struct PlumbConfig {
 // missing file is an error naming the key, the file and the line.
 Expected<PlumbConfig> load_config(const std::string& path);
 
+// The same, then each "KEY=VALUE" of `overrides` (a dotted key path, a YAML value) replaces or
+// adds that key before validation, as `plumb replay --set` and campaign files use it. A bad
+// override is an error that names it.
+Expected<PlumbConfig> load_config(const std::string& path,
+                                  const std::vector<std::string>& overrides);
+
 // Parses YAML text (used by tests and by `plumb` for built-in defaults); `origin` names the
 // source in messages.
-Expected<PlumbConfig> parse_config(const std::string& yaml_text, const std::string& origin);
+Expected<PlumbConfig> parse_config(const std::string& yaml_text, const std::string& origin,
+                                   const std::vector<std::string>& overrides = {});
 
 // One row of the loader's schema, for listings and documentation.
 struct ConfigKeyInfo {
