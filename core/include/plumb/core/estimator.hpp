@@ -109,6 +109,10 @@ class Estimator {
     // P scattered into the full 23D error-state order; removed blocks are zero.
     Eigen::Matrix<double, 23, 23> covariance_full() const noexcept;
     const VoxelMap& map() const noexcept { return map_; }
+    // The last processed scan's finite points, deskewed to its end, in the LiDAR frame at that
+    // time (state() then places them in the world: the registered cloud). Valid until the next
+    // poll or flush.
+    const std::vector<Eigen::Vector3f>& last_scan_lidar() const noexcept { return points_lidar_; }
     std::size_t pending_scans() const noexcept { return pending_count_; }
     const EstimatorConfig& config() const noexcept { return config_; }
 
