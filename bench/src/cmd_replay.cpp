@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <memory>
 #include <string>
 
 #include "plumb/bench/commands.hpp"
@@ -12,10 +13,26 @@
 #include "plumb/io/config.hpp"
 #include "plumb/io/modifiers.hpp"
 #include "plumb/io/prefetch_source.hpp"
+#include "plumb/io/preprocess.hpp"
 
 namespace plumb::bench {
-
 namespace {
+
+// The stages that run on the prefetch thread, owned together: bag -> modifiers -> preprocessing.
+struct ReadStages final : io::Source {
+    ReadStages(std::unique_ptr<io::BagSource> bag_in, const io::ModifierSpec& mods,
+               const io::PlumbConfig& config)
+        : bag(std::move(bag_in)),
+          chain(*bag, mods),
+          pre(chain, config.preprocess, config.estimator.max_scan_points) {}
+    bool next(io::SourceEvent* event) override { return pre.next(event); }
+    const io::Diagnostics& diagnostics() const override { return pre.diagnostics(); }
+    std::string describe() const override { return pre.describe(); }
+
+    std::unique_ptr<io::BagSource> bag;
+    io::ModifierChain chain;
+    io::PreprocessSource pre;
+};
 
 constexpr const char* kUsage =
     "usage: plumb replay BAG --config FILE --out DIR [options]\n"
@@ -41,6 +58,8 @@ constexpr const char* kUsage =
     "  --no-reset         report divergences, never reset\n"
     "\n"
     "stream modifiers (IMU and ground truth untouched; counts in the manifest):\n"
+    "  --start-offset-s T start T s into the bag (IMU and scans before are removed; a dynamic\n"
+    "                     start where the platform moves by then)\n"
     "  --dropout G/P[@O]  remove whole scans G s every P s from O s after the stream start\n"
     "  --dropout-legacy   the dropout window is the last G s of each period\n"
     "  --range-cap R      keep points with |p| < R m (sensor frame)\n"
@@ -151,7 +170,7 @@ int cmd_replay(int argc, char** argv) {
             mods.dropout_enabled = true;
         } else if (a == "--dropout-legacy") {
             mods.dropout.legacy_last = true;
-        } else if (a == "--range-cap" || a == "--fov-deg") {
+        } else if (a == "--range-cap" || a == "--fov-deg" || a == "--start-offset-s") {
             const std::string v = value(a.c_str());
             double x = 0.0;
             if (!parse_number(v, &x) || !(x > 0.0)) {
@@ -159,7 +178,9 @@ int cmd_replay(int argc, char** argv) {
                              v.c_str());
                 return 2;
             }
-            (a == "--range-cap" ? mods.range_cap_m : mods.fov_half_deg) = x;
+            (a == "--range-cap" ? mods.range_cap_m
+             : a == "--fov-deg" ? mods.fov_half_deg
+                                : mods.start_offset_s) = x;
         } else if (!a.empty() && a[0] == '-') {
             std::fprintf(stderr, "plumb replay: unknown option '%s'\n\n%s", a.c_str(), kUsage);
             return 2;
@@ -206,11 +227,12 @@ int cmd_replay(int argc, char** argv) {
         return 1;
     }
     opt.expected_events = (*source)->total_messages();
-    // Bag reading and decoding run a few events ahead on their own thread (same order, same
-    // outputs); the estimator keeps the replay thread to itself. The modifiers wrap that.
-    io::PrefetchSource prefetched(std::move(*source), 16, config->estimator.max_scan_points);
-    io::ModifierChain chain(prefetched, mods);
+    // Bag reading, decoding, the modifiers and preprocessing run a few events ahead on their
+    // own thread (same order, same outputs); the estimator keeps the replay thread to itself.
+    auto staged = std::make_unique<ReadStages>(std::move(*source), mods, *config);
+    const io::ModifierChain& chain = staged->chain;
     if (!mods.empty()) opt.modifiers = &chain;
+    io::PrefetchSource prefetched(std::move(staged), 16, config->estimator.max_scan_points);
 
     std::printf(
         "plumb replay\n  input   %s\n  source  %s\n  config  %s\n  layout  %s (%dD)\n"
@@ -224,7 +246,7 @@ int cmd_replay(int argc, char** argv) {
                 io::dump_config(*config).c_str());
     std::fflush(stdout);
 
-    auto result = run_replay(chain, *config, opt);
+    auto result = run_replay(prefetched, *config, opt);
     if (!result) {
         std::fprintf(stderr, "plumb replay: %s\n", result.error().c_str());
         return 1;

@@ -333,19 +333,30 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
         } else if (event.kind == io::EventKind::kScan) {
             stamp = event.scan.start_stamp_s;
             ++summary.scan_events;
-            const auto t0 = Clock::now();
-            const io::PreprocessStats st = preprocessor.run(event.scan, &down);
-            const double pre_ms =
-                std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-            if (st.nonfinite > 0) diag.count("cloud_nonfinite_points_preprocess", st.nonfinite);
-            const core::ScanQueueStatus q = estimator.add_scan(down);
+            // Preprocessed upstream (cmd_replay does it on the prefetch thread) or here: the
+            // same points either way.
+            if (!event.scan_preprocessed) {
+                const auto t0 = Clock::now();
+                const io::PreprocessStats st = preprocessor.run(event.scan, &down);
+                std::swap(event.scan, down);
+                event.scan_prep.points_raw = st.points_in;
+                event.scan_prep.points_nonfinite = st.nonfinite;
+                event.scan_prep.pre_ms =
+                    std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+            }
+            const io::ScanPrepFacts& prep = event.scan_prep;
+            if (prep.points_nonfinite > 0) {
+                diag.count("cloud_nonfinite_points_preprocess", prep.points_nonfinite);
+            }
+            const core::ScanQueueStatus q = estimator.add_scan(event.scan);
             if (q == core::ScanQueueStatus::kDroppedOldest && !queued.empty()) queued.pop_front();
             if (q == core::ScanQueueStatus::kQueued || q == core::ScanQueueStatus::kDroppedOldest) {
-                queued.push_back({st.points_in, pre_ms});
+                queued.push_back({prep.points_raw, prep.pre_ms});
             }
             if (q != core::ScanQueueStatus::kQueued) {
-                diag.reject(core::to_string(q), config.common.lid_topic, stamp,
-                            std::to_string(st.points_down) + " points after preprocessing");
+                diag.reject(
+                    core::to_string(q), config.common.lid_topic, stamp,
+                    std::to_string(event.scan.points.size()) + " points after preprocessing");
             }
         } else {
             // Ground truth recorded in the bag (common.gt_topic): kept for the evaluation when
@@ -507,6 +518,10 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
             j.field("scans_removed", m.scans_removed);
             j.field("points_seen", m.points_seen);
             j.field("points_removed", m.points_removed);
+            if (m.imu_seen > 0) {
+                j.field("imu_seen", m.imu_seen);
+                j.field("imu_removed", m.imu_removed);
+            }
             j.end_object();
         }
     }

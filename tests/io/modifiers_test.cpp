@@ -195,5 +195,47 @@ TEST(ModifierChain, ChainsInOrderAndReportsEach) {
     EXPECT_TRUE(none.reports().empty());
 }
 
+TEST(StartOffset, RemovesImuAndScansBeforeTheOffsetAndKeepsGroundTruth) {
+    ScriptedSource inner(40.0);  // 800 IMU, 400 scans, 400 ground-truth poses from t = 100 s
+    StartOffsetSource offset(inner, 12.5);
+    const Counts c = drain(offset);
+    EXPECT_EQ(c.imu, 800 - 250);  // IMU at 100.00 .. 112.45 s removed
+    EXPECT_EQ(c.scans, 400 - 125);
+    EXPECT_EQ(c.gt, 400);
+    ASSERT_FALSE(c.scan_stamps.empty());
+    EXPECT_GE(c.scan_stamps.front(), 112.5 - 1e-9);
+    EXPECT_LT(c.scan_stamps.front(), 112.5 + 0.1);
+    const ModifierReport& r = offset.report();
+    EXPECT_EQ(r.name, "start_offset");
+    EXPECT_EQ(r.scans_seen, 400U);
+    EXPECT_EQ(r.scans_removed, 125U);
+    EXPECT_EQ(r.points_removed, 125U * 24U);
+    EXPECT_EQ(r.imu_seen, 800U);
+    EXPECT_EQ(r.imu_removed, 250U);
+}
+
+TEST(StartOffset, DropoutWindowsCountFromTheOffsetStart) {
+    ScriptedSource inner(40.0);
+    ModifierSpec spec;
+    spec.start_offset_s = 10.0;
+    spec.dropout_enabled = true;
+    spec.dropout.gap_s = 5.0;
+    spec.dropout.period_s = 20.0;
+    EXPECT_FALSE(spec.empty());
+    ModifierChain chain(inner, spec);
+    const Counts c = drain(chain);
+    // 300 scans from 110 s; windows [110, 115) and [130, 135) remove 50 + 50.
+    EXPECT_EQ(c.scans, 200);
+    const auto reports = chain.reports();
+    ASSERT_EQ(reports.size(), 2U);
+    EXPECT_EQ(reports[0].name, "start_offset");
+    EXPECT_EQ(reports[1].name, "dropout");
+    EXPECT_EQ(reports[1].scans_seen, 300U);
+    EXPECT_EQ(reports[1].scans_removed, 100U);
+    for (double t : c.scan_stamps) {
+        EXPECT_FALSE((t >= 110.0 && t < 115.0 - 1e-9) || (t >= 130.0 && t < 135.0 - 1e-9)) << t;
+    }
+}
+
 }  // namespace
 }  // namespace plumb::io

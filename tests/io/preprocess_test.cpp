@@ -281,5 +281,68 @@ TEST(Preprocess, InPlaceRunIsAllowed) {
     EXPECT_TRUE(same_bits(scan, expected));
 }
 
+// Emits `scans` copies of the same random scan between IMU samples.
+class TwoScanSource final : public Source {
+  public:
+    explicit TwoScanSource(int scans) : scans_(scans) {}
+    bool next(SourceEvent* event) override {
+        if (emitted_ >= 2 * scans_) return false;
+        if (emitted_++ % 2 == 0) {
+            event->kind = EventKind::kImu;
+            event->imu.stamp_s = 1234.0 + emitted_;
+        } else {
+            event->kind = EventKind::kScan;
+            event->scan = random_scan(5000, 30.0F, 17);
+            event->scan.points[10].x_m = std::nanf("");
+        }
+        return true;
+    }
+    const Diagnostics& diagnostics() const override { return diag_; }
+    std::string describe() const override { return "two"; }
+
+  private:
+    int scans_;
+    int emitted_ = 0;
+    Diagnostics diag_;
+};
+
+TEST(PreprocessSource, GivesThePreprocessorsOutputAndItsFacts) {
+    PreprocessConfig cfg = plain_config();
+    cfg.filter_size_surf_m = 0.5;
+    cfg.point_filter_num = 2;
+    Preprocessor reference(cfg, 100000);
+    core::Scan expected;
+    core::Scan raw = random_scan(5000, 30.0F, 17);
+    raw.points[10].x_m = std::nanf("");
+    const PreprocessStats st = reference.run(raw, &expected);
+
+    TwoScanSource inner(3);
+    PreprocessSource pre(inner, cfg, 100000);
+    EXPECT_EQ(pre.describe(), "two");
+    SourceEvent e;
+    int scans = 0;
+    int imu = 0;
+    while (pre.next(&e)) {
+        if (e.kind == EventKind::kImu) {
+            ++imu;
+            continue;
+        }
+        ++scans;
+        ASSERT_TRUE(e.scan_preprocessed);
+        EXPECT_EQ(e.scan_prep.points_raw, 5000U);
+        EXPECT_EQ(e.scan_prep.points_nonfinite, st.nonfinite);
+        EXPECT_GE(e.scan_prep.pre_ms, 0.0);
+        ASSERT_EQ(e.scan.points.size(), expected.points.size());
+        EXPECT_EQ(std::memcmp(e.scan.points.data(), expected.points.data(),
+                              expected.points.size() * sizeof(core::LidarPoint)),
+                  0);
+        EXPECT_EQ(e.scan.start_stamp_s, expected.start_stamp_s);
+    }
+    EXPECT_EQ(scans, 3);
+    EXPECT_EQ(imu, 3);
+    EXPECT_EQ(st.nonfinite, 1U);
+    EXPECT_LT(expected.points.size(), 2500U);  // decimated and downsampled
+}
+
 }  // namespace
 }  // namespace plumb::io

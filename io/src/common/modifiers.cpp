@@ -67,6 +67,48 @@ std::string to_string(const DropoutSpec& spec) {
            format_number(spec.offset_s) + (spec.legacy_last ? " (last G s of each period)" : "");
 }
 
+double event_stamp_s(const SourceEvent& event) {
+    switch (event.kind) {
+        case EventKind::kImu:
+            return event.imu.stamp_s;
+        case EventKind::kScan:
+            return event.scan.start_stamp_s;
+        case EventKind::kGroundTruth:
+            return event.ground_truth.stamp_s;
+    }
+    return 0.0;
+}
+
+StartOffsetSource::StartOffsetSource(Source& inner, double offset_s)
+    : StreamModifier(inner), offset_s_(offset_s) {
+    report_.name = "start_offset";
+    report_.params = format_number(offset_s) + " s";
+}
+
+bool StartOffsetSource::next(SourceEvent* event) {
+    while (inner_.next(event)) {
+        if (event->kind == EventKind::kGroundTruth) return true;  // scored, never input
+        const double stamp = event_stamp_s(*event);
+        if (!have_t0_) {
+            have_t0_ = true;
+            t0_s_ = stamp;
+        }
+        const bool early = stamp < t0_s_ + offset_s_;
+        if (event->kind == EventKind::kScan) {
+            ++report_.scans_seen;
+            report_.points_seen += event->scan.points.size();
+            if (!early) return true;
+            ++report_.scans_removed;
+            report_.points_removed += event->scan.points.size();
+        } else {
+            ++report_.imu_seen;
+            if (!early) return true;
+            ++report_.imu_removed;
+        }
+    }
+    return false;
+}
+
 DropoutSource::DropoutSource(Source& inner, const DropoutSpec& spec)
     : StreamModifier(inner), spec_(spec) {
     report_.name = "dropout";
@@ -82,18 +124,9 @@ bool DropoutSource::dropped(const DropoutSpec& spec, double t0_s, double stamp_s
 
 bool DropoutSource::next(SourceEvent* event) {
     while (inner_.next(event)) {
-        double stamp = 0.0;
-        switch (event->kind) {
-            case EventKind::kImu:
-                stamp = event->imu.stamp_s;
-                break;
-            case EventKind::kScan:
-                stamp = event->scan.start_stamp_s;
-                break;
-            case EventKind::kGroundTruth:
-                stamp = event->ground_truth.stamp_s;
-                break;
-        }
+        // Ground truth is scored, not sensed: the stream starts with the first IMU or scan.
+        if (event->kind == EventKind::kGroundTruth) return true;
+        const double stamp = event_stamp_s(*event);
         if (!have_t0_) {
             have_t0_ = true;
             t0_s_ = stamp;
@@ -147,6 +180,10 @@ bool FovSource::next(SourceEvent* event) {
 }
 
 ModifierChain::ModifierChain(Source& inner, const ModifierSpec& spec) : outer_(&inner) {
+    if (spec.start_offset_s > 0.0) {
+        modifiers_.push_back(std::make_unique<StartOffsetSource>(*outer_, spec.start_offset_s));
+        outer_ = modifiers_.back().get();
+    }
     if (spec.dropout_enabled) {
         modifiers_.push_back(std::make_unique<DropoutSource>(*outer_, spec.dropout));
         outer_ = modifiers_.back().get();

@@ -1,6 +1,7 @@
 #include "plumb/io/preprocess.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <tuple>
 
@@ -94,6 +95,26 @@ PreprocessStats Preprocessor::run(const core::Scan& in, core::Scan* out) {
     std::sort(out->points.begin(), out->points.end(), earlier);
     stats.points_down = out->points.size();
     return stats;
+}
+
+PreprocessSource::PreprocessSource(Source& inner, const PreprocessConfig& cfg,
+                                   std::size_t max_points)
+    : inner_(inner), preprocessor_(cfg, max_points) {
+    out_.points.reserve(max_points);
+}
+
+bool PreprocessSource::next(SourceEvent* event) {
+    if (!inner_.next(event)) return false;
+    if (event->kind != EventKind::kScan) return true;
+    const auto t0 = std::chrono::steady_clock::now();
+    const PreprocessStats st = preprocessor_.run(event->scan, &out_);
+    std::swap(event->scan, out_);
+    event->scan_preprocessed = true;
+    event->scan_prep.points_raw = st.points_in;
+    event->scan_prep.points_nonfinite = st.nonfinite;
+    event->scan_prep.pre_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return true;
 }
 
 }  // namespace plumb::io

@@ -23,6 +23,8 @@ struct ModifierReport {
     std::uint64_t scans_removed = 0;
     std::uint64_t points_seen = 0;
     std::uint64_t points_removed = 0;
+    std::uint64_t imu_seen = 0;  // start_offset only: the other modifiers pass IMU untouched
+    std::uint64_t imu_removed = 0;
 };
 
 class StreamModifier : public Source {
@@ -37,7 +39,7 @@ class StreamModifier : public Source {
     ModifierReport report_;
 };
 
-// Dropout of gap_s every period_s, from offset_s after the stream's first event. A scan is
+// Dropout of gap_s every period_s, from offset_s after the stream's first IMU or scan event. A scan is
 // removed when its start falls in [offset + n P, offset + n P + G) for some n >= 0; with
 // `legacy_last` (the study's rule) the window is the last G s of each period instead,
 // [offset + (n + 1) P - G, offset + (n + 1) P).
@@ -46,6 +48,23 @@ struct DropoutSpec {
     double period_s = 0.0;
     double offset_s = 0.0;
     bool legacy_last = false;
+};
+
+// The stamp an event carries (scan: its start).
+double event_stamp_s(const SourceEvent& event);
+
+// Starts the stream offset_s after its first IMU or scan event: every IMU sample and scan
+// before that is removed, so initialisation happens wherever the recording is then (a dynamic
+// start when the platform is moving). Ground truth passes untouched.
+class StartOffsetSource final : public StreamModifier {
+  public:
+    StartOffsetSource(Source& inner, double offset_s);
+    bool next(SourceEvent* event) override;
+
+  private:
+    double offset_s_;
+    bool have_t0_ = false;
+    double t0_s_ = 0.0;
 };
 
 // Parses "G/P" or "G/P@OFFSET" (seconds), 0 < G < P, OFFSET >= 0.
@@ -85,14 +104,19 @@ class FovSource final : public StreamModifier {
     double half_angle_rad_;
 };
 
-// The modifiers a run asked for, chained in a fixed order (dropout, range cap, FoV) around one
-// source; with none it passes events straight through.
+// The modifiers a run asked for, chained in a fixed order (start offset, dropout, range cap,
+// FoV) around one source; with none it passes events straight through. The dropout's stream
+// start is then the offset start.
 struct ModifierSpec {
+    double start_offset_s = 0.0;  // 0: off
     bool dropout_enabled = false;
     DropoutSpec dropout;
     double range_cap_m = 0.0;   // 0: off
     double fov_half_deg = 0.0;  // 0: off
-    bool empty() const { return !dropout_enabled && range_cap_m <= 0.0 && fov_half_deg <= 0.0; }
+    bool empty() const {
+        return start_offset_s <= 0.0 && !dropout_enabled && range_cap_m <= 0.0 &&
+               fov_half_deg <= 0.0;
+    }
 };
 
 class ModifierChain final : public Source {

@@ -9,6 +9,7 @@
 
 #include "plumb/core/types.hpp"
 #include "plumb/io/config.hpp"
+#include "plumb/io/source.hpp"
 
 namespace plumb::io {
 
@@ -58,6 +59,22 @@ class Preprocessor {
     double det_range_m_ = 0.0;  // effective range cap
     std::vector<core::LidarPoint> kept_;
     std::unique_ptr<detail::VoxelDownsampler> voxel_;
+};
+
+// A Source decorator that preprocesses each scan as it passes (marking it scan_preprocessed),
+// so that a prefetch thread above it does the work off the estimator's thread. Same points,
+// same order as a consumer-side Preprocessor: outputs do not change, only where time is spent.
+class PreprocessSource final : public Source {
+  public:
+    PreprocessSource(Source& inner, const PreprocessConfig& cfg, std::size_t max_points);
+    bool next(SourceEvent* event) override;
+    const Diagnostics& diagnostics() const override { return inner_.diagnostics(); }
+    std::string describe() const override { return inner_.describe(); }
+
+  private:
+    Source& inner_;
+    Preprocessor preprocessor_;
+    core::Scan out_;  // swapped with the event's scan: both buffers keep their capacity
 };
 
 }  // namespace plumb::io

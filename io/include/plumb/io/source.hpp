@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstddef>
 #include <string>
 
 #include "plumb/core/types.hpp"
@@ -19,6 +20,14 @@ struct GroundTruthPose {
     Eigen::Quaterniond q_world_body = Eigen::Quaterniond::Identity();
 };
 
+// What a preprocessing stage upstream of the consumer did to one scan (PreprocessSource, so
+// that replay preprocesses on its reading thread, not on the estimator's).
+struct ScanPrepFacts {
+    std::size_t points_raw = 0;        // points of the decoded scan
+    std::size_t points_nonfinite = 0;  // removed as not finite
+    double pre_ms = 0.0;               // wall time of the preprocessing
+};
+
 // One input event. `scan` is a buffer the source refills in place (its capacity is reused),
 // so a consumer that copies what it needs before the next call allocates nothing per scan.
 struct SourceEvent {
@@ -26,7 +35,12 @@ struct SourceEvent {
     core::ImuSample imu;  // kImu (acc in the unit the sensor sent; see the core)
     Eigen::Quaterniond imu_orientation = Eigen::Quaterniond::Identity();
     bool imu_orientation_valid = false;
-    core::Scan scan;               // kScan: decoded points with per-point time offsets
+    core::Scan scan;  // kScan: decoded points with per-point time offsets
+    // kScan: true when `scan` was already preprocessed (downsampled, time-ordered) upstream;
+    // `scan_prep` then says what that did. Only PreprocessSource sets it (on every scan it
+    // passes); sources that decode leave it as it is.
+    bool scan_preprocessed = false;
+    ScanPrepFacts scan_prep;
     GroundTruthPose ground_truth;  // kGroundTruth
 };
 
