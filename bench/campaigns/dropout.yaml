@@ -1,7 +1,7 @@
 # Periodic LiDAR dropouts (DESIGN.md §1): whole scans removed G s every 20 s (IMU and ground
 # truth untouched). The study saw FixG costs appear at 2-5 s gaps (vehicle 3 s: +93% RMSE_z,
 # +120% ATE; handheld 5 s: +28% / +35%). The per-modifier tables compare fix_g with online.
-#   plumb study bench/campaigns/dropout.yaml && plumb study report results/dropout
+#   plumb study bench/campaigns/dropout.yaml && plumb report results/dropout
 name: dropout
 suite: sim/core
 output: results/dropout

@@ -1,7 +1,7 @@
 # The study's nominal experiment (DESIGN.md §1): the 2x2 state-layout factorial (gravity and
 # accelerometer bias each online or fixed) under continuous LiDAR correction.
 # Run from the repository root after `plumb sim --suite core --out sim/core`:
-#   plumb study bench/campaigns/factorial.yaml && plumb study report results/factorial
+#   plumb study bench/campaigns/factorial.yaml && plumb report results/factorial
 # The report gives TOST of each layout against online on ATE and RMSE_z (5% and 2% margins)
 # and the interaction I = FixG+Ba - FixG - FixBa + Online (Wilcoxon signed-rank).
 name: factorial

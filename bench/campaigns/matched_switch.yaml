@@ -2,7 +2,7 @@
 # conditioned on gravity at t = 30 s, so any cost is the fixed gravity's, not a different start.
 # The study's ATE interaction (switch - online under dropouts) - (switch - online clean) was
 # +4.16 m vehicle and +1.01 m handheld. Suite sequences are all longer than 30 s.
-#   plumb study bench/campaigns/matched_switch.yaml && plumb study report results/matched_switch
+#   plumb study bench/campaigns/matched_switch.yaml && plumb report results/matched_switch
 name: matched_switch
 suite: sim/core
 output: results/matched_switch

@@ -1,6 +1,6 @@
 # Weak geometry (DESIGN.md §1): a 20 m range cap and a +-60 deg field of view keep the update
 # rhythm; the study found no FixG penalty. Clean runs are the within-layout reference.
-#   plumb study bench/campaigns/range_fov.yaml && plumb study report results/range_fov
+#   plumb study bench/campaigns/range_fov.yaml && plumb report results/range_fov
 name: range_fov
 suite: sim/core
 output: results/range_fov

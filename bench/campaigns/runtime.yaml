@@ -2,6 +2,7 @@
 # the machine (an exclusive flock on `lock` also keeps two timing campaigns apart), in
 # alternating order (A B, B A, ...) so slow drift of the host hits both layouts alike.
 #   plumb study bench/campaigns/runtime.yaml && plumb study audit results/runtime
+#   plumb report results/runtime     (the same audit as tables: per run, per layout, per pair)
 # The audit excludes the first 100 scans and reports per-scan medians, the matching and algebra
 # shares of core time, and the paired median difference B - A.
 name: runtime

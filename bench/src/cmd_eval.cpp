@@ -31,12 +31,15 @@ constexpr const char* kUsage =
     "  --align M              prefix | all | none (default prefix: fit on the poses up to the\n"
     "                         later of 10 s and 30 m of GT path, at least 10; all: fit on\n"
     "                         every pose, as evo and TUM evaluate_ate.py do)\n"
+    "  --ape-out FILE.csv     also write the per-pose errors (t_s,ape_m,err_z_m) after the\n"
+    "                         same association and alignment, for APE-over-time plots\n"
     "  --json                 print one JSON object instead of the table\n"
     "  --help                 this text\n";
 
 struct Args {
     std::string gt_path;
     std::string est_path;
+    std::string ape_out;  // per-pose error CSV, or empty
     io::TrajectoryFormat gt_format = io::TrajectoryFormat::kTum;
     io::TrajectoryFormat est_format = io::TrajectoryFormat::kTum;
     bool assoc_given = false;
@@ -71,7 +74,8 @@ int parse_args(int argc, char** argv, Args* args) {
         }
         const bool takes_value = flag == "--gt" || flag == "--est" || flag == "--format" ||
                                  flag == "--gt-format" || flag == "--est-format" ||
-                                 flag == "--assoc" || flag == "--max-diff-s" || flag == "--align";
+                                 flag == "--assoc" || flag == "--max-diff-s" || flag == "--align" ||
+                                 flag == "--ape-out";
         if (!takes_value) return usage_error("unknown option '" + flag + "'");
         if (!has_inline_value) {
             if (i + 1 >= argc) return usage_error(flag + " needs a value");
@@ -81,6 +85,9 @@ int parse_args(int argc, char** argv, Args* args) {
             args->gt_path = value;
         } else if (flag == "--est") {
             args->est_path = value;
+        } else if (flag == "--ape-out") {
+            if (value.empty()) return usage_error("--ape-out needs a file name");
+            args->ape_out = value;
         } else if (flag == "--format" || flag == "--gt-format" || flag == "--est-format") {
             const auto format = io::parse_trajectory_format(value);
             if (!format) return usage_error(format.error());
@@ -180,6 +187,7 @@ void print_table(const Args& a, std::size_t gt_poses, std::size_t est_poses, con
     std::printf("  %-22s %12.3f\n", "GT path length [m]", r.gt_path_length_m);
     std::printf("  %-22s %12.3f\n", "est path length [m]", r.est_path_length_m);
     std::printf("  %-22s %12.3f\n", "duration [s]", r.duration_s);
+    if (!a.ape_out.empty()) std::printf("  %-22s %s\n", "per-pose errors", a.ape_out.c_str());
 }
 
 }  // namespace
@@ -206,6 +214,13 @@ int cmd_eval(int argc, char** argv) {
         std::fprintf(stderr, "plumb eval: %s (gt %zu poses, est %zu poses)\n",
                      result.message.c_str(), gt->size(), est->size());
         return 1;
+    }
+    if (!args.ape_out.empty()) {
+        const io::Status written = write_ape_csv(args.ape_out, result);
+        if (!written) {
+            std::fprintf(stderr, "plumb eval: %s\n", written.error().c_str());
+            return 1;
+        }
     }
     if (args.json) {
         print_json(args, gt->size(), est->size(), result);

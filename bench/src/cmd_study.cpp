@@ -1,5 +1,5 @@
 // `plumb study CAMPAIGN.yaml [--dry-run] [--workers N] [--slurm OUT.sh]`, `plumb study admit`,
-// `plumb study audit RESULTS`, `plumb study report RESULTS [--out DIR]`.
+// `plumb study audit RESULTS`, and `plumb study report` (an alias of `plumb report`).
 #include <unistd.h>
 
 #include <cstdio>
@@ -17,7 +17,7 @@ constexpr const char* kUsage =
     "usage: plumb study CAMPAIGN.yaml [options]      run a campaign (then admission)\n"
     "       plumb study admit CAMPAIGN.yaml [--out RESULTS]   admission only\n"
     "       plumb study audit RESULTS [--a LAYOUT --b LAYOUT]  runtime audit of serial A/B runs\n"
-    "       plumb study report RESULTS [--out DIR] [--no-plots] [--script report.py]\n"
+    "       plumb study report RESULTS [options]   alias of `plumb report` (see --help there)\n"
     "\n"
     "Expands layouts x sequences x modifiers x repeats into jobs, one `plumb replay` process\n"
     "each, writing RESULTS/<job-id>/{manifest.json,scans.csv,trajectory.tum,replay.log,job.json},\n"
@@ -101,39 +101,6 @@ int cmd_audit(int argc, char** argv) {
     return 0;
 }
 
-int cmd_report(int argc, char** argv) {
-    std::string dir;
-    ReportOptions opt;
-    for (int i = 1; i < argc; ++i) {
-        if (take(argc, argv, &i, "--out", &opt.out_dir) ||
-            take(argc, argv, &i, "--script", &opt.script)) {
-            continue;
-        }
-        if (std::string(argv[i]) == "--no-plots") {
-            opt.plots = false;
-            continue;
-        }
-        if (argv[i][0] == '-' || !dir.empty()) {
-            std::fprintf(stderr, "plumb study report: unexpected '%s'\n\n%s", argv[i], kUsage);
-            return 2;
-        }
-        dir = argv[i];
-    }
-    if (dir.empty()) {
-        std::fprintf(stderr, "plumb study report: RESULTS is required\n\n%s", kUsage);
-        return 2;
-    }
-    auto r = write_report(dir, opt);
-    if (!r) {
-        std::fprintf(stderr, "plumb study report: %s\n", r.error().c_str());
-        return 1;
-    }
-    std::printf("written %s\n", r->markdown_path.c_str());
-    for (const auto& p : r->plots) std::printf("written %s\n", p.c_str());
-    if (!r->plot_message.empty()) std::printf("%s\n", r->plot_message.c_str());
-    return 0;
-}
-
 }  // namespace
 
 int cmd_study(int argc, char** argv) {
@@ -143,7 +110,7 @@ int cmd_study(int argc, char** argv) {
     }
     const std::string sub = argv[1];
     if (sub == "audit") return cmd_audit(argc - 1, argv + 1);
-    if (sub == "report") return cmd_report(argc - 1, argv + 1);
+    if (sub == "report") return cmd_report(argc - 1, argv + 1);  // alias of `plumb report`
     const bool admit_only = sub == "admit";
     std::string path, out, suite, slurm;
     StudyRunOptions opt;

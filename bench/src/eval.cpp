@@ -4,6 +4,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <tuple>
 
@@ -298,6 +299,8 @@ EvalResult evaluate_associated(const AssociatedPoses& poses, const EvalOptions& 
     }
 
     result.errors_m.resize(n);
+    result.errors_z_m.resize(n);
+    result.stamps_s.resize(n);
     double sum_sq = 0.0;
     double sum = 0.0;
     double sum_sq_z = 0.0;
@@ -306,6 +309,8 @@ EvalResult evaluate_associated(const AssociatedPoses& poses, const EvalOptions& 
         const Eigen::Vector3d e = result.T_gt_est.apply(p_est[i]) - p_gt[i];
         const double norm = e.norm();
         result.errors_m[i] = norm;
+        result.errors_z_m[i] = e.z();
+        result.stamps_s[i] = poses.est[i].stamp_s;
         sum_sq += e.squaredNorm();
         sum += norm;
         sum_sq_z += e.z() * e.z();
@@ -337,6 +342,20 @@ EvalResult evaluate(const io::Trajectory& gt, const io::Trajectory& est,
     EvalResult result = evaluate_associated(poses, options);
     result.unmatched_est = est.size() - poses.size();
     return result;
+}
+
+io::Status write_ape_csv(const std::string& path, const EvalResult& result) {
+    if (!result.ok()) return io::Error{"no per-pose errors to write: " + result.message};
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    if (f == nullptr) return io::Error{"cannot write " + path};
+    std::fprintf(f, "t_s,ape_m,err_z_m\n");
+    for (std::size_t i = 0; i < result.errors_m.size(); ++i) {
+        std::fprintf(f, "%.9f,%.6f,%.6f\n", result.stamps_s[i], result.errors_m[i],
+                     result.errors_z_m[i]);
+    }
+    const bool ok = std::fflush(f) == 0 && std::ferror(f) == 0;
+    if (std::fclose(f) != 0 || !ok) return io::Error{"cannot write " + path};
+    return io::Ok{};
 }
 
 }  // namespace plumb::bench

@@ -157,7 +157,43 @@ struct RunFacts {
     double g0[3] = {0, 0, 0};
     bool has_g_final = false;
     double g_final[3] = {0, 0, 0};
+    // The initial-state perturbation the job asked for (--set estimator.init.gravity_error_*,
+    // coupled_bias_acc), "none" when it asked for none: paired runs must share it.
+    std::string init_perturbation = "none";
 };
+
+// The --set overrides of a job's command line (job.json "command", shell-quoted by
+// job_command_line) that perturb the initial state on purpose.
+std::string init_perturbation_of(const std::string& command) {
+    std::vector<std::string> words;
+    std::string w;
+    bool quoted = false, any = false;
+    for (const char c : command) {
+        if (c == '\'') {
+            quoted = !quoted;
+            any = true;
+        } else if (c == ' ' && !quoted) {
+            if (any) words.push_back(w);
+            w.clear();
+            any = false;
+        } else {
+            w += c;
+            any = true;
+        }
+    }
+    if (any) words.push_back(w);
+    std::string out;
+    for (std::size_t i = 0; i + 1 < words.size(); ++i) {
+        if (words[i] != "--set") continue;
+        const std::string& kv = words[i + 1];
+        for (const char* prefix : {"estimator.init.gravity_error_", "estimator.init.coupled_"}) {
+            if (kv.rfind(prefix, 0) == 0) {
+                out += (out.empty() ? "" : " ") + kv.substr(std::string("estimator.init.").size());
+            }
+        }
+    }
+    return out.empty() ? "none" : out;
+}
 
 void add_reason(AdmittedRun* r, const std::string& reason) {
     if (std::find(r->reasons.begin(), r->reasons.end(), reason) == r->reasons.end()) {
@@ -258,6 +294,11 @@ io::Expected<Admission> admit_campaign(const Campaign& campaign, const std::stri
         }
         f.has_g0 = vec3(path_find(*json, {"init", "gravity0_imu_mps2"}), f.g0);
         f.has_g_final = vec3(path_find(*json, {"final_state", "gravity_mps2"}), f.g_final);
+        if (read_text(dir + "/job.json", &text)) {
+            if (auto job = parse_json(text); job && job->is_object()) {
+                f.init_perturbation = init_perturbation_of(str_of(job->find("command")));
+            }
+        }
         has_scans[i] = read_csv_table(dir + "/scans.csv", &scans[i]);
         adm.runs.push_back(run);
     }
@@ -449,41 +490,61 @@ io::Expected<Admission> admit_campaign(const Campaign& campaign, const std::stri
                   " (scans.csv at 9 significant digits; the manifest has no bit-exact record)");
     }
 
-    // Initial gravity direction of paired runs within the tolerance.
+    // Initial gravity direction of paired runs within the tolerance. A pair shares the intended
+    // init perturbation (a deliberate gravity_error_deg is the same in all its runs), so only
+    // what the layouts themselves change is measured; runs with different perturbations are
+    // never compared. The detail names the sets compared.
     {
-        std::string bad;
-        double worst = 0.0;
-        std::size_t sets = 0;
+        std::map<std::string, std::vector<std::size_t>> g0_sets;
         for (const auto& [set, members] : paired) {
-            std::vector<std::size_t> with;
             for (const std::size_t i : members) {
-                if (facts[i].has_g0) with.push_back(i);
+                if (facts[i].has_g0) {
+                    g0_sets[set + " [init " + facts[i].init_perturbation + "]"].push_back(i);
+                }
             }
+        }
+        std::string bad, compared;
+        double worst = 0.0;
+        std::size_t sets = 0, listed = 0;
+        constexpr std::size_t kListed = 8;
+        for (const auto& [set, with] : g0_sets) {
             if (with.size() < 2) continue;
             ++sets;
             const double* a = facts[with[0]].g0;
+            double set_worst = 0.0;
+            std::string layouts = adm.runs[with[0]].layout;
             for (std::size_t k = 1; k < with.size(); ++k) {
                 const double* b = facts[with[k]].g0;
+                layouts += "~" + adm.runs[with[k]].layout;
                 const double dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
                 const double na = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
                 const double nb = std::sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
                 const double deg = std::acos(std::clamp(dot / (na * nb), -1.0, 1.0)) * 180.0 / kPi;
-                worst = std::max(worst, deg);
+                set_worst = std::max(set_worst, deg);
                 if (!(deg <= campaign.gravity_direction_tolerance_deg)) {
                     bad += (bad.empty() ? "" : "; ") + set + " " + fmt("%.3f deg", deg);
                     add_reason(&adm.runs[with[k]],
                                "initial gravity direction differs by " + fmt("%.3f deg", deg));
                 }
             }
+            worst = std::max(worst, set_worst);
+            if (listed++ < kListed) {
+                compared += (compared.empty() ? "" : "; ") + set + " " + layouts + " " +
+                            fmt("%.4f deg", set_worst);
+            }
         }
+        if (listed > kListed) compared += "; and " + std::to_string(listed - kListed) + " more";
+        const std::string limit =
+            " (limit " + fmt("%.3f", campaign.gravity_direction_tolerance_deg) +
+            " deg; a set is one sequence, modifier, repeat and intended init perturbation)";
         check("gravity0_direction",
               !bad.empty() ? "fail"
               : sets > 0   ? "pass"
                            : "not audited",
-              bad.empty() ? std::to_string(sets) + " paired set(s), max " + fmt("%.4f", worst) +
-                                " deg (limit " +
-                                fmt("%.3f", campaign.gravity_direction_tolerance_deg) + " deg)"
-                          : bad);
+              (bad.empty()
+                   ? std::to_string(sets) + " paired set(s), max " + fmt("%.4f", worst) + " deg"
+                   : bad) +
+                  limit + (compared.empty() ? "" : "; compared: " + compared));
     }
 
     for (auto& r : adm.runs) r.admitted = r.reasons.empty();
@@ -605,11 +666,18 @@ io::Expected<RuntimeAudit> runtime_audit(const std::string& results_dir,
         rt.algebra_share = sum_alg / sum_core;
         audit.runs.push_back(rt);
     }
+    // audit.runs follow jobs.csv, which is the order the serial runner ran them in.
     std::map<std::string, std::pair<const RunTiming*, const RunTiming*>> cells;
+    std::map<std::string, std::string> first_layout;
     for (const auto& r : audit.runs) {
-        auto& cell = cells[r.sequence + "/" + r.modifier + "/" + std::to_string(r.repeat)];
+        const std::string key = r.sequence + "/" + r.modifier + "/" + std::to_string(r.repeat);
+        auto& cell = cells[key];
         if (r.layout == audit.layout_a) cell.first = &r;
         if (r.layout == audit.layout_b) cell.second = &r;
+        if ((r.layout == audit.layout_a || r.layout == audit.layout_b) &&
+            first_layout.count(key) == 0) {
+            first_layout[key] = r.layout;
+        }
     }
     std::vector<double> dcore, dalg, acore, aalg;
     for (const auto& [k, cell] : cells) {
@@ -618,6 +686,12 @@ io::Expected<RuntimeAudit> runtime_audit(const std::string& results_dir,
         p.sequence = cell.first->sequence;
         p.modifier = cell.first->modifier;
         p.repeat = cell.first->repeat;
+        p.first_layout = first_layout[k];
+        p.a_core_ms = cell.first->core_ms_median;
+        p.b_core_ms = cell.second->core_ms_median;
+        p.a_algebra_ms = cell.first->algebra_ms_median;
+        p.b_algebra_ms = cell.second->algebra_ms_median;
+        ++(p.first_layout == audit.layout_a ? audit.pairs_a_first : audit.pairs_b_first);
         p.core_diff_ms = cell.second->core_ms_median - cell.first->core_ms_median;
         p.algebra_diff_ms = cell.second->algebra_ms_median - cell.first->algebra_ms_median;
         audit.pairs.push_back(p);

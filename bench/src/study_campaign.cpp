@@ -104,19 +104,20 @@ bool is_number_above_zero(const std::string& text) {
 
 // The replay flags a campaign may set. The runner owns --config, --layout, --out and --gt.
 void check_replay_args(const std::vector<std::string>& args, const YAML::Node& at,
-                       const std::string& key) {
+                       const std::string& key, bool check_config_keys) {
     for (std::size_t i = 0; i < args.size(); ++i) {
         const std::string& a = args[i];
         if (a == "--dropout-legacy" || a == "--no-reset" || a == "--no-timing") continue;
         const bool takes_value = a == "--dropout" || a == "--range-cap" || a == "--fov-deg" ||
-                                 a == "--switch" || a == "--conditioning" || a == "--set";
+                                 a == "--switch" || a == "--conditioning" || a == "--set" ||
+                                 a == "--start-offset-s";
         if (!takes_value) {
             fail(
                 at, key,
                 "'" + a +
                     "' is not a campaign replay flag (--dropout G/P[@O], --dropout-legacy, "
                     "--range-cap R, --fov-deg D, --switch SPEC, --conditioning M, --set KEY=VALUE, "
-                    "--no-reset, --no-timing)");
+                    "--start-offset-s T, --no-reset, --no-timing)");
         }
         if (i + 1 >= args.size()) fail(at, key, a + " needs a value");
         const std::string& v = args[++i];
@@ -125,13 +126,20 @@ void check_replay_args(const std::vector<std::string>& args, const YAML::Node& a
             if (!d) fail(at, key, "--dropout " + d.error());
         } else if (a == "--range-cap" || a == "--fov-deg") {
             if (!is_number_above_zero(v)) fail(at, key, a + " needs a number > 0, got '" + v + "'");
+        } else if (a == "--start-offset-s") {
+            // A dynamic start: the replay begins T s into the bag.
+            char* end = nullptr;
+            const double t = std::strtod(v.c_str(), &end);
+            if (v.empty() || *end != '\0' || !std::isfinite(t) || t < 0.0) {
+                fail(at, key, "--start-offset-s needs a number >= 0, got '" + v + "'");
+            }
         } else if (a == "--set") {
             // The key must be in the config schema; its value is checked when the job loads it.
             if (v.find('=') == std::string::npos || v.front() == '=') {
                 fail(at, key, "--set needs KEY=VALUE, got '" + v + "'");
             }
             const std::string set_key = v.substr(0, v.find('='));
-            bool known_key = false;
+            bool known_key = !check_config_keys;
             for (const auto& info : io::config_keys()) known_key |= info.path == set_key;
             if (!known_key) fail(at, key, "--set " + set_key + ": not a config key");
         } else if (a == "--conditioning") {
@@ -229,7 +237,7 @@ void parse_contrasts(const YAML::Node& node, Campaign* c) {
     }
 }
 
-Campaign parse_root(const YAML::Node& root, const std::string& origin) {
+Campaign parse_root(const YAML::Node& root, const std::string& origin, bool check_config_keys) {
     Campaign c;
     c.path = origin;
     if (!root.IsMap()) fail(root, "", "a campaign is a mapping (name, output, layouts, ...)");
@@ -267,7 +275,7 @@ Campaign parse_root(const YAML::Node& root, const std::string& origin) {
                 const std::string key = "modifiers." + mod.name;
                 mod.args = m.second.IsNull() ? std::vector<std::string>{}
                                              : split_words(scalar(m.second, key));
-                check_replay_args(mod.args, m.second, key);
+                check_replay_args(mod.args, m.second, key, check_config_keys);
                 for (const auto& other : c.modifiers) {
                     if (other.name == mod.name) fail(m.first, key, "duplicate modifier");
                 }
@@ -275,7 +283,7 @@ Campaign parse_root(const YAML::Node& root, const std::string& origin) {
             }
         } else if (k == "replay_args") {
             c.replay_args = split_words(scalar(v, k));
-            check_replay_args(c.replay_args, v, k);
+            check_replay_args(c.replay_args, v, k, check_config_keys);
         } else if (k == "contrasts") {
             contrasts_node = v;
             parse_contrasts(v, &c);
@@ -418,7 +426,8 @@ std::string shell_quote(const std::string& s) {
 
 }  // namespace
 
-io::Expected<Campaign> parse_campaign(const std::string& yaml_text, const std::string& origin) {
+io::Expected<Campaign> parse_campaign(const std::string& yaml_text, const std::string& origin,
+                                      bool check_config_keys) {
     YAML::Node root;
     try {
         root = YAML::Load(yaml_text);
@@ -427,7 +436,7 @@ io::Expected<Campaign> parse_campaign(const std::string& yaml_text, const std::s
             {e.mark.is_null() ? -1 : e.mark.line + 1, "", "YAML syntax error: " + e.msg}, origin)};
     }
     try {
-        return parse_root(root, origin);
+        return parse_root(root, origin, check_config_keys);
     } catch (const Fail& f) {
         return io::Error{render(f.error, origin)};
     } catch (const YAML::Exception& e) {
@@ -435,12 +444,12 @@ io::Expected<Campaign> parse_campaign(const std::string& yaml_text, const std::s
     }
 }
 
-io::Expected<Campaign> load_campaign(const std::string& path) {
+io::Expected<Campaign> load_campaign(const std::string& path, bool check_config_keys) {
     std::ifstream in(path);
     if (!in) return io::Error{"cannot open campaign " + path};
     std::ostringstream text;
     text << in.rdbuf();
-    return parse_campaign(text.str(), path);
+    return parse_campaign(text.str(), path, check_config_keys);
 }
 
 io::Expected<std::vector<StudyJob>> expand_campaign(const Campaign& campaign) {

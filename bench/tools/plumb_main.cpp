@@ -20,6 +20,7 @@ constexpr Command kCommands[] = {
     {"echo", plumb::bench::cmd_echo, "print odometry or health samples from a DDS topic"},
     {"stats", plumb::bench::cmd_stats, "paired statistics: TOST, Wilcoxon signed-rank"},
     {"study", plumb::bench::cmd_study, "campaigns: run, admission, runtime audit, report"},
+    {"report", plumb::bench::cmd_report, "a campaign's report: study tables and plots"},
 };
 
 void usage(std::FILE* out) {

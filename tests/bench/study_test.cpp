@@ -532,7 +532,11 @@ TEST_F(StudyTest, TinyRealCampaignEndToEnd) {
     EXPECT_NE(md.find("| fix_g | ATE | 5% | 1 |"), std::string::npos) << md;
     const std::string ratios = slurp(c->output + "/report/ate_ratios.csv");
     EXPECT_NE(ratios.find("clean,fix_g,hall,"), std::string::npos) << ratios;
-    EXPECT_EQ(rep->plots.size(), 1u);  // ate_ratios.png; no timing, so no runtime plot
+    // One sequence: no CI to draw (effects.png) and no timing (runtime_shares.png).
+    std::vector<std::string> plots;
+    for (const auto& p : rep->plots) plots.push_back(fs::path(p).filename().string());
+    EXPECT_EQ(plots,
+              (std::vector<std::string>{"ape_clean.png", "ate_ratios.png", "gravity_clean.png"}));
     EXPECT_TRUE(rep->plot_message.empty()) << rep->plot_message;
     // Without site packages Debian's python has no matplotlib: a message, tables still written.
     ro.python = std::string(PLUMB_PYTHON) + " -S";

@@ -90,8 +90,10 @@ struct EvalResult {
     // Over the associated poses, in stamp order (alignment does not change lengths).
     double gt_path_length_m = 0.0;
     double est_path_length_m = 0.0;
-    double duration_s = 0.0;       // last minus first associated stamp
-    std::vector<double> errors_m;  // per pair, for plots and statistics
+    double duration_s = 0.0;         // last minus first associated stamp
+    std::vector<double> errors_m;    // per pair, for plots and statistics
+    std::vector<double> errors_z_m;  // z component of each pair's error (signed), same order
+    std::vector<double> stamps_s;    // the estimate stamp of each pair, same order
 
     bool ok() const { return status == EvalStatus::kOk; }
 };
@@ -129,5 +131,9 @@ EvalResult evaluate(const io::Trajectory& gt, const io::Trajectory& est,
                     const EvalOptions& options);
 // The same on poses already associated (e.g. by a caller with its own pairing).
 EvalResult evaluate_associated(const AssociatedPoses& poses, const EvalOptions& options);
+
+// Per-pose errors of an ok() result as CSV: header `t_s,ape_m,err_z_m`, one row per associated
+// pose in stamp order (the same association and alignment as the metrics). Errors name the file.
+io::Status write_ape_csv(const std::string& path, const EvalResult& result);
 
 }  // namespace plumb::bench

@@ -69,8 +69,11 @@ struct Campaign {
 
 // Parses and validates a campaign's text. Errors read "ORIGIN:LINE: error: KEY: message" like
 // the config loader's. Paths are kept as written; files are checked by expand_campaign.
-io::Expected<Campaign> parse_campaign(const std::string& yaml_text, const std::string& origin);
-io::Expected<Campaign> load_campaign(const std::string& path);
+// `--set KEY=VALUE` keys must be config keys of this binary unless check_config_keys is false
+// (the report reads a finished campaign's copy, whose keys the binary that ran it checked).
+io::Expected<Campaign> parse_campaign(const std::string& yaml_text, const std::string& origin,
+                                      bool check_config_keys = true);
+io::Expected<Campaign> load_campaign(const std::string& path, bool check_config_keys = true);
 
 struct StudyJob {
     std::string id;  // "<sequence>__<modifier>__<layout>__r<repeat>", stable under resume
@@ -194,8 +197,11 @@ struct RunTiming {
 struct RuntimePair {
     std::string sequence, modifier;
     int repeat = 0;
-    double core_diff_ms = 0.0;     // B - A of the run medians
-    double algebra_diff_ms = 0.0;  // B - A of the run medians
+    std::string first_layout;  // the layout whose run came first in jobs.csv (A B or B A)
+    double a_core_ms = 0.0, b_core_ms = 0.0;        // run medians
+    double a_algebra_ms = 0.0, b_algebra_ms = 0.0;  // run medians
+    double core_diff_ms = 0.0;                      // B - A of the run medians
+    double algebra_diff_ms = 0.0;                   // B - A of the run medians
 };
 
 struct RuntimeAudit {
@@ -207,6 +213,8 @@ struct RuntimeAudit {
     double core_diff_median_pct = 0.0;  // of the median of A's core medians
     double algebra_diff_median_ms = 0.0;
     double algebra_diff_median_pct = 0.0;
+    std::size_t pairs_a_first = 0;  // serial order of the pairs: A B
+    std::size_t pairs_b_first = 0;  // and B A (alternating order gives both)
 };
 
 constexpr std::size_t kRuntimeSkipScans = 100;
@@ -218,8 +226,18 @@ io::Expected<RuntimeAudit> runtime_audit(const std::string& results_dir,
 
 // ---- Report ----
 
+// `plumb report RESULTS [--out REPORT.md]` (and its alias `plumb study report`): the Markdown
+// report with the study's tables (nominal factorial, correction-regime boundary under
+// dropouts, direction-factor effects, declared contrasts, runtime audit) and its data and
+// plots: effects.csv/png (paired effects with 90% CIs), runs.csv, ape/<id>.csv (per-pose
+// errors, same association and alignment as the metrics), gravity/<id>.csv (angle of g from its
+// initial direction per scan), gaps.csv (LiDAR gaps: no scans), ape_<modifier>.png and
+// gravity_<modifier>.png (one panel per sequence, gaps shaded), ate_ratios.png and
+// runtime_shares.png.
 struct ReportOptions {
-    std::string out_dir;  // default RESULTS/report
+    std::string out_dir;        // data and plots; default RESULTS/report, or REPORT_files next to
+                                // markdown_path when only that is given
+    std::string markdown_path;  // default out_dir/report.md
     std::string python = "/usr/bin/python3";
     std::string script;  // bench/scripts/report.py (default: next to the source tree)
     bool plots = true;
