@@ -360,6 +360,54 @@ TEST_F(ReportTest, PlotsAreWrittenAndNonTrivial) {
     EXPECT_NE(md.find("(ape_dropout_3_20.png)"), std::string::npos);
 }
 
+// The runtime campaign's shape: serial A/B pairs in alternating order (r0: A B, r1: B A); the
+// report shows each pair in the order it ran, the per-layout medians and the shares.
+TEST_F(ReportTest, RuntimeTablesKeepTheSerialOrderOfEachPair) {
+    const std::string r = dir_ + "/rt";
+    std::string jobs =
+        "id,sequence,modifier,layout,repeat,status,exit_code,wall_s,sleep_growth_s,outcome,dir\n";
+    const std::vector<std::pair<const char*, int>> order = {
+        {"online", 0}, {"fix_g", 0}, {"fix_g", 1}, {"online", 1}};
+    for (const auto& [layout, repeat] : order) {
+        const std::string id = std::string("s__clean__") + layout + "__r" + std::to_string(repeat);
+        jobs += id + ",s,clean," + layout + "," + std::to_string(repeat) + ",ran,0,1.0,0.0,ok," +
+                id + "\n";
+        const bool fix = std::string(layout) == "fix_g";
+        std::string csv = "stamp_s,status,core_ms,match_ms,jacobian_ms,algebra_ms\n";
+        for (int k = 0; k < 120; ++k) {
+            // Warm-up scans (the first 100) are slow and must not count.
+            const double core = k < 100 ? 80.0 : 10.0 + repeat;
+            const double algebra = k < 100 ? 5.0 : (fix ? 0.37 : 0.40);
+            csv += std::to_string(k) + ".0,corrected," + num(core) + "," + num(0.88 * core) +
+                   ",0.2," + num(algebra) + "\n";
+        }
+        write(r + "/" + id + "/scans.csv", csv);
+    }
+    write(r + "/jobs.csv", jobs);
+    auto rt = runtime_audit(r);
+    ASSERT_TRUE(rt.ok()) << rt.error();
+    ASSERT_EQ(rt->pairs.size(), 2u);
+    EXPECT_EQ(rt->pairs[0].first_layout, "online");
+    EXPECT_EQ(rt->pairs[1].first_layout, "fix_g");
+    EXPECT_EQ(rt->pairs_a_first, 1u);
+    EXPECT_EQ(rt->pairs_b_first, 1u);
+    EXPECT_NEAR(rt->pairs[1].a_core_ms, 11.0, 1e-12);
+    EXPECT_NEAR(rt->pairs[1].b_algebra_ms, 0.37, 1e-12);
+
+    ReportOptions opt;
+    opt.plots = false;
+    auto rep = write_report(r, opt);
+    ASSERT_TRUE(rep.ok()) << rep.error();
+    const std::string md = slurp(rep->markdown_path);
+    for (const char* line :
+         {"(order as run: A first in 1, B first in 1)",
+          "| s | clean | 1 | fix_g | 11.000 | 11.000 | +0.000 | 0.400 | 0.370 | -0.030 |",
+          "| online | 2 | 10.500 | 0.400 | 88.0% | 3.8% |",
+          "median algebra difference -0.030 ms (-7.50%)"}) {
+        EXPECT_NE(md.find(line), std::string::npos) << line << "\n" << md;
+    }
+}
+
 TEST_F(ReportTest, InitialDirectionAuditComparesRunsWithTheSamePerturbation) {
     const char* campaign =
         "name: tilt\noutput: results\nsequences:\n  - {name: s, bag: s.bag, config: c.yaml}\n"
