@@ -30,6 +30,24 @@ Cov<L> initial_covariance(const EstimatorConfig& c) {
     return p;
 }
 
+// The filter's Q inputs with the study's IMU weighting (issue 6) applied.
+ImuNoiseConfig scaled_noise(const EstimatorConfig& c) {
+    ImuNoiseConfig n = c.noise;
+    n.gyr_cov *= c.imu_noise_scale;
+    n.acc_cov *= c.imu_noise_scale;
+    n.b_gyr_cov *= c.bias_walk_scale;
+    n.b_acc_cov *= c.bias_walk_scale;
+    return n;
+}
+
+AhrsSource ahrs_source_of(const AhrsConfig& c) {
+    AhrsSource source = AhrsSource::kAuto;
+    if (!parse_ahrs_source(c.source, &source)) {
+        throw std::invalid_argument("estimator.ahrs.source: unknown value '" + c.source + "'");
+    }
+    return source;
+}
+
 // Run-time id of a compile-time layout (the LayoutId order: ext, then ba, then g removed).
 template <class L>
 constexpr LayoutId layout_id_of() {
@@ -106,10 +124,12 @@ const char* to_string(ScanStatus status) noexcept {
 
 Estimator::Estimator(const EstimatorConfig& config, const HealthConfig& health)
     : config_(config),
+      noise_(scaled_noise(config)),
       layout_(config.layout),
       map_(config.map),
       matcher_(config.update, config.max_scan_points),
       initializer_(config.init),
+      ahrs_(config.ahrs, ahrs_source_of(config.ahrs), config.init.gravity_magnitude_mps2),
       imu_ring_(std::max<std::size_t>(config.imu_buffer_capacity, 16)),
       health_config_(health) {
     if (!parse_switch_trigger(health.switch_trigger, &trigger_)) {
@@ -239,6 +259,15 @@ void Estimator::initialize(const InitReport& report) noexcept {
     x0.bias_acc_mps2 = config_.bias_acc0_mps2;
     x0.R_imu_lidar = config_.R_imu_lidar;
     x0.t_imu_lidar_m = config_.t_imu_lidar_m;
+    // The study's initial gravity error (and coupled b_a), applied to the values every layout
+    // starts from; a zero angle leaves x0 as it is.
+    const InitPerturbation perturbation = perturb_initial_gravity(
+        config_.init, x0.R_world_imu, x0.gravity_world_mps2, x0.bias_acc_mps2);
+    if (perturbation.applied) {
+        x0.gravity_world_mps2 = perturbation.gravity1_world_mps2;
+        x0.bias_acc_mps2 = perturbation.bias_acc1_mps2;
+    }
+    initializer_.record_perturbation(perturbation);
     initial_state_ = x0;
     std::visit(
         [&](auto& f) {
@@ -249,6 +278,8 @@ void Estimator::initialize(const InitReport& report) noexcept {
         filter_);
     state_stamp_s_ = report.stamp_s;
     prop_imu_ = scaled(last_imu_);
+    // The AHRS starts from the same window but never from the (possibly perturbed) state.
+    ahrs_.reset(report.mean_acc_mps2, report.mean_gyr_radps, prop_imu_);
     initialized_ = true;
 }
 
@@ -312,7 +343,7 @@ void Estimator::record_pose(double stamp_s, const ImuStep& step) noexcept {
 }
 
 void Estimator::step_buffered(double stamp_s, std::size_t max_samples, bool record) noexcept {
-    const ImuNoiseConfig& noise = config_.noise;
+    const ImuNoiseConfig& noise = noise_;
     for (std::size_t n = 0; n < max_samples && imu_count_ > 0; ++n) {
         const ImuSample& b = imu_ring_[imu_head_];
         if (b.stamp_s > stamp_s) break;
@@ -326,6 +357,7 @@ void Estimator::step_buffered(double stamp_s, std::size_t max_samples, bool reco
             std::visit([&](auto& f) { f.propagate(step, noise); }, filter_);
             state_stamp_s_ = b.stamp_s;
         }
+        ahrs_.update(b);
         prop_imu_ = b;
         imu_head_ = (imu_head_ + 1) % imu_ring_.size();
         --imu_count_;
@@ -334,6 +366,7 @@ void Estimator::step_buffered(double stamp_s, std::size_t max_samples, bool reco
 
 void Estimator::skip_imu_until(double stamp_s) noexcept {
     while (imu_count_ > 0 && imu_ring_[imu_head_].stamp_s <= stamp_s) {
+        ahrs_.update(imu_ring_[imu_head_]);  // the AHRS does not depend on the filter's state
         prop_imu_ = imu_ring_[imu_head_];
         state_stamp_s_ = std::max(state_stamp_s_, prop_imu_.stamp_s);
         imu_head_ = (imu_head_ + 1) % imu_ring_.size();
@@ -347,7 +380,7 @@ void Estimator::advance_imu(std::size_t n) noexcept {
 
 void Estimator::propagate_to(double stamp_s, UpdateResult* result) noexcept {
     poses_.clear();
-    const ImuNoiseConfig& noise = config_.noise;
+    const ImuNoiseConfig& noise = noise_;
     auto step_filter = [&](const ImuStep& step) {
         std::visit([&](auto& f) { f.propagate(step, noise); }, filter_);
     };
@@ -467,8 +500,17 @@ void Estimator::process(const Scan& scan, UpdateResult* result, PhaseObserver* o
     in.config = &config_.update;
     in.proxy = &config_.proxy;
     in.observer = observer;
+    const bool use_direction = config_.direction_factor.enabled && ahrs_.valid();
+    if (use_direction) {
+        // d at the scan end: the AHRS stepped through the same samples as the filter.
+        direction_.down_imu = ahrs_.down_at(result->stamp_s);
+        direction_.sigma_rad = config_.direction_factor.sigma_deg * M_PI / 180.0;
+        in.direction = &direction_;
+    }
     IekfUpdateResult u;
     double nis = 0.0;
+    double direction_before_deg = 0.0;
+    double direction_after_deg = 0.0;
     std::visit(
         [&](auto& f) {
             using L = typename std::decay_t<decltype(f)>::Layout;
@@ -479,9 +521,20 @@ void Estimator::process(const Scan& scan, UpdateResult* result, PhaseObserver* o
                 // Size of the correction in the metric of the prior: the innovation check.
                 const Tangent<L> dx = boxminus<L>(f.state(), x_prior);
                 nis = dx.dot(p_prior.ldlt().solve(dx));
+                if (use_direction) {
+                    direction_before_deg = direction_angle_deg(
+                        direction_.down_imu, x_prior.R_world_imu, x_prior.gravity_world_mps2);
+                    direction_after_deg = direction_angle_deg(
+                        direction_.down_imu, f.state().R_world_imu, f.state().gravity_world_mps2);
+                }
             }
         },
         filter_);
+    if (use_direction && u.applied) {
+        result->direction_applied = true;
+        result->direction_residual_before_deg = direction_before_deg;
+        result->direction_residual_after_deg = direction_after_deg;
+    }
     result->iterations = u.iterations;
     result->effective_points = u.effective_points;
     result->converged = u.converged;

@@ -33,6 +33,27 @@ Cov<L> prior_tangent_map(const NavState& xk, const NavState& x0, const Tangent<L
     return j;
 }
 
+// The gravity-direction factor's H^T R^-1 H and H^T R^-1 z (z = -r) at iterate xk: H has a
+// theta block and, when g is estimated, an S2 g block (direction_factor.hpp).
+template <class L>
+void add_direction_rows(const DirectionMeasurement& m, const NavState& xk, Cov<L>* a,
+                        Tangent<L>* rhs) {
+    const DirectionResidual d =
+        direction_residual(m.down_imu, xk.R_world_imu, xk.gravity_world_mps2);
+    const double w = 1.0 / (m.sigma_rad * m.sigma_rad);
+    const Eigen::Matrix<double, 3, 2> jt_w = w * d.j_theta.transpose();
+    a->template block<3, 3>(L::kRot, L::kRot) += jt_w * d.j_theta;
+    rhs->template segment<3>(L::kRot) -= jt_w * d.r;
+    if constexpr (L::kHasG) {
+        const Eigen::Matrix2d jg_w = w * d.j_gravity.transpose();
+        const Eigen::Matrix<double, 3, 2> cross = jt_w * d.j_gravity;
+        a->template block<3, 2>(L::kRot, L::kGravity) += cross;
+        a->template block<2, 3>(L::kGravity, L::kRot) += cross.transpose();
+        a->template block<2, 2>(L::kGravity, L::kGravity) += jg_w * d.j_gravity;
+        rhs->template segment<2>(L::kGravity) -= jg_w * d.r;
+    }
+}
+
 template <class L>
 IekfUpdateResult Iekf<L>::update(const UpdateInputs& in) noexcept {
     constexpr int kM = L::kMeasDim;
@@ -74,6 +95,7 @@ IekfUpdateResult Iekf<L>::update(const UpdateInputs& in) noexcept {
         a.template topLeftCorner<kM, kM>() += ne.hth.template topLeftCorner<kM, kM>();
         TangentT rhs = -pk_inv * e_k;
         rhs.template head<kM>() += ne.htz.template head<kM>();
+        if (in.direction != nullptr) add_direction_rows<L>(*in.direction, xk, &a, &rhs);
         const Eigen::LDLT<CovT> ldlt(a);
         TangentT dx = ldlt.solve(rhs);
         if (in.proxy != nullptr && in.proxy->enabled) {

@@ -2,7 +2,43 @@
 
 #include <cmath>
 
+#include "plumb/core/so3.hpp"
+
 namespace plumb::core {
+
+InitPerturbation perturb_initial_gravity(const InitConfig& config,
+                                         const Eigen::Matrix3d& R_world_imu0,
+                                         const Eigen::Vector3d& gravity0_world_mps2,
+                                         const Eigen::Vector3d& bias_acc0_mps2) noexcept {
+    InitPerturbation p;
+    p.gravity_error_deg = config.gravity_error_deg;
+    p.coupled_bias_acc = config.coupled_bias_acc;
+    p.gravity0_world_mps2 = gravity0_world_mps2;
+    p.gravity1_world_mps2 = gravity0_world_mps2;
+    p.bias_acc0_mps2 = bias_acc0_mps2;
+    p.bias_acc1_mps2 = bias_acc0_mps2;
+    const Eigen::Vector3d g0_unit = gravity0_world_mps2.normalized();
+    Eigen::Vector3d axis =
+        config.gravity_error_axis - config.gravity_error_axis.dot(g0_unit) * g0_unit;
+    if (!(axis.norm() > 1e-9 * config.gravity_error_axis.norm()) || !axis.allFinite()) {
+        axis = s2_basis(gravity0_world_mps2).col(0);
+        p.axis_replaced = true;
+    }
+    p.axis_world = axis.normalized();
+    if (config.gravity_error_deg == 0.0) return p;
+    const double angle_rad = config.gravity_error_deg * M_PI / 180.0;
+    p.applied = true;
+    p.gravity1_world_mps2 = so3_exp(p.axis_world * angle_rad) * gravity0_world_mps2;
+    p.angle_deg = std::atan2(gravity0_world_mps2.cross(p.gravity1_world_mps2).norm(),
+                             gravity0_world_mps2.dot(p.gravity1_world_mps2)) *
+                  180.0 / M_PI;
+    if (config.coupled_bias_acc) {
+        // v_dot = R (a - b_a) + g is unchanged at R0: the tilt moves into the bias.
+        p.bias_acc1_mps2 = bias_acc0_mps2 +
+                           R_world_imu0.transpose() * (p.gravity1_world_mps2 - gravity0_world_mps2);
+    }
+    return p;
+}
 
 void Initializer::restart() noexcept {
     report_ = InitReport{};

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <cstddef>
+#include <string>
 
 #include "plumb/core/layout.hpp"
 
@@ -26,6 +27,13 @@ struct InitConfig {
     bool gravity_aligned_world = true;      // world z against g0 (roll/pitch from g0, yaw 0)
     bool rescale_acc = false;               // FAST-LIO2's hidden 9.81/|mean_acc| scale, off
     double acc_scale_detect_tolerance = 0.3;  // |mean acc| within 1 +- this means g units
+    // Study perturbation (issue 6), applied right after initialisation: g0 is tilted by this
+    // angle about the part of `gravity_error_axis` (world frame) perpendicular to g0, so the
+    // angle between g0 and the initial g is exactly this. 0 leaves the state untouched.
+    double gravity_error_deg = 0.0;
+    Eigen::Vector3d gravity_error_axis = Eigen::Vector3d::UnitX();  // normalised when applied
+    // Also b_a1 = b_a0 + R0^T (g1 - g0): g - R b_a is preserved (the coupled allocation test).
+    bool coupled_bias_acc = false;
 };
 
 struct MapConfig {
@@ -57,6 +65,27 @@ struct ProxyConfig {
     bool null_bias_acc = false;
 };
 
+// The gravity-direction factor (DESIGN.md §2, last paragraph): at each accepted LiDAR
+// correction the 2D residual B(d)^T (R^T g / |g|) against the AHRS down direction d.
+struct DirectionFactorConfig {
+    bool enabled = false;    // off by default: the study found it no z-drift remedy
+    double sigma_deg = 2.0;  // deg, noise of each residual component
+};
+
+// The attitude source of the direction factor: the body-frame down direction from the same IMU.
+struct AhrsConfig {
+    // auto | message | complementary. auto: the IMU message's orientation when valid, otherwise
+    // the built-in complementary filter. Kept as the YAML spells it (the loader checks it against
+    // the row's list); the estimator parses it once at construction.
+    std::string source = "auto";
+    // 1/s, tilt correction rate toward the accelerometer direction; a fraction min(1, gain dt) of
+    // the tilt error is removed per sample. 0.1 /s is a 10 s time constant: a gyro bias residual
+    // of 1e-3 rad/s leaves ~0.6 deg, a 0.3 m/s^2 manoeuvre leaks in slowly.
+    double gain_per_s = 0.1;
+    // m/s^2: the tilt is corrected only while | |a| - |g| | is below this (quasi-static).
+    double acc_gate_mps2 = 0.3;
+};
+
 struct EstimatorConfig {
     LayoutId layout = LayoutId::kOnline;
     ImuNoiseConfig noise;
@@ -64,6 +93,12 @@ struct EstimatorConfig {
     MapConfig map;
     UpdateConfig update;
     ProxyConfig proxy;
+    DirectionFactorConfig direction_factor;
+    AhrsConfig ahrs;
+    // Study IMU weighting (issue 6): the estimator multiplies acc_cov and gyr_cov by the first,
+    // b_acc_cov and b_gyr_cov by the second, before they reach the filter's Q.
+    double imu_noise_scale = 1.0;
+    double bias_walk_scale = 1.0;
     Eigen::Matrix3d R_imu_lidar = Eigen::Matrix3d::Identity();  // extrinsic (LiDAR to IMU)
     Eigen::Vector3d t_imu_lidar_m = Eigen::Vector3d::Zero();
     Eigen::Vector3d bias_acc0_mps2 = Eigen::Vector3d::Zero();  // b_a0 for fix_ba layouts

@@ -10,10 +10,13 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <variant>
 #include <vector>
 
+#include "plumb/core/ahrs.hpp"
 #include "plumb/core/config.hpp"
+#include "plumb/core/direction_factor.hpp"
 #include "plumb/core/health.hpp"
 #include "plumb/core/health_config.hpp"
 #include "plumb/core/iekf.hpp"
@@ -78,6 +81,12 @@ struct UpdateResult {
     DivergenceReason reset_reason = DivergenceReason::kNonFinite;  // valid when reset
     HealthLevel health_level = HealthLevel::kOk;
     std::uint32_t health_bits = 0;  // HealthBits
+    // Gravity-direction factor (DESIGN.md §2): angle between the AHRS down direction and R^T g
+    // at the scan end, before (prior) and after (posterior) the update; NaN when the factor is
+    // off or was not applied (no accepted correction, or no AHRS direction).
+    double direction_residual_before_deg = std::numeric_limits<double>::quiet_NaN();
+    double direction_residual_after_deg = std::numeric_limits<double>::quiet_NaN();
+    bool direction_applied = false;
 };
 
 // Stable names of the statuses: rejection keys in replay manifests and (later) Health.
@@ -87,8 +96,8 @@ const char* to_string(ScanStatus status) noexcept;
 
 class Estimator {
   public:
-    // Throws std::invalid_argument for a health choice (trigger, conditioning) it does not
-    // know; the config loader rejects those before.
+    // Throws std::invalid_argument for a health choice (trigger, conditioning) or an AHRS
+    // source it does not know; the config loader rejects those before.
     explicit Estimator(const EstimatorConfig& config, const HealthConfig& health = HealthConfig{});
 
     ImuStatus add_imu(const ImuSample& sample) noexcept;
@@ -115,6 +124,12 @@ class Estimator {
     const std::vector<Eigen::Vector3f>& last_scan_lidar() const noexcept { return points_lidar_; }
     std::size_t pending_scans() const noexcept { return pending_count_; }
     const EstimatorConfig& config() const noexcept { return config_; }
+    // The IMU noise the filter's Q uses: config().noise times imu_noise_scale (white noise) and
+    // bias_walk_scale (random walks).
+    const ImuNoiseConfig& effective_noise() const noexcept { return noise_; }
+    // The body-frame down direction source of the direction factor (runs whether or not the
+    // factor is enabled; it never touches the filter unless it is).
+    const Ahrs& ahrs() const noexcept { return ahrs_; }
 
     // --- health monitor (DESIGN.md §3) ---
     const HealthConfig& health_config() const noexcept { return health_config_; }
@@ -172,12 +187,15 @@ class Estimator {
     bool finish_health(UpdateResult* result) noexcept;
 
     EstimatorConfig config_;
+    ImuNoiseConfig noise_;  // config_.noise with the study's scales applied
     LayoutId layout_;
     Filter filter_;
     VoxelMap map_;
     PointToPlane matcher_;
     Initializer initializer_;
     bool initialized_ = false;
+    Ahrs ahrs_;
+    DirectionMeasurement direction_;  // the factor's input of the scan being processed
 
     // IMU ring (oldest at imu_head_).
     std::vector<ImuSample> imu_ring_;

@@ -7,6 +7,7 @@
 #include <cstddef>
 
 #include "plumb/core/config.hpp"
+#include "plumb/core/direction_factor.hpp"
 #include "plumb/core/imu_propagation.hpp"
 #include "plumb/core/phase.hpp"
 #include "plumb/core/point_to_plane.hpp"
@@ -24,6 +25,8 @@ struct UpdateInputs {
     const UpdateConfig* config = nullptr;
     const ProxyConfig* proxy = nullptr;
     PhaseObserver* observer = nullptr;
+    // The gravity-direction factor's two rows, re-linearised at every iterate; null when off.
+    const DirectionMeasurement* direction = nullptr;
 };
 
 struct IekfUpdateResult {

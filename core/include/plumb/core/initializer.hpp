@@ -16,6 +16,33 @@ enum class InitState : std::uint8_t {
     kReadyGaveUp,     // moving for longer than give_up_s: initialised anyway
 };
 
+// The study's initial-state perturbation (InitConfig::gravity_error_deg, issue 6) as applied
+// right after initialisation, for the run manifest. For layouts that fix g or b_a the perturbed
+// value is the constant.
+struct InitPerturbation {
+    bool applied = false;            // a non-zero angle tilted g0
+    double gravity_error_deg = 0.0;  // as configured
+    double angle_deg = 0.0;          // angle between g0 and g1, as applied
+    // Unit tilt axis in the world frame: the configured axis without its component along g0
+    // (so the tilt equals the configured angle); a basis vector of g0's tangent plane when the
+    // configured axis is parallel to g0 (then axis_replaced).
+    Eigen::Vector3d axis_world = Eigen::Vector3d::UnitX();
+    bool axis_replaced = false;
+    bool coupled_bias_acc = false;                                  // b_a1 = b_a0 + R0^T (g1 - g0)
+    Eigen::Vector3d gravity0_world_mps2 = Eigen::Vector3d::Zero();  // from the static window
+    Eigen::Vector3d gravity1_world_mps2 = Eigen::Vector3d::Zero();  // the initial g used
+    Eigen::Vector3d bias_acc0_mps2 = Eigen::Vector3d::Zero();
+    Eigen::Vector3d bias_acc1_mps2 = Eigen::Vector3d::Zero();  // the initial b_a used
+};
+
+// g1 = Exp(angle axis_perp) g0, |g1| = |g0|; with config.coupled_bias_acc also
+// b_a1 = b_a0 + R0^T (g1 - g0), so R0 (a - b_a1) + g1 = R0 (a - b_a0) + g0 for every a. A zero
+// angle returns g1 = g0 and b_a1 = b_a0 untouched (applied false).
+InitPerturbation perturb_initial_gravity(const InitConfig& config,
+                                         const Eigen::Matrix3d& R_world_imu0,
+                                         const Eigen::Vector3d& gravity0_world_mps2,
+                                         const Eigen::Vector3d& bias_acc0_mps2) noexcept;
+
 struct InitReport {
     InitState state = InitState::kCollecting;
     double stamp_s = 0.0;  // end of the window used
@@ -30,6 +57,8 @@ struct InitReport {
     // Factor applied to every measured acceleration from now on: |g| for g units, times
     // |g|/|mean_acc| when init.rescale_acc (FAST-LIO2's hidden scale calibration), else 1.
     double acc_scale = 1.0;
+    // Filled by the estimator when it builds the initial state from this report.
+    InitPerturbation perturbation;
 };
 
 class Initializer {
@@ -41,6 +70,8 @@ class Initializer {
     const InitReport& add(const ImuSample& sample) noexcept;
     const InitReport& report() const noexcept { return report_; }
     void restart() noexcept;
+    // Records the perturbation the estimator applied to the state built from this report.
+    void record_perturbation(const InitPerturbation& p) noexcept { report_.perturbation = p; }
 
   private:
     void reset_window() noexcept;

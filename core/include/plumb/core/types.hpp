@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -15,6 +16,12 @@ struct ImuSample {
     double stamp_s = 0.0;
     Eigen::Vector3d gyr_radps = Eigen::Vector3d::Zero();
     Eigen::Vector3d acc_mps2 = Eigen::Vector3d::Zero();
+    // The attitude the IMU itself reported (sensor_msgs/Imu orientation), when it sent a valid
+    // one: the IMU frame in the sensor's own z-up world frame (REP-103/145). The decoder sets it
+    // only for orientation_covariance[0] != -1 and a unit quaternion; simulated streams carry
+    // none, and the AHRS then runs its complementary filter.
+    bool has_orientation = false;
+    Eigen::Quaterniond q_world_imu = Eigen::Quaterniond::Identity();
 };
 
 // One LiDAR return in the LiDAR frame. `time_s` is the offset from the scan's start stamp.
