@@ -168,6 +168,18 @@ def read_trace(out_dir, rel, column):
     return (t, v) if t else None
 
 
+def broken_at_gaps(xs, ys, gap_s=0.5):
+    """The line is not drawn across stretches without samples (no poses in a LiDAR gap)."""
+    out_x, out_y = [], []
+    for k, (x, y) in enumerate(zip(xs, ys)):
+        if k > 0 and x - xs[k - 1] > gap_s:
+            out_x.append(math.nan)
+            out_y.append(math.nan)
+        out_x.append(x)
+        out_y.append(y)
+    return out_x, out_y
+
+
 def plot_traces(plt, out_dir, runs, gaps, modifier, kind, out_path):
     """One panel per sequence of `modifier`, one line per layout (repeat 0, else the lowest)."""
     column = "ape_m" if kind == "ape" else "angle_deg"
@@ -189,21 +201,30 @@ def plot_traces(plt, out_dir, runs, gaps, modifier, kind, out_path):
         first_repeat = min(int(r["repeat"]) for r in here)
         here = [r for r in here if int(r["repeat"]) == first_repeat]
         traces = [(r, read_trace(out_dir, r[key], column)) for r in here]
-        starts = [tr[0][0] for _, tr in traces if tr]
+        # Time from the stream's start (the ground truth's first pose), so a dropout that
+        # removes the first scans shows as a gap at 0; else from the first trace sample.
+        starts = [number(r.get("t0_s")) for r in here]
+        starts = [t for t in starts if not math.isnan(t)]
+        if not starts:
+            starts = [tr[0][0] for _, tr in traces if tr]
         t0 = min(starts) if starts else 0.0
         # The gaps of the cell's runs: the same dropouts in every layout, shaded once.
-        spans = sorted({(number(g["start_s"]), number(g["end_s"]))
+        spans = sorted({(number(g["start_s"]), number(g["end_s"]), g.get("kind", "gap"))
                         for r in here for g in gaps.get(r["id"], [])})
-        for k, (a, b) in enumerate(spans):
+        labelled = set()
+        for a, b, span_kind in spans:
+            label = "dropout window" if span_kind == "dropout" else "LiDAR gap (no scans)"
             ax.axvspan(a - t0, b - t0, color="#f2c14e", alpha=0.35, linewidth=0,
-                       label="LiDAR gap (no scans)" if k == 0 else None)
+                       label=None if label in labelled else label)
+            labelled.add(label)
         missing = []
         for r, tr in traces:
             tag = r["layout"] + ("" if r["outcome"] == "ok" else " (" + r["outcome"] + ")")
             if not tr:
                 missing.append(tag)
                 continue
-            line, = ax.plot([t - t0 for t in tr[0]], tr[1], linewidth=1.0,
+            xs, ys = broken_at_gaps([t - t0 for t in tr[0]], tr[1])
+            line, = ax.plot(xs, ys, linewidth=1.0,
                             color=colour_of(r["layout"], layouts_all), label=tag)
             handles.setdefault(r["layout"], line)
             drew = True

@@ -367,7 +367,8 @@ struct RunFiles {
 
 // scans.csv: stamps (for the LiDAR gaps) and the angle of g from its first row.
 bool gravity_trace(const std::string& scans_path, const std::string& out_path,
-                   std::vector<std::pair<double, double>>* gaps, std::string* why) {
+                   std::vector<std::pair<double, double>>* gaps, double* last_stamp_s,
+                   std::string* why) {
     std::ifstream in(scans_path);
     std::string line;
     if (!in || !std::getline(in, line)) {
@@ -411,6 +412,7 @@ bool gravity_trace(const std::string& scans_path, const std::string& out_path,
             if (t[k] - t[k - 1] > limit) gaps->push_back({t[k - 1], t[k]});
         }
     }
+    if (!t.empty()) *last_stamp_s = t.back();
     if (c_g < 0 || angle.size() != t.size()) {
         *why = "scans.csv has no g_x_mps2..g_z_mps2 columns";
         return false;
@@ -423,10 +425,43 @@ bool gravity_trace(const std::string& scans_path, const std::string& out_path,
     return static_cast<bool>(out);
 }
 
+// The dropout windows the manifest's modifiers report ("G/P@O", "... (last G s of each
+// period)"), counted from start_s (the ground truth's first pose: the stream's start within an
+// IMU period) up to end_s. Empty when the run had no dropout.
+std::vector<std::pair<double, double>> dropout_windows(const std::string& run_dir, double start_s,
+                                                       double end_s) {
+    std::vector<std::pair<double, double>> out;
+    std::string text;
+    if (!std::isfinite(start_s) || !std::isfinite(end_s) ||
+        !read_text(run_dir + "/manifest.json", &text)) {
+        return out;
+    }
+    auto json = parse_json(text);
+    const JsonValue* mods = json && json->is_object() ? json->find("modifiers") : nullptr;
+    if (mods == nullptr || !mods->is_array()) return out;
+    for (const auto& m : mods->array) {
+        const JsonValue* name = m.find("name");
+        const JsonValue* params = m.find("params");
+        if (name == nullptr || !name->is_string() || name->string != "dropout" ||
+            params == nullptr || !params->is_string()) {
+            continue;
+        }
+        const std::string& p = params->string;
+        auto spec = io::parse_dropout(p.substr(0, p.find(' ')));
+        if (!spec) continue;
+        const bool last = p.find("last G s") != std::string::npos;
+        for (double t = start_s + spec->offset_s; t < end_s; t += spec->period_s) {
+            const double a = last ? t + spec->period_s - spec->gap_s : t;
+            if (a < end_s) out.push_back({a, a + spec->gap_s});
+        }
+    }
+    return out;
+}
+
 // Per-pose errors with the replay's own evaluation options (the metrics' association and
 // alignment), against the ground truth the manifest names.
 bool ape_trace(const std::string& run_dir, const AdmittedRun& run, const std::string& out_path,
-               std::string* why) {
+               double* gt_start_s, std::string* why) {
     if (run.outcome == "R") {
         *why = "outcome R (reset): no accuracy value";
         return false;
@@ -448,6 +483,8 @@ bool ape_trace(const std::string& run_dir, const AdmittedRun& run, const std::st
         *why = "ground truth " + gt->string + ": " + g.error();
         return false;
     }
+    // The stream's start for the plots' time axis: a dropout may remove the first scans.
+    if (!g->empty()) *gt_start_s = g->front().stamp_s;
     auto e = io::read_trajectory(run_dir + "/trajectory.tum", io::TrajectoryFormat::kTum);
     if (!e) {
         *why = "trajectory.tum: " + e.error();
@@ -603,7 +640,7 @@ io::Expected<ReportSummary> write_report(const std::string& results_dir,
         }
         const std::string& args = info[mod].args_text;
         if (mod == nominal) {
-            md << "\n## Nominal factorial: continuous correction (modifier `" << mod << "`)";
+            md << "\n## Nominal factorial: continuous correction, modifier `" << mod << "`";
         } else {
             md << "\n## Modifier `" << mod << "`";
         }
@@ -714,7 +751,7 @@ io::Expected<ReportSummary> write_report(const std::string& results_dir,
             for (const auto& l : layouts) {
                 if (l == baseline) continue;
                 for (const auto& cls : classes) {
-                    std::string last_inside, first_outside;
+                    std::string last_inside, first_outside, failing;
                     bool tested = false;
                     for (const auto& [gap, mod] : by_gap) {
                         const auto base = of_class(cell(mod, baseline), cls);
@@ -730,29 +767,33 @@ io::Expected<ReportSummary> write_report(const std::string& results_dir,
                         const Within wa = within_margin(ate, 0.05);
                         const Within wz = within_margin(rz, 0.05);
                         if (wa == Within::kUnknown || wz == Within::kUnknown) continue;
+                        if (!first_outside.empty()) continue;
                         tested = tested || ate.has_tost;
-                        if (wa == Within::kYes && wz == Within::kYes && first_outside.empty()) {
+                        if (wa == Within::kYes && wz == Within::kYes) {
                             last_inside = gap_text;
-                        } else if (first_outside.empty() &&
-                                   !(wa == Within::kYes && wz == Within::kYes)) {
+                        } else {
                             first_outside = gap_text;
+                            failing = wa == Within::kNo && wz == Within::kNo ? "ATE and RMSE_z"
+                                      : wa == Within::kNo                    ? "ATE"
+                                                                             : "RMSE_z";
                         }
                     }
                     breaks << "- " << l << " vs " << baseline << ", "
                            << (cls.empty() ? "all sequences" : cls + " sequences") << ": ";
-                    const char* how = tested ? "equivalent (TOST 5%) on ATE and RMSE_z"
-                                             : "within +-5% on ATE and RMSE_z (n=1, no test)";
+                    const std::string how = tested ? "equivalent (TOST 5%) on ATE and RMSE_z"
+                                                   : "within +-5% on ATE and RMSE_z (n=1, no test)";
+                    const std::string where = first_outside == "0" ? "G = 0 s (no dropouts)"
+                                                                   : "G = " + first_outside + " s";
                     if (first_outside.empty() && last_inside.empty()) {
                         breaks << "no gap length with accuracy values in both layouts\n";
                     } else if (first_outside.empty()) {
                         breaks << how << " at every gap length up to G = " << last_inside << " s\n";
+                    } else if (last_inside.empty()) {
+                        breaks << "not " << (tested ? "equivalent (TOST 5%)" : "within +-5% (n=1)")
+                               << " on " << failing << " already at " << where << "\n";
                     } else {
-                        breaks << (last_inside.empty()
-                                       ? std::string("not ") + how +
-                                             " at the shortest gap, G = " + first_outside + " s"
-                                       : std::string(how) + " up to G = " + last_inside +
-                                             " s; breaks at G = " + first_outside + " s")
-                               << "\n";
+                        breaks << how << " up to G = " << last_inside << " s; breaks at " << where
+                               << " (" << failing << ")\n";
                     }
                 }
             }
@@ -960,8 +1001,8 @@ io::Expected<ReportSummary> write_report(const std::string& results_dir,
         fs::create_directories(fs::path(out_dir) / "gravity", ec);
         std::ofstream runs_csv(out_dir + "/runs.csv");
         std::ofstream gaps_csv(out_dir + "/gaps.csv");
-        runs_csv << "id,sequence,modifier,layout,repeat,outcome,admitted,ape,gravity\n";
-        gaps_csv << "id,start_s,end_s\n";
+        runs_csv << "id,sequence,modifier,layout,repeat,outcome,admitted,ape,gravity,t0_s\n";
+        gaps_csv << "id,start_s,end_s,kind\n";
         auto rows = read_jobs_csv((fs::path(results_dir) / "jobs.csv").string());
         std::map<std::string, std::string> dir_of;
         if (rows) {
@@ -972,22 +1013,30 @@ io::Expected<ReportSummary> write_report(const std::string& results_dir,
                 (fs::path(results_dir) / (dir_of.count(r.id) ? dir_of[r.id] : r.id)).string();
             std::string why;
             std::string ape = "ape/" + r.id + ".csv";
-            if (!ape_trace(run_dir, r, out_dir + "/" + ape, &why)) {
+            double t0_s = kNaN;
+            if (!ape_trace(run_dir, r, out_dir + "/" + ape, &t0_s, &why)) {
                 no_ape.push_back(r.id + " (" + r.outcome + "): " + why);
                 ape.clear();
             }
             std::vector<std::pair<double, double>> gaps;
+            double last_stamp_s = kNaN;
             std::string gravity = "gravity/" + r.id + ".csv";
-            if (!gravity_trace(run_dir + "/scans.csv", out_dir + "/" + gravity, &gaps, &why)) {
+            if (!gravity_trace(run_dir + "/scans.csv", out_dir + "/" + gravity, &gaps,
+                               &last_stamp_s, &why)) {
                 no_gravity.push_back(r.id + " (" + r.outcome + "): " + why);
                 gravity.clear();
             }
-            for (const auto& [a, b] : gaps) {
-                gaps_csv << r.id << "," << fmt("%.6f", a) << "," << fmt("%.6f", b) << "\n";
+            // The dropout's own windows where the manifest reports them (a window at the
+            // start has no scan before it to show as a gap); else the stretches without scans.
+            const auto windows = dropout_windows(run_dir, t0_s, last_stamp_s);
+            for (const auto& [a, b] : windows.empty() ? gaps : windows) {
+                gaps_csv << r.id << "," << fmt("%.6f", a) << "," << fmt("%.6f", b) << ","
+                         << (windows.empty() ? "gap" : "dropout") << "\n";
             }
             runs_csv << r.id << "," << r.sequence << "," << r.modifier << "," << r.layout << ","
                      << r.repeat << "," << r.outcome << "," << (r.admitted ? 1 : 0) << "," << ape
-                     << "," << gravity << "\n";
+                     << "," << gravity << "," << (std::isfinite(t0_s) ? fmt("%.6f", t0_s) : "")
+                     << "\n";
         }
     }
 
@@ -1021,7 +1070,8 @@ io::Expected<ReportSummary> write_report(const std::string& results_dir,
     md << "\n## Plots\n\n"
        << "APE over time uses the metrics' own association and alignment (ape/<run>.csv); the "
           "gravity trace is the angle of g from its first value per scan (gravity/<run>.csv); "
-          "shaded: LiDAR gaps, stretches without scans (gaps.csv).\n\n";
+          "shaded: the dropout windows the manifests report, or else LiDAR gaps, stretches "
+          "without scans (gaps.csv).\n\n";
     auto caption = [](const std::string& stem) {
         if (stem == "effects") return std::string("paired effects with 90% CIs (5% margin shaded)");
         if (stem == "ate_ratios") return std::string("per-sequence ATE ratio against the baseline");

@@ -92,6 +92,7 @@ class ReportTest : public ::testing::Test {
         double ate_m = 1.0;
         double gravity_drift_deg = 0.0;  // g turns by this much over the run (scans.csv)
         bool dropout_3 = false;          // scans missing in [20, 23) s
+        std::string dropout_params;      // the manifest's dropout modifier, or none
         std::string command;             // job.json
         std::string g0 = "[0, 0, -9.81]";
     };
@@ -124,6 +125,10 @@ class ReportTest : public ::testing::Test {
                       "\", \"counts\": {\"imu_events\": 8000, \"scan_events\": 400}, "
                       "\"init\": {\"gravity0_imu_mps2\": " +
                       run.g0 + "}, \"final_state\": {\"gravity_mps2\": [0, 0, -9.81]}" + eval +
+                      (run.dropout_params.empty()
+                           ? std::string()
+                           : ", \"modifiers\": [{\"name\": \"dropout\", \"params\": \"" +
+                                 run.dropout_params + "\", \"scans_removed\": 30}]") +
                       "}\n");
             write(r + "/" + id + "/job.json", "{\"command\": \"" + run.command + "\"}");
             ASSERT_TRUE(io::write_tum(r + "/" + id + "/trajectory.tum",
@@ -170,6 +175,8 @@ std::vector<ReportTest::Run> study_runs() {
                 if (m == "dirfac_2_3_20") d += -0.1 + small.at(seq);
                 r.ate_m = base * std::exp(d);
                 r.dropout_3 = m == "dropout_3_20" || m == "dirfac_2_3_20";
+                // dropout_3_20 reports its windows; dirfac_2_3_20 leaves them to the scan gaps.
+                if (m == "dropout_3_20") r.dropout_params = "3/20@20";
                 r.gravity_drift_deg = fix ? 0.0 : 0.5;
                 // A reset under 3 s gaps: counted, never dropped, no accuracy value.
                 if (fix && seq == "handheld_b" && m == "dropout_3_20") r.outcome = "R";
@@ -203,8 +210,10 @@ TEST_F(ReportTest, StudyTablesBoundaryDirectionFactorAndOutcomes) {
     const std::string md = slurp(rep->markdown_path);
 
     // (a) the nominal cell: log ratios 0.006/0.004, mean 0.005, 90% CI t(0.95, 3) sd/sqrt(4).
-    EXPECT_NE(md.find("## Nominal factorial: continuous correction (modifier `clean`)"),
-              std::string::npos)
+    EXPECT_NE(
+        md.find(
+            "## Nominal factorial: continuous correction, modifier `clean` (no stream modifier)"),
+        std::string::npos)
         << md;
     const double half = 2.353363 * (0.002 / std::sqrt(3.0)) / 2.0;
     char row[160];
@@ -227,11 +236,11 @@ TEST_F(ReportTest, StudyTablesBoundaryDirectionFactorAndOutcomes) {
     EXPECT_NE(md.find("| fix_g: R 1, ok 3; online: ok 4 |"), std::string::npos) << md;
     EXPECT_NE(md.find("| factor: ok 4; reference: R 1, ok 3 |"), std::string::npos) << md;
     EXPECT_NE(md.find("- fix_g vs online, all sequences: equivalent (TOST 5%) on ATE and RMSE_z "
-                      "up to G = 1 s; breaks at G = 3 s"),
+                      "up to G = 1 s; breaks at G = 3 s (ATE and RMSE_z)"),
               std::string::npos)
         << md;
     EXPECT_NE(md.find("- fix_g vs online, handheld sequences: equivalent (TOST 5%) on ATE and "
-                      "RMSE_z up to G = 1 s; breaks at G = 3 s"),
+                      "RMSE_z up to G = 1 s; breaks at G = 3 s (ATE and RMSE_z)"),
               std::string::npos)
         << md;
 
@@ -251,7 +260,10 @@ TEST_F(ReportTest, StudyTablesBoundaryDirectionFactorAndOutcomes) {
               std::string::npos)
         << md;
     const std::string gaps = slurp(dir_ + "/results/report/gaps.csv");
-    EXPECT_NE(gaps.find("vehicle_a__dropout_3_20__online__r0,119.900000,123.000000"),
+    EXPECT_NE(gaps.find("vehicle_a__dropout_3_20__online__r0,120.000000,123.000000,dropout\n"),
+              std::string::npos)
+        << gaps;
+    EXPECT_NE(gaps.find("vehicle_a__dirfac_2_3_20__online__r0,119.900000,123.000000,gap\n"),
               std::string::npos)
         << gaps;
     EXPECT_EQ(gaps.find("__clean__"), std::string::npos) << gaps;
