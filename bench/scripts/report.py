@@ -238,7 +238,8 @@ def plot_traces(plt, out_dir, runs, gaps, modifier, kind, out_path):
         ax.tick_params(labelsize=7)
         ax.grid(color="0.92")
         # Errors and gravity angles tend to grow with time: the legend goes top left.
-        ax.legend(fontsize=6, loc="upper left")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=6, loc="upper left")
     for idx in range(len(sequences), nrows * ncols):
         axes[idx // ncols][idx % ncols].axis("off")
     what = "APE over time" if kind == "ape" else "gravity state: angle from its initial direction"
