@@ -473,6 +473,87 @@ TEST(Config, DumpRoundTripsEveryCanonicalKey) {
     EXPECT_EQ(back.estimator.init_gravity_cov, 3.3e-7);
 }
 
+// Issue 6: the direction factor, its AHRS, the initial-state perturbations and the IMU
+// weighting, under the key names the study's campaign files use.
+TEST(Config, StudyEstimatorKeysDefaultsValuesAndErrors) {
+    const PlumbConfig d = parse_ok("");
+    const core::EstimatorConfig& e = d.estimator;
+    EXPECT_FALSE(e.direction_factor.enabled);
+    EXPECT_EQ(e.direction_factor.sigma_deg, 2.0);
+    EXPECT_EQ(e.ahrs.source, "auto");
+    EXPECT_EQ(e.ahrs.gain_per_s, 0.1);
+    EXPECT_EQ(e.ahrs.acc_gate_mps2, 0.3);
+    EXPECT_EQ(e.init.gravity_error_deg, 0.0);
+    EXPECT_EQ(e.init.gravity_error_axis, Eigen::Vector3d::UnitX());
+    EXPECT_FALSE(e.init.coupled_bias_acc);
+    EXPECT_EQ(e.imu_noise_scale, 1.0);
+    EXPECT_EQ(e.bias_walk_scale, 1.0);
+
+    const PlumbConfig c = parse_ok(
+        "estimator:\n"
+        "  direction_factor:\n    enabled: true\n    sigma_deg: 0.5\n"
+        "  ahrs:\n    source: complementary\n    gain: 0.25\n    acc_gate_mps2: 0.5\n"
+        "  init:\n    gravity_error_deg: -2\n    gravity_error_axis: [0, 3, 0]\n"
+        "    coupled_bias_acc: true\n"
+        "  noise:\n    imu_scale: 0.01\n    bias_walk_scale: 10\n");
+    const core::EstimatorConfig& v = c.estimator;
+    EXPECT_TRUE(v.direction_factor.enabled);
+    EXPECT_EQ(v.direction_factor.sigma_deg, 0.5);
+    EXPECT_EQ(v.ahrs.source, "complementary");
+    EXPECT_EQ(v.ahrs.gain_per_s, 0.25);
+    EXPECT_EQ(v.ahrs.acc_gate_mps2, 0.5);
+    EXPECT_EQ(v.init.gravity_error_deg, -2.0);
+    EXPECT_EQ(v.init.gravity_error_axis, Eigen::Vector3d(0.0, 3.0, 0.0));  // the core normalises
+    EXPECT_TRUE(v.init.coupled_bias_acc);
+    EXPECT_EQ(v.imu_noise_scale, 0.01);
+    EXPECT_EQ(v.bias_walk_scale, 10.0);
+    // Every one of them survives dump_config bit-exactly.
+    const PlumbConfig back = parse_ok(dump_config(c));
+    EXPECT_EQ(dump_config(back), dump_config(c));
+    EXPECT_EQ(back.estimator.ahrs.source, "complementary");
+    EXPECT_EQ(back.estimator.init.gravity_error_axis, Eigen::Vector3d(0.0, 3.0, 0.0));
+    EXPECT_EQ(back.estimator.imu_noise_scale, 0.01);
+    EXPECT_TRUE(contains(dump_config(c), "direction_factor:"));
+    // --set, as campaign files drive it.
+    const auto set =
+        parse_config("", "test.yaml",
+                     {"estimator.direction_factor.enabled=true",
+                      "estimator.direction_factor.sigma_deg=5", "estimator.ahrs.source=message"});
+    ASSERT_TRUE(set.ok()) << set.error();
+    EXPECT_TRUE(set->estimator.direction_factor.enabled);
+    EXPECT_EQ(set->estimator.direction_factor.sigma_deg, 5.0);
+    EXPECT_EQ(set->estimator.ahrs.source, "message");
+
+    expect_error("estimator:\n  ahrs:\n    source: madgwick\n", "estimator.ahrs.source", 3,
+                 "expected one of auto,message,complementary, got 'madgwick'");
+    expect_error("estimator:\n  direction_factor:\n    sigma_deg: 0\n",
+                 "estimator.direction_factor.sigma_deg", 3, "expected a number in (0, 90]");
+    expect_error("estimator:\n  direction_factor:\n    enabled: maybe\n",
+                 "estimator.direction_factor.enabled", 3, "true or false");
+    expect_error("estimator:\n  ahrs:\n    gain: -1\n", "estimator.ahrs.gain", 3, "[0, 1000]");
+    expect_error("estimator:\n  ahrs:\n    acc_gate_mps2: -0.1\n", "estimator.ahrs.acc_gate_mps2",
+                 3, "expected a number >= 0");
+    expect_error("estimator:\n  init:\n    gravity_error_deg: 120\n",
+                 "estimator.init.gravity_error_deg", 3, "[-90, 90]");
+    expect_error("estimator:\n  init:\n    gravity_error_axis: [1, 0]\n",
+                 "estimator.init.gravity_error_axis", 3, "a sequence of 3 numbers");
+    expect_error("estimator:\n  noise:\n    imu_scale: 0\n", "estimator.noise.imu_scale", 3,
+                 "(0, 1e+06]");
+    expect_error("estimator:\n  noise:\n    bias_walk_scale: -2\n",
+                 "estimator.noise.bias_walk_scale", 3, "(0, 1e+06]");
+    // Cross checks: a zero axis, and a vertical one while the world is gravity-aligned.
+    expect_error("estimator:\n  init:\n    gravity_error_axis: [0, 0, 0]\n",
+                 "estimator.init.gravity_error_axis", 3, "must not be zero");
+    expect_error(
+        "estimator:\n  init:\n    gravity_error_axis: [0, 0, 1]\n    gravity_error_deg: 1\n",
+        "estimator.init.gravity_error_deg", 4, "the tilt axis is vertical");
+    parse_ok("estimator:\n  init:\n    gravity_error_axis: [0, 0, 1]\n");  // no tilt: harmless
+    parse_ok(
+        "estimator:\n  init:\n    gravity_aligned_world: false\n"
+        "    gravity_error_axis: [0, 0, 1]\n    gravity_error_deg: 1\n");  // axis picked at run
+                                                                           // time
+}
+
 TEST(Config, KeyListingCoversTheSchema) {
     const auto keys = config_keys();
     bool found_acc = false;

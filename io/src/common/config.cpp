@@ -267,6 +267,38 @@ const std::vector<KeySpec>& schema() {
             {"estimator.initial_cov.gravity", Kind::kDouble, kPositive,
              PLUMB_FIELD(estimator.init_gravity_cov), Role::kCanonical,
              "(m/s^2)^2 on the S2 tangent"},
+            {"estimator.init.gravity_error_deg", Kind::kDouble, closed(-90, 90),
+             PLUMB_FIELD(estimator.init.gravity_error_deg), Role::kCanonical,
+             "deg; study perturbation: tilt g0 by this after initialisation (0: none)"},
+            {"estimator.init.gravity_error_axis", Kind::kVec3, kAnyValue,
+             PLUMB_FIELD(estimator.init.gravity_error_axis), Role::kCanonical,
+             "world-frame tilt axis (normalised; its part along g0 is ignored)"},
+            {"estimator.init.coupled_bias_acc", Kind::kBool, kAnyValue,
+             PLUMB_FIELD(estimator.init.coupled_bias_acc), Role::kCanonical,
+             "with the tilt also set b_a1 = b_a0 + R0^T (g1 - g0), so g - R b_a is preserved"},
+            {"estimator.noise.imu_scale", Kind::kDouble, left_open(0, 1e6),
+             PLUMB_FIELD(estimator.imu_noise_scale), Role::kCanonical,
+             "multiplies acc_cov and gyr_cov (study IMU weighting)"},
+            {"estimator.noise.bias_walk_scale", Kind::kDouble, left_open(0, 1e6),
+             PLUMB_FIELD(estimator.bias_walk_scale), Role::kCanonical,
+             "multiplies b_acc_cov and b_gyr_cov"},
+            {"estimator.direction_factor.enabled", Kind::kBool, kAnyValue,
+             PLUMB_FIELD(estimator.direction_factor.enabled), Role::kCanonical,
+             "gravity-direction factor from the same IMU at each accepted correction"},
+            {"estimator.direction_factor.sigma_deg", Kind::kDouble, left_open(0, 90),
+             PLUMB_FIELD(estimator.direction_factor.sigma_deg), Role::kCanonical,
+             "deg, noise of each of the factor's two residual components"},
+            {"estimator.ahrs.source", Kind::kChoice, kAnyValue, PLUMB_FIELD(estimator.ahrs.source),
+             Role::kCanonical,
+             "down direction for the factor: auto (message orientation when valid, else "
+             "complementary), message, complementary",
+             "auto|message|complementary"},
+            {"estimator.ahrs.gain", Kind::kDouble, closed(0, 1000),
+             PLUMB_FIELD(estimator.ahrs.gain_per_s), Role::kCanonical,
+             "1/s, complementary filter's tilt correction rate toward the accelerometer"},
+            {"estimator.ahrs.acc_gate_mps2", Kind::kDouble, kNonNegative,
+             PLUMB_FIELD(estimator.ahrs.acc_gate_mps2), Role::kCanonical,
+             "m/s^2, tilt corrected only while | |a| - |g| | is below this"},
         };
         append_health_rows(&rows);
         append_dds_rows(&rows);
@@ -700,6 +732,21 @@ bool check_cross(const PlumbConfig& c, const std::map<std::string, int>& lines, 
         return cc.fail({"mapping.extrinsic_est_en", "estimator.layout"},
                        "online extrinsic estimation needs a layout that carries the extrinsic; " +
                            std::string(core::layout_name(est.layout)) + " does not",
+                       err);
+    }
+    const Eigen::Vector3d& axis = est.init.gravity_error_axis;
+    if (!(axis.norm() > 1e-9)) {
+        return cc.fail({"estimator.init.gravity_error_axis"},
+                       "the tilt axis must not be zero (default [1, 0, 0])", err);
+    }
+    // In the gravity-aligned world g0 is vertical: a vertical axis cannot tilt it. (Without the
+    // alignment g0 is only known at run time; the core then picks a tangent axis and says so.)
+    if (est.init.gravity_error_deg != 0.0 && est.init.gravity_aligned_world &&
+        std::hypot(axis.x(), axis.y()) < 1e-3 * axis.norm()) {
+        return cc.fail({"estimator.init.gravity_error_axis", "estimator.init.gravity_error_deg",
+                        "estimator.init.gravity_aligned_world"},
+                       "the tilt axis is vertical, along g0 in the gravity-aligned world; give a "
+                       "horizontal axis such as [1, 0, 0]",
                        err);
     }
     return check_health(c, cc, err) && check_dds(c, cc, err) && check_service(c, cc, err) &&

@@ -10,6 +10,10 @@
 namespace plumb::io {
 namespace {
 
+// |q| within 1 +- this counts as a unit quaternion: float32 drivers round to ~1e-7, a
+// non-normalised filter output or a zero "no estimate" quaternion is far outside.
+constexpr double kUnitQuaternionTolerance = 1e-3;
+
 std::uint32_t field_type_size(std::uint8_t datatype) {
     switch (static_cast<PointFieldType>(datatype)) {
         case PointFieldType::kInt8:
@@ -364,6 +368,15 @@ bool decode_imu(const ImuMsg& msg, const std::string& topic, core::ImuSample* ou
     out->stamp_s = stamp_s;
     out->gyr_radps = msg.angular_velocity_radps;
     out->acc_mps2 = msg.linear_acceleration_mps2;
+    // sensor_msgs/Imu: orientation_covariance[0] == -1 means "no orientation". Anything else
+    // counts only with a finite unit quaternion (drivers without an estimate often send zeros);
+    // an unusable one is not an error, the AHRS then runs its complementary filter.
+    const Eigen::Quaterniond& q = msg.orientation;
+    const bool provided = msg.orientation_covariance[0] != -1.0;
+    const bool unit =
+        q.coeffs().allFinite() && std::abs(q.norm() - 1.0) <= kUnitQuaternionTolerance;
+    out->has_orientation = provided && unit;
+    out->q_world_imu = out->has_orientation ? q.normalized() : Eigen::Quaterniond::Identity();
     return true;
 }
 
