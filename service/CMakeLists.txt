@@ -22,8 +22,30 @@ if(PLUMB_SERVICE_SOURCES)
     target_link_libraries(plumbd PRIVATE plumb_io_can)
     target_compile_definitions(plumbd PRIVATE PLUMB_HAVE_CAN=1)
   endif()
-  install(TARGETS plumbd RUNTIME DESTINATION bin)
-  install(FILES ${PROJECT_SOURCE_DIR}/systemd/plumbd.service DESTINATION lib/systemd/system
-    OPTIONAL)
-  install(FILES ${PROJECT_SOURCE_DIR}/config/plumbd.yaml DESTINATION etc/plumb OPTIONAL)
+  # cmake --install: binary, every rig config and the Cyclone XML under SYSCONFDIR/plumb, the
+  # unit (its paths rewritten to this prefix) and the real-time drop-in. The drop-in is always
+  # installed as an example under DATADIR/plumb/systemd; with PLUMB_INSTALL_REALTIME_DROPIN it is
+  # also put in plumbd.service.d/, where systemd applies it.
+  include(GNUInstallDirs)
+  option(PLUMB_INSTALL_REALTIME_DROPIN "install the real-time drop-in into plumbd.service.d" OFF)
+  install(TARGETS plumbd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  file(GLOB PLUMB_CONFIG_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/config/*.yaml)
+  install(FILES ${PLUMB_CONFIG_FILES} ${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml
+    DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/plumb)  # /etc/plumb for prefix /usr
+  file(READ ${PROJECT_SOURCE_DIR}/systemd/plumbd.service PLUMB_UNIT)
+  string(REPLACE "/usr/local/bin/plumbd" "${CMAKE_INSTALL_FULL_BINDIR}/plumbd" PLUMB_UNIT
+    "${PLUMB_UNIT}")
+  string(REPLACE "/etc/plumb/" "${CMAKE_INSTALL_FULL_SYSCONFDIR}/plumb/" PLUMB_UNIT "${PLUMB_UNIT}")
+  file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/plumbd.service CONTENT "${PLUMB_UNIT}")
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+    ${PROJECT_SOURCE_DIR}/systemd/plumbd.service)
+  # systemd reads units from PREFIX/lib/systemd/system (/usr and /usr/local), never lib64/.
+  set(PLUMB_UNIT_DIR lib/systemd/system)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/plumbd.service DESTINATION ${PLUMB_UNIT_DIR})
+  install(FILES ${PROJECT_SOURCE_DIR}/systemd/plumbd-realtime.conf
+    DESTINATION ${CMAKE_INSTALL_DATADIR}/plumb/systemd)
+  if(PLUMB_INSTALL_REALTIME_DROPIN)
+    install(FILES ${PROJECT_SOURCE_DIR}/systemd/plumbd-realtime.conf
+      DESTINATION ${PLUMB_UNIT_DIR}/plumbd.service.d RENAME realtime.conf)
+  endif()
 endif()

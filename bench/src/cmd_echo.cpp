@@ -62,8 +62,8 @@ void print_health(const io::HealthSample& h) {
         "health stamp=%.9f level=%s status=0x%x layout=%s dim=%u |g|=%.4f "
         "b_a=[%.4f %.4f %.4f] b_g=[%.5f %.5f %.5f] v=[%.3f %.3f %.3f] gap=%.3fs longest=%.3fs "
         "eff=%u corrections=%llu rejections=%llu resets=%u%s%s%s switches=%u%s%s%s%s "
-        "imu=%llu/-%llu drop/-%llu bad scans=%llu/-%llu drop/-%llu bad "
-        "core_ms=%.2f/%.2f/%.2f latency_ms=%.2f/%.2f/%.2f rate=%.2fHz%s%s%s\n",
+        "imu=%llu/-%llu drop/-%llu bad scans=%llu/-%llu drop/-%llu bad nonfinite_points=%llu "
+        "core_ms=%.2f/%.2f/%.2f latency_ms=%.2f/%.2f/%.2f rate=%.2fHz%s%s%s%s\n",
         seconds(h.stamp_ns), io::to_string(h.level), h.status_bits, h.layout.c_str(), h.dim,
         h.gravity_norm_mps2, h.bias_acc_mps2.x(), h.bias_acc_mps2.y(), h.bias_acc_mps2.z(),
         h.bias_gyr_radps.x(), h.bias_gyr_radps.y(), h.bias_gyr_radps.z(), h.velocity_mps.x(),
@@ -79,9 +79,11 @@ void print_health(const io::HealthSample& h) {
         static_cast<unsigned long long>(h.imu_rejected),
         static_cast<unsigned long long>(h.scans_received),
         static_cast<unsigned long long>(h.scans_dropped),
-        static_cast<unsigned long long>(h.scans_rejected), h.core_ms_last, h.core_ms_p50,
+        static_cast<unsigned long long>(h.scans_rejected),
+        static_cast<unsigned long long>(h.points_nonfinite), h.core_ms_last, h.core_ms_p50,
         h.core_ms_p99, h.latency_ms_last, h.latency_ms_p50, h.latency_ms_p99, h.scan_rate_hz,
-        h.message.empty() ? "" : " msg=\"", h.message.c_str(), h.message.empty() ? "" : "\"");
+        h.message.empty() ? "" : " msg=\"", h.message.c_str(), h.message.empty() ? "" : "\"",
+        h.heartbeat ? " heartbeat" : "");
 }
 
 void print_tf(const io::TransformSample& t) {

@@ -9,11 +9,14 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "plumb/bench/commands.hpp"
 #include "plumb/io/bag.hpp"
 #include "plumb/io/config.hpp"
 #include "plumb/io/dds.hpp"
+#include "plumb/io/decode.hpp"
 
 namespace plumb::bench {
 namespace {
@@ -30,7 +33,20 @@ constexpr const char* kUsage =
     "  --loop             start over at the end (stamps repeat, as with rosbag play --loop)\n"
     "  --wait-readers N   before playing, wait until N readers match each topic (0)\n"
     "  --wait-s S         give up waiting for readers after S seconds (10)\n"
+    "  --mute-lidar S,D   publish no LiDAR from S to S+D seconds into the bag (a sensor outage;\n"
+    "                     may be given several times)\n"
+    "  --mute-imu S,D     the same for the IMU\n"
+    "  --clouds-at-end    publish each cloud when its last point was measured (header stamp plus\n"
+    "                     its largest point time), as a driver does, not at its record time\n"
+    "  --clock-out FILE   write the wall-clock mapping: steady-clock ns at which bag time T0 is\n"
+    "                     played, T0 in ns and the rate (for latency measurements)\n"
     "  --quiet            no configuration or summary lines\n";
+
+struct MuteWindow {
+    double start_s = 0.0;  // from the first message of the bag
+    double duration_s = 0.0;
+    bool contains(double t_s) const { return t_s >= start_s && t_s < start_s + duration_s; }
+};
 
 // A recording is played without loss: a deep writer history lets the reliable protocol repair
 // what a busy reader's socket dropped, and makes the writer wait at Cyclone's high-water mark
@@ -49,7 +65,29 @@ struct PlayOptions {
     std::size_t wait_readers = 0;
     double wait_s = 10.0;
     bool quiet = false;
+    std::vector<MuteWindow> mute_lidar;
+    std::vector<MuteWindow> mute_imu;
+    bool clouds_at_end = false;
+    std::string clock_out;
 };
+
+bool parse_window(const char* s, MuteWindow* w) {
+    const std::string text = s;
+    const std::size_t comma = text.find(',');
+    if (comma == std::string::npos) return false;
+    char* end = nullptr;
+    const std::string a = text.substr(0, comma);
+    const std::string b = text.substr(comma + 1);
+    w->start_s = std::strtod(a.c_str(), &end);
+    if (a.empty() || *end != '\0' || !(w->start_s >= 0.0)) return false;
+    w->duration_s = std::strtod(b.c_str(), &end);
+    return !b.empty() && *end == '\0' && w->duration_s > 0.0;
+}
+
+bool muted(const std::vector<MuteWindow>& windows, double t_s) {
+    return std::any_of(windows.begin(), windows.end(),
+                       [t_s](const MuteWindow& w) { return w.contains(t_s); });
+}
 
 bool parse_number(const char* s, double* out) {
     char* end = nullptr;
@@ -110,6 +148,20 @@ int cmd_play(int argc, char** argv) {
                 std::fprintf(stderr, "plumb play: --wait-s needs a number >= 0, got '%s'\n", v);
                 return 2;
             }
+        } else if (a == "--mute-lidar" || a == "--mute-imu") {
+            const char* v = value(a.c_str());
+            MuteWindow w;
+            if (!parse_window(v, &w)) {
+                std::fprintf(stderr,
+                             "plumb play: %s needs START,DURATION in s (>= 0, > 0), got '%s'\n",
+                             a.c_str(), v);
+                return 2;
+            }
+            (a == "--mute-lidar" ? opt.mute_lidar : opt.mute_imu).push_back(w);
+        } else if (a == "--clouds-at-end") {
+            opt.clouds_at_end = true;
+        } else if (a == "--clock-out") {
+            opt.clock_out = value("--clock-out");
         } else if (a == "--quiet") {
             opt.quiet = true;
         } else if (!a.empty() && a[0] == '-') {
@@ -249,34 +301,88 @@ int cmd_play(int argc, char** argv) {
 
     std::uint64_t clouds = 0;
     std::uint64_t imus = 0;
+    std::uint64_t muted_msgs = 0;
     std::uint64_t unreadable = 0;
     std::uint64_t write_errors = 0;
     io::PointCloud2Msg cloud;
+    io::PointCloud2Msg held_cloud;  // --clouds-at-end: waits for its last point's time
+    double held_due_s = -1.0;       // bag-relative; < 0: nothing held
     io::LivoxCustomMsg livox_msg;
     io::BagMessage msg;
+    core::Scan decoded;
+    io::Diagnostics decode_diag;
+    bool clock_written = false;
+    auto report = [&](const io::Status& st) {
+        if (!st && write_errors++ < 5) std::fprintf(stderr, "plumb play: %s\n", st.error().c_str());
+    };
     const auto wall_start = std::chrono::steady_clock::now();
     do {
         io::BagCursor cursor = bag->read({lid_topic, imu_topic});
         std::int64_t bag_t0_ns = -1;
         const auto pass_start = std::chrono::steady_clock::now();
+        auto due = [&](double offset_s) {
+            return pass_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                    std::chrono::duration<double>(offset_s / opt.rate));
+        };
+        auto send_held = [&] {
+            if (held_due_s < 0.0) return;
+            if (opt.rate > 0.0) sleep_until(due(held_due_s));
+            const io::Status st = cloud_writer->write(held_cloud);
+            if (st) ++clouds;
+            report(st);
+            held_due_s = -1.0;
+        };
         while (!g_stop.load() && cursor.next(&msg)) {
-            if (bag_t0_ns < 0) bag_t0_ns = msg.time_ns();
+            if (bag_t0_ns < 0) {
+                bag_t0_ns = msg.time_ns();
+                if (!opt.clock_out.empty() && !clock_written) {
+                    clock_written = true;
+                    std::FILE* f = std::fopen(opt.clock_out.c_str(), "w");
+                    if (f == nullptr) {
+                        std::fprintf(stderr, "plumb play: cannot write %s\n",
+                                     opt.clock_out.c_str());
+                        return 1;
+                    }
+                    // steady_clock is CLOCK_MONOTONIC: other processes on the host read the same.
+                    std::fprintf(
+                        f, "steady_t0_ns %lld\nbag_t0_ns %lld\nrate %.9g\n",
+                        static_cast<long long>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                                   pass_start.time_since_epoch())
+                                                   .count()),
+                        static_cast<long long>(bag_t0_ns), opt.rate);
+                    std::fclose(f);
+                }
+            }
+            const double offset_s = static_cast<double>(msg.time_ns() - bag_t0_ns) * 1e-9;
+            // A cloud held for its end time goes out before anything recorded after that time.
+            if (held_due_s >= 0.0 && held_due_s <= offset_s) send_held();
             if (opt.rate > 0.0) {
-                const double offset_s = static_cast<double>(msg.time_ns() - bag_t0_ns) * 1e-9;
-                sleep_until(pass_start +
-                            std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                std::chrono::duration<double>(offset_s / opt.rate)));
+                sleep_until(due(offset_s));
                 if (g_stop.load()) break;
             }
+            const bool is_lidar = msg.topic() == lid_topic;
+            if (muted(is_lidar ? opt.mute_lidar : opt.mute_imu, offset_s)) {
+                ++muted_msgs;
+                continue;
+            }
             io::Status st = io::Ok{};
-            if (msg.topic() == lid_topic && cloud_writer) {
+            if (is_lidar && cloud_writer) {
                 if (!msg.to_pointcloud2(&cloud)) {
                     ++unreadable;
                     continue;
                 }
+                if (opt.clouds_at_end &&
+                    io::decode_pointcloud2(cloud, config->preprocess, lid_topic, &decoded,
+                                           &decode_diag, true)) {
+                    send_held();  // the previous sweep ended before this one's record time
+                    held_due_s = std::max(
+                        offset_s, decoded.end_stamp_s() - static_cast<double>(bag_t0_ns) * 1e-9);
+                    std::swap(held_cloud, cloud);
+                    continue;
+                }
                 st = cloud_writer->write(cloud);
                 if (st) ++clouds;
-            } else if (msg.topic() == lid_topic && livox_writer) {
+            } else if (is_lidar && livox_writer) {
                 if (!msg.to_livox(&livox_msg)) {
                     ++unreadable;
                     continue;
@@ -292,11 +398,10 @@ int cmd_play(int argc, char** argv) {
                 st = imu_writer->write(*imu);
                 if (st) ++imus;
             }
-            if (!st) {
-                if (write_errors++ < 5)
-                    std::fprintf(stderr, "plumb play: %s\n", st.error().c_str());
-            }
+            report(st);
         }
+        if (!g_stop.load()) send_held();
+        held_due_s = -1.0;
         if (cursor.failed()) {
             std::fprintf(stderr, "plumb play: %s\n", cursor.error().c_str());
             return 1;
@@ -312,9 +417,10 @@ int cmd_play(int argc, char** argv) {
     const double wall_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
     if (!opt.quiet) {
-        std::printf("published %llu clouds and %llu IMU samples in %.2f s%s%s\n",
+        std::printf("published %llu clouds and %llu IMU samples in %.2f s (%llu muted)%s%s\n",
                     static_cast<unsigned long long>(clouds), static_cast<unsigned long long>(imus),
-                    wall_s, g_stop.load() ? " (stopped)" : "",
+                    wall_s, static_cast<unsigned long long>(muted_msgs),
+                    g_stop.load() ? " (stopped)" : "",
                     acked ? "" : "; some readers did not acknowledge everything");
     }
     if (unreadable > 0) {

@@ -66,11 +66,15 @@ void DdsInput::on_imu(const io::ImuMsg& msg) {
     core::ImuSample s;
     {
         std::lock_guard<std::mutex> lock(diag_mutex_);
-        if (!io::decode_imu(msg, topics_.imu, &s, &diag_)) return;
+        if (!io::decode_imu(msg, topics_.imu, &s, &diag_)) {
+            imu_refused_.fetch_add(1, std::memory_order_relaxed);
+            return;
+        }
         if (last_imu_stamp_s_ >= 0.0 && s.stamp_s <= last_imu_stamp_s_) {
             diag_.reject(
                 kImuTimeNotIncreasing, topics_.imu, s.stamp_s,
                 "stamp does not increase (previous " + std::to_string(last_imu_stamp_s_) + " s)");
+            imu_refused_.fetch_add(1, std::memory_order_relaxed);
             return;
         }
         last_imu_stamp_s_ = s.stamp_s;
@@ -84,8 +88,14 @@ void DdsInput::on_cloud(const io::PointCloud2Msg& msg) {
         std::lock_guard<std::mutex> lock(diag_mutex_);
         ok = io::decode_pointcloud2(msg, config_.preprocess, topics_.lidar, &scan_, &diag_,
                                     config_.estimator.deskew_yaw_fallback);
+        points_nonfinite_.store(diag_.count_of(io::kCloudNonfinitePoints),
+                                std::memory_order_relaxed);
     }
-    if (ok) deliver_scan(topics_.lidar);
+    if (ok) {
+        deliver_scan(topics_.lidar);
+    } else {
+        cloud_refused_.fetch_add(1, std::memory_order_relaxed);
+    }
 }
 
 void DdsInput::on_livox(const io::LivoxCustomMsg& msg) {
@@ -93,8 +103,14 @@ void DdsInput::on_livox(const io::LivoxCustomMsg& msg) {
     {
         std::lock_guard<std::mutex> lock(diag_mutex_);
         ok = io::decode_livox(msg, topics_.lidar, &scan_, &diag_);
+        points_nonfinite_.store(diag_.count_of(io::kCloudNonfinitePoints),
+                                std::memory_order_relaxed);
     }
-    if (ok) deliver_scan(topics_.lidar);
+    if (ok) {
+        deliver_scan(topics_.lidar);
+    } else {
+        cloud_refused_.fetch_add(1, std::memory_order_relaxed);
+    }
 }
 
 void DdsInput::deliver_scan(const std::string& topic) {
@@ -106,6 +122,7 @@ void DdsInput::deliver_scan(const std::string& topic) {
             diag_.reject(kLidarTimeNotIncreasing, topic, stamp_s,
                          "scan start does not increase (previous " +
                              std::to_string(last_scan_stamp_s_) + " s)");
+            cloud_refused_.fetch_add(1, std::memory_order_relaxed);
             return;
         }
         last_scan_stamp_s_ = stamp_s;
@@ -114,17 +131,31 @@ void DdsInput::deliver_scan(const std::string& topic) {
 }
 
 io::Diagnostics DdsInput::diagnostics() const {
-    std::lock_guard<std::mutex> lock(diag_mutex_);
-    return diag_;
-}
-
-std::uint64_t DdsInput::rejected() const {
-    std::uint64_t n = 0;
+    io::Diagnostics d;
     {
         std::lock_guard<std::mutex> lock(diag_mutex_);
-        n = diag_.total();
+        d = diag_;
     }
+    // Malformed wire samples the readers dropped before decoding, under their own keys.
+    auto add = [&d](const io::DdsReaderStats& st) {
+        for (const auto& [reason, n] : st.rejected) d.count(reason, n);
+    };
+    if (imu_reader_) add(imu_reader_->stats());
+    if (cloud_reader_) add(cloud_reader_->stats());
+    if (livox_reader_) add(livox_reader_->stats());
+    return d;
+}
+
+std::uint64_t DdsInput::rejected() const { return imu_rejected() + scans_rejected(); }
+
+std::uint64_t DdsInput::imu_rejected() const {
+    std::uint64_t n = imu_refused_.load(std::memory_order_relaxed);
     if (imu_reader_) n += imu_reader_->stats().dropped;
+    return n;
+}
+
+std::uint64_t DdsInput::scans_rejected() const {
+    std::uint64_t n = cloud_refused_.load(std::memory_order_relaxed);
     if (cloud_reader_) n += cloud_reader_->stats().dropped;
     if (livox_reader_) n += livox_reader_->stats().dropped;
     return n;
@@ -172,7 +203,24 @@ io::Expected<std::unique_ptr<DdsOutput>> DdsOutput::create(const io::DdsParticip
         if (!w) return io::Error{w.error()};
         out->health_.emplace(std::move(*w));
     }
+    if (config.service.cloud_every_n > 0) {
+        auto w = io::DdsWriter<io::RegisteredCloudSample>::create(
+            participant, t.cloud, io::dds_registered_cloud_qos(config.dds));
+        if (!w) return io::Error{w.error()};
+        out->cloud_.emplace(std::move(*w));
+        out->cloud_msg_.frame_id = config.dds.world_frame;
+        out->cloud_msg_.points_m.reserve(config.estimator.max_scan_points);
+    }
     return out;
+}
+
+void DdsOutput::detach_input() {
+    std::lock_guard<std::mutex> lock(input_mutex_);
+    if (input_ == nullptr) return;
+    detached_imu_rejected_ = input_->imu_rejected();
+    detached_scans_rejected_ = input_->scans_rejected();
+    detached_points_nonfinite_ = input_->points_nonfinite();
+    input_ = nullptr;
 }
 
 void DdsOutput::note(const io::Status& st) {
@@ -186,7 +234,21 @@ io::HealthSample DdsOutput::health(const OutputRecord& r, const CountersSnapshot
     io::HealthSample h;
     h.stamp_ns = to_ns(r.stamp_s);
     h.frame_id = config_.dds.body_frame;
-    const std::uint64_t in_rejected = input_ != nullptr ? input_->rejected() : 0;
+    std::uint64_t in_imu_rejected = 0;
+    std::uint64_t in_scans_rejected = 0;
+    std::uint64_t in_points_nonfinite = 0;
+    {
+        std::lock_guard<std::mutex> lock(input_mutex_);
+        if (input_ != nullptr) {
+            in_imu_rejected = input_->imu_rejected();
+            in_scans_rejected = input_->scans_rejected();
+            in_points_nonfinite = input_->points_nonfinite();
+        } else {
+            in_imu_rejected = detached_imu_rejected_;
+            in_scans_rejected = detached_scans_rejected_;
+            in_points_nonfinite = detached_points_nonfinite_;
+        }
+    }
     // The monitor's level, raised to ERROR when IMU was lost (the estimator's input is then
     // incomplete) and to WARN for dropped scans or results.
     auto level = static_cast<io::HealthLevel>(static_cast<int>(r.health.level));
@@ -203,6 +265,12 @@ io::HealthSample DdsOutput::health(const OutputRecord& r, const CountersSnapshot
     } else if (c.drops() > 0 && level == io::HealthLevel::kOk) {
         level = io::HealthLevel::kWarn;
         message = std::to_string(c.drops()) + " inputs or results dropped";
+    }
+    if (r.heartbeat && level != io::HealthLevel::kOk && c.imu_ring_full == 0) {
+        char b[96];
+        std::snprintf(b, sizeof(b), "no correction for %.2f s: no scan result (sensor silent?)",
+                      r.correction_gap_s);
+        message = b;
     }
     h.level = level;
     h.status_bits = r.health.bits;
@@ -227,22 +295,33 @@ io::HealthSample DdsOutput::health(const OutputRecord& r, const CountersSnapshot
     h.scans_received = c.scan_in;
     h.imu_dropped = c.imu_ring_full;
     h.scans_dropped = c.scan_ring_full + c.scan_late + c.scan_oversized;
-    h.imu_rejected = c.imu_rejected + (extra_imu_rejected_ != nullptr
-                                           ? extra_imu_rejected_->load(std::memory_order_relaxed)
-                                           : 0U);
-    h.scans_rejected = c.scan_queue_rejected + in_rejected;
+    h.imu_rejected =
+        c.imu_rejected + in_imu_rejected +
+        (extra_imu_rejected_ != nullptr ? extra_imu_rejected_->load(std::memory_order_relaxed)
+                                        : 0U);
+    h.scans_rejected = c.scan_queue_rejected + in_scans_rejected;
+    h.points_nonfinite = in_points_nonfinite;
+    h.heartbeat = r.heartbeat;
     h.core_ms_last = r.core_ms;
     h.latency_ms_last = latency_ms;
     if (pipeline_ != nullptr) {
         const LatencyStats l = pipeline_->latency();
         h.latency_ms_p50 = l.p50_ms;
         h.latency_ms_p99 = l.p99_ms;
+        h.core_ms_p50 = l.core_p50_ms;
+        h.core_ms_p99 = l.core_p99_ms;
         h.scan_rate_hz = l.rate_hz;
     }
     return h;
 }
 
 void DdsOutput::publish(const OutputRecord& r, const PublishInfo& info) {
+    if (r.heartbeat) {
+        // Between scans: health only (no new pose); the last pose's record stays the one the
+        // final health repeats.
+        if (health_) note(health_->write(health(r, info.counters, 0.0)));
+        return;
+    }
     const std::int64_t stamp_ns = to_ns(r.stamp_s);
     if (odom_) {
         io::OdometrySample o;
@@ -271,12 +350,22 @@ void DdsOutput::publish(const OutputRecord& r, const PublishInfo& info) {
     have_last_ = true;
 }
 
+void DdsOutput::publish_cloud(const CloudRecord& cloud) {
+    if (!cloud_) return;
+    cloud_msg_.stamp_ns = to_ns(cloud.stamp_s);
+    cloud_msg_.points_m = cloud.points_world_m;  // into the reserved capacity
+    const io::Status st = cloud_->write(cloud_msg_);
+    note(st);
+    if (st) ++clouds_written_;
+}
+
 void DdsOutput::finish(const CountersSnapshot& counters) {
     // The final health: the last state with the final counters (transient-local, so a late
     // subscriber still reads how the run ended).
     if (health_ && have_last_) note(health_->write(health(last_, counters, 0.0)));
     if (odom_) odom_->wait_for_acks(0.5);
     if (health_) health_->wait_for_acks(0.5);
+    if (cloud_) cloud_->wait_for_acks(0.5);
 }
 
 }  // namespace plumb::service

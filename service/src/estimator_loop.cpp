@@ -1,5 +1,6 @@
 #include "plumb/service/estimator_loop.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -30,7 +31,8 @@ EstimatorLoop::EstimatorLoop(const io::PlumbConfig& config, PipelineCounters* co
       handler_(handler),
       imu_gyr_cov_(config.estimator.noise.gyr_cov),
       last_correction_s_(std::nan("")),
-      last_imu_stamp_s_(-std::numeric_limits<double>::infinity()) {}
+      last_imu_stamp_s_(-std::numeric_limits<double>::infinity()),
+      last_output_stamp_s_(std::nan("")) {}
 
 void EstimatorLoop::on_imu(const core::ImuSample& imu) noexcept {
     const core::ImuStatus s = estimator_.add_imu(imu);
@@ -97,10 +99,68 @@ void EstimatorLoop::emit(const core::UpdateResult& r, double core_ms) noexcept {
     const std::uint64_t index = counters_->scans_processed.fetch_add(1) + 1;
     if (handler_ == nullptr) return;
 
-    const core::NavState& x = estimator_.state();
     OutputRecord& o = out_;
+    fill_state(&o);
+    o.heartbeat = false;
+    o.has_cloud = false;
     o.result = r;
     o.stamp_s = r.stamp_s;
+    o.layout = estimator_.layout();
+    o.dim = estimator_.dim();
+    o.correction_gap_s = gap;
+    o.core_ms = core_ms;
+    o.pre_ms = info.pre_ms;
+    o.points_raw = info.points_raw;
+    o.scan_arrival_ns = info.arrival_ns;
+    o.scan_queued_ns = info.queued_ns;
+    o.scan_popped_ns = info.popped_ns;
+    o.trigger_ns = trigger_ns_;
+    o.trigger_arrival_ns = trigger_arrival_ns_;
+    o.done_ns = now_ns();
+    o.scan_index = index;
+    o.health = estimator_.health();
+    last_output_stamp_s_ = o.stamp_s;
+    handler_->on_result(o);
+}
+
+void EstimatorLoop::heartbeat(double newest_stamp_s) noexcept {
+    if (handler_ == nullptr) return;
+    OutputRecord& o = out_;
+    fill_state(&o);
+    o.heartbeat = true;
+    o.has_cloud = false;
+    o.result = core::UpdateResult{};
+    o.result.stamp_s = newest_stamp_s;
+    o.stamp_s = newest_stamp_s;
+    o.layout = estimator_.layout();
+    o.dim = estimator_.dim();
+    o.health = estimator_.health();
+    // The monitor measures the gap to the newest IMU sample; without IMU the scans still tell
+    // how long the estimator has gone uncorrected.
+    const double gap =
+        std::isfinite(last_correction_s_) ? newest_stamp_s - last_correction_s_ : 0.0;
+    o.correction_gap_s = std::max(gap, o.health.current_gap_s);
+    o.health.current_gap_s = o.correction_gap_s;
+    if (o.correction_gap_s > estimator_.health_config().warn_gap_s) {
+        o.health.bits |= core::kHealthCorrectionGap;
+        o.health.level = core::level_of(o.health.bits);
+    }
+    o.core_ms = 0.0;
+    o.pre_ms = 0.0;
+    o.points_raw = 0;
+    o.scan_arrival_ns = o.scan_queued_ns = o.scan_popped_ns = 0;
+    o.trigger_ns = trigger_ns_;
+    o.trigger_arrival_ns = trigger_arrival_ns_;
+    o.done_ns = now_ns();
+    o.scan_index = counters_->scans_processed.load(std::memory_order_relaxed);
+    counters_->heartbeats.fetch_add(1, std::memory_order_relaxed);
+    last_output_stamp_s_ = newest_stamp_s;
+    handler_->on_result(o);
+}
+
+void EstimatorLoop::fill_state(OutputRecord* out) const noexcept {
+    OutputRecord& o = *out;
+    const core::NavState& x = estimator_.state();
     o.pos_world_m = x.pos_world_m;
     o.q_world_imu = Eigen::Quaterniond(x.R_world_imu).normalized();
     o.vel_world_mps = x.vel_world_mps;
@@ -124,17 +184,6 @@ void EstimatorLoop::emit(const core::UpdateResult& r, double core_ms) noexcept {
             o.twist_cov[static_cast<std::size_t>(6 * (i + 3) + j + 3)] = P_ww(i, j);
         }
     }
-    o.layout = estimator_.layout();
-    o.dim = estimator_.dim();
-    o.correction_gap_s = gap;
-    o.core_ms = core_ms;
-    o.pre_ms = info.pre_ms;
-    o.points_raw = info.points_raw;
-    o.scan_arrival_ns = info.arrival_ns;
-    o.done_ns = now_ns();
-    o.scan_index = index;
-    o.health = estimator_.health();
-    handler_->on_result(o);
 }
 
 }  // namespace plumb::service

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 namespace plumb::service {
 
@@ -16,6 +17,9 @@ using Clock = std::chrono::steady_clock;
 
 constexpr std::size_t kLatencyWindow = 1024;
 constexpr std::size_t kLatencyAllCapacity = 1 << 17;  // 3.6 h at 10 Hz
+// Registered clouds waiting for the publisher: at one cloud every n >= 1 scans the publisher
+// needs to fall four scans behind before one is skipped.
+constexpr std::size_t kCloudRingCapacity = 4;
 
 std::int64_t now_ns() {
     return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
@@ -69,6 +73,9 @@ CountersSnapshot snapshot(const PipelineCounters& c) {
     s.output_ring_full = load(c.output_ring_full);
     s.published = load(c.published);
     s.log_dropped = load(c.log_ring_full);
+    s.cloud_ring_full = load(c.cloud_ring_full);
+    s.clouds_published = load(c.clouds_published);
+    s.heartbeats = load(c.heartbeats);
     return s;
 }
 
@@ -81,11 +88,19 @@ Pipeline::Pipeline(const io::PlumbConfig& config)
           config.service.scan_ring_capacity,
           [&config](ScanRecord& r) { r.scan.points.reserve(config.estimator.max_scan_points); }),
       out_ring_(config.service.output_ring_capacity),
+      cloud_ring_(kCloudRingCapacity,
+                  [&config](CloudRecord& r) {
+                      // Only when clouds are on: 4 x 12 bytes x max_scan_points otherwise unused.
+                      if (config.service.cloud_every_n > 0) {
+                          r.points_world_m.reserve(config.estimator.max_scan_points);
+                      }
+                  }),
       source_(&imu_ring_, &scan_ring_, &input_bell_, &counters_, ring_options(config.service)),
       loop_(config, &counters_, this),
       preprocessor_(config.preprocess, config.estimator.max_scan_points),
       log_queue_(config.service.log_ring_capacity) {
     latency_window_ms_.reserve(kLatencyWindow);
+    core_window_ms_.reserve(kLatencyWindow);
     publish_ns_window_.reserve(kLatencyWindow);
     latency_all_ms_.reserve(kLatencyAllCapacity);
 }
@@ -142,6 +157,7 @@ bool Pipeline::push_scan(const core::Scan& raw) {
         slot.facts.points_nonfinite = st.nonfinite;
         slot.facts.pre_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
         slot.facts.arrival_ns = arrival;
+        slot.facts.queued_ns = now_ns();
         return true;
     });
     if (!ok) {
@@ -205,11 +221,23 @@ void Pipeline::estimator_main() {
     io::SourceEvent event;
     source_.reserve(&event, config_.estimator.max_scan_points);
     bool was_initialized = false;
+    const double health_period_s = config_.service.health_period_s;
+    double newest_stamp_s = -std::numeric_limits<double>::infinity();
     while (source_.next(&event)) {
+        loop_.set_trigger(now_ns(), source_.last_arrival_ns());
         if (event.kind == io::EventKind::kImu) {
+            newest_stamp_s = std::max(newest_stamp_s, event.imu.stamp_s);
             loop_.on_imu(event.imu);
         } else if (event.kind == io::EventKind::kScan) {
+            newest_stamp_s = std::max(newest_stamp_s, event.scan.end_stamp_s());
             loop_.on_scan(event.scan, source_.last_scan_facts());
+        }
+        // Between scans (a sensor outage) Health still goes out, in sensor time, so the growing
+        // correction gap is visible while it grows.
+        const double last_out_s = loop_.last_output_stamp_s();
+        if (health_period_s > 0.0 && std::isfinite(last_out_s) &&
+            newest_stamp_s - last_out_s >= health_period_s) {
+            loop_.heartbeat(newest_stamp_s);
         }
         if (!was_initialized && loop_.estimator().initialized()) {
             was_initialized = true;
@@ -225,8 +253,19 @@ void Pipeline::estimator_main() {
 }
 
 void Pipeline::on_result(const OutputRecord& record) noexcept {
+    if (record.heartbeat) {
+        // Health only: a full output ring means a pose is waiting, which carries health too.
+        if (out_ring_.try_push(record)) output_bell_.ring();
+        return;
+    }
     last_result_ns_.store(record.done_ns, std::memory_order_relaxed);
-    if (!out_ring_.try_push(record)) {
+    const bool cloud = push_cloud(record);
+    const bool pushed = out_ring_.try_push_with([&](OutputRecord& slot) {
+        slot = record;
+        slot.has_cloud = cloud;
+        return true;
+    });
+    if (!pushed) {
         counters_.output_ring_full.fetch_add(1, std::memory_order_relaxed);
         log_queue_.post(LogLevel::kWarn, "publisher behind: result at t=%.3f s not published",
                         record.stamp_s);
@@ -239,6 +278,34 @@ void Pipeline::on_result(const OutputRecord& record) noexcept {
                         record.stamp_s, core::to_string(record.result.status),
                         record.result.effective_points);
     }
+}
+
+bool Pipeline::push_cloud(const OutputRecord& record) noexcept {
+    const int every_n = config_.service.cloud_every_n;
+    if (every_n <= 0 || record.result.status != core::ScanStatus::kCorrected) return false;
+    if (++corrected_since_cloud_ < every_n) return false;
+    corrected_since_cloud_ = 0;
+    // Called from the estimator's result callback, right after the scan was processed, so the
+    // estimator's last scan and state belong to this record. p_world = R (R_IL p + t_IL) + p.
+    const core::Estimator& est = loop_.estimator();
+    const core::NavState& x = est.state();
+    const Eigen::Matrix3f R_world_lidar = (x.R_world_imu * x.R_imu_lidar).cast<float>();
+    const Eigen::Vector3f t_world_lidar =
+        (x.R_world_imu * x.t_imu_lidar_m + x.pos_world_m).cast<float>();
+    const std::vector<Eigen::Vector3f>& pts = est.last_scan_lidar();
+    const bool ok = cloud_ring_.try_push_with([&](CloudRecord& slot) {
+        slot.stamp_s = record.stamp_s;
+        slot.scan_index = record.scan_index;
+        slot.points_world_m.clear();
+        // Never beyond the reserved capacity (the estimator holds at most max_scan_points).
+        const std::size_t n = std::min(pts.size(), slot.points_world_m.capacity());
+        for (std::size_t i = 0; i < n; ++i) {
+            slot.points_world_m.push_back(R_world_lidar * pts[i] + t_world_lidar);
+        }
+        return true;
+    });
+    if (!ok) counters_.cloud_ring_full.fetch_add(1, std::memory_order_relaxed);
+    return ok;
 }
 
 void Pipeline::publisher_main() {
@@ -254,6 +321,12 @@ void Pipeline::publisher_main() {
         }
         PublishInfo info;
         const std::int64_t now = now_ns();
+        info.publish_ns = now;
+        if (rec.heartbeat) {
+            info.counters = snapshot(counters_);
+            for (OutputSink* s : sinks_) s->publish(rec, info);
+            continue;
+        }
         if (have_offset_) {
             info.latency_ms = 1e3 * (1e-9 * static_cast<double>(now) - (rec.stamp_s + offset_s_));
         } else {
@@ -262,12 +335,27 @@ void Pipeline::publisher_main() {
         info.counters = snapshot(counters_);
         for (OutputSink* s : sinks_) s->publish(rec, info);
         counters_.published.fetch_add(1, std::memory_order_relaxed);
+        if (rec.has_cloud) {
+            // Clouds whose result never made it into the output ring are stale: skip them.
+            CloudRecord* c = cloud_ring_.front();
+            while (c != nullptr && c->scan_index < rec.scan_index) {
+                cloud_ring_.pop();
+                c = cloud_ring_.front();
+            }
+            if (c != nullptr && c->scan_index == rec.scan_index) {
+                for (OutputSink* s : sinks_) s->publish_cloud(*c);
+                cloud_ring_.pop();
+                counters_.clouds_published.fetch_add(1, std::memory_order_relaxed);
+            }
+        }
         std::lock_guard<std::mutex> lock(stats_mutex_);
         if (latency_window_ms_.size() < kLatencyWindow) {
             latency_window_ms_.push_back(info.latency_ms);
+            core_window_ms_.push_back(rec.core_ms);
             publish_ns_window_.push_back(now);
         } else {
             latency_window_ms_[latency_next_] = info.latency_ms;
+            core_window_ms_[latency_next_] = rec.core_ms;
             publish_ns_window_[latency_next_] = now;
         }
         latency_next_ = (latency_next_ + 1) % kLatencyWindow;
@@ -290,6 +378,8 @@ LatencyStats Pipeline::latency(bool whole_run) const {
     st.p50_ms = percentile(v, 0.5);
     st.p99_ms = percentile(v, 0.99);
     st.max_ms = v.empty() ? 0.0 : *std::max_element(v.begin(), v.end());
+    st.core_p50_ms = percentile(core_window_ms_, 0.5);
+    st.core_p99_ms = percentile(core_window_ms_, 0.99);
     if (publish_ns_window_.size() >= 2) {
         const auto [lo, hi] =
             std::minmax_element(publish_ns_window_.begin(), publish_ns_window_.end());

@@ -54,6 +54,7 @@ bool RingSource::next(io::SourceEvent* event) {
             event->imu = imu->imu;
             event->imu_orientation_valid = false;
             last_imu_stamp_s_ = imu->imu.stamp_s;
+            last_arrival_ns_ = imu->arrival_ns;
             imu_->pop();
             scan_waiting_since_ns_ = -1;
             return true;
@@ -76,6 +77,8 @@ bool RingSource::next(io::SourceEvent* event) {
                 event->kind = io::EventKind::kScan;
                 event->scan = scan->scan;  // into the reserved buffer: no allocation
                 last_facts_ = scan->facts;
+                last_facts_.popped_ns = now;
+                last_arrival_ns_ = scan->facts.arrival_ns;
                 scan_->pop();
                 scan_waiting_since_ns_ = -1;
                 return true;

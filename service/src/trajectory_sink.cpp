@@ -24,6 +24,7 @@ TrajectorySink::~TrajectorySink() {
 
 void TrajectorySink::publish(const OutputRecord& record, const PublishInfo& info) {
     static_cast<void>(info);
+    if (record.heartbeat) return;  // no new pose
     io::StampedPose pose;
     pose.stamp_s = record.stamp_s;
     pose.pos_m = record.pos_world_m;

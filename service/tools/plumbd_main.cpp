@@ -5,6 +5,7 @@
 // systemd: Type=notify. READY=1 once config and buffers are ready, WATCHDOG=1 while the estimator
 // loop makes progress, STATUS= lines, STOPPING=1 and a clean shutdown on SIGTERM / SIGINT.
 #include <signal.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -14,6 +15,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 #include <thread>
@@ -24,6 +26,7 @@
 #include "plumb/service/log.hpp"
 #include "plumb/service/pipeline.hpp"
 #include "plumb/service/sd_notify.hpp"
+#include "plumb/service/timing_sink.hpp"
 #include "plumb/service/trajectory_sink.hpp"
 #ifdef PLUMB_HAVE_CAN
 #include "plumb/io/can_socket.hpp"
@@ -240,6 +243,17 @@ int main(int argc, char** argv) {
     output.value()->set_pipeline(&pipeline);
     pipeline.add_sink(output.value().get());
 #endif
+    // Last, so its time stamp is taken once the DDS writers are done with the pose.
+    std::unique_ptr<plumb::service::TimingSink> timing;
+    if (!config.service.timing_path.empty()) {
+        auto t = plumb::service::TimingSink::open(config.service.timing_path);
+        if (!t) {
+            std::fprintf(stderr, "plumbd: %s\n", t.error().c_str());
+            return 2;
+        }
+        timing = std::move(*t);
+        pipeline.add_sink(timing.get());
+    }
 #ifdef PLUMB_HAVE_CAN
     // Bad CAN frames (wrong DLC, unknown id, counter jump, checksum, unpaired) reach Health's
     // imu_rejected through this count, refreshed by the main loop from the reader's stats.
@@ -331,6 +345,18 @@ int main(int argc, char** argv) {
         });
     }
 #endif
+    // Every buffer is allocated and every thread started: lock the pages now, so the estimator
+    // never waits for a page fault on memory it already uses (and MCL_FUTURE covers what the
+    // DDS and logging threads still allocate). Needs LimitMEMLOCK (plumbd-realtime.conf).
+    if (config.service.mlockall) {
+        if (::mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+            log(LogLevel::kWarn, std::string("mlockall refused (") + std::strerror(errno) +
+                                     "); pages may be swapped out: raise LimitMEMLOCK or run "
+                                     "with CAP_IPC_LOCK");
+        } else {
+            log(LogLevel::kInfo, "memory locked (mlockall MCL_CURRENT | MCL_FUTURE)");
+        }
+    }
     // Config valid, buffers allocated, readers up: ready.
     if (auto st = notifier.ready(); !st) log(LogLevel::kWarn, st.error());
 
@@ -404,6 +430,7 @@ int main(int argc, char** argv) {
     plumb::service::CountersSnapshot last_counts;
     int exit_code = 0;
     std::uint64_t rejected_in = 0;
+    std::map<std::string, std::uint64_t> logged_rejections;
     for (;;) {
         timespec ts{};
         ts.tv_sec = static_cast<time_t>(tick_s);
@@ -426,6 +453,17 @@ int main(int argc, char** argv) {
         if (config.service.watchdog && wd_period_s > 0.0 && progressing) notifier.watchdog();
 #ifdef PLUMB_HAVE_DDS
         rejected_in = input.value()->rejected();
+        // Bad input is logged from here, once per reason per tick with the new count; the
+        // reader callbacks only count it.
+        const plumb::io::Diagnostics diag = input.value()->diagnostics();
+        for (const auto& [reason, n] : diag.counts()) {
+            std::uint64_t& seen = logged_rejections[reason];
+            if (n > seen) {
+                log(LogLevel::kWarn, "input: " + reason + " +" + std::to_string(n - seen) +
+                                         " (total " + std::to_string(n) + ")");
+                seen = n;
+            }
+        }
 #endif
 #ifdef PLUMB_HAVE_CAN
         if (can_reader) {
@@ -474,6 +512,9 @@ int main(int argc, char** argv) {
     stop_feed.store(true);
     if (feeder.joinable()) feeder.join();
 #ifdef PLUMB_HAVE_DDS
+    // The final health still reports the input's rejections: hand them over before the input
+    // (and its counters) goes.
+    output.value()->detach_input();
     input.value().reset();  // no more callbacks into the pipeline
 #endif
 #ifdef PLUMB_HAVE_CAN
@@ -484,15 +525,17 @@ int main(int argc, char** argv) {
     const double stop_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_stop).count();
     const plumb::service::LatencyStats all = pipeline.latency(true);
     const plumb::service::CountersSnapshot c = plumb::service::snapshot(pipeline.counters());
-    char summary[400];
+    char summary[512];
     std::snprintf(summary, sizeof(summary),
                   "stopped in %.0f ms: %llu scans (%llu corrected), %llu IMU, dropped %llu, "
-                  "latency p50 %.2f ms p99 %.2f ms max %.2f ms over %llu poses",
+                  "latency p50 %.2f ms p99 %.2f ms max %.2f ms over %llu poses, core p50 %.2f ms "
+                  "p99 %.2f ms, %llu clouds",
                   stop_ms, static_cast<unsigned long long>(c.scans_processed),
                   static_cast<unsigned long long>(c.corrected),
                   static_cast<unsigned long long>(c.imu_processed),
                   static_cast<unsigned long long>(c.drops()), all.p50_ms, all.p99_ms, all.max_ms,
-                  static_cast<unsigned long long>(all.samples));
+                  static_cast<unsigned long long>(all.samples), all.core_p50_ms, all.core_p99_ms,
+                  static_cast<unsigned long long>(c.clouds_published));
 #ifdef PLUMB_HAVE_CAN
     if (can_beat) can_beat->request_stop();  // after the final health went out
     if (can_beat_thread.joinable()) can_beat_thread.join();

@@ -26,6 +26,10 @@ TEST(ConfigService, DefaultsWhenTheSectionIsAbsent) {
     EXPECT_EQ(s.sched_fifo_priority, 0);
     EXPECT_TRUE(s.watchdog);
     EXPECT_TRUE(s.trajectory_path.empty());
+    EXPECT_EQ(s.cloud_every_n, 0);
+    EXPECT_DOUBLE_EQ(s.health_period_s, 0.5);
+    EXPECT_FALSE(s.mlockall);
+    EXPECT_TRUE(s.timing_path.empty());
 }
 
 TEST(ConfigService, EveryKeyIsApplied) {
@@ -46,7 +50,10 @@ TEST(ConfigService, EveryKeyIsApplied) {
         "  watchdog: false\n"
         "  stall_timeout_s: 3\n"
         "  trajectory_path: /tmp/t.tum\n"
-        "  cloud_every_n: 5\n";
+        "  cloud_every_n: 5\n"
+        "  health_period_s: 2.5\n"
+        "  mlockall: true\n"
+        "  timing_path: /tmp/timing.csv\n";
     const auto c = parse_config(yaml, "svc.yaml");
     ASSERT_TRUE(c.ok()) << c.error();
     const ServiceConfig& s = c->service;
@@ -66,6 +73,9 @@ TEST(ConfigService, EveryKeyIsApplied) {
     EXPECT_DOUBLE_EQ(s.stall_timeout_s, 3.0);
     EXPECT_EQ(s.trajectory_path, "/tmp/t.tum");
     EXPECT_EQ(s.cloud_every_n, 5);
+    EXPECT_DOUBLE_EQ(s.health_period_s, 2.5);
+    EXPECT_TRUE(s.mlockall);
+    EXPECT_EQ(s.timing_path, "/tmp/timing.csv");
 
     // dump_config writes the section back to the same values.
     const auto again = parse_config(dump_config(*c), "dump.yaml");
@@ -73,6 +83,7 @@ TEST(ConfigService, EveryKeyIsApplied) {
     EXPECT_EQ(dump_config(*again), dump_config(*c));
     EXPECT_EQ(again->service.cpu_affinity, "2,3");
     EXPECT_EQ(again->service.imu_ring_capacity, 1024U);
+    EXPECT_TRUE(again->service.mlockall);
 }
 
 TEST(ConfigService, ErrorsNameKeyAndLine) {
@@ -87,6 +98,9 @@ TEST(ConfigService, ErrorsNameKeyAndLine) {
     expect_error("service:\n  cpu_affinity: \"3-1\"\n", "service.cpu_affinity", 2, "lo <= hi");
     expect_error("service:\n  cpu_affinity: \"a\"\n", "service.cpu_affinity", 2, "CPU list");
     expect_error("service:\n  late_scan_s: 0\n", "service.late_scan_s", 2, "(0, 60]");
+    expect_error("service:\n  mlockall: yes please\n", "service.mlockall", 2, "yes please");
+    expect_error("service:\n  health_period_s: -1\n", "service.health_period_s", 2, "[0, 60]");
+    expect_error("service:\n  cloud_every_n: 1001\n", "service.cloud_every_n", 2, "[0, 1000]");
     expect_error("service:\n  watchdg: true\n", "service.watchdg", 2, "known keys in 'service'");
 }
 

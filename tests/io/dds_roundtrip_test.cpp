@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <cstdlib>
 #include <cstring>
@@ -263,6 +264,8 @@ HealthSample sample_health(std::uint32_t k) {
     h.scans_dropped = 5;
     h.imu_rejected = 6;
     h.scans_rejected = 7;
+    h.points_nonfinite = 8;
+    h.heartbeat = true;
     h.core_ms_last = 12.5;
     h.core_ms_p50 = 11.0;
     h.core_ms_p99 = 20.25;
@@ -303,6 +306,8 @@ void expect_health_eq(const HealthSample& got, const HealthSample& h) {
     EXPECT_EQ(got.scans_dropped, h.scans_dropped);
     EXPECT_EQ(got.imu_rejected, h.imu_rejected);
     EXPECT_EQ(got.scans_rejected, h.scans_rejected);
+    EXPECT_EQ(got.points_nonfinite, h.points_nonfinite);
+    EXPECT_EQ(got.heartbeat, h.heartbeat);
     EXPECT_EQ(got.core_ms_last, h.core_ms_last);
     EXPECT_EQ(got.core_ms_p50, h.core_ms_p50);
     EXPECT_EQ(got.core_ms_p99, h.core_ms_p99);
@@ -382,6 +387,32 @@ TEST(DdsRoundTrip, RegisteredCloudArrivesAsPointCloud2WithXyzIntensity) {
     const Status bad = p.writer->write(c);
     ASSERT_FALSE(bad.ok());
     EXPECT_NE(bad.error().find("3 points but 2 intensities"), std::string::npos) << bad.error();
+}
+
+TEST(DdsRoundTrip, RegisteredCloudWithoutIntensityIsXyzOnly) {
+    const DdsConfig cfg = loopback_config();
+    Pair<RegisteredCloudSample, PointCloud2Msg> p(cfg.cloud_topic, dds_registered_cloud_qos(cfg));
+    RegisteredCloudSample c;
+    c.stamp_ns = 6500000000;
+    c.frame_id = "map";
+    c.points_m = {{1.0F, 2.0F, 3.0F}, {-4.5F, 0.25F, std::nanf("")}};
+    ASSERT_TRUE(p.writer->write(c).ok());
+    ASSERT_TRUE(p.collector.wait_for(1));
+    const PointCloud2Msg got = p.collector.samples().at(0);
+    EXPECT_EQ(got.header.frame_id, "map");
+    ASSERT_EQ(got.width, 2U);
+    EXPECT_EQ(got.point_step, 12U);
+    EXPECT_EQ(got.row_step, 24U);
+    EXPECT_FALSE(got.is_dense);  // the NaN point
+    ASSERT_EQ(got.fields.size(), 3U);
+    EXPECT_EQ(got.fields[2].name, "z");
+    EXPECT_EQ(got.fields[2].offset, 8U);
+    ASSERT_EQ(got.data.size(), 24U);
+    float v[3];
+    std::memcpy(v, got.data.data() + 12, sizeof(v));
+    EXPECT_EQ(v[0], -4.5F);
+    EXPECT_EQ(v[1], 0.25F);
+    EXPECT_TRUE(std::isnan(v[2]));
 }
 
 TEST(DdsQos, ImuBurstAtOneKilohertzLosesNothing) {

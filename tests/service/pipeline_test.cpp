@@ -114,6 +114,19 @@ class CollectingSink final : public OutputSink {
         finished = true;
         final_counters = c;
     }
+    void publish_cloud(const CloudRecord& c) override {
+        ++clouds;
+        last_cloud_points = c.points_world_m.size();
+        last_cloud_matches_a_pose = false;
+        for (const Pose& pose : poses) {
+            if (pose.stamp_s == c.stamp_s && pose.status == core::ScanStatus::kCorrected) {
+                last_cloud_matches_a_pose = true;
+            }
+        }
+    }
+    std::size_t clouds = 0;
+    std::size_t last_cloud_points = 0;
+    bool last_cloud_matches_a_pose = false;
     std::vector<Pose> poses;
     PublishInfo last_info;
     bool finished = false;
@@ -334,8 +347,10 @@ bool wait_idle(const Pipeline& p, double timeout_s) {
     }
 }
 
-TEST(Pipeline, NoAllocationAfterWarmUp) {
-    io::PlumbConfig config = rig_config();
+// Runs a 9 s recording through the pipeline and counts allocations while the scans after the
+// warm-up go through; `clouds` is the number of registered clouds the sink got in that window.
+void run_counting_allocations(const io::PlumbConfig& config, std::size_t* allocations,
+                              std::size_t* clouds) {
     const Recording rec = make_recording(9.0);
     // Preprocess up front (PCL allocates; in the daemon it runs on the reader thread), so that
     // the counter below covers every thread of the process: feeder, estimator, publisher.
@@ -351,7 +366,7 @@ TEST(Pipeline, NoAllocationAfterWarmUp) {
     p.add_sink(&sink);
     static_cast<void>(p.start());
     constexpr std::size_t kWarmupScans = 30;
-    std::size_t allocations = 0;
+    std::size_t clouds_before = 0;
     std::size_t scans_in_window = 0;
     bool counting = false;
     for (const auto& e : rec.order) {
@@ -360,6 +375,7 @@ TEST(Pipeline, NoAllocationAfterWarmUp) {
                 // Let the warm-up scans through the estimator before the window opens.
                 ASSERT_TRUE(wait_idle(p, 30.0));
                 g_allocations.store(0);
+                clouds_before = sink.clouds;
                 counting = true;
             }
             while (p.scan_queued() >= p.scan_capacity()) std::this_thread::yield();
@@ -371,12 +387,61 @@ TEST(Pipeline, NoAllocationAfterWarmUp) {
     }
     // Wait for the estimator and publisher to go through every scan, then close the window.
     ASSERT_TRUE(wait_idle(p, 60.0));
-    allocations = g_allocations.load();
+    *allocations = g_allocations.load();
+    *clouds = sink.clouds - clouds_before;
     p.stop();
     EXPECT_GE(scans_in_window, 50U);
     EXPECT_GE(p.counters().corrected.load(), 60U);
-    EXPECT_EQ(allocations, 0U) << "allocations while " << scans_in_window
-                               << " scans went through the pipeline";
+    EXPECT_EQ(p.counters().cloud_ring_full.load(), 0U);
+}
+
+TEST(Pipeline, NoAllocationAfterWarmUp) {
+    std::size_t allocations = 1;
+    std::size_t clouds = 1;
+    run_counting_allocations(rig_config(), &allocations, &clouds);
+    EXPECT_EQ(allocations, 0U) << "allocations while the scans went through the pipeline";
+    EXPECT_EQ(clouds, 0U);
+}
+
+// The registered cloud is copied into a reserved ring slot on the estimator thread: still
+// nothing allocated, with a cloud for every corrected scan.
+TEST(Pipeline, NoAllocationAfterWarmUpWithRegisteredClouds) {
+    io::PlumbConfig config = rig_config();
+    config.service.cloud_every_n = 1;
+    std::size_t allocations = 1;
+    std::size_t clouds = 0;
+    run_counting_allocations(config, &allocations, &clouds);
+    EXPECT_EQ(allocations, 0U) << "allocations while the scans and clouds went through";
+    EXPECT_GE(clouds, 50U);
+}
+
+// Every n-th corrected scan gives one cloud, placed in the world frame with the scan's state.
+TEST(Pipeline, RegisteredCloudEveryNthCorrectedScan) {
+    io::PlumbConfig config = rig_config();
+    config.service.cloud_every_n = 3;
+    const Recording rec = make_recording(5.0);
+    Pipeline p(config);
+    CollectingSink sink(1000);
+    p.add_sink(&sink);
+    static_cast<void>(p.start());
+    for (const auto& e : rec.order) {
+        if (e.is_scan) {
+            while (p.scan_queued() >= p.scan_capacity()) std::this_thread::yield();
+            ASSERT_TRUE(p.push_scan(rec.scans[e.index]));
+        } else {
+            ASSERT_TRUE(p.push_imu(rec.imu[e.index]));
+        }
+    }
+    p.close_input();
+    ASSERT_TRUE(p.wait_finished(30.0));
+    p.stop();
+    const std::uint64_t corrected = p.counters().corrected.load();
+    ASSERT_GE(corrected, 30U);
+    EXPECT_EQ(sink.clouds, corrected / 3);
+    EXPECT_EQ(p.counters().clouds_published.load(), corrected / 3);
+    EXPECT_GT(sink.last_cloud_points, 100U);
+    // The cloud's stamp is the scan end of a published corrected pose.
+    EXPECT_TRUE(sink.last_cloud_matches_a_pose);
 }
 
 TEST(Pipeline, StopReturnsWithinABoundedTimeWhileInputFlows) {

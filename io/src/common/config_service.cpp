@@ -89,7 +89,14 @@ void append_service_rows(std::vector<KeySpec>* rows) {
         {"service.trajectory_path", Kind::kString, kAnyValue, PLUMB_FIELD(service.trajectory_path),
          Role::kCanonical, "TUM file the daemon appends poses to, empty: none"},
         {"service.cloud_every_n", Kind::kInt, closed(0, 1000), PLUMB_FIELD(service.cloud_every_n),
-         Role::kCanonical, "publish every n-th registered scan, 0: none"},
+         Role::kCanonical, "publish every n-th corrected scan as a world-frame cloud, 0: none"},
+        {"service.health_period_s", Kind::kDouble, closed(0, 60),
+         PLUMB_FIELD(service.health_period_s), Role::kCanonical,
+         "s of sensor time without a result before Health goes out anyway, 0: off"},
+        {"service.mlockall", Kind::kBool, kAnyValue, PLUMB_FIELD(service.mlockall),
+         Role::kCanonical, "lock all pages in RAM before READY (needs LimitMEMLOCK)"},
+        {"service.timing_path", Kind::kString, kAnyValue, PLUMB_FIELD(service.timing_path),
+         Role::kCanonical, "CSV of per-pose stage times (latency breakdown), empty: none"},
     };
     rows->insert(rows->end(), service.begin(), service.end());
 }

@@ -311,7 +311,8 @@ template <>
 struct Wire<RegisteredCloudSample> {
     using Type = sensor_msgs_msg_dds__PointCloud2_;
     static const dds_topic_descriptor_t* desc() { return &sensor_msgs_msg_dds__PointCloud2__desc; }
-    static constexpr std::uint32_t kPointStep = 16;  // float32 x, y, z, intensity
+    // float32 x, y, z and, when the sample has intensities, intensity.
+    static constexpr std::uint32_t kMaxPointStep = 16;
     struct Scratch {
         std::string names[4] = {"x", "y", "z", "intensity"};
         sensor_msgs_msg_dds__PointField_ fields[4] = {};
@@ -324,31 +325,33 @@ struct Wire<RegisteredCloudSample> {
             return Error{"registered cloud has " + std::to_string(n) + " points but " +
                          std::to_string(m.intensity.size()) + " intensities"};
         }
-        if (n > std::numeric_limits<std::uint32_t>::max() / kPointStep) {
+        const std::uint32_t n_fields = m.intensity.empty() ? 3 : 4;
+        const std::uint32_t step = 4 * n_fields;
+        if (n > std::numeric_limits<std::uint32_t>::max() / kMaxPointStep) {
             return too_long("registered cloud", n);
         }
         const Status h = header_to_wire(m.stamp_ns, m.frame_id, &w->header);
         if (!h) return h;
-        for (std::uint32_t i = 0; i < 4; ++i) {
+        for (std::uint32_t i = 0; i < n_fields; ++i) {
             s->fields[i].name = wire_str(s->names[i]);
             s->fields[i].offset = 4 * i;
             s->fields[i].datatype = static_cast<std::uint8_t>(PointFieldType::kFloat32);
             s->fields[i].count = 1;
         }
-        s->data.resize(n * kPointStep);
+        s->data.resize(n * step);
         bool dense = true;
         for (std::size_t i = 0; i < n; ++i) {
             const float v[4] = {m.points_m[i].x(), m.points_m[i].y(), m.points_m[i].z(),
                                 m.intensity.empty() ? 0.0F : m.intensity[i]};
             dense = dense && m.points_m[i].allFinite();
-            std::memcpy(s->data.data() + i * kPointStep, v, sizeof(v));
+            std::memcpy(s->data.data() + i * step, v, step);
         }
         w->height = 1;
         w->width = static_cast<std::uint32_t>(n);
-        borrow_seq(&w->fields, s->fields, 4);
+        borrow_seq(&w->fields, s->fields, n_fields);
         w->is_bigendian = false;
-        w->point_step = kPointStep;
-        w->row_step = static_cast<std::uint32_t>(n * kPointStep);
+        w->point_step = step;
+        w->row_step = static_cast<std::uint32_t>(n * step);
         borrow_seq(&w->data, s->data.data(), s->data.size());
         w->is_dense = dense;
         return Ok{};
@@ -515,6 +518,8 @@ struct Wire<HealthSample> {
         w->scans_dropped = m.scans_dropped;
         w->imu_rejected = m.imu_rejected;
         w->scans_rejected = m.scans_rejected;
+        w->points_nonfinite = m.points_nonfinite;
+        w->heartbeat = m.heartbeat;
         w->core_ms_last = m.core_ms_last;
         w->core_ms_p50 = m.core_ms_p50;
         w->core_ms_p99 = m.core_ms_p99;
@@ -561,6 +566,8 @@ struct Wire<HealthSample> {
         out->scans_dropped = w.scans_dropped;
         out->imu_rejected = w.imu_rejected;
         out->scans_rejected = w.scans_rejected;
+        out->points_nonfinite = w.points_nonfinite;
+        out->heartbeat = w.heartbeat;
         out->core_ms_last = w.core_ms_last;
         out->core_ms_p50 = w.core_ms_p50;
         out->core_ms_p99 = w.core_ms_p99;

@@ -28,8 +28,9 @@ struct TransformSample {
     Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
 };
 
-// A scan's points in the world frame, published as a PointCloud2 with float32 x, y, z,
-// intensity (point_step 16). `intensity` is empty or one value per point.
+// A scan's points in the world frame, published as a PointCloud2 with float32 x, y, z
+// (point_step 12) when `intensity` is empty, or x, y, z, intensity (point_step 16) with one
+// intensity per point.
 struct RegisteredCloudSample {
     std::int64_t stamp_ns = 0;
     std::string frame_id;
@@ -70,10 +71,11 @@ struct HealthSample {
 
     std::uint64_t imu_received = 0;
     std::uint64_t scans_received = 0;
-    std::uint64_t imu_dropped = 0;     // ring overflow
-    std::uint64_t scans_dropped = 0;   // ring overflow or late, dropped whole
-    std::uint64_t imu_rejected = 0;    // bad samples
-    std::uint64_t scans_rejected = 0;  // bad clouds
+    std::uint64_t imu_dropped = 0;       // ring overflow
+    std::uint64_t scans_dropped = 0;     // ring overflow or late, dropped whole
+    std::uint64_t imu_rejected = 0;      // bad samples
+    std::uint64_t scans_rejected = 0;    // bad clouds
+    std::uint64_t points_nonfinite = 0;  // NaN / inf points removed from otherwise good clouds
 
     double core_ms_last = 0.0;
     double core_ms_p50 = 0.0;
@@ -82,6 +84,7 @@ struct HealthSample {
     double latency_ms_p50 = 0.0;
     double latency_ms_p99 = 0.0;
     double scan_rate_hz = 0.0;
+    bool heartbeat = false;  // sent between scans (no new pose): a sensor outage
 };
 
 const char* to_string(HealthLevel level);

@@ -35,7 +35,18 @@ struct ServiceConfig {
     // nothing, s.
     double stall_timeout_s = 2.0;
     std::string trajectory_path;  // TUM file the daemon appends poses to, "": none
-    int cloud_every_n = 0;        // publish every n-th registered scan, 0: no cloud
+    // Publish every n-th corrected scan, deskewed and in the world frame, on dds.cloud_topic;
+    // 0: no cloud.
+    int cloud_every_n = 0;
+    // Health also goes out when no scan result came for this long in sensor time (a LiDAR or
+    // IMU outage), with the correction gap growing, s; 0: only with results.
+    double health_period_s = 0.5;
+    // mlockall(MCL_CURRENT | MCL_FUTURE) after the buffers are allocated, before READY=1, so
+    // no page of the pipeline is ever swapped out or faulted in late; a refusal is a warning.
+    bool mlockall = false;
+    // CSV the daemon writes one line per published pose to: scan end stamp and the steady-clock
+    // time of each pipeline stage (the latency breakdown, bench/scripts/latency.sh); "": none.
+    std::string timing_path;
 };
 
 // Parses a CPU list such as "2", "2,3" or "0-3,6" into ascending, distinct CPU numbers

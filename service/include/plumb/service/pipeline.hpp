@@ -39,6 +39,7 @@ struct CountersSnapshot {
     std::uint64_t scan_queue_rejected = 0;  // refused or dropped by Estimator::add_scan
     std::uint64_t scans_processed = 0, corrected = 0, output_ring_full = 0, published = 0;
     std::uint64_t log_dropped = 0;
+    std::uint64_t cloud_ring_full = 0, clouds_published = 0, heartbeats = 0;
     std::uint64_t drops() const {
         return imu_ring_full + scan_ring_full + scan_oversized + scan_late + output_ring_full;
     }
@@ -46,7 +47,8 @@ struct CountersSnapshot {
 CountersSnapshot snapshot(const PipelineCounters& c);
 
 struct PublishInfo {
-    double latency_ms = 0.0;  // scan end (or reader receipt) to this publish
+    double latency_ms = 0.0;      // scan end (or reader receipt) to this publish
+    std::int64_t publish_ns = 0;  // steady clock when the publisher took the result
     CountersSnapshot counters;
 };
 
@@ -54,7 +56,10 @@ struct PublishInfo {
 class OutputSink {
   public:
     virtual ~OutputSink() = default;
+    // Every result and heartbeat (record.heartbeat: health only, no new pose).
     virtual void publish(const OutputRecord& record, const PublishInfo& info) = 0;
+    // A registered cloud (service.cloud_every_n), right after the result of its scan.
+    virtual void publish_cloud(const CloudRecord& cloud) { static_cast<void>(cloud); }
     // Once, after the last result, before the publisher thread ends (final health).
     virtual void finish(const CountersSnapshot& counters) { static_cast<void>(counters); }
 };
@@ -62,7 +67,8 @@ class OutputSink {
 struct LatencyStats {
     std::uint64_t samples = 0;
     double p50_ms = 0.0, p99_ms = 0.0, max_ms = 0.0;
-    double rate_hz = 0.0;  // results over the last window
+    double rate_hz = 0.0;                         // results over the last window
+    double core_p50_ms = 0.0, core_p99_ms = 0.0;  // per-scan core time, same window
 };
 
 class Pipeline final : private ResultHandler {
@@ -116,6 +122,7 @@ class Pipeline final : private ResultHandler {
 
   private:
     void on_result(const OutputRecord& record) noexcept override;
+    bool push_cloud(const OutputRecord& record) noexcept;
     void estimator_main();
     void publisher_main();
 
@@ -125,6 +132,7 @@ class Pipeline final : private ResultHandler {
     SpscRing<ImuRecord> imu_ring_;
     SpscRing<ScanRecord> scan_ring_;
     SpscRing<OutputRecord> out_ring_;
+    SpscRing<CloudRecord> cloud_ring_;
     Doorbell input_bell_;
     Doorbell output_bell_;
     RingSource source_;
@@ -135,6 +143,7 @@ class Pipeline final : private ResultHandler {
     std::vector<OutputSink*> sinks_;
     bool have_offset_ = false;
     double offset_s_ = 0.0;
+    int corrected_since_cloud_ = 0;  // estimator thread
 
     std::thread estimator_thread_;
     std::thread publisher_thread_;
@@ -149,6 +158,7 @@ class Pipeline final : private ResultHandler {
 
     mutable std::mutex stats_mutex_;         // publisher writes, owner reads
     std::vector<double> latency_window_ms_;  // ring of the last kWindow
+    std::vector<double> core_window_ms_;     // same slots: the results' core times
     std::size_t latency_next_ = 0;
     std::vector<double> latency_all_ms_;  // whole run, up to kAllCapacity
     std::vector<std::int64_t> publish_ns_window_;

@@ -9,6 +9,7 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 #include "plumb/core/estimator.hpp"
 #include "plumb/core/types.hpp"
@@ -27,6 +28,8 @@ struct ScanFacts {
     std::size_t points_nonfinite = 0;  // removed by the preprocessor
     double pre_ms = 0.0;
     std::int64_t arrival_ns = 0;  // steady clock when the reader received the raw cloud
+    std::int64_t queued_ns = 0;   // steady clock when the preprocessed scan entered its ring
+    std::int64_t popped_ns = 0;   // steady clock when the estimator thread took it
 };
 
 struct ScanRecord {
@@ -35,8 +38,12 @@ struct ScanRecord {
 };
 
 // One processed scan's result: what Odometry, Health and tf need, copied out of the estimator
-// on its thread so the publisher never touches the estimator.
+// on its thread so the publisher never touches the estimator. A heartbeat record carries no scan:
+// it is the estimator's state and health between scans (a LiDAR or IMU outage), so Health keeps
+// going out with the correction gap growing; sinks publish only health for it.
 struct OutputRecord {
+    bool heartbeat = false;
+    bool has_cloud = false;  // a CloudRecord with this scan_index waits in the cloud ring
     core::UpdateResult result;
     double stamp_s = 0.0;  // scan end == state time
     Eigen::Vector3d pos_world_m = Eigen::Vector3d::Zero();
@@ -57,10 +64,26 @@ struct OutputRecord {
     double core_ms = 0.0;           // add_scan .. poll of this scan on the estimator thread
     double pre_ms = 0.0;
     std::size_t points_raw = 0;
-    std::int64_t scan_arrival_ns = 0;  // reader receipt of the raw cloud (steady clock)
-    std::int64_t done_ns = 0;          // estimator finished (steady clock)
-    std::uint64_t scan_index = 0;      // processed scans so far, from 1
-    core::HealthStatus health;         // the monitor's status after this scan
+    // Stage times on the steady clock (the latency breakdown): reader receipt of the raw cloud,
+    // preprocessed scan in its ring, scan handed to the estimator, IMU covering the scan end
+    // handed in (the last event before the result), estimator finished.
+    std::int64_t scan_arrival_ns = 0;
+    std::int64_t scan_queued_ns = 0;
+    std::int64_t scan_popped_ns = 0;
+    std::int64_t trigger_ns = 0;
+    std::int64_t trigger_arrival_ns = 0;  // reader receipt of that last event
+    std::int64_t done_ns = 0;
+    std::uint64_t scan_index = 0;  // processed scans so far, from 1
+    core::HealthStatus health;     // the monitor's status after this scan
+};
+
+// A registered scan for the cloud output (service.cloud_every_n): the estimator's last scan,
+// deskewed to its end, placed in the world frame with the state after the scan. The points
+// vector is reserved once (estimator.max_scan_points) so filling a slot allocates nothing.
+struct CloudRecord {
+    double stamp_s = 0.0;  // scan end
+    std::uint64_t scan_index = 0;
+    std::vector<Eigen::Vector3f> points_world_m;
 };
 
 // Counted drops and rejections, by stage. Every IMU sample the readers handed in ends up in
@@ -82,8 +105,11 @@ struct PipelineCounters {
     std::array<std::atomic<std::uint64_t>, 5> scan_status{};        // by core::ScanStatus
     std::atomic<std::uint64_t> output_ring_full{0};  // a result the publisher never saw
     std::atomic<std::uint64_t> log_ring_full{0};
+    std::atomic<std::uint64_t> cloud_ring_full{0};  // a registered cloud skipped (not an error)
+    std::atomic<std::uint64_t> heartbeats{0};       // health-only records between scans
     // Publisher side.
     std::atomic<std::uint64_t> published{0};
+    std::atomic<std::uint64_t> clouds_published{0};
 };
 
 }  // namespace plumb::service

@@ -41,6 +41,8 @@ class RingSource final : public io::Source {
 
     // The facts of the scan next() delivered last.
     const ScanFacts& last_scan_facts() const { return last_facts_; }
+    // Steady-clock ns at which the reader received the event next() delivered last.
+    std::int64_t last_arrival_ns() const { return last_arrival_ns_; }
     // Producers are done: drain what is queued, then end the stream.
     void close() noexcept;
     // End now, leaving whatever is queued.
@@ -58,6 +60,7 @@ class RingSource final : public io::Source {
     RingSourceOptions options_;
     io::Diagnostics diagnostics_;  // decode rejections are counted by the readers, not here
     ScanFacts last_facts_;
+    std::int64_t last_arrival_ns_ = 0;
     double last_imu_stamp_s_;
     std::int64_t scan_waiting_since_ns_ = -1;  // wall time the head scan started to wait
     std::atomic<bool> closed_{false};
