@@ -244,7 +244,7 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
         "stamp_s,status,points_in,points_down,effective,iterations,converged,dim,gap_s,"
         "pre_ms,core_ms,match_ms,jacobian_ms,algebra_ms,map_points,vel_x_mps,vel_y_mps,vel_z_mps,"
         "bg_x_radps,bg_y_radps,bg_z_radps,ba_x_mps2,ba_y_mps2,ba_z_mps2,g_x_mps2,g_y_mps2,"
-        "g_z_mps2,level,resets,switched,current_gap_s,nis\n");
+        "g_z_mps2,level,resets,switched,current_gap_s,nis,dir_before_deg,dir_after_deg\n");
 
     core::Estimator estimator(config.estimator, config.health);
     io::Preprocessor preprocessor(config.preprocess, config.estimator.max_scan_points);
@@ -305,9 +305,16 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
         }
         const bool anchored = r.status == core::ScanStatus::kCorrected ||
                               r.status == core::ScanStatus::kMapInitialized;
-        std::fprintf(csv, ",%s,%llu,%d,%.6f,%.6g\n", core::to_string(r.health_level),
+        std::fprintf(csv, ",%s,%llu,%d,%.6f,%.6g", core::to_string(r.health_level),
                      static_cast<unsigned long long>(estimator.resets()), r.switched ? 1 : 0,
                      anchored ? 0.0 : gap, r.innovation_nis);
+        // Gravity-direction factor residuals (DESIGN.md §2); empty when it was not applied.
+        if (r.direction_applied) {
+            std::fprintf(csv, ",%.6f,%.6f\n", r.direction_residual_before_deg,
+                         r.direction_residual_after_deg);
+        } else {
+            std::fprintf(csv, ",,\n");
+        }
     };
     auto poll_all = [&](bool flush) {
         core::UpdateResult r;
@@ -486,6 +493,29 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
     j.key("gravity0_imu_mps2").begin_array();
     for (int i = 0; i < 3; ++i) j.value(g0_imu(i));
     j.end_array();
+    // The study's initial-state perturbation (estimator.init.gravity_error_*), as applied.
+    const core::InitPerturbation& pert = init.perturbation;
+    j.key("perturbation").begin_object();
+    j.field("applied", pert.applied);
+    j.field("gravity_error_deg", pert.gravity_error_deg);
+    j.field("angle_deg", pert.angle_deg);
+    j.field("coupled_bias_acc", pert.coupled_bias_acc);
+    const auto vec = [&j](const char* name, const Eigen::Vector3d& v) {
+        j.key(name).begin_array();
+        for (int i = 0; i < 3; ++i) j.value(v(i));
+        j.end_array();
+    };
+    vec("axis_world", pert.axis_world);
+    vec("gravity0_world_mps2", pert.gravity0_world_mps2);
+    vec("gravity1_world_mps2", pert.gravity1_world_mps2);
+    vec("bias_acc1_mps2", pert.bias_acc1_mps2);
+    j.end_object();
+    j.end_object();
+    // The direction factor's AHRS (DESIGN.md §2): where its down direction came from.
+    j.key("ahrs").begin_object();
+    j.field("message_samples", estimator.ahrs().message_samples());
+    j.field("corrections", estimator.ahrs().corrections());
+    j.field("gated", estimator.ahrs().gated());
     j.end_object();
     const core::NavState& x = estimator.state();
     j.key("final_state").begin_object();

@@ -13,8 +13,11 @@ namespace plumb::core {
 
 namespace {
 
+// `moving`: the initialisation window never came to rest (a dynamic start), so v0 = 0 is a
+// guess and the gap to the true velocity must go into v, not into b_a: a wide v prior and a
+// narrow b_a prior. A static start keeps the FAST-LIO2-like values.
 template <class L>
-Cov<L> initial_covariance(const EstimatorConfig& c) {
+Cov<L> initial_covariance(const EstimatorConfig& c, bool moving = false) {
     Cov<L> p = Cov<L>::Zero();
     auto set = [&p](int index, int dof, double value) {
         if (index >= 0) p.block(index, index, dof, dof).diagonal().setConstant(value);
@@ -23,9 +26,9 @@ Cov<L> initial_covariance(const EstimatorConfig& c) {
     set(L::kRot, 3, c.init_rot_cov);
     set(L::kExtRot, 3, c.init_ext_rot_cov);
     set(L::kExtPos, 3, c.init_ext_pos_cov);
-    set(L::kVel, 3, c.init_vel_cov);
+    set(L::kVel, 3, moving ? c.init_moving_vel_cov : c.init_vel_cov);
     set(L::kBiasGyr, 3, c.init_bias_gyr_cov);
-    set(L::kBiasAcc, 3, c.init_bias_acc_cov);
+    set(L::kBiasAcc, 3, moving ? c.init_moving_bias_acc_cov : c.init_bias_acc_cov);
     set(L::kGravity, 2, c.init_gravity_cov);
     return p;
 }
@@ -273,7 +276,8 @@ void Estimator::initialize(const InitReport& report) noexcept {
         [&](auto& f) {
             using L = typename std::decay_t<decltype(f)>::Layout;
             f.mutable_state() = x0;
-            f.mutable_covariance() = initial_covariance<L>(config_);
+            f.mutable_covariance() =
+                initial_covariance<L>(config_, report.state == InitState::kReadyGaveUp);
         },
         filter_);
     state_stamp_s_ = report.stamp_s;

@@ -110,6 +110,11 @@ struct EstimatorConfig {
     double init_bias_gyr_cov = 1e-4;
     double init_bias_acc_cov = 1e-3;
     double init_gravity_cov = 1e-5;
+    // Used instead when the init window never came to rest (give_up_s, a dynamic start): v0 = 0
+    // may be off by the platform's speed, and without these the first corrections push that
+    // error into b_a (seen: |b_a| 4.4 m/s^2 and a reset 0.5 s after a 10 m/s vehicle start).
+    double init_moving_vel_cov = 100.0;      // (m/s)^2: sigma 10 m/s
+    double init_moving_bias_acc_cov = 1e-4;  // (m/s^2)^2: sigma 0.01 m/s^2
     std::size_t max_scan_points = 200000;    // capacity of per-scan work buffers
     std::size_t imu_buffer_capacity = 4096;  // IMU samples held between two polls
     double scan_period_s = 0.1;              // sweep length, for the yaw-based time fallback
