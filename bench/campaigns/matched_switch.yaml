@@ -10,20 +10,20 @@ layouts: [online]
 modifiers:
   clean: ""
   switch_clean: "--switch at_time_s=30"
-  dropout_3_20: "--dropout 3/20"
-  switch_3_20: "--dropout 3/20 --switch at_time_s=30"
-  dropout_5_20: "--dropout 5/20"
-  switch_5_20: "--dropout 5/20 --switch at_time_s=30"
+  last_3_20: "--dropout 3/20 --dropout-legacy"
+  switch_last_3_20: "--dropout 3/20 --dropout-legacy --switch at_time_s=30"
+  last_5_20: "--dropout 5/20 --dropout-legacy"
+  switch_last_5_20: "--dropout 5/20 --dropout-legacy --switch at_time_s=30"
 contrasts:
   - {name: switch_clean, baseline: clean, treatment: switch_clean}
   - name: switch_under_3_20
-    baseline: dropout_3_20
-    treatment: switch_3_20
+    baseline: last_3_20
+    treatment: switch_last_3_20
     control_baseline: clean
     control_treatment: switch_clean
   - name: switch_under_5_20
-    baseline: dropout_5_20
-    treatment: switch_5_20
+    baseline: last_5_20
+    treatment: switch_last_5_20
     control_baseline: clean
     control_treatment: switch_clean
 replay_args: "--no-timing"
