@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstring>
 #include <mutex>
@@ -124,7 +125,8 @@ class CollectingSink final : public OutputSink {
             }
         }
     }
-    std::size_t clouds = 0;
+    // Read by the test thread while the publisher runs (the window start): atomic.
+    std::atomic<std::size_t> clouds{0};
     std::size_t last_cloud_points = 0;
     bool last_cloud_matches_a_pose = false;
     std::vector<Pose> poses;
@@ -437,7 +439,7 @@ TEST(Pipeline, RegisteredCloudEveryNthCorrectedScan) {
     p.stop();
     const std::uint64_t corrected = p.counters().corrected.load();
     ASSERT_GE(corrected, 30U);
-    EXPECT_EQ(sink.clouds, corrected / 3);
+    EXPECT_EQ(sink.clouds.load(), corrected / 3);
     EXPECT_EQ(p.counters().clouds_published.load(), corrected / 3);
     EXPECT_GT(sink.last_cloud_points, 100U);
     // The cloud's stamp is the scan end of a published corrected pose.
