@@ -308,12 +308,12 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
         std::fprintf(csv, ",%s,%llu,%d,%.6f,%.6g", core::to_string(r.health_level),
                      static_cast<unsigned long long>(estimator.resets()), r.switched ? 1 : 0,
                      anchored ? 0.0 : gap, r.innovation_nis);
-        // Gravity-direction factor residuals (DESIGN.md §2); empty when it was not applied.
+        // Gravity-direction factor residuals (DESIGN.md §2); nan when it was not applied.
         if (r.direction_applied) {
             std::fprintf(csv, ",%.6f,%.6f\n", r.direction_residual_before_deg,
                          r.direction_residual_after_deg);
         } else {
-            std::fprintf(csv, ",,\n");
+            std::fprintf(csv, ",nan,nan\n");
         }
     };
     auto poll_all = [&](bool flush) {

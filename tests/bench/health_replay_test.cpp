@@ -142,6 +142,10 @@ std::vector<std::vector<std::string>> rows_after(const std::string& csv, double 
     return out;
 }
 
+// scans.csv ends with level, resets, switched, current_gap_s, nis, dir_before_deg,
+// dir_after_deg: `level` is this many columns from the end.
+constexpr std::size_t kLevelFromEnd = 7;
+
 TEST_F(HealthReplay, CleanRunIsOkWithHealthColumnsAndAccounting) {
     const ReplaySummary s = plain("clean", config());
     EXPECT_EQ(s.outcome, "ok");
@@ -150,10 +154,10 @@ TEST_F(HealthReplay, CleanRunIsOkWithHealthColumnsAndAccounting) {
     EXPECT_FALSE(s.arc_warning);
     const std::string csv = slurp(dir_ + "/clean/scans.csv");
     const auto header = split(lines(csv)[0]);
-    ASSERT_GE(header.size(), 5U);
-    const std::vector<std::string> tail(header.end() - 5, header.end());
-    EXPECT_EQ(tail,
-              (std::vector<std::string>{"level", "resets", "switched", "current_gap_s", "nis"}));
+    ASSERT_GE(header.size(), 7U);
+    const std::vector<std::string> tail(header.end() - 7, header.end());
+    EXPECT_EQ(tail, (std::vector<std::string>{"level", "resets", "switched", "current_gap_s", "nis",
+                                              "dir_before_deg", "dir_after_deg"}));
     auto json = parse_json(slurp(dir_ + "/clean/manifest.json"));
     ASSERT_TRUE(json.ok()) << json.error();
     const JsonValue* h = json->find("health");
@@ -191,8 +195,8 @@ TEST_F(HealthReplay, CorruptedImuBurstResetsOnceForSpeedThenTracks) {
     ASSERT_GT(after.size(), 300U);
     for (const auto& row : after) {
         EXPECT_EQ(row[1], "corrected") << row[0];
-        EXPECT_EQ(row[row.size() - 5], "OK") << row[0];
-        EXPECT_EQ(row[row.size() - 4], "1") << row[0];  // resets so far
+        EXPECT_EQ(row[row.size() - kLevelFromEnd], "OK") << row[0];
+        EXPECT_EQ(row[row.size() - kLevelFromEnd + 1], "1") << row[0];  // resets so far
     }
 }
 
@@ -226,7 +230,7 @@ TEST_F(HealthReplay, ThirtySecondLidarAbsenceResetsOnceForTheGapThenTracks) {
     ASSERT_GT(after.size(), 80U);
     for (const auto& row : after) {
         EXPECT_EQ(row[1], "corrected") << row[0];
-        EXPECT_EQ(row[row.size() - 5], "OK") << row[0];
+        EXPECT_EQ(row[row.size() - kLevelFromEnd], "OK") << row[0];
     }
 }
 
@@ -248,7 +252,7 @@ TEST_F(HealthReplay, MatchedSwitchKeepsTheHistoryBeforeItByteIdentical) {
     ASSERT_EQ(ca.size(), cb.size());
     std::size_t first_switched = 0;
     for (std::size_t i = 1; i < cb.size(); ++i) {
-        if (split(cb[i])[split(cb[i]).size() - 3] == "1") {
+        if (split(cb[i])[split(cb[i]).size() - kLevelFromEnd + 2] == "1") {
             first_switched = i;
             break;
         }
