@@ -371,27 +371,41 @@ void VoxelMap::knn(const Eigen::Vector3f& query_world, int k, float max_dist_m,
     const std::size_t stride = static_cast<std::size_t>(max_points_per_cell_);
     const int n = nearby_;
 
-    // Cells within reach, ordered by their lower bound (stable: ties keep kOffsets order).
-    // The result does not depend on the visiting order (ties between points are broken by
-    // coordinates), so visiting the nearest cells first only lets the bound tighten sooner and
-    // the farther cells be skipped before they are ever looked up.
-    std::array<float, kOffsets.size()> box2{};
-    std::array<std::uint8_t, kOffsets.size()> order{};
-    int num_reach = 0;
+    // Phase 1: hash every neighbour key and prefetch its home slot, so that the cache misses
+    // of all the cells overlap instead of queueing one behind the other.
+    std::array<std::size_t, kOffsets.size()> home{};
     for (int o = 0; o < n; ++o) {
         const Offset off = kOffsets[static_cast<std::size_t>(o)];
-        const float b2 = face2[0][off.x + 1] + face2[1][off.y + 1] + face2[2][off.z + 1];
-        if (b2 > bound2) continue;
-        int j = num_reach++;
-        while (j > 0 && box2[static_cast<std::size_t>(j - 1)] > b2) {
-            box2[static_cast<std::size_t>(j)] = box2[static_cast<std::size_t>(j - 1)];
-            order[static_cast<std::size_t>(j)] = order[static_cast<std::size_t>(j - 1)];
-            --j;
-        }
-        box2[static_cast<std::size_t>(j)] = b2;
-        order[static_cast<std::size_t>(j)] = static_cast<std::uint8_t>(o);
+        home[static_cast<std::size_t>(o)] =
+            home_slot(key[0] + off.x, key[1] + off.y, key[2] + off.z);
+        prefetch_read(&table_[home[static_cast<std::size_t>(o)]]);
+    }
+    // Phase 2: resolve the cells within reach and prefetch their points.
+    struct CellRef {
+        const Eigen::Vector3f* points;
+        std::uint32_t count;
+        float box2;
+    };
+    std::array<CellRef, kOffsets.size()> cells;
+    int num_cells = 0;
+    for (int o = 0; o < n; ++o) {
+        const Offset off = kOffsets[static_cast<std::size_t>(o)];
+        const float box2 = face2[0][off.x + 1] + face2[1][off.y + 1] + face2[2][off.z + 1];
+        if (box2 > bound2) continue;
+        const std::uint32_t value =
+            table_[probe_from(home[static_cast<std::size_t>(o)], key[0] + off.x, key[1] + off.y,
+                              key[2] + off.z)]
+                .value;
+        if (value == kEmpty) continue;
+        const Eigen::Vector3f* pts = &points_[(value >> kCountBits) * stride];
+        const std::uint32_t count = value & kCountMask;
+        const auto* bytes = reinterpret_cast<const char*>(pts);
+        for (std::size_t b = 0; b < count * sizeof(Eigen::Vector3f); b += 64)
+            prefetch_read(bytes + b);
+        cells[static_cast<std::size_t>(num_cells++)] = CellRef{pts, count, box2};
     }
 
+    // Phase 3: exact k nearest over the resolved cells, nearest cells first.
     const float qx = query_world.x();
     const float qy = query_world.y();
     const float qz = query_world.z();
@@ -399,76 +413,33 @@ void VoxelMap::knn(const Eigen::Vector3f& query_world, int k, float max_dist_m,
     float* best_d2 = out->dist2_m2.data();
     int found = 0;
     float worst2 = bound2;  // a candidate must not be farther than this to enter
-
-    // Batches of up to kBatch cells, nearest first: hash and prefetch the batch's slots, resolve
-    // them and prefetch their points, then scan them, so the cache misses of a batch overlap.
-    // A batch ends at the first cell whose bound exceeds the current worst distance.
-    constexpr int kBatch = 7;
-    struct CellRef {
-        const Eigen::Vector3f* points;
-        std::uint32_t count;
-        float box2;
-    };
-    int next = 0;
-    while (next < num_reach && box2[static_cast<std::size_t>(next)] <= worst2) {
-        int end = next;
-        while (end < num_reach && end - next < kBatch &&
-               box2[static_cast<std::size_t>(end)] <= worst2) {
-            ++end;
-        }
-        std::array<std::size_t, kBatch> home{};
-        for (int c = next; c < end; ++c) {
-            const Offset off = kOffsets[order[static_cast<std::size_t>(c)]];
-            const std::size_t h = home_slot(key[0] + off.x, key[1] + off.y, key[2] + off.z);
-            home[static_cast<std::size_t>(c - next)] = h;
-            prefetch_read(&table_[h]);
-        }
-        std::array<CellRef, kBatch> cells;
-        int num_cells = 0;
-        for (int c = next; c < end; ++c) {
-            const Offset off = kOffsets[order[static_cast<std::size_t>(c)]];
-            const std::uint32_t value =
-                table_[probe_from(home[static_cast<std::size_t>(c - next)], key[0] + off.x,
-                                  key[1] + off.y, key[2] + off.z)]
-                    .value;
-            if (value == kEmpty) continue;
-            const Eigen::Vector3f* pts = &points_[(value >> kCountBits) * stride];
-            const std::uint32_t count = value & kCountMask;
-            const auto* bytes = reinterpret_cast<const char*>(pts);
-            for (std::size_t b = 0; b < count * sizeof(Eigen::Vector3f); b += 64)
-                prefetch_read(bytes + b);
-            cells[static_cast<std::size_t>(num_cells++)] =
-                CellRef{pts, count, box2[static_cast<std::size_t>(c)]};
-        }
-        next = end;
-        for (int c = 0; c < num_cells; ++c) {
-            const CellRef& cell = cells[static_cast<std::size_t>(c)];
-            if (cell.box2 > worst2) continue;
-            for (std::uint32_t i = 0; i < cell.count; ++i) {
-                const Eigen::Vector3f& p = cell.points[i];
-                const float dx = p.x() - qx;
-                const float dy = p.y() - qy;
-                const float dz = p.z() - qz;
-                const float d2 = dx * dx + dy * dy + dz * dz;
-                if (d2 > worst2) continue;
-                int j = 0;
-                if (found < k) {
-                    j = found++;
-                } else if (closer(d2, p, best_d2[k - 1], best_p[k - 1])) {
-                    j = k - 1;
-                } else {
-                    continue;
-                }
-                // Insertion into the sorted prefix (k <= 8, so a linear shift is the fastest).
-                while (j > 0 && closer(d2, p, best_d2[j - 1], best_p[j - 1])) {
-                    best_d2[j] = best_d2[j - 1];
-                    best_p[j] = best_p[j - 1];
-                    --j;
-                }
-                best_d2[j] = d2;
-                best_p[j] = p;
-                if (found == k) worst2 = best_d2[k - 1];
+    for (int c = 0; c < num_cells; ++c) {
+        const CellRef& cell = cells[static_cast<std::size_t>(c)];
+        if (cell.box2 > worst2) continue;
+        for (std::uint32_t i = 0; i < cell.count; ++i) {
+            const Eigen::Vector3f& p = cell.points[i];
+            const float dx = p.x() - qx;
+            const float dy = p.y() - qy;
+            const float dz = p.z() - qz;
+            const float d2 = dx * dx + dy * dy + dz * dz;
+            if (d2 > worst2) continue;
+            int j = 0;
+            if (found < k) {
+                j = found++;
+            } else if (closer(d2, p, best_d2[k - 1], best_p[k - 1])) {
+                j = k - 1;
+            } else {
+                continue;
             }
+            // Insertion into the sorted prefix (k <= 8, so a linear shift is the fastest).
+            while (j > 0 && closer(d2, p, best_d2[j - 1], best_p[j - 1])) {
+                best_d2[j] = best_d2[j - 1];
+                best_p[j] = best_p[j - 1];
+                --j;
+            }
+            best_d2[j] = d2;
+            best_p[j] = p;
+            if (found == k) worst2 = best_d2[k - 1];
         }
     }
     out->count = found;
