@@ -39,8 +39,8 @@ class StreamModifier : public Source {
     ModifierReport report_;
 };
 
-// Dropout of gap_s every period_s, from offset_s after the stream's first IMU or scan event. A scan is
-// removed when its start falls in [offset + n P, offset + n P + G) for some n >= 0; with
+// Dropout of gap_s every period_s, from offset_s after the stream's first IMU or scan event. A scan
+// is removed when its start falls in [offset + n P, offset + n P + G) for some n >= 0; with
 // `legacy_last` (the study's rule) the window is the last G s of each period instead,
 // [offset + (n + 1) P - G, offset + (n + 1) P).
 struct DropoutSpec {
