@@ -10,6 +10,7 @@
 #include <mutex>
 #include <string>
 
+#include "plumb/bench/cli.hpp"
 #include "plumb/bench/commands.hpp"
 #include "plumb/io/config.hpp"
 #include "plumb/io/dds.hpp"
@@ -150,13 +151,7 @@ int cmd_echo(int argc, char** argv) {
     double timeout_s = 0.0;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
-        auto value = [&](const char* name) -> const char* {
-            if (i + 1 >= argc) {
-                std::fprintf(stderr, "plumb echo: %s needs a value\n", name);
-                std::exit(2);
-            }
-            return argv[++i];
-        };
+        auto value = [&](const char* name) { return option_value(argc, argv, &i, "echo", name); };
         if (a == "--help" || a == "-h") {
             std::fputs(kUsage, stdout);
             return 0;

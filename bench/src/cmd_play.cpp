@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "plumb/bench/cli.hpp"
 #include "plumb/bench/commands.hpp"
 #include "plumb/io/bag.hpp"
 #include "plumb/io/config.hpp"
@@ -114,13 +115,7 @@ int cmd_play(int argc, char** argv) {
     PlayOptions opt;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
-        auto value = [&](const char* name) -> const char* {
-            if (i + 1 >= argc) {
-                std::fprintf(stderr, "plumb play: %s needs a value\n", name);
-                std::exit(2);
-            }
-            return argv[++i];
-        };
+        auto value = [&](const char* name) { return option_value(argc, argv, &i, "play", name); };
         if (a == "--help" || a == "-h") {
             std::fputs(kUsage, stdout);
             return 0;

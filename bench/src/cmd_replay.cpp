@@ -6,6 +6,7 @@
 #include <memory>
 #include <string>
 
+#include "plumb/bench/cli.hpp"
 #include "plumb/bench/commands.hpp"
 #include "plumb/bench/replay.hpp"
 #include "plumb/core/layout.hpp"
@@ -114,13 +115,7 @@ int cmd_replay(int argc, char** argv) {
     io::ModifierSpec mods;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
-        auto value = [&](const char* name) -> const char* {
-            if (i + 1 >= argc) {
-                std::fprintf(stderr, "plumb replay: %s needs a value\n", name);
-                std::exit(2);
-            }
-            return argv[++i];
-        };
+        auto value = [&](const char* name) { return option_value(argc, argv, &i, "replay", name); };
         if (a == "--help" || a == "-h") {
             std::fputs(kUsage, stdout);
             return 0;
