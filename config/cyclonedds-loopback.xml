@@ -12,9 +12,14 @@
       </Interfaces>
       <!-- No multicast: lo does not advertise it, and unicast discovery needs no route. -->
       <AllowMulticast>false</AllowMulticast>
-      <!-- Large clouds (a 64-beam sweep is ~3 MB) are fragmented at this size; loopback's MTU
-           is 64 KiB, so fewer, larger fragments. -->
+      <!-- Large clouds (a 64-beam sweep is ~3 MB) travel as DATA_FRAG fragments. Cyclone's
+           default fragment is 1344 B (an Ethernet MTU), 2300 of them per sweep; loopback's MTU
+           is 64 KiB, so one fragment per datagram of up to 64 KiB: 48 per sweep. Not for a
+           real network, where such datagrams would be IP-fragmented. -->
       <MaxMessageSize>65500B</MaxMessageSize>
+      <FragmentSize>63000B</FragmentSize>
+      <!-- Retransmits too may fill a loopback datagram. -->
+      <MaxRexmitMessageSize>65500B</MaxRexmitMessageSize>
     </General>
     <Discovery>
       <!-- Each process on the host gets its own port pair; peers are pinged on indices up to
@@ -26,6 +31,12 @@
       </Peers>
     </Discovery>
     <Internal>
+      <!-- A sweep arrives as a 3 MB burst. With the kernel's default 208 KiB socket buffer
+           the receiving socket overflows whenever its thread is not scheduled at once, and
+           the lost fragments wait for the writer's next heartbeat and a NACK: 100 ms or more
+           of added latency. Ask for 4 MiB; the kernel caps it at net.core.rmem_max (raise that
+           with sysctl where it is smaller), and Cyclone goes on with what it was given. -->
+      <SocketReceiveBufferSize min="default" max="4MiB"/>
       <!-- Reliable writers block instead of dropping when readers fall this far behind; 8 MB
            holds a couple of dense clouds plus a second of 1 kHz IMU in flight. -->
       <Watermarks>

@@ -1,5 +1,7 @@
 // `plumb play`: publishes a bag's LiDAR and IMU topics onto DDS with the original timing, like
 // rosbag play, so plumbd (or any ROS 2 node) can be fed from a recording.
+#include <malloc.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -112,6 +114,11 @@ void sleep_until(std::chrono::steady_clock::time_point deadline) {
 }  // namespace
 
 int cmd_play(int argc, char** argv) {
+    // Each cloud written is serialised into a buffer of megabytes that Cyclone frees once it is
+    // acknowledged. Keep freed memory in the heap (not handed back to the kernel), so the next
+    // cloud reuses warm pages instead of faulting in fresh ones while it is due on the wire.
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
+    mallopt(M_TRIM_THRESHOLD, 512 << 20);
     PlayOptions opt;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];

@@ -4,6 +4,7 @@
 //                                     daemon's own readers in real time; live status line
 // systemd: Type=notify. READY=1 once config and buffers are ready, WATCHDOG=1 while the estimator
 // loop makes progress, STATUS= lines, STOPPING=1 and a clean shutdown on SIGTERM / SIGINT.
+#include <malloc.h>
 #include <signal.h>
 #include <sys/mman.h>
 #include <unistd.h>
@@ -180,6 +181,13 @@ class CanHeartbeatSink final : public plumb::service::OutputSink {
 #endif
 
 int main(int argc, char** argv) {
+    // Every scan's cloud passes through buffers of megabytes that the DDS reader, decoding and
+    // preprocessing allocate and free. By default glibc serves them with mmap and gives them
+    // back, so each cloud lands on fresh pages and pays a first-touch fault per 4 KiB (on a VM,
+    // milliseconds per cloud). Keep freed memory in the heap for reuse: RSS then stays at its
+    // high-water mark instead of breathing with every scan.
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest allowed value
+    mallopt(M_TRIM_THRESHOLD, 512 << 20);
     Args args;
     if (const int rc = parse_args(argc, argv, &args); rc >= 0) return rc;
     if (args.demo && args.config_path.empty()) args.config_path = default_demo_config();

@@ -721,6 +721,11 @@ struct DdsReader<Msg>::Impl {
 
     std::mutex take_mutex;  // one take-convert-deliver pass at a time; guards `scratch`
     Msg scratch;            // reused, so steady-state samples reuse its buffers
+    // Our own wire samples, taken into instead of Cyclone's loan. A loan's sequences are freed
+    // when it is returned, so every large cloud would be deserialised into freshly allocated
+    // memory, and on a VM first-touch page faults on 3 MB cost several milliseconds. Taken
+    // into these, Cyclone reuses a sequence buffer that is already large enough.
+    void* wire[kBatch] = {};
     mutable std::mutex stats_mutex;
     DdsReaderStats stats;
 
@@ -731,6 +736,10 @@ struct DdsReader<Msg>::Impl {
         // Deleting the reader waits for a running listener callback to return.
         if (reader > 0) dds_delete(reader);
         if (topic_handle > 0) dds_delete(topic_handle);
+        for (void*& w : wire) {
+            if (w != nullptr) dds_sample_free(w, W::desc(), DDS_FREE_ALL);
+            w = nullptr;
+        }
     }
 
     static void on_data_available(dds_entity_t rd, void* arg) {
@@ -767,16 +776,13 @@ struct DdsReader<Msg>::Impl {
 
     void take_all(dds_entity_t rd) {
         const std::lock_guard<std::mutex> lock(take_mutex);
-        void* samples[kBatch];
         dds_sample_info_t infos[kBatch];
         for (;;) {
-            std::fill(std::begin(samples), std::end(samples), nullptr);  // null: loan
-            const dds_return_t n = dds_take(rd, samples, infos, kBatch, kBatch);
+            const dds_return_t n = dds_take(rd, wire, infos, kBatch, kBatch);
             if (n <= 0) break;
             for (dds_return_t i = 0; i < n; ++i) {
-                if (infos[i].valid_data) deliver(*static_cast<const typename W::Type*>(samples[i]));
+                if (infos[i].valid_data) deliver(*static_cast<const typename W::Type*>(wire[i]));
             }
-            dds_return_loan(rd, samples, n);
         }
     }
 };
@@ -795,6 +801,11 @@ Expected<DdsReader<Msg>> DdsReader<Msg>::create(const DdsParticipant& participan
     auto t = make_topic(impl->participant->handle, Impl::W::desc(), topic);
     if (!t) return Error{t.error()};
     impl->topic_handle = *t;
+    for (void*& w : impl->wire) {
+        w = dds_alloc(sizeof(typename Impl::W::Type));
+        if (w == nullptr) return Error{"DDS reader on \"" + topic + "\": out of memory"};
+        std::memset(w, 0, sizeof(typename Impl::W::Type));  // empty strings and sequences
+    }
 
     dds_qos_t* q = make_qos(qos, false);
     dds_listener_t* listener = dds_create_listener(impl.get());
