@@ -40,7 +40,8 @@ ip link set lo up
 export CYCLONEDDS_URI=file://$SRC/config/cyclonedds-loopback.xml
 mkdir -p "$OUT"
 
-echo "latency.sh: load before: $(cut -d' ' -f1-3 /proc/loadavg), $(nproc) CPUs" | tee "$OUT/load.txt"
+echo "latency.sh: load before: $(cut -d' ' -f1-3 /proc/loadavg), $(nproc) CPUs," \
+    "net.core.rmem_max $(cat /proc/sys/net/core/rmem_max) B" | tee "$OUT/load.txt"
 
 run_rig() {
     local name=$1 lidar=$2 motion=$3 scene=$4
@@ -84,8 +85,10 @@ def pct(v, q):
     return v[lo] + (pos - lo) * (v[hi] - v[lo])
 
 lines = []
-lines.append("| rig | scans | latency p50 / p99 / max ms | core p50 / p99 ms | target 1.5 x core p99 + 2 ms | p99 within |")
-lines.append("|---|---|---|---|---|---|")
+# The target read two ways: the latency's p99 against 1.5 x the core time's p99 + 2 ms, and
+# scan by scan, the share of scans whose latency is within 1.5 x their own core time + 2 ms.
+lines.append("| rig | scans | latency p50 / p99 / max ms | core p50 / p99 ms | target 1.5 x core p99 + 2 ms | p99 within | scans within 1.5 x own core + 2 ms |")
+lines.append("|---|---|---|---|---|---|---|")
 stage_lines = ["| rig | stage | p50 ms | p99 ms |", "|---|---|---|---|"]
 for name in names:
     clock = dict(l.split() for l in open(f"{out}/{name}.clock"))
@@ -93,7 +96,7 @@ for name in names:
     rows = list(csv.DictReader(open(f"{out}/{name}.timing.csv")))
     # The first 100 scans are warm-up (DESIGN.md §6's runtime audit); corrected scans only.
     rows = [r for r in rows if r["status"] == "corrected"][100:]
-    lat, core = [], []
+    lat, core, own = [], [], 0
     stages = {k: [] for k in ["end -> reader receipt (DDS delivery of the cloud)",
                               "receipt -> in ring (preprocessing on the reader thread)",
                               "in ring -> taken by the estimator thread",
@@ -108,6 +111,7 @@ for name in names:
                                     "trigger_ns", "done_ns", "publish_ns", "sent_ns"]}
         lat.append((g["sent_ns"] - end) * 1e-6)
         core.append(float(r["core_ms"]))
+        own += lat[-1] <= 1.5 * core[-1] + 2.0
         start = max(g["popped_ns"], g["trigger_ns"])
         v = list(stages.values())
         v[0].append((g["arrival_ns"] - end) * 1e-6)
@@ -122,7 +126,7 @@ for name in names:
     p99 = pct(lat, 0.99)
     lines.append(f"| {name} | {len(rows)} | {pct(lat,.5):.2f} / {p99:.2f} / {max(lat):.2f} | "
                  f"{pct(core,.5):.2f} / {pct(core,.99):.2f} | {target:.2f} | "
-                 f"{'yes' if p99 <= target else 'no'} |")
+                 f"{'yes' if p99 <= target else 'no'} | {100.0 * own / max(len(rows), 1):.1f}% |")
     for k, v in stages.items():
         stage_lines.append(f"| {name} | {k} | {pct(v,.5):.2f} | {pct(v,.99):.2f} |")
 text = "\n".join(lines + [""] + stage_lines) + "\n"

@@ -5,9 +5,13 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <deque>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
@@ -110,6 +114,177 @@ void sleep_until(std::chrono::steady_clock::time_point deadline) {
             std::min<std::chrono::steady_clock::duration>(deadline - now, kStep));
     }
 }
+
+// One bag message read, converted and (for --clouds-at-end) decoded ahead of its due time,
+// so the playing thread only sleeps and writes: reading and decoding a 3 MB sweep takes
+// milliseconds, and done on the playing thread it would make every IMU sample after the
+// sweep late by as much.
+struct PlayItem {
+    enum class Kind { kImu, kCloud, kLivox, kPassEnd, kFailed };
+    Kind kind = Kind::kImu;
+    std::int64_t time_ns = 0;  // record time
+    io::ImuMsg imu;
+    std::unique_ptr<io::PointCloud2Msg> cloud;  // kCloud, from the read-ahead's pool
+    std::unique_ptr<io::LivoxCustomMsg> livox;  // kLivox
+    double end_stamp_s = -1.0;                  // kCloud with --clouds-at-end; < 0: unknown
+    std::string error;                          // kFailed
+};
+
+// The reading thread and a bounded queue between it and the playing thread. At most
+// kMaxItems messages and kCloudBuffers clouds are in flight; cloud buffers go back to a pool
+// and are reused, so a sweep is read into warm memory of the right size.
+class ReadAhead {
+  public:
+    static constexpr std::size_t kMaxItems = 2048;  // 2 s of 1 kHz IMU
+    static constexpr std::size_t kCloudBuffers = 6;
+
+    ReadAhead(io::BagReader* bag, const io::PlumbConfig* config, bool lidar_is_livox,
+              bool decode_end, bool loop)
+        : bag_(bag), config_(config), livox_(lidar_is_livox), decode_end_(decode_end), loop_(loop) {
+        for (std::size_t i = 0; i < kCloudBuffers; ++i) {
+            if (livox_) {
+                free_livox_.push_back(std::make_unique<io::LivoxCustomMsg>());
+            } else {
+                free_clouds_.push_back(std::make_unique<io::PointCloud2Msg>());
+            }
+        }
+        thread_ = std::thread([this] { run(); });
+    }
+    ReadAhead(const ReadAhead&) = delete;
+    ReadAhead& operator=(const ReadAhead&) = delete;
+    ~ReadAhead() {
+        close();
+        thread_.join();
+    }
+
+    // The next item in bag order; false once the bag (every pass) is played or close() ran.
+    bool pop(PlayItem* out) {
+        std::unique_lock<std::mutex> lock(mutex_);
+        changed_.wait(lock, [&] { return !items_.empty() || done_ || closed_; });
+        if (items_.empty() || closed_) return false;
+        *out = std::move(items_.front());
+        items_.pop_front();
+        changed_.notify_all();
+        return true;
+    }
+    // Hands a cloud buffer back for reuse.
+    void recycle(std::unique_ptr<io::PointCloud2Msg> cloud) {
+        if (!cloud) return;
+        const std::lock_guard<std::mutex> lock(mutex_);
+        free_clouds_.push_back(std::move(cloud));
+        changed_.notify_all();
+    }
+    void recycle(std::unique_ptr<io::LivoxCustomMsg> livox) {
+        if (!livox) return;
+        const std::lock_guard<std::mutex> lock(mutex_);
+        free_livox_.push_back(std::move(livox));
+        changed_.notify_all();
+    }
+    void close() {
+        const std::lock_guard<std::mutex> lock(mutex_);
+        closed_ = true;
+        changed_.notify_all();
+    }
+    std::uint64_t unreadable() const { return unreadable_.load(); }
+
+  private:
+    // Waits for room (and, for a cloud, a free buffer); false once closed.
+    bool wait_room(bool need_cloud) {
+        std::unique_lock<std::mutex> lock(mutex_);
+        changed_.wait(lock, [&] {
+            if (closed_) return true;
+            if (items_.size() >= kMaxItems) return false;
+            return !need_cloud || !(livox_ ? free_livox_.empty() : free_clouds_.empty());
+        });
+        return !closed_;
+    }
+    void push(PlayItem item) {
+        const std::lock_guard<std::mutex> lock(mutex_);
+        items_.push_back(std::move(item));
+        changed_.notify_all();
+    }
+    template <class T>
+    std::unique_ptr<T> take_buffer(std::vector<std::unique_ptr<T>>* pool) {
+        const std::lock_guard<std::mutex> lock(mutex_);
+        std::unique_ptr<T> b = std::move(pool->back());
+        pool->pop_back();
+        return b;
+    }
+    void finish() {
+        const std::lock_guard<std::mutex> lock(mutex_);
+        done_ = true;
+        changed_.notify_all();
+    }
+
+    void run() {
+        const std::string& lid_topic = config_->common.lid_topic;
+        const std::string& imu_topic = config_->common.imu_topic;
+        io::BagMessage msg;
+        core::Scan decoded;
+        io::Diagnostics diag;
+        do {
+            io::BagCursor cursor = bag_->read({lid_topic, imu_topic});
+            while (cursor.next(&msg)) {
+                const bool is_lidar = msg.topic() == lid_topic;
+                if (!wait_room(is_lidar)) return finish();
+                PlayItem item;
+                item.time_ns = msg.time_ns();
+                if (is_lidar && livox_) {
+                    item.kind = PlayItem::Kind::kLivox;
+                    item.livox = take_buffer(&free_livox_);
+                    if (!msg.to_livox(item.livox.get())) {
+                        ++unreadable_;
+                        recycle(std::move(item.livox));
+                        continue;
+                    }
+                } else if (is_lidar) {
+                    item.kind = PlayItem::Kind::kCloud;
+                    item.cloud = take_buffer(&free_clouds_);
+                    if (!msg.to_pointcloud2(item.cloud.get())) {
+                        ++unreadable_;
+                        recycle(std::move(item.cloud));
+                        continue;
+                    }
+                    if (decode_end_ && io::decode_pointcloud2(*item.cloud, config_->preprocess,
+                                                              lid_topic, &decoded, &diag, true)) {
+                        item.end_stamp_s = decoded.end_stamp_s();
+                    }
+                } else {
+                    std::optional<io::ImuMsg> imu = msg.as_imu();
+                    if (!imu) {
+                        ++unreadable_;
+                        continue;
+                    }
+                    item.kind = PlayItem::Kind::kImu;
+                    item.imu = *imu;
+                }
+                push(std::move(item));
+            }
+            PlayItem end;
+            end.kind = cursor.failed() ? PlayItem::Kind::kFailed : PlayItem::Kind::kPassEnd;
+            end.error = cursor.error();
+            if (!wait_room(false)) return finish();
+            push(std::move(end));
+            if (cursor.failed()) break;
+        } while (loop_);
+        finish();
+    }
+
+    io::BagReader* bag_;
+    const io::PlumbConfig* config_;
+    const bool livox_;
+    const bool decode_end_;
+    const bool loop_;
+    std::mutex mutex_;
+    std::condition_variable changed_;
+    std::deque<PlayItem> items_;
+    std::vector<std::unique_ptr<io::PointCloud2Msg>> free_clouds_;
+    std::vector<std::unique_ptr<io::LivoxCustomMsg>> free_livox_;
+    bool done_ = false;
+    bool closed_ = false;
+    std::atomic<std::uint64_t> unreadable_{0};
+    std::thread thread_;
+};
 
 }  // namespace
 
@@ -304,111 +479,105 @@ int cmd_play(int argc, char** argv) {
     std::uint64_t clouds = 0;
     std::uint64_t imus = 0;
     std::uint64_t muted_msgs = 0;
-    std::uint64_t unreadable = 0;
     std::uint64_t write_errors = 0;
-    io::PointCloud2Msg cloud;
-    io::PointCloud2Msg held_cloud;  // --clouds-at-end: waits for its last point's time
-    double held_due_s = -1.0;       // bag-relative; < 0: nothing held
-    io::LivoxCustomMsg livox_msg;
-    io::BagMessage msg;
-    core::Scan decoded;
-    io::Diagnostics decode_diag;
+    std::unique_ptr<io::PointCloud2Msg> held_cloud;  // --clouds-at-end: waits for its end time
+    double held_due_s = -1.0;                        // bag-relative
     bool clock_written = false;
+    bool failed = false;
     auto report = [&](const io::Status& st) {
         if (!st && write_errors++ < 5) std::fprintf(stderr, "plumb play: %s\n", st.error().c_str());
     };
+    ReadAhead ahead(&*bag, &*config, livox, opt.clouds_at_end && cloud_writer.has_value(),
+                    opt.loop);
     const auto wall_start = std::chrono::steady_clock::now();
-    do {
-        io::BagCursor cursor = bag->read({lid_topic, imu_topic});
-        std::int64_t bag_t0_ns = -1;
-        const auto pass_start = std::chrono::steady_clock::now();
-        auto due = [&](double offset_s) {
-            return pass_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                    std::chrono::duration<double>(offset_s / opt.rate));
-        };
-        auto send_held = [&] {
-            if (held_due_s < 0.0) return;
-            if (opt.rate > 0.0) sleep_until(due(held_due_s));
-            const io::Status st = cloud_writer->write(held_cloud);
-            if (st) ++clouds;
-            report(st);
-            held_due_s = -1.0;
-        };
-        while (!g_stop.load() && cursor.next(&msg)) {
-            if (bag_t0_ns < 0) {
-                bag_t0_ns = msg.time_ns();
-                if (!opt.clock_out.empty() && !clock_written) {
-                    clock_written = true;
-                    std::FILE* f = std::fopen(opt.clock_out.c_str(), "w");
-                    if (f == nullptr) {
-                        std::fprintf(stderr, "plumb play: cannot write %s\n",
-                                     opt.clock_out.c_str());
-                        return 1;
-                    }
-                    // steady_clock is CLOCK_MONOTONIC: other processes on the host read the same.
-                    std::fprintf(
-                        f, "steady_t0_ns %lld\nbag_t0_ns %lld\nrate %.9g\n",
-                        static_cast<long long>(std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                                   pass_start.time_since_epoch())
-                                                   .count()),
-                        static_cast<long long>(bag_t0_ns), opt.rate);
-                    std::fclose(f);
+    // A pass starts when its first message is played (the read-ahead is filling before that).
+    std::int64_t bag_t0_ns = -1;
+    std::chrono::steady_clock::time_point pass_start;
+    auto due = [&](double offset_s) {
+        return pass_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                std::chrono::duration<double>(offset_s / opt.rate));
+    };
+    auto send_held = [&] {
+        if (!held_cloud) return;
+        if (opt.rate > 0.0) sleep_until(due(held_due_s));
+        const io::Status st = cloud_writer->write(*held_cloud);
+        if (st) ++clouds;
+        report(st);
+        ahead.recycle(std::move(held_cloud));
+    };
+    PlayItem item;
+    while (!g_stop.load() && ahead.pop(&item)) {
+        if (item.kind == PlayItem::Kind::kPassEnd || item.kind == PlayItem::Kind::kFailed) {
+            if (!g_stop.load()) send_held();
+            ahead.recycle(std::move(held_cloud));
+            bag_t0_ns = -1;
+            if (item.kind == PlayItem::Kind::kFailed) {
+                std::fprintf(stderr, "plumb play: %s\n", item.error.c_str());
+                failed = true;
+                break;
+            }
+            continue;
+        }
+        if (bag_t0_ns < 0) {
+            bag_t0_ns = item.time_ns;
+            pass_start = std::chrono::steady_clock::now();
+            if (!opt.clock_out.empty() && !clock_written) {
+                clock_written = true;
+                std::FILE* f = std::fopen(opt.clock_out.c_str(), "w");
+                if (f == nullptr) {
+                    std::fprintf(stderr, "plumb play: cannot write %s\n", opt.clock_out.c_str());
+                    failed = true;
+                    break;
                 }
+                // steady_clock is CLOCK_MONOTONIC: other processes on the host read the same.
+                std::fprintf(
+                    f, "steady_t0_ns %lld\nbag_t0_ns %lld\nrate %.9g\n",
+                    static_cast<long long>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                               pass_start.time_since_epoch())
+                                               .count()),
+                    static_cast<long long>(bag_t0_ns), opt.rate);
+                std::fclose(f);
             }
-            const double offset_s = static_cast<double>(msg.time_ns() - bag_t0_ns) * 1e-9;
-            // A cloud held for its end time goes out before anything recorded after that time.
-            if (held_due_s >= 0.0 && held_due_s <= offset_s) send_held();
-            if (opt.rate > 0.0) {
-                sleep_until(due(offset_s));
-                if (g_stop.load()) break;
-            }
-            const bool is_lidar = msg.topic() == lid_topic;
-            if (muted(is_lidar ? opt.mute_lidar : opt.mute_imu, offset_s)) {
-                ++muted_msgs;
+        }
+        const double offset_s = static_cast<double>(item.time_ns - bag_t0_ns) * 1e-9;
+        // A cloud held for its end time goes out before anything recorded after that time.
+        if (held_cloud && held_due_s <= offset_s) send_held();
+        if (opt.rate > 0.0) {
+            sleep_until(due(offset_s));
+            if (g_stop.load()) break;
+        }
+        const bool is_lidar = item.kind != PlayItem::Kind::kImu;
+        if (muted(is_lidar ? opt.mute_lidar : opt.mute_imu, offset_s)) {
+            ++muted_msgs;
+            ahead.recycle(std::move(item.cloud));
+            ahead.recycle(std::move(item.livox));
+            continue;
+        }
+        io::Status st = io::Ok{};
+        if (item.kind == PlayItem::Kind::kCloud && cloud_writer) {
+            if (item.end_stamp_s >= 0.0) {
+                send_held();  // the previous sweep ended before this one's record time
+                held_due_s =
+                    std::max(offset_s, item.end_stamp_s - static_cast<double>(bag_t0_ns) * 1e-9);
+                held_cloud = std::move(item.cloud);
                 continue;
             }
-            io::Status st = io::Ok{};
-            if (is_lidar && cloud_writer) {
-                if (!msg.to_pointcloud2(&cloud)) {
-                    ++unreadable;
-                    continue;
-                }
-                if (opt.clouds_at_end &&
-                    io::decode_pointcloud2(cloud, config->preprocess, lid_topic, &decoded,
-                                           &decode_diag, true)) {
-                    send_held();  // the previous sweep ended before this one's record time
-                    held_due_s = std::max(
-                        offset_s, decoded.end_stamp_s() - static_cast<double>(bag_t0_ns) * 1e-9);
-                    std::swap(held_cloud, cloud);
-                    continue;
-                }
-                st = cloud_writer->write(cloud);
-                if (st) ++clouds;
-            } else if (is_lidar && livox_writer) {
-                if (!msg.to_livox(&livox_msg)) {
-                    ++unreadable;
-                    continue;
-                }
-                st = livox_writer->write(livox_msg);
-                if (st) ++clouds;
-            } else if (msg.topic() == imu_topic && imu_writer) {
-                const std::optional<io::ImuMsg> imu = msg.as_imu();
-                if (!imu) {
-                    ++unreadable;
-                    continue;
-                }
-                st = imu_writer->write(*imu);
-                if (st) ++imus;
-            }
-            report(st);
+            st = cloud_writer->write(*item.cloud);
+            if (st) ++clouds;
+            ahead.recycle(std::move(item.cloud));
+        } else if (item.kind == PlayItem::Kind::kLivox && livox_writer) {
+            st = livox_writer->write(*item.livox);
+            if (st) ++clouds;
+            ahead.recycle(std::move(item.livox));
+        } else if (item.kind == PlayItem::Kind::kImu && imu_writer) {
+            st = imu_writer->write(item.imu);
+            if (st) ++imus;
         }
-        if (!g_stop.load()) send_held();
-        held_due_s = -1.0;
-        if (cursor.failed()) {
-            std::fprintf(stderr, "plumb play: %s\n", cursor.error().c_str());
-            return 1;
-        }
-    } while (opt.loop && !g_stop.load());
+        report(st);
+    }
+    ahead.close();
+    const std::uint64_t unreadable = ahead.unreadable();
+    if (failed) return 1;
 
     // Reliable readers get everything before the writers go away.
     constexpr double kAckTimeoutS = 5.0;

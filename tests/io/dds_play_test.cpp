@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -216,6 +217,158 @@ TEST_F(PlayTest, LivoxBagArrivesAsCustomMsgAsFastAsPossible) {
     EXPECT_EQ(clouds.stamps(), expected.lidar);
     EXPECT_EQ(imus.stamps(), expected.imu);
     EXPECT_GT(points, 15U * 10000U);
+}
+
+// Arrival on the steady clock (CLOCK_MONOTONIC, the same in every process) of each stamp.
+class ArrivalLog {
+  public:
+    void add(std::int64_t stamp_ns) {
+        const auto now = std::chrono::steady_clock::now().time_since_epoch();
+        const std::lock_guard<std::mutex> lock(mutex_);
+        stamps_.push_back(stamp_ns);
+        arrival_ns_.push_back(std::chrono::duration_cast<std::chrono::nanoseconds>(now).count());
+    }
+    std::vector<std::int64_t> stamps() {
+        const std::lock_guard<std::mutex> lock(mutex_);
+        return stamps_;
+    }
+    std::vector<std::int64_t> arrivals() {
+        const std::lock_guard<std::mutex> lock(mutex_);
+        return arrival_ns_;
+    }
+
+  private:
+    std::mutex mutex_;
+    std::vector<std::int64_t> stamps_;
+    std::vector<std::int64_t> arrival_ns_;
+};
+
+TEST_F(PlayTest, CloudsAtEndLeaveAfterTheirLastPointAndBeforeTheNextSweepEnds) {
+    const std::string bag = simulate("vlp16", 2.0);
+    const std::string config_path = write_config("/velodyne_points", "/imu/data");
+    const BagStamps expected = read_bag(bag, "/velodyne_points", "/imu/data");
+    ASSERT_EQ(expected.lidar.size(), 20U);
+    // Each sweep's last point, from the bag (the simulator records a cloud at its start).
+    auto config = load_config(config_path);
+    ASSERT_TRUE(config.ok()) << config.error();
+    std::vector<double> end_s;
+    {
+        auto reader = BagReader::open(bag);
+        ASSERT_TRUE(reader.ok()) << reader.error();
+        Diagnostics d;
+        const Status st = reader->visit({"/velodyne_points"}, [&](const BagMessage& m) {
+            core::Scan scan;
+            EXPECT_TRUE(
+                decode_pointcloud2(*m.as_pointcloud2(), config->preprocess, "lidar", &scan, &d));
+            end_s.push_back(scan.end_stamp_s());
+            return true;
+        });
+        ASSERT_TRUE(st.ok()) << st.error();
+    }
+    ASSERT_EQ(end_s.size(), 20U);
+    EXPECT_GT(end_s[0] - 1e-9 * static_cast<double>(expected.lidar[0]), 0.09);  // a 10 Hz sweep
+
+    auto participant = DdsParticipant::create(config->dds);
+    ASSERT_TRUE(participant.ok()) << participant.error();
+    ArrivalLog clouds;
+    StampLog imus;
+    auto cloud_reader = DdsReader<PointCloud2Msg>::create(
+        *participant, "rt/velodyne_points", dds_cloud_qos(config->dds),
+        [&](const PointCloud2Msg& m) { clouds.add(m.header.stamp_ns); });
+    ASSERT_TRUE(cloud_reader.ok()) << cloud_reader.error();
+    auto imu_reader =
+        DdsReader<ImuMsg>::create(*participant, "rt/imu/data", dds_imu_qos(config->dds),
+                                  [&](const ImuMsg& m) { imus.add(m.header.stamp_ns); });
+    ASSERT_TRUE(imu_reader.ok()) << imu_reader.error();
+
+    const std::string clock = (dir_ / "play.clock").string();
+    const std::string cmd = kPlumb + " play " + bag + " --config " + config_path +
+                            " --rate 1 --clouds-at-end --clock-out " + clock +
+                            " --wait-readers 1 --wait-s 20 --quiet > " +
+                            (dir_ / "play.log").string() + " 2>&1";
+    ASSERT_EQ(run(cmd), 0) << cmd << "\n" << std::ifstream(dir_ / "play.log").rdbuf();
+    EXPECT_EQ(clouds.stamps(), expected.lidar);
+    EXPECT_EQ(imus.stamps(), expected.imu);
+
+    // The clock file maps bag time to the steady clock: steady = t0 + (bag - b0) / rate.
+    std::ifstream in(clock);
+    std::string key;
+    std::int64_t steady_t0_ns = 0;
+    std::int64_t bag_t0_ns = 0;
+    double rate = 0.0;
+    in >> key >> steady_t0_ns;
+    ASSERT_EQ(key, "steady_t0_ns");
+    in >> key >> bag_t0_ns;
+    ASSERT_EQ(key, "bag_t0_ns");
+    in >> key >> rate;
+    ASSERT_EQ(key, "rate");
+    EXPECT_EQ(rate, 1.0);
+    EXPECT_EQ(bag_t0_ns, std::min(expected.lidar[0], expected.imu[0]));
+    const std::vector<std::int64_t> arrivals = clouds.arrivals();
+    ASSERT_EQ(arrivals.size(), end_s.size());
+    for (std::size_t k = 0; k < arrivals.size(); ++k) {
+        const double due_ns = static_cast<double>(steady_t0_ns) +
+                              (end_s[k] * 1e9 - static_cast<double>(bag_t0_ns)) / rate;
+        // Never before the last point was measured; at record time it would be 100 ms early.
+        EXPECT_GE(static_cast<double>(arrivals[k]), due_ns) << "sweep " << k;
+        // And not a whole sweep late.
+        if (k + 1 < end_s.size()) {
+            const double next_due_ns = static_cast<double>(steady_t0_ns) +
+                                       (end_s[k + 1] * 1e9 - static_cast<double>(bag_t0_ns));
+            EXPECT_LT(static_cast<double>(arrivals[k]), next_due_ns) << "sweep " << k;
+        }
+    }
+}
+
+TEST_F(PlayTest, LoopPlaysTheBagAgainUntilInterrupted) {
+    const std::string bag = simulate("vlp16", 1.0);
+    const std::string config_path = write_config("/velodyne_points", "/imu/data");
+    const BagStamps expected = read_bag(bag, "/velodyne_points", "/imu/data");
+    ASSERT_EQ(expected.lidar.size(), 10U);
+    DdsConfig cfg = loopback_config();
+    auto participant = DdsParticipant::create(cfg);
+    ASSERT_TRUE(participant.ok()) << participant.error();
+    StampLog clouds;
+    auto cloud_reader = DdsReader<PointCloud2Msg>::create(
+        *participant, "rt/velodyne_points", dds_cloud_qos(cfg),
+        [&](const PointCloud2Msg& m) { clouds.add(m.header.stamp_ns); });
+    ASSERT_TRUE(cloud_reader.ok()) << cloud_reader.error();
+    StampLog imus;  // play waits for a reader on each topic
+    auto imu_reader =
+        DdsReader<ImuMsg>::create(*participant, "rt/imu/data", dds_imu_qos(cfg),
+                                  [&](const ImuMsg& m) { imus.add(m.header.stamp_ns); });
+    ASSERT_TRUE(imu_reader.ok()) << imu_reader.error();
+
+    // At 4x a pass takes 0.25 s; stop it (SIGINT, like Ctrl-C) after three passes or more.
+    const std::string pid_file = (dir_ / "play.pid").string();
+    const std::string cmd = kPlumb + " play " + bag + " --config " + config_path +
+                            " --rate 4 --loop --wait-readers 1 --wait-s 20 > " +
+                            (dir_ / "play.log").string() + " 2>&1 & echo $! > " + pid_file;
+    ASSERT_EQ(run(cmd), 0);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (clouds.stamps().size() < 3 * expected.lidar.size() &&
+           std::chrono::steady_clock::now() < deadline) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    std::string pid;
+    std::ifstream(pid_file) >> pid;
+    ASSERT_FALSE(pid.empty());
+    EXPECT_EQ(run("kill -INT " + pid), 0);
+    // The player exits within its ack timeout; wait for it to be gone.
+    for (int i = 0; i < 500 && run("kill -0 " + pid + " 2> /dev/null") == 0; ++i) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    EXPECT_NE(run("kill -0 " + pid + " 2> /dev/null"), 0) << "play did not stop on SIGINT";
+
+    const std::vector<std::int64_t> got = clouds.stamps();
+    ASSERT_GE(got.size(), 3 * expected.lidar.size());
+    // Pass after pass, the bag's clouds in order, the stamps repeating (as rosbag play --loop).
+    for (std::size_t k = 0; k < got.size(); ++k) {
+        EXPECT_EQ(got[k], expected.lidar[k % expected.lidar.size()]) << "cloud " << k;
+    }
+    std::stringstream log;
+    log << std::ifstream(dir_ / "play.log").rdbuf();
+    EXPECT_NE(log.str().find("(stopped)"), std::string::npos) << log.str();
 }
 
 TEST_F(PlayTest, PlayRefusesABagWithoutTheConfiguredTopics) {
