@@ -54,6 +54,11 @@ TEST(PlumbdLifecycle, SigintShutsDownCleanly) {
 TEST(PlumbdLifecycle, MlockallLocksTheDaemonsMemory) {
     if (!have_binaries()) GTEST_SKIP() << "plumbd not built";
     if (geteuid() != 0) GTEST_SKIP() << "mlockall without a raised RLIMIT_MEMLOCK needs root";
+#if defined(__SANITIZE_ADDRESS__)
+    // plumbd is built with the same flags, and ASan's mlockall interceptor does nothing (its
+    // terabytes of shadow cannot be locked): plumbd logs success and VmLck stays 0.
+    GTEST_SKIP() << "ASan build: mlockall is a no-op under AddressSanitizer";
+#endif
     ScratchDir dir("plumbd_mlockall");
     const std::string cfg =
         plumb::test::write_sim_config(dir / "plumbd.yaml", "", "    mlockall: true\n");
