@@ -108,7 +108,9 @@ void expect_recovered(const OutageRun& run, bool poses_inside_hole_allowed) {
         widest_ns = std::max(widest_ns, run.pose_stamps[i] - run.pose_stamps[i - 1]);
         if (run.pose_stamps[i] > hole_end_ns) ++after_hole;
     }
-    if (!poses_inside_hole_allowed) EXPECT_GT(1e-9 * static_cast<double>(widest_ns), kMuteS - 0.3);
+    if (!poses_inside_hole_allowed) {
+        EXPECT_GT(1e-9 * static_cast<double>(widest_ns), kMuteS - 0.3);
+    }
     // 13 s bag, hole ends 8 s in: about 45 scans after it.
     EXPECT_GE(after_hole, 30U);
     const HealthSample& last = run.health.back();
