@@ -746,7 +746,8 @@ struct DdsReader<Msg>::Impl {
         static_cast<Impl*>(arg)->take_all(rd);
     }
 
-    void deliver(const typename W::Type& w) {
+    // false: the sample was refused (malformed, beyond capacity).
+    bool deliver(const typename W::Type& w) {
         if constexpr (IsPerElement<W>::value) {
             const std::uint32_t n = W::elements(w);
             for (std::uint32_t i = 0; i < n; ++i) {
@@ -756,6 +757,7 @@ struct DdsReader<Msg>::Impl {
             const std::lock_guard<std::mutex> lock(stats_mutex);
             ++stats.received;
             stats.delivered += n;
+            return true;
         } else {
             Rejection r;
             const bool ok = W::from_wire(w, limits, &scratch, &r);
@@ -771,6 +773,7 @@ struct DdsReader<Msg>::Impl {
                 }
             }
             if (ok) callback(scratch);
+            return ok;
         }
     }
 
@@ -781,7 +784,12 @@ struct DdsReader<Msg>::Impl {
             const dds_return_t n = dds_take(rd, wire, infos, kBatch, kBatch);
             if (n <= 0) break;
             for (dds_return_t i = 0; i < n; ++i) {
-                if (infos[i].valid_data) deliver(*static_cast<const typename W::Type*>(wire[i]));
+                if (!infos[i].valid_data) continue;
+                if (!deliver(*static_cast<const typename W::Type*>(wire[i]))) {
+                    // A refused sample (an oversized cloud, say) does not keep its buffers.
+                    dds_sample_free(wire[i], W::desc(), DDS_FREE_CONTENTS);
+                    std::memset(wire[i], 0, sizeof(typename W::Type));
+                }
             }
         }
     }
