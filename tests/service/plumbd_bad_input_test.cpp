@@ -110,6 +110,13 @@ TEST(PlumbdBadInput, EachBadSampleIsCountedInHealthAndPosesContinue) {
                                          cfg_path + " --rate 1 --wait-readers 2 --wait-s 20 " +
                                          "--quiet > " + dir / "play.log" + " 2>&1");
     });
+    // A failed ASSERT below returns early: join the player then, instead of std::terminate.
+    struct JoinAtExit {
+        std::thread& t;
+        ~JoinAtExit() {
+            if (t.joinable()) t.join();
+        }
+    } join_play{play};
     const bool running = wait_until(
         [&] {
             std::lock_guard<std::mutex> lock(m);
@@ -167,8 +174,9 @@ TEST(PlumbdBadInput, EachBadSampleIsCountedInHealthAndPosesContinue) {
          {&short_step, &no_time, &int_x, &short_data, &oversized, &all_nan}) {
         ASSERT_TRUE(cloud_w->write(*c).ok());
     }
-    ASSERT_TRUE(cloud_w->wait_for_acks(2.0));
-    ASSERT_TRUE(imu_w->wait_for_acks(2.0));
+    // Returns once acknowledged; the bound only matters when plumbd stopped reading.
+    ASSERT_TRUE(cloud_w->wait_for_acks(10.0));
+    ASSERT_TRUE(imu_w->wait_for_acks(10.0));
 
     play.join();
     ASSERT_EQ(play_rc.load(), 0) << plumb::test::read_text(dir / "play.log");

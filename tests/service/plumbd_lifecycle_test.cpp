@@ -54,10 +54,10 @@ TEST(PlumbdLifecycle, SigintShutsDownCleanly) {
 TEST(PlumbdLifecycle, MlockallLocksTheDaemonsMemory) {
     if (!have_binaries()) GTEST_SKIP() << "plumbd not built";
     if (geteuid() != 0) GTEST_SKIP() << "mlockall without a raised RLIMIT_MEMLOCK needs root";
-#if defined(__SANITIZE_ADDRESS__)
-    // plumbd is built with the same flags, and ASan's mlockall interceptor does nothing (its
-    // terabytes of shadow cannot be locked): plumbd logs success and VmLck stays 0.
-    GTEST_SKIP() << "ASan build: mlockall is a no-op under AddressSanitizer";
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+    // plumbd is built with the same flags, and the sanitizers' mlockall interceptor does
+    // nothing (their terabytes of shadow cannot be locked): plumbd logs success, VmLck stays 0.
+    GTEST_SKIP() << "sanitizer build: mlockall is a no-op under ASan and TSan";
 #endif
     ScratchDir dir("plumbd_mlockall");
     const std::string cfg =
