@@ -16,6 +16,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <memory>
 #include <string>
@@ -316,6 +317,20 @@ int main(int argc, char** argv) {
     }
     output.value()->set_input(input.value().get());
     log(LogLevel::kInfo, "input: " + input.value()->describe());
+    // A dense sweep (3 MB for 64 beams) arrives as one burst. A receive socket smaller than
+    // that drops fragments whenever Cyclone's receive thread is late, and each repair waits
+    // for a heartbeat and a NACK. The kernel caps every socket at net.core.rmem_max.
+    {
+        constexpr long kWantRmemB = 4L << 20;
+        long rmem_max_b = 0;
+        std::ifstream("/proc/sys/net/core/rmem_max") >> rmem_max_b;
+        if (rmem_max_b > 0 && rmem_max_b < kWantRmemB) {
+            log(LogLevel::kWarn, "net.core.rmem_max is " + std::to_string(rmem_max_b) +
+                                     " B: DDS receive sockets cannot reach the 4 MiB a dense "
+                                     "cloud burst needs, expect 100+ ms latency spikes on lost "
+                                     "fragments (sysctl -w net.core.rmem_max=4194304)");
+        }
+    }
 #endif
 #ifdef PLUMB_HAVE_CAN
     // IMU over SocketCAN (field mode): the CAN reader is the IMU ring's one producer and the
