@@ -224,7 +224,9 @@ class ReadAhead {
         io::Diagnostics diag;
         do {
             io::BagCursor cursor = bag_->read({lid_topic, imu_topic});
+            bool any = false;
             while (cursor.next(&msg)) {
+                any = true;
                 const bool is_lidar = msg.topic() == lid_topic;
                 if (!wait_room(is_lidar)) return finish();
                 PlayItem item;
@@ -265,7 +267,7 @@ class ReadAhead {
             end.error = cursor.error();
             if (!wait_room(false)) return finish();
             push(std::move(end));
-            if (cursor.failed()) break;
+            if (cursor.failed() || !any) break;  // --loop over nothing would spin
         } while (loop_);
         finish();
     }
