@@ -75,21 +75,29 @@ DdsConfig loopback_config() {
     return cfg;
 }
 
-// Stamps in arrival order, thread-safe.
+// Stamps in arrival order, and when each arrived on the steady clock (CLOCK_MONOTONIC, the
+// same in every process); thread-safe.
 class StampLog {
   public:
     void add(std::int64_t stamp_ns) {
+        const auto now = std::chrono::steady_clock::now().time_since_epoch();
         const std::lock_guard<std::mutex> lock(mutex_);
         stamps_.push_back(stamp_ns);
+        arrival_ns_.push_back(std::chrono::duration_cast<std::chrono::nanoseconds>(now).count());
     }
     std::vector<std::int64_t> stamps() {
         const std::lock_guard<std::mutex> lock(mutex_);
         return stamps_;
     }
+    std::vector<std::int64_t> arrivals() {
+        const std::lock_guard<std::mutex> lock(mutex_);
+        return arrival_ns_;
+    }
 
   private:
     std::mutex mutex_;
     std::vector<std::int64_t> stamps_;
+    std::vector<std::int64_t> arrival_ns_;
 };
 
 struct BagStamps {
@@ -219,30 +227,6 @@ TEST_F(PlayTest, LivoxBagArrivesAsCustomMsgAsFastAsPossible) {
     EXPECT_GT(points, 15U * 10000U);
 }
 
-// Arrival on the steady clock (CLOCK_MONOTONIC, the same in every process) of each stamp.
-class ArrivalLog {
-  public:
-    void add(std::int64_t stamp_ns) {
-        const auto now = std::chrono::steady_clock::now().time_since_epoch();
-        const std::lock_guard<std::mutex> lock(mutex_);
-        stamps_.push_back(stamp_ns);
-        arrival_ns_.push_back(std::chrono::duration_cast<std::chrono::nanoseconds>(now).count());
-    }
-    std::vector<std::int64_t> stamps() {
-        const std::lock_guard<std::mutex> lock(mutex_);
-        return stamps_;
-    }
-    std::vector<std::int64_t> arrivals() {
-        const std::lock_guard<std::mutex> lock(mutex_);
-        return arrival_ns_;
-    }
-
-  private:
-    std::mutex mutex_;
-    std::vector<std::int64_t> stamps_;
-    std::vector<std::int64_t> arrival_ns_;
-};
-
 TEST_F(PlayTest, CloudsAtEndLeaveNoSoonerThanTheirLastPoint) {
     const std::string bag = simulate("vlp16", 2.0);
     const std::string config_path = write_config("/velodyne_points", "/imu/data");
@@ -270,7 +254,7 @@ TEST_F(PlayTest, CloudsAtEndLeaveNoSoonerThanTheirLastPoint) {
 
     auto participant = DdsParticipant::create(config->dds);
     ASSERT_TRUE(participant.ok()) << participant.error();
-    ArrivalLog clouds;
+    StampLog clouds;
     StampLog imus;
     auto cloud_reader = DdsReader<PointCloud2Msg>::create(
         *participant, "rt/velodyne_points", dds_cloud_qos(config->dds),
