@@ -167,19 +167,9 @@ class ReadAhead {
         changed_.notify_all();
         return true;
     }
-    // Hands a cloud buffer back for reuse.
-    void recycle(std::unique_ptr<io::PointCloud2Msg> cloud) {
-        if (!cloud) return;
-        const std::lock_guard<std::mutex> lock(mutex_);
-        free_clouds_.push_back(std::move(cloud));
-        changed_.notify_all();
-    }
-    void recycle(std::unique_ptr<io::LivoxCustomMsg> livox) {
-        if (!livox) return;
-        const std::lock_guard<std::mutex> lock(mutex_);
-        free_livox_.push_back(std::move(livox));
-        changed_.notify_all();
-    }
+    // Hands a cloud buffer back for reuse (null: nothing to hand back).
+    void recycle(std::unique_ptr<io::PointCloud2Msg> b) { give_back(std::move(b), &free_clouds_); }
+    void recycle(std::unique_ptr<io::LivoxCustomMsg> b) { give_back(std::move(b), &free_livox_); }
     void close() {
         const std::lock_guard<std::mutex> lock(mutex_);
         closed_ = true;
@@ -201,6 +191,13 @@ class ReadAhead {
     void push(PlayItem item) {
         const std::lock_guard<std::mutex> lock(mutex_);
         items_.push_back(std::move(item));
+        changed_.notify_all();
+    }
+    template <class T>
+    void give_back(std::unique_ptr<T> b, std::vector<std::unique_ptr<T>>* pool) {
+        if (!b) return;
+        const std::lock_guard<std::mutex> lock(mutex_);
+        pool->push_back(std::move(b));
         changed_.notify_all();
     }
     template <class T>
