@@ -4,7 +4,7 @@ add_library(plumb_bench STATIC ${PLUMB_BENCH_SOURCES})
 target_include_directories(plumb_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # Boost.Math (header-only) gives the t and normal distributions for the statistics.
 find_package(Boost REQUIRED)
-target_link_libraries(plumb_bench PUBLIC plumb_io_bag plumb_io plumb_core Threads::Threads
+target_link_libraries(plumb_bench PUBLIC plumb_driver plumb_io_bag plumb_io plumb_core Threads::Threads
   PRIVATE Boost::headers plumb_warnings)
 # `plumb play` and `plumb echo` speak DDS.
 if(TARGET plumb_io_dds)

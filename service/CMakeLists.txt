@@ -1,32 +1,65 @@
-# service/: the plumbd daemon (issue "plumbd: the vehicle daemon"). Built when its sources exist.
-file(GLOB PLUMB_SERVICE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-if(PLUMB_SERVICE_SOURCES)
-  find_package(spdlog REQUIRED)
-  add_library(plumb_service STATIC ${PLUMB_SERVICE_SOURCES})
-  target_include_directories(plumb_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-  target_link_libraries(plumb_service PUBLIC plumb_io plumb_core Threads::Threads
-    PRIVATE plumb_warnings spdlog::spdlog)
-  # The DDS readers and writers, when the DDS target exists (io/src/dds/dds.cmake).
-  if(TARGET plumb_io_dds)
-    target_link_libraries(plumb_service PUBLIC plumb_io_dds)
-    target_compile_definitions(plumb_service PUBLIC PLUMB_HAVE_DDS=1)
-  endif()
+# service/: the one estimator driver (plumb_driver, no threads, no middleware: plumbd and
+# `plumb replay` both run it) and the plumbd daemon around it (plumb_service: rings, threads,
+# DDS and CAN adapters, logging, systemd notify).
+add_library(plumb_driver STATIC ${CMAKE_CURRENT_SOURCE_DIR}/src/driver.cpp)
+target_include_directories(plumb_driver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(plumb_driver PUBLIC plumb_io plumb_core PRIVATE plumb_warnings)
+
+set(PLUMB_SERVICE_SOURCES
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/doorbell.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/edge.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/health_merge.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/log.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/pipeline.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/record_builder.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/ring_source.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/sd_notify.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/timing_sink.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/trajectory_sink.cpp)
+find_package(spdlog REQUIRED)
+add_library(plumb_service STATIC ${PLUMB_SERVICE_SOURCES})
+target_include_directories(plumb_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(plumb_service PUBLIC plumb_driver plumb_io plumb_core Threads::Threads
+  PRIVATE plumb_warnings spdlog::spdlog)
+# The DDS edges (readers into the rings, the Odometry/Health/tf sink), when the DDS target
+# exists (io/src/dds/dds.cmake), and the CAN heartbeat sink when the CAN target does.
+# Each transport is an Edge (edge.hpp) in its own file; a build without it gets the file that
+# says so (edges/absent_*.cpp), so no source tests for it with the preprocessor.
+if(TARGET plumb_io_dds)
+  target_sources(plumb_service PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/dds_io.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/edges/dds.cpp)
+  target_link_libraries(plumb_service PUBLIC plumb_io_dds)
+  target_compile_definitions(plumb_service PUBLIC PLUMB_HAVE_DDS=1)
+else()
+  target_sources(plumb_service PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/edges/absent_dds.cpp)
+endif()
+if(TARGET plumb_io_can)
+  target_sources(plumb_service PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/can_heartbeat_sink.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/edges/can.cpp)
+  target_link_libraries(plumb_service PUBLIC plumb_io_can)
+  target_compile_definitions(plumb_service PUBLIC PLUMB_HAVE_CAN=1)
+else()
+  target_sources(plumb_service PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/edges/absent_can.cpp)
+endif()
+include(GNUInstallDirs)
 
   # plumbd: field mode (DDS in and out) and --demo (the built-in simulator as the sensor).
   add_executable(plumbd ${CMAKE_CURRENT_SOURCE_DIR}/tools/plumbd_main.cpp)
   target_link_libraries(plumbd PRIVATE plumb_service plumb_bench plumb_warnings)
-  # Where --demo finds config/sim.yaml and the loopback Cyclone XML in a build tree.
-  target_compile_definitions(plumbd PRIVATE PLUMB_SOURCE_DIR_STR="${PROJECT_SOURCE_DIR}")
-  # IMU over SocketCAN and the health heartbeat (io/src/can/can.cmake).
-  if(TARGET plumb_io_can)
-    target_link_libraries(plumbd PRIVATE plumb_io_can)
-    target_compile_definitions(plumbd PRIVATE PLUMB_HAVE_CAN=1)
-  endif()
+  # --demo finds sim.yaml and the loopback Cyclone XML under the install prefix, or next to the
+  # binary (BINDIR/../etc/plumb): the build tree gets a copy of config/ there, so no path of the
+  # build machine is compiled in.
+  target_compile_definitions(plumbd PRIVATE
+    PLUMB_INSTALL_CONFIG_DIR="${CMAKE_INSTALL_FULL_SYSCONFDIR}/plumb")
+  file(GLOB_RECURSE PLUMB_CONFIG_TREE RELATIVE ${PROJECT_SOURCE_DIR}/config CONFIGURE_DEPENDS
+    ${PROJECT_SOURCE_DIR}/config/*.yaml ${PROJECT_SOURCE_DIR}/config/*.xml)
+  foreach(f ${PLUMB_CONFIG_TREE})
+    configure_file(${PROJECT_SOURCE_DIR}/config/${f} ${PROJECT_BINARY_DIR}/etc/plumb/${f} COPYONLY)
+  endforeach()
   # cmake --install: binary, every rig config and the Cyclone XML under SYSCONFDIR/plumb, the
   # unit (its paths rewritten to this prefix) and the real-time drop-in. The drop-in is always
   # installed as an example under DATADIR/plumb/systemd; with PLUMB_INSTALL_REALTIME_DROPIN it is
   # also put in plumbd.service.d/, where systemd applies it.
-  include(GNUInstallDirs)
   option(PLUMB_INSTALL_REALTIME_DROPIN "install the real-time drop-in into plumbd.service.d" OFF)
   install(TARGETS plumbd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   file(GLOB PLUMB_CONFIG_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/config/*.yaml)
@@ -48,4 +81,3 @@ if(PLUMB_SERVICE_SOURCES)
     install(FILES ${PROJECT_SOURCE_DIR}/systemd/plumbd-realtime.conf
       DESTINATION ${PLUMB_UNIT_DIR}/plumbd.service.d RENAME realtime.conf)
   endif()
-endif()

@@ -12,6 +12,7 @@
 #include "plumb/core/layout.hpp"
 #include "plumb/io/bag_source.hpp"
 #include "plumb/io/config.hpp"
+#include "plumb/io/modifier_flags.hpp"
 #include "plumb/io/modifiers.hpp"
 #include "plumb/io/prefetch_source.hpp"
 #include "plumb/io/preprocess.hpp"
@@ -153,29 +154,12 @@ int cmd_replay(int argc, char** argv) {
             }
         } else if (a == "--no-reset") {
             no_reset = true;
-        } else if (a == "--dropout") {
-            auto d = io::parse_dropout(value("--dropout"));
-            if (!d) {
-                std::fprintf(stderr, "plumb replay: --dropout %s\n", d.error().c_str());
+        } else if (const io::ModifierFlag f = io::modifier_flag(a); f != io::ModifierFlag::kNone) {
+            const std::string v = f == io::ModifierFlag::kTakesValue ? value(a.c_str()) : "";
+            if (const io::Status st = io::apply_modifier_flag(a, v, &mods); !st) {
+                std::fprintf(stderr, "plumb replay: %s\n", st.error().c_str());
                 return 2;
             }
-            const bool legacy = mods.dropout.legacy_last;
-            mods.dropout = *d;
-            mods.dropout.legacy_last = legacy;
-            mods.dropout_enabled = true;
-        } else if (a == "--dropout-legacy") {
-            mods.dropout.legacy_last = true;
-        } else if (a == "--range-cap" || a == "--fov-deg" || a == "--start-offset-s") {
-            const std::string v = value(a.c_str());
-            double x = 0.0;
-            if (!parse_number(v, &x) || !(x > 0.0)) {
-                std::fprintf(stderr, "plumb replay: %s needs a number > 0, got '%s'\n", a.c_str(),
-                             v.c_str());
-                return 2;
-            }
-            (a == "--range-cap" ? mods.range_cap_m
-             : a == "--fov-deg" ? mods.fov_half_deg
-                                : mods.start_offset_s) = x;
         } else if (!a.empty() && a[0] == '-') {
             std::fprintf(stderr, "plumb replay: unknown option '%s'\n\n%s", a.c_str(), kUsage);
             return 2;

@@ -1,11 +1,10 @@
-// Compiled only when plumb_io_dds exists (service/CMakeLists.txt defines PLUMB_HAVE_DDS).
-#ifdef PLUMB_HAVE_DDS
-
+// Compiled only when plumb_io_dds exists (service/CMakeLists.txt).
 #include "plumb/service/dds_io.hpp"
 
 #include <cmath>
 
 #include "plumb/io/decode.hpp"
+#include "plumb/service/health_merge.hpp"
 
 namespace plumb::service {
 
@@ -37,12 +36,16 @@ io::Expected<std::unique_ptr<DdsInput>> DdsInput::create(const io::DdsParticipan
     std::unique_ptr<DdsInput> in(new DdsInput(config, pipeline));
     io::DdsReaderLimits limits;
     limits.max_points = pipeline->max_raw_points();
+    // Malformed wire samples the readers drop are counted straight into the pipeline.
+    io::DdsReaderLimits imu_limits;
+    imu_limits.dropped_counter = pipeline->input_imu_rejected_counter();
+    limits.dropped_counter = pipeline->input_scans_rejected_counter();
     DdsInput* self = in.get();
     // With can.enabled the IMU arrives over SocketCAN, and the IMU ring has one producer only.
     if (!config.can.enabled) {
         auto imu = io::DdsReader<io::ImuMsg>::create(
             participant, in->topics_.imu, io::dds_imu_qos(config.dds),
-            [self](const io::ImuMsg& m) { self->on_imu(m); });
+            [self](const io::ImuMsg& m) { self->on_imu(m); }, imu_limits);
         if (!imu) return io::Error{imu.error()};
         in->imu_reader_.emplace(std::move(*imu));
     }
@@ -67,14 +70,14 @@ void DdsInput::on_imu(const io::ImuMsg& msg) {
     {
         std::lock_guard<std::mutex> lock(diag_mutex_);
         if (!io::decode_imu(msg, topics_.imu, &s, &diag_)) {
-            imu_refused_.fetch_add(1, std::memory_order_relaxed);
+            refuse_imu();
             return;
         }
         if (last_imu_stamp_s_ >= 0.0 && s.stamp_s <= last_imu_stamp_s_) {
             diag_.reject(
                 kImuTimeNotIncreasing, topics_.imu, s.stamp_s,
                 "stamp does not increase (previous " + std::to_string(last_imu_stamp_s_) + " s)");
-            imu_refused_.fetch_add(1, std::memory_order_relaxed);
+            refuse_imu();
             return;
         }
         last_imu_stamp_s_ = s.stamp_s;
@@ -83,34 +86,43 @@ void DdsInput::on_imu(const io::ImuMsg& msg) {
 }
 
 void DdsInput::on_cloud(const io::PointCloud2Msg& msg) {
-    bool ok = false;
-    {
-        std::lock_guard<std::mutex> lock(diag_mutex_);
-        ok = io::decode_pointcloud2(msg, config_.preprocess, topics_.lidar, &scan_, &diag_,
-                                    config_.estimator.deskew_yaw_fallback);
-        points_nonfinite_.store(diag_.count_of(io::kCloudNonfinitePoints),
-                                std::memory_order_relaxed);
-    }
-    if (ok) {
-        deliver_scan(topics_.lidar);
-    } else {
-        cloud_refused_.fetch_add(1, std::memory_order_relaxed);
-    }
+    take_scan([&] {
+        return io::decode_pointcloud2(msg, config_.preprocess, topics_.lidar, &scan_, &diag_,
+                                      config_.estimator.deskew_yaw_fallback);
+    });
 }
 
 void DdsInput::on_livox(const io::LivoxCustomMsg& msg) {
+    take_scan([&] { return io::decode_livox(msg, topics_.lidar, &scan_, &diag_); });
+}
+
+template <class Decode>
+void DdsInput::take_scan(Decode&& decode) {
     bool ok = false;
     {
         std::lock_guard<std::mutex> lock(diag_mutex_);
-        ok = io::decode_livox(msg, topics_.lidar, &scan_, &diag_);
-        points_nonfinite_.store(diag_.count_of(io::kCloudNonfinitePoints),
-                                std::memory_order_relaxed);
+        ok = decode();
+        // Non-finite points removed from clouds, counted forward as the delta of the decoders'
+        // running count.
+        const std::uint64_t nonfinite = diag_.count_of(io::kCloudNonfinitePoints);
+        pipeline_->count_points_nonfinite(nonfinite - nonfinite_counted_);
+        nonfinite_counted_ = nonfinite;
     }
     if (ok) {
         deliver_scan(topics_.lidar);
     } else {
-        cloud_refused_.fetch_add(1, std::memory_order_relaxed);
+        refuse_scan();
     }
+}
+
+void DdsInput::refuse_imu() {
+    imu_refused_.fetch_add(1, std::memory_order_relaxed);
+    pipeline_->count_input_rejected(1, 0);
+}
+
+void DdsInput::refuse_scan() {
+    cloud_refused_.fetch_add(1, std::memory_order_relaxed);
+    pipeline_->count_input_rejected(0, 1);
 }
 
 void DdsInput::deliver_scan(const std::string& topic) {
@@ -122,7 +134,7 @@ void DdsInput::deliver_scan(const std::string& topic) {
             diag_.reject(kLidarTimeNotIncreasing, topic, stamp_s,
                          "scan start does not increase (previous " +
                              std::to_string(last_scan_stamp_s_) + " s)");
-            cloud_refused_.fetch_add(1, std::memory_order_relaxed);
+            refuse_scan();
             return;
         }
         last_scan_stamp_s_ = stamp_s;
@@ -214,67 +226,27 @@ io::Expected<std::unique_ptr<DdsOutput>> DdsOutput::create(const io::DdsParticip
     return out;
 }
 
-void DdsOutput::detach_input() {
-    std::lock_guard<std::mutex> lock(input_mutex_);
-    if (input_ == nullptr) return;
-    detached_imu_rejected_ = input_->imu_rejected();
-    detached_scans_rejected_ = input_->scans_rejected();
-    detached_points_nonfinite_ = input_->points_nonfinite();
-    input_ = nullptr;
-}
-
 void DdsOutput::note(const io::Status& st) {
     if (st) return;
     ++write_errors_;
     last_error_ = st.error();
 }
 
-io::HealthSample DdsOutput::health(const OutputRecord& r, const CountersSnapshot& c,
-                                   double latency_ms) {
+io::HealthSample DdsOutput::health(const OutputRecord& r, const PublishInfo& info) {
+    longest_gap_s_ = std::max(longest_gap_s_, r.health.longest_gap_s);
+    return make_health_sample(r, info, config_.dds.body_frame, longest_gap_s_);
+}
+
+io::HealthSample make_health_sample(const OutputRecord& r, const PublishInfo& info,
+                                    const std::string& frame_id, double longest_gap_s) {
+    const CountersSnapshot& c = info.counters;
+    const PublishedHealth merged = merge_health(r, c);
     io::HealthSample h;
     h.stamp_ns = to_ns(r.stamp_s);
-    h.frame_id = config_.dds.body_frame;
-    std::uint64_t in_imu_rejected = 0;
-    std::uint64_t in_scans_rejected = 0;
-    std::uint64_t in_points_nonfinite = 0;
-    {
-        std::lock_guard<std::mutex> lock(input_mutex_);
-        if (input_ != nullptr) {
-            in_imu_rejected = input_->imu_rejected();
-            in_scans_rejected = input_->scans_rejected();
-            in_points_nonfinite = input_->points_nonfinite();
-        } else {
-            in_imu_rejected = detached_imu_rejected_;
-            in_scans_rejected = detached_scans_rejected_;
-            in_points_nonfinite = detached_points_nonfinite_;
-        }
-    }
-    // The monitor's level, raised to ERROR when IMU was lost (the estimator's input is then
-    // incomplete) and to WARN for dropped scans or results.
-    auto level = static_cast<io::HealthLevel>(static_cast<int>(r.health.level));
-    std::string message = "ok";
-    if (c.imu_ring_full > 0) {
-        level = io::HealthLevel::kError;
-        message = std::to_string(c.imu_ring_full) + " IMU samples refused (ring full)";
-    } else if (r.health.level != core::HealthLevel::kOk) {
-        message = std::string("health ") + core::to_string(r.health.level) + ", bits 0x" + [&] {
-            char b[16];
-            std::snprintf(b, sizeof(b), "%x", r.health.bits);
-            return std::string(b);
-        }();
-    } else if (c.drops() > 0 && level == io::HealthLevel::kOk) {
-        level = io::HealthLevel::kWarn;
-        message = std::to_string(c.drops()) + " inputs or results dropped";
-    }
-    if (r.heartbeat && level != io::HealthLevel::kOk && c.imu_ring_full == 0) {
-        char b[96];
-        std::snprintf(b, sizeof(b), "no correction for %.2f s: no scan result (sensor silent?)",
-                      r.correction_gap_s);
-        message = b;
-    }
-    h.level = level;
-    h.status_bits = r.health.bits;
-    h.message = message;
+    h.frame_id = frame_id;
+    h.level = static_cast<io::HealthLevel>(static_cast<int>(merged.level));
+    h.status_bits = merged.bits;
+    h.message = health_message(merged, r, c);
     h.layout = std::string(core::layout_name(r.layout));
     h.dim = static_cast<std::uint32_t>(r.dim);
     h.gravity_mps2 = r.gravity_world_mps2;
@@ -283,8 +255,7 @@ io::HealthSample DdsOutput::health(const OutputRecord& r, const CountersSnapshot
     h.bias_gyr_radps = r.bias_gyr_radps;
     h.velocity_mps = r.vel_world_mps;
     h.correction_gap_s = r.correction_gap_s;
-    longest_gap_s_ = std::max(longest_gap_s_, r.health.longest_gap_s);
-    h.correction_gap_longest_s = longest_gap_s_;
+    h.correction_gap_longest_s = longest_gap_s;
     h.effective_points = static_cast<std::uint32_t>(std::max(0, r.result.effective_points));
     h.corrections = r.health.corrections;
     h.rejections = r.health.rejections;
@@ -295,23 +266,17 @@ io::HealthSample DdsOutput::health(const OutputRecord& r, const CountersSnapshot
     h.scans_received = c.scan_in;
     h.imu_dropped = c.imu_ring_full;
     h.scans_dropped = c.scan_ring_full + c.scan_late + c.scan_oversized;
-    h.imu_rejected =
-        c.imu_rejected + in_imu_rejected +
-        (extra_imu_rejected_ != nullptr ? extra_imu_rejected_->load(std::memory_order_relaxed)
-                                        : 0U);
-    h.scans_rejected = c.scan_queue_rejected + in_scans_rejected;
-    h.points_nonfinite = in_points_nonfinite;
+    h.imu_rejected = merged.imu_rejected;
+    h.scans_rejected = merged.scans_rejected;
+    h.points_nonfinite = c.points_nonfinite;
     h.heartbeat = r.heartbeat;
     h.core_ms_last = r.core_ms;
-    h.latency_ms_last = latency_ms;
-    if (pipeline_ != nullptr) {
-        const LatencyStats l = pipeline_->latency();
-        h.latency_ms_p50 = l.p50_ms;
-        h.latency_ms_p99 = l.p99_ms;
-        h.core_ms_p50 = l.core_p50_ms;
-        h.core_ms_p99 = l.core_p99_ms;
-        h.scan_rate_hz = l.rate_hz;
-    }
+    h.latency_ms_last = r.heartbeat ? 0.0 : info.latency_ms;
+    h.latency_ms_p50 = info.latency.p50_ms;
+    h.latency_ms_p99 = info.latency.p99_ms;
+    h.core_ms_p50 = info.latency.core_p50_ms;
+    h.core_ms_p99 = info.latency.core_p99_ms;
+    h.scan_rate_hz = info.latency.rate_hz;
     return h;
 }
 
@@ -319,7 +284,7 @@ void DdsOutput::publish(const OutputRecord& r, const PublishInfo& info) {
     if (r.heartbeat) {
         // Between scans: health only (no new pose); the last pose's record stays the one the
         // final health repeats.
-        if (health_) note(health_->write(health(r, info.counters, 0.0)));
+        if (health_) note(health_->write(health(r, info)));
         return;
     }
     const std::int64_t stamp_ns = to_ns(r.stamp_s);
@@ -345,8 +310,9 @@ void DdsOutput::publish(const OutputRecord& r, const PublishInfo& info) {
         t.rotation = r.q_world_imu;
         note(tf_->write(t));
     }
-    if (health_) note(health_->write(health(r, info.counters, info.latency_ms)));
+    if (health_) note(health_->write(health(r, info)));
     last_ = r;
+    last_info_ = info;
     have_last_ = true;
 }
 
@@ -362,12 +328,15 @@ void DdsOutput::publish_cloud(const CloudRecord& cloud) {
 void DdsOutput::finish(const CountersSnapshot& counters) {
     // The final health: the last state with the final counters (transient-local, so a late
     // subscriber still reads how the run ended).
-    if (health_ && have_last_) note(health_->write(health(last_, counters, 0.0)));
+    if (health_ && have_last_) {
+        PublishInfo final_info = last_info_;
+        final_info.counters = counters;
+        final_info.latency_ms = 0.0;
+        note(health_->write(health(last_, final_info)));
+    }
     if (odom_) odom_->wait_for_acks(0.5);
     if (health_) health_->wait_for_acks(0.5);
     if (cloud_) cloud_->wait_for_acks(0.5);
 }
 
 }  // namespace plumb::service
-
-#endif  // PLUMB_HAVE_DDS

@@ -1,5 +1,7 @@
 #include "plumb/service/log.hpp"
 
+#include "plumb/io/steady_clock.hpp"
+
 #include <spdlog/sinks/basic_file_sink.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
@@ -12,11 +14,7 @@ namespace plumb::service {
 
 namespace {
 
-std::int64_t now_ns() {
-    return std::chrono::duration_cast<std::chrono::nanoseconds>(
-               std::chrono::steady_clock::now().time_since_epoch())
-        .count();
-}
+using io::steady_now_ns;
 
 spdlog::level::level_enum to_spdlog(LogLevel l) {
     switch (l) {
@@ -167,7 +165,7 @@ void Logger::log(LogLevel level, std::string_view message) {
 void Logger::write(LogLevel level, std::string_view key, std::string_view message) {
     if (!enabled(level)) return;
     std::lock_guard<std::mutex> lock(mutex_);
-    const std::int64_t now = now_ns();
+    const std::int64_t now = steady_now_ns();
     const auto period_ns = static_cast<std::int64_t>(options_.repeat_period_s * 1e9);
     std::uint64_t suppressed_before = 0;
     if (period_ns > 0) {

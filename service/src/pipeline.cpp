@@ -9,6 +9,9 @@
 #include <cstring>
 #include <limits>
 
+#include "plumb/io/percentile.hpp"
+#include "plumb/io/steady_clock.hpp"
+
 namespace plumb::service {
 
 namespace {
@@ -21,22 +24,19 @@ constexpr std::size_t kLatencyAllCapacity = 1 << 17;  // 3.6 h at 10 Hz
 // needs to fall four scans behind before one is skipped.
 constexpr std::size_t kCloudRingCapacity = 4;
 
-std::int64_t now_ns() {
-    return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
-        .count();
-}
+using io::percentile;
 
-double percentile(std::vector<double> v, double q) {
-    if (v.empty()) return 0.0;
-    std::sort(v.begin(), v.end());
-    const double pos = q * static_cast<double>(v.size() - 1);
-    const auto lo = static_cast<std::size_t>(std::floor(pos));
-    const std::size_t hi = std::min(lo + 1, v.size() - 1);
-    return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
+std::int64_t now_ns() { return io::steady_now_ns(); }
 
 std::uint64_t load(const std::atomic<std::uint64_t>& a) {
     return a.load(std::memory_order_relaxed);
+}
+
+DriverOptions driver_options(const io::ServiceConfig& s) {
+    DriverOptions o;
+    o.preprocess_inline = false;  // push_scan preprocesses on the reader thread
+    o.health_period_s = s.health_period_s;
+    return o;
 }
 
 RingSourceOptions ring_options(const io::ServiceConfig& s) {
@@ -59,6 +59,9 @@ CountersSnapshot snapshot(const PipelineCounters& c) {
             s.imu_rejected += load(c.imu_status[i]);
         }
     }
+    s.input_imu_rejected = load(c.input_imu_rejected);
+    s.input_scans_rejected = load(c.input_scans_rejected);
+    s.points_nonfinite = load(c.input_points_nonfinite);
     s.scan_in = load(c.scan_in);
     s.scan_ring_full = load(c.scan_ring_full);
     s.scan_oversized = load(c.scan_oversized);
@@ -96,7 +99,8 @@ Pipeline::Pipeline(const io::PlumbConfig& config)
                       }
                   }),
       source_(&imu_ring_, &scan_ring_, &input_bell_, &counters_, ring_options(config.service)),
-      loop_(config, &counters_, this),
+      driver_(config, driver_options(config.service), this, &counters_),
+      builder_(config.estimator.noise.gyr_cov),
       preprocessor_(config.preprocess, config.estimator.max_scan_points),
       log_queue_(config.service.log_ring_capacity) {
     latency_window_ms_.reserve(kLatencyWindow);
@@ -117,9 +121,16 @@ void Pipeline::set_sensor_clock_offset(double steady_minus_sensor_s) {
     offset_s_ = steady_minus_sensor_s;
 }
 
+void Pipeline::set_modifiers(const io::ModifierSpec& spec) { modifier_spec_ = spec; }
+
+std::vector<io::ModifierReport> Pipeline::modifier_reports() const {
+    return modifiers_ ? modifiers_->reports() : std::vector<io::ModifierReport>{};
+}
+
 std::vector<std::string> Pipeline::start() {
     if (started_) return {};
     started_ = true;
+    if (!modifier_spec_.empty()) modifiers_ = std::make_unique<io::ModifierChain>(source_, modifier_spec_);
     estimator_thread_ = std::thread([this] { estimator_main(); });
     publisher_thread_ = std::thread([this] { publisher_main(); });
     // The estimator thread sets its own scheduling first thing; wait for its verdict so the
@@ -187,6 +198,15 @@ bool Pipeline::push_preprocessed(const core::Scan& down, const ScanFacts& facts)
     return true;
 }
 
+void Pipeline::count_input_rejected(std::uint64_t imu, std::uint64_t scans) noexcept {
+    if (imu > 0) counters_.input_imu_rejected.fetch_add(imu, std::memory_order_relaxed);
+    if (scans > 0) counters_.input_scans_rejected.fetch_add(scans, std::memory_order_relaxed);
+}
+
+void Pipeline::count_points_nonfinite(std::uint64_t n) noexcept {
+    if (n > 0) counters_.input_points_nonfinite.fetch_add(n, std::memory_order_relaxed);
+}
+
 void Pipeline::close_input() { source_.close(); }
 
 bool Pipeline::wait_finished(double timeout_s) {
@@ -218,41 +238,38 @@ void Pipeline::estimator_main() {
     sched_warnings_ = apply_thread_scheduling(config_.service.sched_fifo_priority, cpus);
     sched_result_.store(sched_warnings_.empty() ? 1 : -1, std::memory_order_release);
 
-    io::SourceEvent event;
-    source_.reserve(&event, config_.estimator.max_scan_points);
-    bool was_initialized = false;
-    const double health_period_s = config_.service.health_period_s;
-    double newest_stamp_s = -std::numeric_limits<double>::infinity();
-    while (source_.next(&event)) {
-        loop_.set_trigger(now_ns(), source_.last_arrival_ns());
-        if (event.kind == io::EventKind::kImu) {
-            newest_stamp_s = std::max(newest_stamp_s, event.imu.stamp_s);
-            loop_.on_imu(event.imu);
-        } else if (event.kind == io::EventKind::kScan) {
-            newest_stamp_s = std::max(newest_stamp_s, event.scan.end_stamp_s());
-            loop_.on_scan(event.scan, source_.last_scan_facts());
-        }
-        // Between scans (a sensor outage) Health still goes out, in sensor time, so the growing
-        // correction gap is visible while it grows.
-        const double last_out_s = loop_.last_output_stamp_s();
-        if (health_period_s > 0.0 && std::isfinite(last_out_s) &&
-            newest_stamp_s - last_out_s >= health_period_s) {
-            loop_.heartbeat(newest_stamp_s);
-        }
-        if (!was_initialized && loop_.estimator().initialized()) {
-            was_initialized = true;
-            log_queue_.post(LogLevel::kInfo, "estimator initialised at t=%.3f s (%s, %dD)",
-                            loop_.estimator().init_report().stamp_s,
-                            core::layout_name(loop_.estimator().layout()).data(),
-                            loop_.estimator().dim());
-        }
+    if (modifiers_) {
+        driver_.run(*modifiers_);
+    } else {
+        driver_.run(source_);
     }
-    loop_.finish();
     estimator_done_.store(true);
     output_bell_.ring();
 }
 
-void Pipeline::on_result(const OutputRecord& record) noexcept {
+void Pipeline::on_event(const io::SourceEvent& event) {
+    builder_.set_trigger(now_ns(), event.arrival_ns);
+}
+
+void Pipeline::on_imu(const core::ImuSample& imu, core::ImuStatus status) {
+    builder_.on_imu(imu, status);
+}
+
+void Pipeline::on_initialized(const core::Estimator& est) {
+    log_queue_.post(LogLevel::kInfo, "estimator initialised at t=%.3f s (%s, %dD)",
+                    est.init_report().stamp_s, core::layout_name(est.layout()).data(),
+                    est.dim());
+}
+
+void Pipeline::on_result(const core::Estimator& est, const ScanOutcome& outcome) {
+    forward(builder_.result(est, outcome));
+}
+
+void Pipeline::on_heartbeat(const core::Estimator& est, const HeartbeatOutcome& beat) {
+    forward(builder_.heartbeat(est, beat));
+}
+
+void Pipeline::forward(const OutputRecord& record) noexcept {
     if (record.heartbeat) {
         // Health only: a full output ring means a pose is waiting, which carries health too.
         if (out_ring_.try_push(record)) output_bell_.ring();
@@ -287,7 +304,7 @@ bool Pipeline::push_cloud(const OutputRecord& record) noexcept {
     corrected_since_cloud_ = 0;
     // Called from the estimator's result callback, right after the scan was processed, so the
     // estimator's last scan and state belong to this record. p_world = R (R_IL p + t_IL) + p.
-    const core::Estimator& est = loop_.estimator();
+    const core::Estimator& est = driver_.estimator();
     const core::NavState& x = est.state();
     const Eigen::Matrix3f R_world_lidar = (x.R_world_imu * x.R_imu_lidar).cast<float>();
     const Eigen::Vector3f t_world_lidar =
@@ -310,6 +327,7 @@ bool Pipeline::push_cloud(const OutputRecord& record) noexcept {
 
 void Pipeline::publisher_main() {
     OutputRecord rec;
+    LatencyStats published_latency;
     for (;;) {
         const std::uint32_t seen = output_bell_.value();
         const bool done = estimator_done_.load();
@@ -322,6 +340,8 @@ void Pipeline::publisher_main() {
         PublishInfo info;
         const std::int64_t now = now_ns();
         info.publish_ns = now;
+        // Computed after the previous record went out, off this record's latency path.
+        info.latency = published_latency;
         if (rec.heartbeat) {
             info.counters = snapshot(counters_);
             for (OutputSink* s : sinks_) s->publish(rec, info);
@@ -364,6 +384,7 @@ void Pipeline::publisher_main() {
         latency_max_ms_ = std::max(latency_max_ms_, info.latency_ms);
         last_ = rec;
         have_last_ = true;
+        published_latency = latency_locked(false);
     }
     const CountersSnapshot final_counters = snapshot(counters_);
     for (OutputSink* s : sinks_) s->finish(final_counters);
@@ -372,6 +393,10 @@ void Pipeline::publisher_main() {
 
 LatencyStats Pipeline::latency(bool whole_run) const {
     std::lock_guard<std::mutex> lock(stats_mutex_);
+    return latency_locked(whole_run);
+}
+
+LatencyStats Pipeline::latency_locked(bool whole_run) const {
     LatencyStats st;
     const std::vector<double>& v = whole_run ? latency_all_ms_ : latency_window_ms_;
     st.samples = v.size();

@@ -1,5 +1,7 @@
 #include "plumb/service/ring_source.hpp"
 
+#include "plumb/io/steady_clock.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <limits>
@@ -8,11 +10,7 @@ namespace plumb::service {
 
 namespace {
 
-std::int64_t now_ns() {
-    return std::chrono::duration_cast<std::chrono::nanoseconds>(
-               std::chrono::steady_clock::now().time_since_epoch())
-        .count();
-}
+using io::steady_now_ns;
 
 }  // namespace
 
@@ -24,10 +22,6 @@ RingSource::RingSource(SpscRing<ImuRecord>* imu, SpscRing<ScanRecord>* scan, Doo
       counters_(counters),
       options_(options),
       last_imu_stamp_s_(-std::numeric_limits<double>::infinity()) {}
-
-void RingSource::reserve(io::SourceEvent* event, std::size_t max_points) const {
-    event->scan.points.reserve(max_points);
-}
 
 void RingSource::close() noexcept {
     closed_.store(true, std::memory_order_release);
@@ -53,8 +47,8 @@ bool RingSource::next(io::SourceEvent* event) {
             event->kind = io::EventKind::kImu;
             event->imu = imu->imu;
             event->imu_orientation_valid = false;
+            event->arrival_ns = imu->arrival_ns;
             last_imu_stamp_s_ = imu->imu.stamp_s;
-            last_arrival_ns_ = imu->arrival_ns;
             imu_->pop();
             scan_waiting_since_ns_ = -1;
             return true;
@@ -70,15 +64,16 @@ bool RingSource::next(io::SourceEvent* event) {
             // Covered: the next IMU sample (if any) is after the scan end, so none may still
             // come before it.
             const bool covered = imu != nullptr || last_imu_stamp_s_ >= end_s;
-            const std::int64_t now = now_ns();
+            const std::int64_t now = steady_now_ns();
             if (scan_waiting_since_ns_ < 0) scan_waiting_since_ns_ = now;
             const double waited_s = 1e-9 * static_cast<double>(now - scan_waiting_since_ns_);
             if (covered || closed || waited_s >= options_.sync_wait_s) {
                 event->kind = io::EventKind::kScan;
                 event->scan = scan->scan;  // into the reserved buffer: no allocation
-                last_facts_ = scan->facts;
-                last_facts_.popped_ns = now;
-                last_arrival_ns_ = scan->facts.arrival_ns;
+                event->scan_preprocessed = true;  // the reader thread preprocessed it
+                event->scan_prep = scan->facts;
+                event->scan_prep.popped_ns = now;
+                event->arrival_ns = scan->facts.arrival_ns;
                 scan_->pop();
                 scan_waiting_since_ns_ = -1;
                 return true;

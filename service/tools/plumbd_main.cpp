@@ -1,74 +1,88 @@
-// plumbd: the vehicle daemon (DESIGN.md §5).
-//   plumbd --config F                 field mode: sensors in over DDS, pose/tf/health out
-//   plumbd --demo [--duration-s D]    the built-in simulator publishes over DDS into the
-//                                     daemon's own readers in real time; live status line
+// plumbd: the vehicle daemon (docs/design.md, "The daemon").
+//   plumbd --config F                 field mode: sensors in, pose/tf/health out
+//   plumbd --demo [--duration-s D]    the built-in simulator publishes into the daemon's own
+//                                     readers in real time; live status line
 // systemd: Type=notify. READY=1 once config and buffers are ready, WATCHDOG=1 while the estimator
 // loop makes progress, STATUS= lines, STOPPING=1 and a clean shutdown on SIGTERM / SIGINT.
+//
+// The transports (DDS, SocketCAN) are Edges (service/edge.hpp); this file knows none of them.
 #include <malloc.h>
 #include <signal.h>
 #include <sys/mman.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <map>
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "plumb/bench/sim/simulator.hpp"
 #include "plumb/io/config.hpp"
-#include "plumb/io/encode.hpp"
+#include "plumb/io/modifier_flags.hpp"
+#include "plumb/service/edge.hpp"
 #include "plumb/service/log.hpp"
 #include "plumb/service/pipeline.hpp"
 #include "plumb/service/sd_notify.hpp"
 #include "plumb/service/timing_sink.hpp"
 #include "plumb/service/trajectory_sink.hpp"
-#ifdef PLUMB_HAVE_CAN
-#include "plumb/io/can_socket.hpp"
-#endif
-#ifdef PLUMB_HAVE_DDS
-#include "plumb/io/dds.hpp"
-#include "plumb/service/dds_io.hpp"
-#endif
 
 namespace {
 
+namespace sim = plumb::bench::sim;
 using plumb::service::LogLevel;
 using Clock = std::chrono::steady_clock;
 
 void usage(std::FILE* out) {
     std::fprintf(out,
-                 "usage: plumbd --config FILE           field mode: DDS in, DDS out\n"
+                 "usage: plumbd --config FILE           field mode: sensors in, pose out\n"
                  "       plumbd --demo [options]        built-in simulator as the sensor\n"
                  "\n"
-                 "  --config FILE       plumb YAML config (demo default: config/sim.yaml)\n"
+                 "  --config FILE       plumb YAML config (demo default: sim.yaml from the\n"
+                 "                      configuration folder, see below)\n"
                  "  --demo              run the simulator (VLP-16 rig, urban, vehicle) in real\n"
                  "                      time, published over DDS into the daemon's own readers\n"
                  "  --duration-s D      demo length in seconds (default 60)\n"
                  "  --seed N            demo simulator seed (default 1)\n"
                  "  --help\n"
                  "\n"
+                 "stream modifiers, between the input rings and the estimator (as in plumb replay;\n"
+                 "point modifiers see the preprocessed scan here):\n"
+                 "%s"
+                 "\n"
+                 "The demo's files (sim.yaml, cyclonedds-loopback.xml) are looked up in\n"
+                 "$PLUMB_CONFIG_DIR, then BINDIR/../etc/plumb (a build tree or a relocated\n"
+                 "install), then %s.\n"
+                 "\n"
                  "Under systemd (Type=notify) it sends READY=1 when the config is valid and the\n"
                  "buffers are allocated, WATCHDOG=1 while the estimator makes progress, and\n"
-                 "STOPPING=1 on SIGTERM/SIGINT before a clean shutdown.\n");
+                 "STOPPING=1 on SIGTERM/SIGINT before a clean shutdown.\n",
+                 plumb::io::kModifierFlagsHelp, PLUMB_INSTALL_CONFIG_DIR);
 }
 
 double steady_s() { return std::chrono::duration<double>(Clock::now().time_since_epoch()).count(); }
 
-std::string default_demo_config() {
-    for (const std::string& p :
-         {std::string(PLUMB_SOURCE_DIR_STR) + "/config/sim.yaml",
-          std::string("/etc/plumb/sim.yaml"), std::string("/usr/local/etc/plumb/sim.yaml")}) {
-        if (std::filesystem::exists(p)) return p;
+// Where the demo's files are: never a path of the machine that built the binary.
+std::string find_config_file(const std::string& name) {
+    std::vector<std::filesystem::path> dirs;
+    if (const char* env = std::getenv("PLUMB_CONFIG_DIR"); env != nullptr && *env != '\0') {
+        dirs.emplace_back(env);
     }
-    return std::string(PLUMB_SOURCE_DIR_STR) + "/config/sim.yaml";
+    std::error_code ec;
+    const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+    if (!ec) dirs.push_back(exe.parent_path().parent_path() / "etc" / "plumb");
+    dirs.emplace_back(PLUMB_INSTALL_CONFIG_DIR);
+    for (const auto& d : dirs) {
+        if (std::filesystem::exists(d / name, ec)) return (d / name).string();
+    }
+    return "";
 }
 
 struct Args {
@@ -76,8 +90,40 @@ struct Args {
     bool demo = false;
     double duration_s = 60.0;
     std::uint64_t seed = 1;
+    plumb::io::ModifierSpec modifiers;
 };
 
+// One option with its value; 0 when accepted, else the exit code.
+int parse_option(const std::string& s, const char* v, Args* a) {
+    char* end = nullptr;
+    if (s == "--config") {
+        a->config_path = v;
+    } else if (s == "--duration-s") {
+        a->duration_s = std::strtod(v, &end);
+        if (end == v || *end != '\0' || !(a->duration_s > 0.0)) {
+            std::fprintf(stderr, "plumbd: --duration-s expects a number > 0, got %s\n", v);
+            return 2;
+        }
+    } else if (s == "--seed") {
+        a->seed = std::strtoull(v, &end, 10);
+        if (end == v || *end != '\0') {
+            std::fprintf(stderr, "plumbd: --seed expects an integer, got %s\n", v);
+            return 2;
+        }
+    } else if (plumb::io::modifier_flag(s) == plumb::io::ModifierFlag::kTakesValue) {
+        if (const auto st = plumb::io::apply_modifier_flag(s, v, &a->modifiers); !st) {
+            std::fprintf(stderr, "plumbd: %s\n", st.error().c_str());
+            return 2;
+        }
+    } else {
+        std::fprintf(stderr, "plumbd: unknown option %s\n\n", s.c_str());
+        usage(stderr);
+        return 2;
+    }
+    return 0;
+}
+
+// -1: run; otherwise the exit code.
 int parse_args(int argc, char** argv, Args* a) {
     for (int i = 1; i < argc; ++i) {
         const std::string s = argv[i];
@@ -89,32 +135,16 @@ int parse_args(int argc, char** argv, Args* a) {
             a->demo = true;
             continue;
         }
+        if (plumb::io::modifier_flag(s) == plumb::io::ModifierFlag::kSwitch) {
+            static_cast<void>(plumb::io::apply_modifier_flag(s, "", &a->modifiers));
+            continue;
+        }
         if (i + 1 >= argc) {
             std::fprintf(stderr, "plumbd: %s needs a value (or is unknown)\n\n", s.c_str());
             usage(stderr);
             return 2;
         }
-        const char* v = argv[++i];
-        char* end = nullptr;
-        if (s == "--config") {
-            a->config_path = v;
-        } else if (s == "--duration-s") {
-            a->duration_s = std::strtod(v, &end);
-            if (end == v || *end != '\0' || !(a->duration_s > 0.0)) {
-                std::fprintf(stderr, "plumbd: --duration-s expects a number > 0, got %s\n", v);
-                return 2;
-            }
-        } else if (s == "--seed") {
-            a->seed = std::strtoull(v, &end, 10);
-            if (end == v || *end != '\0') {
-                std::fprintf(stderr, "plumbd: --seed expects an integer, got %s\n", v);
-                return 2;
-            }
-        } else {
-            std::fprintf(stderr, "plumbd: unknown option %s\n\n", s.c_str());
-            usage(stderr);
-            return 2;
-        }
+        if (const int rc = parse_option(s, argv[++i], a); rc != 0) return rc;
     }
     if (!a->demo && a->config_path.empty()) {
         std::fprintf(stderr, "plumbd: give --config FILE (field mode) or --demo\n\n");
@@ -126,10 +156,10 @@ int parse_args(int argc, char** argv, Args* a) {
 
 // Paces the simulator in real time and hands its events to `emit`.
 template <class Emit>
-void run_simulator(plumb::bench::sim::Simulator& sim, double t0_steady_s, double stamp0_s,
+void run_simulator(sim::Simulator& simulator, double t0_steady_s, double stamp0_s,
                    const std::atomic<bool>& stop, Emit&& emit) {
     plumb::io::SourceEvent ev;
-    while (!stop.load() && sim.next(&ev)) {
+    while (!stop.load() && simulator.next(&ev)) {
         if (ev.kind == plumb::io::EventKind::kGroundTruth) continue;
         const double stamp =
             ev.kind == plumb::io::EventKind::kImu ? ev.imu.stamp_s : ev.scan.end_stamp_s();
@@ -139,11 +169,11 @@ void run_simulator(plumb::bench::sim::Simulator& sim, double t0_steady_s, double
             if (wait <= 0.0) break;
             std::this_thread::sleep_for(std::chrono::duration<double>(std::min(wait, 0.05)));
         }
-        emit(ev, sim.last_stamp_ns());
+        emit(ev, simulator.last_stamp_ns());
     }
 }
 
-std::string status_line(const plumb::service::Pipeline& p, std::uint64_t rejected_in) {
+std::string status_line(const plumb::service::Pipeline& p) {
     const plumb::service::LatencyStats l = p.latency();
     const plumb::service::CountersSnapshot c = plumb::service::snapshot(p.counters());
     plumb::service::OutputRecord last;
@@ -157,397 +187,249 @@ std::string status_line(const plumb::service::Pipeline& p, std::uint64_t rejecte
         have ? plumb::core::to_string(last.health.level) : "WAIT",
         static_cast<unsigned long long>(c.scans_processed),
         static_cast<unsigned long long>(c.corrected), static_cast<unsigned long long>(c.drops()),
-        static_cast<unsigned long long>(c.imu_rejected + c.scan_queue_rejected + rejected_in));
+        static_cast<unsigned long long>(c.imu_rejected + c.scan_queue_rejected +
+                                        c.input_imu_rejected + c.input_scans_rejected));
     return buf;
 }
 
-}  // namespace
-
-#ifdef PLUMB_HAVE_CAN
-// Hands each result's health to the CAN heartbeat sender (set_status is lock-free), from the
-// publisher thread like every other output.
-class CanHeartbeatSink final : public plumb::service::OutputSink {
-  public:
-    explicit CanHeartbeatSink(plumb::io::CanHeartbeatSender* sender) : sender_(sender) {}
-    void publish(const plumb::service::OutputRecord& record,
-                 const plumb::service::PublishInfo& /*info*/) override {
-        const auto level = static_cast<plumb::io::HeartbeatLevel>(record.health.level);
-        sender_->set_status(level, static_cast<int>(record.health.layout),
-                            record.health.current_gap_s, record.health.resets);
-    }
-
-  private:
-    plumb::io::CanHeartbeatSender* sender_;
-};
-#endif
-
-int main(int argc, char** argv) {
-    // Every scan's cloud passes through buffers of megabytes that the DDS reader, decoding and
-    // preprocessing allocate and free. By default glibc serves them with mmap and gives them
-    // back, so each cloud lands on fresh pages and pays a first-touch fault per 4 KiB (on a VM,
-    // milliseconds per cloud). Keep freed memory in the heap for reuse: RSS then stays at its
-    // high-water mark instead of breathing with every scan.
-    mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest allowed value
-    mallopt(M_TRIM_THRESHOLD, 512 << 20);
+// Everything plumbd runs, owned together so that shutdown happens in one order.
+struct Daemon {
     Args args;
-    if (const int rc = parse_args(argc, argv, &args); rc >= 0) return rc;
-    if (args.demo && args.config_path.empty()) args.config_path = default_demo_config();
+    plumb::io::PlumbConfig config;
+    std::unique_ptr<plumb::service::Logger> logger;
+    plumb::service::SdNotifier notifier = plumb::service::SdNotifier::from_environment();
+    std::unique_ptr<plumb::service::Pipeline> pipeline;
+    std::unique_ptr<plumb::service::TrajectorySink> traj;
+    std::unique_ptr<plumb::service::TimingSink> timing;
+    std::vector<std::unique_ptr<plumb::service::Edge>> edges;
+    std::unique_ptr<sim::Simulator> simulator;
+    std::thread feeder;
+    std::atomic<bool> stop_feed{false};
+    std::atomic<bool> feed_done{false};
 
-    // Validate before anything touches a sensor or the network.
-    auto loaded = plumb::io::load_config(args.config_path);
+    void log(LogLevel l, const std::string& m) { logger->log(l, m); }
+};
+
+// Config, pipeline, sinks and transports: everything that can fail before a sensor is touched.
+// 0 when ready, else the exit code.
+int build(Daemon& d) {
+    auto loaded = plumb::io::load_config(d.args.config_path);
     if (!loaded) {
         std::fprintf(stderr, "plumbd: %s\n", loaded.error().c_str());
         return 2;
     }
-    plumb::io::PlumbConfig config = std::move(loaded.value());
-#ifndef PLUMB_HAVE_DDS
-    if (!args.demo) {
-        std::fprintf(stderr, "plumbd: built without Cyclone DDS: only --demo is available\n");
+    d.config = std::move(loaded.value());
+    if (d.args.demo && d.config.can.enabled) {
+        std::fprintf(stderr,
+                     "plumbd: can.enabled: the demo sends its IMU over DDS; disable can for "
+                     "--demo\n");
         return 2;
     }
-#endif
-    if (args.demo && config.dds.config_xml.empty()) {
+    if (d.args.demo && d.config.dds.config_xml.empty()) {
         // The demo talks to itself: keep its traffic on loopback when the file is there.
-        const std::string xml =
-            std::string(PLUMB_SOURCE_DIR_STR) + "/config/cyclonedds-loopback.xml";
-        if (std::filesystem::exists(xml)) config.dds.config_xml = xml;
+        d.config.dds.config_xml = find_config_file("cyclonedds-loopback.xml");
     }
-
-    // Signals are taken synchronously by the main thread (sigtimedwait); every thread started
-    // below inherits the blocked mask, so no handler ever runs on the estimator thread.
-    sigset_t stop_signals;
-    sigemptyset(&stop_signals);
-    sigaddset(&stop_signals, SIGTERM);
-    sigaddset(&stop_signals, SIGINT);
-    pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
-
-    plumb::service::Logger logger(plumb::service::Logger::options_from(config.service));
-    auto log = [&](LogLevel l, const std::string& m) { logger.log(l, m); };
-    plumb::service::SdNotifier notifier = plumb::service::SdNotifier::from_environment();
-
-    plumb::service::Pipeline pipeline(config);
-    pipeline.set_logger(&logger);
-    std::unique_ptr<plumb::service::TrajectorySink> traj;
-    if (!config.service.trajectory_path.empty()) {
-        auto t = plumb::service::TrajectorySink::open(config.service.trajectory_path);
+    d.logger = std::make_unique<plumb::service::Logger>(
+        plumb::service::Logger::options_from(d.config.service));
+    d.pipeline = std::make_unique<plumb::service::Pipeline>(d.config);
+    d.pipeline->set_logger(d.logger.get());
+    d.pipeline->set_modifiers(d.args.modifiers);
+    if (!d.config.service.trajectory_path.empty()) {
+        auto t = plumb::service::TrajectorySink::open(d.config.service.trajectory_path);
         if (!t) {
             std::fprintf(stderr, "plumbd: %s\n", t.error().c_str());
             return 2;
         }
-        traj = std::move(*t);
-        pipeline.add_sink(traj.get());
+        d.traj = std::move(*t);
+        d.pipeline->add_sink(d.traj.get());
     }
-
-#ifdef PLUMB_HAVE_DDS
-    auto participant = plumb::io::DdsParticipant::create(config.dds);
-    if (!participant) {
-        std::fprintf(stderr, "plumbd: DDS: %s\n", participant.error().c_str());
+    auto edges = plumb::service::make_edges(d.config, d.args.demo);
+    if (!edges) {
+        std::fprintf(stderr, "plumbd: %s\n", edges.error().c_str());
         return 1;
     }
-    auto output = plumb::service::DdsOutput::create(*participant, config);
-    if (!output) {
-        std::fprintf(stderr, "plumbd: DDS output: %s\n", output.error().c_str());
-        return 1;
-    }
-    output.value()->set_pipeline(&pipeline);
-    pipeline.add_sink(output.value().get());
-#endif
-    // Last, so its time stamp is taken once the DDS writers are done with the pose.
-    std::unique_ptr<plumb::service::TimingSink> timing;
-    if (!config.service.timing_path.empty()) {
-        auto t = plumb::service::TimingSink::open(config.service.timing_path);
-        if (!t) {
-            std::fprintf(stderr, "plumbd: %s\n", t.error().c_str());
-            return 2;
-        }
-        timing = std::move(*t);
-        pipeline.add_sink(timing.get());
-    }
-#ifdef PLUMB_HAVE_CAN
-    // Bad CAN frames (wrong DLC, unknown id, counter jump, checksum, unpaired) reach Health's
-    // imu_rejected through this count, refreshed by the main loop from the reader's stats.
-    std::atomic<std::uint64_t> can_imu_rejected{0};
-#ifdef PLUMB_HAVE_DDS
-    output.value()->set_extra_imu_rejections(&can_imu_rejected);
-#endif
-    // The heartbeat sink must be in place before the publisher thread starts.
-    std::unique_ptr<plumb::io::CanHeartbeatSender> can_beat;
-    std::unique_ptr<CanHeartbeatSink> can_beat_sink;
-    if (config.can.heartbeat.enabled) {
-        auto b = plumb::io::CanHeartbeatSender::open(config.can);
-        if (!b) {
-            std::fprintf(stderr, "plumbd: CAN heartbeat: %s\n", b.error().c_str());
+    d.edges = std::move(*edges);
+    for (auto& e : d.edges) {
+        if (const auto st = e->attach_outputs(*d.pipeline); !st) {
+            std::fprintf(stderr, "plumbd: %s\n", st.error().c_str());
             return 1;
         }
-        can_beat = std::move(*b);
-        can_beat_sink = std::make_unique<CanHeartbeatSink>(can_beat.get());
-        pipeline.add_sink(can_beat_sink.get());
     }
-#endif
+    // Last, so its time stamp is taken once the transports are done with the pose.
+    if (!d.config.service.timing_path.empty()) {
+        auto t = plumb::service::TimingSink::open(d.config.service.timing_path);
+        if (!t) {
+            std::fprintf(stderr, "plumbd: %s\n", t.error().c_str());
+            return 2;
+        }
+        d.timing = std::move(*t);
+        d.pipeline->add_sink(d.timing.get());
+    }
+    return 0;
+}
 
-    logger.start();
-    log(LogLevel::kInfo, "plumbd " + std::string(args.demo ? "demo" : "field") + " mode, config " +
-                             args.config_path + ", layout " +
-                             std::string(plumb::core::layout_name(config.estimator.layout)));
-    std::unique_ptr<plumb::bench::sim::Simulator> sim;
-    if (args.demo) {
-        plumb::bench::sim::SimSpec spec;
-        spec.duration_s = args.duration_s;
-        spec.seed = args.seed;
-        auto s = plumb::bench::sim::Simulator::create(spec);
+// The demo's simulator publishing onto the first transport that takes sensor input, or, with
+// none, straight into the rings.
+void start_demo_feeder(Daemon& d) {
+    const double t0 = steady_s() + 0.2;
+    const double stamp0 = sim::Simulator::kEpoch_s;
+    d.pipeline->set_sensor_clock_offset(t0 - stamp0);
+    plumb::service::DemoWriter write;
+    plumb::service::Edge* carrier = nullptr;
+    for (auto& e : d.edges) {
+        write = e->demo_writer(d.simulator->rig().lidar_frame, 2.0);
+        if (write) {
+            carrier = e.get();
+            break;
+        }
+    }
+    if (!write) {
+        plumb::service::Pipeline* p = d.pipeline.get();
+        write = [p](const plumb::io::SourceEvent& ev, std::int64_t) {
+            return ev.kind == plumb::io::EventKind::kImu ? p->push_imu(ev.imu)
+                                                         : p->push_scan(ev.scan);
+        };
+    }
+    d.feeder = std::thread([&d, t0, stamp0, carrier, write = std::move(write)] {
+        run_simulator(*d.simulator, t0, stamp0, d.stop_feed,
+                      [&](const plumb::io::SourceEvent& ev, std::int64_t stamp_ns) {
+                          static_cast<void>(write(ev, stamp_ns));
+                      });
+        if (carrier != nullptr) carrier->demo_done();
+        d.feed_done.store(true);
+    });
+}
+
+// Simulator, threads, inputs, memory lock, READY. 0 when running, else the exit code.
+int start(Daemon& d) {
+    d.logger->start();
+    d.log(LogLevel::kInfo, "plumbd " + std::string(d.args.demo ? "demo" : "field") +
+                               " mode, config " + d.args.config_path + ", layout " +
+                               std::string(plumb::core::layout_name(d.config.estimator.layout)));
+    if (!d.args.modifiers.empty()) {
+        d.log(LogLevel::kInfo, "stream modifiers between the rings and the estimator (as replay)");
+    }
+    if (d.args.demo) {
+        sim::SimSpec spec;
+        spec.duration_s = d.args.duration_s;
+        spec.seed = d.args.seed;
+        auto s = sim::Simulator::create(spec);
         if (!s) {
             std::fprintf(stderr, "plumbd: simulator: %s\n", s.error().c_str());
             return 1;
         }
-        sim = std::move(*s);
-        log(LogLevel::kInfo, "demo source: " + sim->describe());
+        d.simulator = std::move(*s);
+        d.log(LogLevel::kInfo, "demo source: " + d.simulator->describe());
     }
-    for (const std::string& w : pipeline.start()) log(LogLevel::kWarn, w);
-
-    std::atomic<bool> stop_feed{false};
-    std::atomic<bool> feed_done{false};
-    std::thread feeder;
-#ifdef PLUMB_HAVE_DDS
-    auto input = plumb::service::DdsInput::create(*participant, config, &pipeline);
-    if (!input) {
-        log(LogLevel::kError, "DDS input: " + input.error());
-        pipeline.stop();
-        logger.stop();
-        return 1;
-    }
-    output.value()->set_input(input.value().get());
-    log(LogLevel::kInfo, "input: " + input.value()->describe());
-    // A dense sweep (3 MB for 64 beams) arrives as one burst. A receive socket smaller than
-    // that drops fragments whenever Cyclone's receive thread is late, and each repair waits
-    // for a heartbeat and a NACK. The kernel caps every socket at net.core.rmem_max.
-    {
-        constexpr long kWantRmemB = 4L << 20;
-        long rmem_max_b = 0;
-        std::ifstream("/proc/sys/net/core/rmem_max") >> rmem_max_b;
-        if (rmem_max_b > 0 && rmem_max_b < kWantRmemB) {
-            log(LogLevel::kWarn, "net.core.rmem_max is " + std::to_string(rmem_max_b) +
-                                     " B: DDS receive sockets cannot reach the 4 MiB a dense "
-                                     "cloud burst needs, expect 100+ ms latency spikes on lost "
-                                     "fragments (sysctl -w net.core.rmem_max=4194304)");
-        }
-    }
-#endif
-#ifdef PLUMB_HAVE_CAN
-    // IMU over SocketCAN (field mode): the CAN reader is the IMU ring's one producer and the
-    // DDS IMU reader is not created. The heartbeat goes out at its own rate.
-    std::unique_ptr<plumb::io::CanImuReader> can_reader;
-    std::thread can_reader_thread;
-    std::thread can_beat_thread;
-    if (config.can.enabled && args.demo) {
-        log(LogLevel::kError,
-            "can.enabled: the demo sends its IMU over DDS; disable can for --demo");
-        pipeline.stop();
-        logger.stop();
-        return 2;
-    }
-    if (config.can.enabled) {
-        auto r = plumb::io::CanImuReader::open(config.can);
-        if (!r) {
-            log(LogLevel::kError, "CAN IMU input: " + r.error());
-            pipeline.stop();
-            logger.stop();
+    for (const std::string& w : d.pipeline->start()) d.log(LogLevel::kWarn, w);
+    for (auto& e : d.edges) {
+        if (const auto st = e->start_inputs(*d.pipeline, *d.logger); !st) {
+            d.log(LogLevel::kError, st.error());
             return 1;
         }
-        can_reader = std::move(*r);
-        can_reader_thread = std::thread([&] {
-            const auto st =
-                can_reader->run([&](const plumb::core::ImuSample& s) { pipeline.push_imu(s); });
-            if (!st) log(LogLevel::kError, "CAN IMU input stopped: " + st.error());
-        });
-        log(LogLevel::kInfo, "IMU input: SocketCAN " + config.can.interface);
     }
-    if (can_beat) {
-        can_beat_thread = std::thread([&] {
-            const auto st = can_beat->run();
-            if (!st) log(LogLevel::kError, "CAN heartbeat stopped: " + st.error());
-        });
-    }
-#endif
     // Every buffer is allocated and every thread started: lock the pages now, so the estimator
     // never waits for a page fault on memory it already uses (and MCL_FUTURE covers what the
-    // DDS and logging threads still allocate). Needs LimitMEMLOCK (plumbd-realtime.conf).
-    if (config.service.mlockall) {
+    // transport and logging threads still allocate). Needs LimitMEMLOCK (plumbd-realtime.conf).
+    if (d.config.service.mlockall) {
         if (::mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
-            log(LogLevel::kWarn, std::string("mlockall refused (") + std::strerror(errno) +
-                                     "); pages may be swapped out: raise LimitMEMLOCK or run "
-                                     "with CAP_IPC_LOCK");
+            d.log(LogLevel::kWarn, std::string("mlockall refused (") + std::strerror(errno) +
+                                       "); pages may be swapped out: raise LimitMEMLOCK or run "
+                                       "with CAP_IPC_LOCK");
         } else {
-            log(LogLevel::kInfo, "memory locked (mlockall MCL_CURRENT | MCL_FUTURE)");
+            d.log(LogLevel::kInfo, "memory locked (mlockall MCL_CURRENT | MCL_FUTURE)");
         }
     }
     // Config valid, buffers allocated, readers up: ready.
-    if (auto st = notifier.ready(); !st) log(LogLevel::kWarn, st.error());
+    if (auto st = d.notifier.ready(); !st) d.log(LogLevel::kWarn, st.error());
+    if (d.simulator) start_demo_feeder(d);
+    return 0;
+}
 
-    if (sim) {
-        const double t0 = steady_s() + 0.2;
-        const double stamp0 = plumb::bench::sim::Simulator::kEpoch_s;
-        pipeline.set_sensor_clock_offset(t0 - stamp0);
-#ifdef PLUMB_HAVE_DDS
-        const plumb::io::DdsTopics topics = plumb::io::resolve_dds_topics(config);
-        auto imu_w = plumb::io::DdsWriter<plumb::io::ImuMsg>::create(
-            *participant, topics.imu, plumb::io::dds_imu_qos(config.dds));
-        auto cloud_w = plumb::io::DdsWriter<plumb::io::PointCloud2Msg>::create(
-            *participant, topics.lidar, plumb::io::dds_cloud_qos(config.dds));
-        if (!imu_w || !cloud_w) {
-            log(LogLevel::kError, "demo writers: " + (imu_w ? cloud_w.error() : imu_w.error()));
-            pipeline.stop();
-            logger.stop();
-            return 1;
-        }
-        input.value()->wait_for_writers(1, 2.0);
-        feeder = std::thread([&, t0, stamp0, imu = std::move(*imu_w),
-                              cloud = std::move(*cloud_w)]() mutable {
-            std::uint32_t seq_imu = 0;
-            std::uint32_t seq_scan = 0;
-            const std::string lidar_frame = sim->rig().lidar_frame;
-            run_simulator(
-                *sim, t0, stamp0, stop_feed,
-                [&](const plumb::io::SourceEvent& ev, std::int64_t stamp_ns) {
-                    if (ev.kind == plumb::io::EventKind::kImu) {
-                        static_cast<void>(imu.write(plumb::io::encode_imu(
-                            ev.imu, plumb::io::Header{seq_imu++, stamp_ns, "imu_link"})));
-                    } else {
-                        // The header carries the scan start, as the bag does.
-                        const auto start_ns =
-                            static_cast<std::int64_t>(std::llround(ev.scan.start_stamp_s * 1e9));
-                        static_cast<void>(cloud.write(plumb::io::encode_velodyne(
-                            ev.scan, plumb::io::Header{seq_scan++, start_ns, lidar_frame})));
-                    }
-                    static_cast<void>(stamp_ns);
-                });
-            imu.wait_for_acks(1.0);
-            cloud.wait_for_acks(1.0);
-            feed_done.store(true);
-        });
-#else
-        feeder = std::thread([&, t0, stamp0] {
-            run_simulator(*sim, t0, stamp0, stop_feed,
-                          [&](const plumb::io::SourceEvent& ev, std::int64_t) {
-                              if (ev.kind == plumb::io::EventKind::kImu) {
-                                  pipeline.push_imu(ev.imu);
-                              } else {
-                                  pipeline.push_scan(ev.scan);
-                              }
-                          });
-            feed_done.store(true);
-        });
-#endif
+// Drops are logged from the main loop (the counters are atomics), never from the real-time side.
+void log_drops(Daemon& d, const plumb::service::CountersSnapshot& c,
+               const plumb::service::CountersSnapshot& last) {
+    if (c.imu_ring_full > last.imu_ring_full) {
+        d.log(LogLevel::kError,
+              "IMU ring full: " + std::to_string(c.imu_ring_full - last.imu_ring_full) +
+                  " samples refused (estimator behind)");
     }
+    if (c.scan_ring_full + c.scan_late + c.scan_oversized >
+        last.scan_ring_full + last.scan_late + last.scan_oversized) {
+        d.log(LogLevel::kWarn, "scans dropped whole: ring full " + std::to_string(c.scan_ring_full) +
+                                   ", late " + std::to_string(c.scan_late) + ", oversized " +
+                                   std::to_string(c.scan_oversized) + " (totals)");
+    }
+}
 
-    // Main loop: signals, watchdog, status.
+// Signals, watchdog, status; returns when asked to stop or when the demo is over.
+void main_loop(Daemon& d, const sigset_t& stop_signals) {
     const bool tty = isatty(fileno(stdout)) != 0;
-    const double wd_period_s = notifier.watchdog_usec() > 0
-                                   ? 1e-6 * static_cast<double>(notifier.watchdog_usec()) / 2.0
-                                   : 0.0;
-    const double status_period_s = config.service.status_period_s;
+    const double wd_period_s =
+        d.notifier.watchdog_usec() > 0
+            ? 1e-6 * static_cast<double>(d.notifier.watchdog_usec()) / 2.0
+            : 0.0;
+    const double status_period_s = d.config.service.status_period_s;
     double tick_s = 0.25;
     if (wd_period_s > 0.0) tick_s = std::min(tick_s, wd_period_s);
     double next_status = steady_s() + (status_period_s > 0.0 ? status_period_s : 1e300);
-    std::uint64_t last_beat = pipeline.heartbeat();
+    std::uint64_t last_beat = d.pipeline->heartbeat();
     double last_beat_s = steady_s();
     plumb::service::CountersSnapshot last_counts;
-    int exit_code = 0;
-    std::uint64_t rejected_in = 0;
-    std::map<std::string, std::uint64_t> logged_rejections;
     for (;;) {
         timespec ts{};
         ts.tv_sec = static_cast<time_t>(tick_s);
         ts.tv_nsec = static_cast<long>((tick_s - std::floor(tick_s)) * 1e9);
         const int sig = sigtimedwait(&stop_signals, nullptr, &ts);
         if (sig == SIGTERM || sig == SIGINT) {
-            log(LogLevel::kInfo, std::string("received ") +
-                                     (sig == SIGTERM ? "SIGTERM" : "SIGINT") + ", shutting down");
+            d.log(LogLevel::kInfo, std::string("received ") +
+                                       (sig == SIGTERM ? "SIGTERM" : "SIGINT") + ", shutting down");
             break;
         }
         const double now = steady_s();
         // Watchdog: the estimator loop's heartbeat moves on every event and every idle wake; a
         // loop stuck inside the estimator stops it.
-        const std::uint64_t beat = pipeline.heartbeat();
+        const std::uint64_t beat = d.pipeline->heartbeat();
         if (beat != last_beat) {
             last_beat = beat;
             last_beat_s = now;
         }
-        const bool progressing = now - last_beat_s < config.service.stall_timeout_s;
-        if (config.service.watchdog && wd_period_s > 0.0 && progressing) notifier.watchdog();
-#ifdef PLUMB_HAVE_DDS
-        rejected_in = input.value()->rejected();
-        // Bad input is logged from here, once per reason per tick with the new count; the
-        // reader callbacks only count it.
-        const plumb::io::Diagnostics diag = input.value()->diagnostics();
-        for (const auto& [reason, n] : diag.counts()) {
-            std::uint64_t& seen = logged_rejections[reason];
-            if (n > seen) {
-                log(LogLevel::kWarn, "input: " + reason + " +" + std::to_string(n - seen) +
-                                         " (total " + std::to_string(n) + ")");
-                seen = n;
-            }
-        }
-#endif
-#ifdef PLUMB_HAVE_CAN
-        if (can_reader) {
-            const plumb::io::CanReaderStats cs = can_reader->stats();
-            const std::uint64_t bad = cs.rejects.total();
-            if (bad > can_imu_rejected.load()) {
-                log(LogLevel::kWarn, "CAN: " + std::to_string(bad) + " bad IMU frames rejected");
-            }
-            can_imu_rejected.store(bad);
-        }
-#endif
-        // Drops are logged from here (the counters are atomics), never from the real-time side.
-        const plumb::service::CountersSnapshot c = plumb::service::snapshot(pipeline.counters());
-        if (c.imu_ring_full > last_counts.imu_ring_full) {
-            log(LogLevel::kError,
-                "IMU ring full: " + std::to_string(c.imu_ring_full - last_counts.imu_ring_full) +
-                    " samples refused (estimator behind)");
-        }
-        if (c.scan_ring_full + c.scan_late + c.scan_oversized >
-            last_counts.scan_ring_full + last_counts.scan_late + last_counts.scan_oversized) {
-            log(LogLevel::kWarn, "scans dropped whole: ring full " +
-                                     std::to_string(c.scan_ring_full) + ", late " +
-                                     std::to_string(c.scan_late) + ", oversized " +
-                                     std::to_string(c.scan_oversized) + " (totals)");
-        }
+        const bool progressing = now - last_beat_s < d.config.service.stall_timeout_s;
+        if (d.config.service.watchdog && wd_period_s > 0.0 && progressing) d.notifier.watchdog();
+        for (auto& e : d.edges) e->poll(*d.logger);
+        const plumb::service::CountersSnapshot c = plumb::service::snapshot(d.pipeline->counters());
+        log_drops(d, c, last_counts);
         last_counts = c;
         if (now >= next_status) {
             next_status = now + status_period_s;
-            const std::string line = status_line(pipeline, rejected_in);
-            notifier.status(line);
-            if (args.demo) {
+            const std::string line = status_line(*d.pipeline);
+            d.notifier.status(line);
+            if (d.args.demo) {
                 std::fprintf(stdout, tty ? "\r%s" : "%s\n", line.c_str());
                 std::fflush(stdout);
             } else {
-                log(LogLevel::kInfo, line);
+                d.log(LogLevel::kInfo, line);
             }
         }
-        if (feed_done.load()) {
-            std::this_thread::sleep_for(std::chrono::milliseconds(300));  // last DDS samples
+        if (d.feed_done.load()) {
+            std::this_thread::sleep_for(std::chrono::milliseconds(300));  // last samples
             break;
         }
     }
-    if (tty && args.demo) std::fputc('\n', stdout);
-    notifier.stopping();
+    if (tty && d.args.demo) std::fputc('\n', stdout);
+}
+
+// Inputs stop, the pipeline drains (the final health goes out), outputs stop; a summary line.
+void shut_down(Daemon& d) {
+    d.notifier.stopping();
     const auto t_stop = Clock::now();
-    stop_feed.store(true);
-    if (feeder.joinable()) feeder.join();
-#ifdef PLUMB_HAVE_DDS
-    // The final health still reports the input's rejections: hand them over before the input
-    // (and its counters) goes.
-    output.value()->detach_input();
-    input.value().reset();  // no more callbacks into the pipeline
-#endif
-#ifdef PLUMB_HAVE_CAN
-    if (can_reader) can_reader->request_stop();
-    if (can_reader_thread.joinable()) can_reader_thread.join();
-#endif
-    pipeline.stop(0.5);
+    d.stop_feed.store(true);
+    if (d.feeder.joinable()) d.feeder.join();
+    for (auto& e : d.edges) e->stop_inputs();  // no more pushes into the pipeline
+    d.pipeline->stop(0.5);
     const double stop_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_stop).count();
-    const plumb::service::LatencyStats all = pipeline.latency(true);
-    const plumb::service::CountersSnapshot c = plumb::service::snapshot(pipeline.counters());
+    const plumb::service::LatencyStats all = d.pipeline->latency(true);
+    const plumb::service::CountersSnapshot c = plumb::service::snapshot(d.pipeline->counters());
     char summary[512];
     std::snprintf(summary, sizeof(summary),
                   "stopped in %.0f ms: %llu scans (%llu corrected), %llu IMU, dropped %llu, "
@@ -559,12 +441,61 @@ int main(int argc, char** argv) {
                   static_cast<unsigned long long>(c.drops()), all.p50_ms, all.p99_ms, all.max_ms,
                   static_cast<unsigned long long>(all.samples), all.core_p50_ms, all.core_p99_ms,
                   static_cast<unsigned long long>(c.clouds_published));
-#ifdef PLUMB_HAVE_CAN
-    if (can_beat) can_beat->request_stop();  // after the final health went out
-    if (can_beat_thread.joinable()) can_beat_thread.join();
-#endif
-    log(LogLevel::kInfo, summary);
-    if (args.demo) std::printf("%s\n", summary);
-    logger.stop();
-    return exit_code;
+    for (auto& e : d.edges) e->stop_outputs();  // after the final health went out
+    d.log(LogLevel::kInfo, summary);
+    if (d.args.demo) std::printf("%s\n", summary);
+    for (const plumb::io::ModifierReport& m : d.pipeline->modifier_reports()) {
+        d.log(LogLevel::kInfo, "modifier " + m.name + " " + m.params + ": " +
+                                   std::to_string(m.scans_removed) + " of " +
+                                   std::to_string(m.scans_seen) + " scans removed, " +
+                                   std::to_string(m.points_removed) + " points removed");
+    }
+}
+
+// An early failure after the threads started: stop them and say so.
+int abort_run(Daemon& d, int code) {
+    d.stop_feed.store(true);
+    if (d.feeder.joinable()) d.feeder.join();
+    for (auto& e : d.edges) e->stop_inputs();
+    d.pipeline->stop();
+    for (auto& e : d.edges) e->stop_outputs();
+    d.logger->stop();
+    return code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    // Every scan's cloud passes through buffers of megabytes that the DDS reader, decoding and
+    // preprocessing allocate and free. By default glibc serves them with mmap and gives them
+    // back, so each cloud lands on fresh pages and pays a first-touch fault per 4 KiB (on a VM,
+    // milliseconds per cloud). Keep freed memory in the heap for reuse: RSS then stays at its
+    // high-water mark instead of breathing with every scan.
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest allowed value
+    mallopt(M_TRIM_THRESHOLD, 512 << 20);
+    Daemon d;
+    if (const int rc = parse_args(argc, argv, &d.args); rc >= 0) return rc;
+    if (d.args.demo && d.args.config_path.empty()) {
+        d.args.config_path = find_config_file("sim.yaml");
+        if (d.args.config_path.empty()) {
+            std::fprintf(stderr, "plumbd: --demo: no sim.yaml found (set PLUMB_CONFIG_DIR or "
+                                 "give --config)\n");
+            return 2;
+        }
+    }
+    // Signals are taken synchronously by the main thread (sigtimedwait); every thread started
+    // below inherits the blocked mask, so no handler ever runs on the estimator thread.
+    sigset_t stop_signals;
+    sigemptyset(&stop_signals);
+    sigaddset(&stop_signals, SIGTERM);
+    sigaddset(&stop_signals, SIGINT);
+    pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+
+    // Validate before anything touches a sensor or the network.
+    if (const int rc = build(d); rc != 0) return rc;
+    if (const int rc = start(d); rc != 0) return abort_run(d, rc);
+    main_loop(d, stop_signals);
+    shut_down(d);
+    d.logger->stop();
+    return 0;
 }

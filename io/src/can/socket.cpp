@@ -252,7 +252,7 @@ void CanImuReader::publish_stats() {
     pub_read_errors_.store(read_errors_, std::memory_order_relaxed);
 }
 
-Status CanImuReader::run(const Sink& sink) {
+Status CanImuReader::run(const Sink& sink, const RejectSink& on_reject) {
     pollfd fds[2] = {{socket_.native_handle(), POLLIN, 0}, {stop_fd_, POLLIN, 0}};
     for (;;) {
         const int n = ::poll(fds, 2, -1);
@@ -277,7 +277,10 @@ Status CanImuReader::run(const Sink& sink) {
             if (!*got) break;
             ++frames_;
             core::ImuSample sample;
+            const std::uint64_t rejected_before = decoder_.rejects().total();
             if (decoder_.push(frame, &sample) == ImuFrameDecoder::Result::kSample) sink(sample);
+            const std::uint64_t rejected = decoder_.rejects().total() - rejected_before;
+            if (rejected > 0 && on_reject) on_reject(rejected);
             publish_stats();
         }
     }

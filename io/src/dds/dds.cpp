@@ -769,6 +769,9 @@ struct DdsReader<Msg>::Impl {
                 } else {
                     ++stats.dropped;
                     ++stats.rejected[r.reason];
+                    if (limits.dropped_counter != nullptr) {
+                        limits.dropped_counter->fetch_add(1, std::memory_order_relaxed);
+                    }
                     stats.last_rejection = topic + ": " + r.reason + ": " + r.detail;
                 }
             }

@@ -75,6 +75,7 @@ struct CanReaderStats {
 class CanImuReader {
   public:
     using Sink = std::function<void(const core::ImuSample&)>;
+    using RejectSink = std::function<void(std::uint64_t frames)>;
 
     // Socket on config.interface filtered to the map's IMU ids. Error for a bad map or socket.
     static Expected<std::unique_ptr<CanImuReader>> open(const CanConfig& config);
@@ -83,9 +84,10 @@ class CanImuReader {
     CanImuReader& operator=(const CanImuReader&) = delete;
 
     // Reads until request_stop(), calling `sink` on this thread once per decoded sample, in
-    // arrival order. Transient read errors (interface down) are counted and retried; returns an
-    // error only when the socket itself breaks.
-    Status run(const Sink& sink);
+    // arrival order, and `on_reject` (may be empty) with the frames each push made the decoder reject, so a
+    // consumer can count bad frames forward with its data. Transient read errors (interface
+    // down) are counted and retried; returns an error only when the socket itself breaks.
+    Status run(const Sink& sink, const RejectSink& on_reject = {});
     // Any thread, async-signal-safe; a run() already stopped returns at once next time.
     void request_stop();
     CanReaderStats stats() const;

@@ -12,6 +12,7 @@
 // malformed sample is counted in the reader's stats and dropped, never delivered, never fatal.
 #pragma once
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -91,6 +92,9 @@ struct DdsReaderStats {
 // under "cloud_over_capacity", before any buffer grows for it.
 struct DdsReaderLimits {
     std::size_t max_points = 0;
+    // Also counts each dropped (malformed) sample here when set: the consumer's own counter,
+    // so the count travels with the consumer's data instead of being polled from the reader.
+    std::atomic<std::uint64_t>* dropped_counter = nullptr;
 };
 
 // Msg is one of PointCloud2Msg, LivoxCustomMsg, ImuMsg (inputs), OdometryMsg, HealthSample,

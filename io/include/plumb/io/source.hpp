@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstddef>
+#include <cstdint>
 #include <string>
 
 #include "plumb/core/types.hpp"
@@ -21,11 +22,15 @@ struct GroundTruthPose {
 };
 
 // What a preprocessing stage upstream of the consumer did to one scan (PreprocessSource, so
-// that replay preprocesses on its reading thread, not on the estimator's).
+// that replay preprocesses on its reading thread, not on the estimator's; the daemon's readers),
+// and, for live input, when the scan passed each stage (steady clock ns; 0 for recordings).
 struct ScanPrepFacts {
     std::size_t points_raw = 0;        // points of the decoded scan
     std::size_t points_nonfinite = 0;  // removed as not finite
     double pre_ms = 0.0;               // wall time of the preprocessing
+    std::int64_t arrival_ns = 0;       // the reader received the raw cloud
+    std::int64_t queued_ns = 0;        // the preprocessed scan entered its ring
+    std::int64_t popped_ns = 0;        // the estimator thread took it
 };
 
 // One input event. `scan` is a buffer the source refills in place (its capacity is reused),
@@ -42,6 +47,8 @@ struct SourceEvent {
     bool scan_preprocessed = false;
     ScanPrepFacts scan_prep;
     GroundTruthPose ground_truth;  // kGroundTruth
+    // Live input: steady clock ns at which the reader received this event (0 for recordings).
+    std::int64_t arrival_ns = 0;
 };
 
 class Source {

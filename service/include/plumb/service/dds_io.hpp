@@ -36,9 +36,6 @@ class DdsInput {
     // removed from clouds that were delivered.
     std::uint64_t imu_rejected() const;
     std::uint64_t scans_rejected() const;
-    std::uint64_t points_nonfinite() const {
-        return points_nonfinite_.load(std::memory_order_relaxed);
-    }
     std::size_t matched_writers() const;
     bool wait_for_writers(std::size_t n, double timeout_s) const;
     std::string describe() const;
@@ -48,7 +45,12 @@ class DdsInput {
     void on_imu(const io::ImuMsg& msg);
     void on_cloud(const io::PointCloud2Msg& msg);
     void on_livox(const io::LivoxCustomMsg& msg);
+    // Decodes under the diagnostics lock and delivers or refuses the scan (both cloud types).
+    template <class Decode>
+    void take_scan(Decode&& decode);
     void deliver_scan(const std::string& topic);
+    void refuse_imu();
+    void refuse_scan();
 
     io::PlumbConfig config_;
     Pipeline* pipeline_;
@@ -57,7 +59,7 @@ class DdsInput {
     io::Diagnostics diag_;
     std::atomic<std::uint64_t> imu_refused_{0};    // by the decoder or the order check
     std::atomic<std::uint64_t> cloud_refused_{0};  // by the decoder or the order check
-    std::atomic<std::uint64_t> points_nonfinite_{0};
+    std::uint64_t nonfinite_counted_ = 0;  // of the decoders' count, already handed on
     double last_imu_stamp_s_ = -1.0;
     double last_scan_stamp_s_ = -1.0;
     core::Scan scan_;  // decode buffer, reserved once (cloud callback thread)
@@ -66,23 +68,15 @@ class DdsInput {
     std::optional<io::DdsReader<io::LivoxCustomMsg>> livox_reader_;
 };
 
+// The Health message of one record and what travelled with it: level and bits from
+// merge_health (the CAN heartbeat's too), counts, latency. `longest_gap_s`: the run's so far.
+io::HealthSample make_health_sample(const OutputRecord& record, const PublishInfo& info,
+                                    const std::string& frame_id, double longest_gap_s);
+
 class DdsOutput final : public OutputSink {
   public:
     static io::Expected<std::unique_ptr<DdsOutput>> create(const io::DdsParticipant& participant,
                                                            const io::PlumbConfig& config);
-    // Reader-side rejections to report in Health (may be null).
-    void set_input(const DdsInput* input) {
-        std::lock_guard<std::mutex> lock(input_mutex_);
-        input_ = input;
-    }
-    // Before the input is destroyed (any thread): keeps its final counts for the final health.
-    void detach_input();
-    // Latency statistics for Health (may be null).
-    void set_pipeline(const Pipeline* pipeline) { pipeline_ = pipeline; }
-    // IMU samples rejected by another input (the CAN reader's bad frames), added to Health's
-    // imu_rejected (may be null). Set before the pipeline starts; the owner updates the count.
-    void set_extra_imu_rejections(const std::atomic<std::uint64_t>* n) { extra_imu_rejected_ = n; }
-
     void publish(const OutputRecord& record, const PublishInfo& info) override;
     void publish_cloud(const CloudRecord& cloud) override;
     std::uint64_t clouds_written() const { return clouds_written_; }
@@ -92,17 +86,12 @@ class DdsOutput final : public OutputSink {
 
   private:
     explicit DdsOutput(const io::PlumbConfig& config) : config_(config) {}
-    io::HealthSample health(const OutputRecord& r, const CountersSnapshot& c, double latency_ms);
+    // Health from the record and what travelled with it (merge_health: the same level and bits
+    // as the CAN heartbeat).
+    io::HealthSample health(const OutputRecord& r, const PublishInfo& info);
     void note(const io::Status& st);
 
     io::PlumbConfig config_;
-    std::mutex input_mutex_;  // the publisher reads the input's counts, the owner detaches it
-    const DdsInput* input_ = nullptr;
-    std::uint64_t detached_imu_rejected_ = 0;
-    std::uint64_t detached_scans_rejected_ = 0;
-    std::uint64_t detached_points_nonfinite_ = 0;
-    const Pipeline* pipeline_ = nullptr;
-    const std::atomic<std::uint64_t>* extra_imu_rejected_ = nullptr;
     std::optional<io::DdsWriter<io::OdometrySample>> odom_;
     std::optional<io::DdsWriter<io::TransformSample>> tf_;
     std::optional<io::DdsWriter<io::HealthSample>> health_;
@@ -111,6 +100,7 @@ class DdsOutput final : public OutputSink {
     std::uint64_t clouds_written_ = 0;
     bool have_last_ = false;
     OutputRecord last_;
+    PublishInfo last_info_;
     double longest_gap_s_ = 0.0;
     std::uint64_t write_errors_ = 0;
     std::string last_error_;

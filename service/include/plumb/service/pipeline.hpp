@@ -1,6 +1,6 @@
 // The daemon's pipeline (DESIGN.md §5): reader threads push IMU samples and scans into SPSC
 // rings; the estimator thread reads them through a RingSource (an io::Source, like replay's
-// bag) and drives the estimator with EstimatorLoop; results go through a third ring to the
+// bag) and runs the one estimator driver (Driver, the loop `plumb replay` runs too); results go through a third ring to the
 // publisher thread, which hands them to the sinks (DDS writers, the TUM file, tests' fakes).
 //
 // Overflow policy: an IMU sample that finds its ring full is refused and counted as an error
@@ -22,10 +22,12 @@
 
 #include "plumb/core/types.hpp"
 #include "plumb/io/config.hpp"
+#include "plumb/io/modifiers.hpp"
 #include "plumb/io/preprocess.hpp"
 #include "plumb/service/doorbell.hpp"
-#include "plumb/service/estimator_loop.hpp"
+#include "plumb/service/driver.hpp"
 #include "plumb/service/log.hpp"
+#include "plumb/service/record_builder.hpp"
 #include "plumb/service/records.hpp"
 #include "plumb/service/ring_source.hpp"
 #include "plumb/service/spsc_ring.hpp"
@@ -37,6 +39,7 @@ struct CountersSnapshot {
     std::uint64_t imu_in = 0, imu_ring_full = 0, imu_processed = 0, imu_rejected = 0;
     std::uint64_t scan_in = 0, scan_ring_full = 0, scan_oversized = 0, scan_late = 0;
     std::uint64_t scan_queue_rejected = 0;  // refused or dropped by Estimator::add_scan
+    std::uint64_t input_imu_rejected = 0, input_scans_rejected = 0, points_nonfinite = 0;
     std::uint64_t scans_processed = 0, corrected = 0, output_ring_full = 0, published = 0;
     std::uint64_t log_dropped = 0;
     std::uint64_t cloud_ring_full = 0, clouds_published = 0, heartbeats = 0;
@@ -46,10 +49,19 @@ struct CountersSnapshot {
 };
 CountersSnapshot snapshot(const PipelineCounters& c);
 
+struct LatencyStats {
+    std::uint64_t samples = 0;
+    double p50_ms = 0.0, p99_ms = 0.0, max_ms = 0.0;
+    double rate_hz = 0.0;                         // results over the last window
+    double core_p50_ms = 0.0, core_p99_ms = 0.0;  // per-scan core time, same window
+};
+
+// What travels with every record to the sinks, besides the record: counts and latency so far.
 struct PublishInfo {
     double latency_ms = 0.0;      // scan end (or reader receipt) to this publish
     std::int64_t publish_ns = 0;  // steady clock when the publisher took the result
     CountersSnapshot counters;
+    LatencyStats latency;  // over the results published before this one
 };
 
 // Receives results on the publisher thread (may block briefly, may allocate).
@@ -64,14 +76,8 @@ class OutputSink {
     virtual void finish(const CountersSnapshot& counters) { static_cast<void>(counters); }
 };
 
-struct LatencyStats {
-    std::uint64_t samples = 0;
-    double p50_ms = 0.0, p99_ms = 0.0, max_ms = 0.0;
-    double rate_hz = 0.0;                         // results over the last window
-    double core_p50_ms = 0.0, core_p99_ms = 0.0;  // per-scan core time, same window
-};
 
-class Pipeline final : private ResultHandler {
+class Pipeline final : private DriverSink {
   public:
     explicit Pipeline(const io::PlumbConfig& config);
     ~Pipeline() override;
@@ -84,6 +90,12 @@ class Pipeline final : private ResultHandler {
     // Latency is measured from the scan end in the sensor clock, converted with
     // steady_clock_s = stamp_s + offset (the demo knows it); otherwise from reader receipt.
     void set_sensor_clock_offset(double steady_minus_sensor_s);
+    // Stream modifiers (start offset, dropout, range cap, FoV) between the rings and the
+    // driver: the same io::ModifierChain `plumb replay` wraps around a bag. Here they act on the
+    // scans as the readers preprocessed them (dropout removes whole scans either way).
+    void set_modifiers(const io::ModifierSpec& spec);
+    // What each modifier did (after the estimator thread finished); empty without modifiers.
+    std::vector<io::ModifierReport> modifier_reports() const;
 
     // Starts the estimator and publisher threads, applying the configured SCHED_FIFO priority
     // and CPU affinity to the estimator thread. Returns warnings (failures to get them).
@@ -96,6 +108,16 @@ class Pipeline final : private ResultHandler {
     // A scan some other stage already preprocessed (same rules; copied into a reserved slot,
     // so this allocates nothing).
     bool push_preprocessed(const core::Scan& down, const ScanFacts& facts);
+    // Inputs count what they refused before the rings (any thread): bad IMU samples or frames,
+    // bad clouds, non-finite points removed from delivered clouds. The counts travel with every
+    // record to the sinks (PublishInfo::counters), so Health needs nothing from the inputs.
+    void count_input_rejected(std::uint64_t imu, std::uint64_t scans) noexcept;
+    void count_points_nonfinite(std::uint64_t n) noexcept;
+    // For an input that counts into the pipeline directly (a DDS reader's malformed samples).
+    std::atomic<std::uint64_t>* input_imu_rejected_counter() { return &counters_.input_imu_rejected; }
+    std::atomic<std::uint64_t>* input_scans_rejected_counter() {
+        return &counters_.input_scans_rejected;
+    }
     // Queued entries (producers use them for back-pressure when replaying a recording).
     std::size_t imu_queued() const { return imu_ring_.size(); }
     std::size_t scan_queued() const { return scan_ring_.size(); }
@@ -117,14 +139,22 @@ class Pipeline final : private ResultHandler {
     LatencyStats latency(bool whole_run = false) const;
     // The last result published (for the status line), false before any.
     bool last_output(OutputRecord* out) const;
-    const core::Estimator& estimator() const { return loop_.estimator(); }
+    const core::Estimator& estimator() const { return driver_.estimator(); }
     std::size_t max_raw_points() const { return max_raw_points_; }
 
   private:
-    void on_result(const OutputRecord& record) noexcept override;
+    // DriverSink, on the estimator thread.
+    void on_event(const io::SourceEvent& event) override;
+    void on_imu(const core::ImuSample& imu, core::ImuStatus status) override;
+    void on_initialized(const core::Estimator& estimator) override;
+    void on_result(const core::Estimator& estimator, const ScanOutcome& outcome) override;
+    void on_heartbeat(const core::Estimator& estimator, const HeartbeatOutcome& beat) override;
+    // Hands a record to the publisher through the output ring (never blocks).
+    void forward(const OutputRecord& record) noexcept;
     bool push_cloud(const OutputRecord& record) noexcept;
     void estimator_main();
     void publisher_main();
+    LatencyStats latency_locked(bool whole_run) const;  // stats_mutex_ held
 
     io::PlumbConfig config_;
     std::size_t max_raw_points_;
@@ -136,7 +166,10 @@ class Pipeline final : private ResultHandler {
     Doorbell input_bell_;
     Doorbell output_bell_;
     RingSource source_;
-    EstimatorLoop loop_;
+    io::ModifierSpec modifier_spec_;
+    std::unique_ptr<io::ModifierChain> modifiers_;  // built in start(), null without modifiers
+    Driver driver_;
+    RecordBuilder builder_;
     io::Preprocessor preprocessor_;  // reader side (push_scan's thread)
     LogQueue log_queue_;
     Logger* logger_ = nullptr;

@@ -13,6 +13,8 @@
 
 #include "plumb/core/estimator.hpp"
 #include "plumb/core/types.hpp"
+#include "plumb/io/source.hpp"
+#include "plumb/service/driver.hpp"
 
 namespace plumb::service {
 
@@ -22,15 +24,8 @@ struct ImuRecord {
 };
 
 // A preprocessed scan (the reader thread runs io::Preprocessor, the allocating PCL step, so the
-// estimator thread does not) with the facts replay records about it.
-struct ScanFacts {
-    std::size_t points_raw = 0;
-    std::size_t points_nonfinite = 0;  // removed by the preprocessor
-    double pre_ms = 0.0;
-    std::int64_t arrival_ns = 0;  // steady clock when the reader received the raw cloud
-    std::int64_t queued_ns = 0;   // steady clock when the preprocessed scan entered its ring
-    std::int64_t popped_ns = 0;   // steady clock when the estimator thread took it
-};
+// estimator thread does not) with the facts replay records about it, and its stage times.
+using ScanFacts = io::ScanPrepFacts;
 
 struct ScanRecord {
     core::Scan scan;  // downsampled points, capacity reserved once (estimator.max_scan_points)
@@ -88,25 +83,24 @@ struct CloudRecord {
 
 // Counted drops and rejections, by stage. Every IMU sample the readers handed in ends up in
 // exactly one of: imu_ring_full, or processed (then accepted / used for init / a rejection).
-struct PipelineCounters {
+// The estimator side's counts are the driver's (DriverCounters).
+struct PipelineCounters : DriverCounters {
     // Reader side.
     std::atomic<std::uint64_t> imu_in{0};
     std::atomic<std::uint64_t> imu_ring_full{0};  // an error: published and logged
     std::atomic<std::uint64_t> scan_in{0};
     std::atomic<std::uint64_t> scan_ring_full{0};  // dropped whole
     std::atomic<std::uint64_t> scan_oversized{0};  // more raw points than the buffers hold
-    // Estimator side.
-    std::atomic<std::uint64_t> imu_processed{0};
+    // Bad input the inputs refused before the rings (decoders, ordering checks, malformed wire
+    // samples, bad CAN frames), counted forward by each input as it refuses it.
+    std::atomic<std::uint64_t> input_imu_rejected{0};
+    std::atomic<std::uint64_t> input_scans_rejected{0};
+    std::atomic<std::uint64_t> input_points_nonfinite{0};  // removed from delivered clouds
+    // Estimator side, beyond the driver's.
     std::atomic<std::uint64_t> scan_late{0};  // ended long before the processed IMU; dropped whole
-    std::atomic<std::uint64_t> scans_processed{0};
-    std::atomic<std::uint64_t> corrected{0};
-    std::array<std::atomic<std::uint64_t>, 5> imu_status{};         // by core::ImuStatus
-    std::array<std::atomic<std::uint64_t>, 6> scan_queue_status{};  // by core::ScanQueueStatus
-    std::array<std::atomic<std::uint64_t>, 5> scan_status{};        // by core::ScanStatus
     std::atomic<std::uint64_t> output_ring_full{0};  // a result the publisher never saw
     std::atomic<std::uint64_t> log_ring_full{0};
     std::atomic<std::uint64_t> cloud_ring_full{0};  // a registered cloud skipped (not an error)
-    std::atomic<std::uint64_t> heartbeats{0};       // health-only records between scans
     // Publisher side.
     std::atomic<std::uint64_t> published{0};
     std::atomic<std::uint64_t> clouds_published{0};

@@ -34,23 +34,18 @@ class RingSource final : public io::Source {
 
     // Blocks until an event is due; false once close() was called and the rings are drained,
     // or at once after request_stop(). For a scan, event->scan is copied into the event's
-    // reserved buffer and last_scan_facts() holds its facts (raw count, timings).
+    // reserved buffer, marked preprocessed, with its facts (raw count, timings) in scan_prep;
+    // event->arrival_ns is the reader's receipt of either kind.
     bool next(io::SourceEvent* event) override;
     const io::Diagnostics& diagnostics() const override { return diagnostics_; }
     std::string describe() const override { return "live rings (imu, scan)"; }
 
-    // The facts of the scan next() delivered last.
-    const ScanFacts& last_scan_facts() const { return last_facts_; }
-    // Steady-clock ns at which the reader received the event next() delivered last.
-    std::int64_t last_arrival_ns() const { return last_arrival_ns_; }
     // Producers are done: drain what is queued, then end the stream.
     void close() noexcept;
     // End now, leaving whatever is queued.
     void request_stop() noexcept;
     // Bumped on every pass of next(), sleeping or not: the watchdog's sign of life.
     std::uint64_t heartbeat() const noexcept { return heartbeat_.load(std::memory_order_relaxed); }
-    // Reserves the event's scan buffer (call once before the first next()).
-    void reserve(io::SourceEvent* event, std::size_t max_points) const;
 
   private:
     SpscRing<ImuRecord>* imu_;
@@ -59,8 +54,6 @@ class RingSource final : public io::Source {
     PipelineCounters* counters_;
     RingSourceOptions options_;
     io::Diagnostics diagnostics_;  // decode rejections are counted by the readers, not here
-    ScanFacts last_facts_;
-    std::int64_t last_arrival_ns_ = 0;
     double last_imu_stamp_s_;
     std::int64_t scan_waiting_since_ns_ = -1;  // wall time the head scan started to wait
     std::atomic<bool> closed_{false};
