@@ -107,6 +107,7 @@ Pipeline::Pipeline(const io::PlumbConfig& config)
     core_window_ms_.reserve(kLatencyWindow);
     publish_ns_window_.reserve(kLatencyWindow);
     latency_all_ms_.reserve(kLatencyAllCapacity);
+    scratch_ms_.reserve(kLatencyWindow);
 }
 
 Pipeline::~Pipeline() { stop(0.0); }
@@ -400,11 +401,19 @@ LatencyStats Pipeline::latency_locked(bool whole_run) const {
     LatencyStats st;
     const std::vector<double>& v = whole_run ? latency_all_ms_ : latency_window_ms_;
     st.samples = v.size();
-    st.p50_ms = percentile(v, 0.5);
-    st.p99_ms = percentile(v, 0.99);
     st.max_ms = v.empty() ? 0.0 : *std::max_element(v.begin(), v.end());
-    st.core_p50_ms = percentile(core_window_ms_, 0.5);
-    st.core_p99_ms = percentile(core_window_ms_, 0.99);
+    if (whole_run) {
+        st.p50_ms = percentile(v, 0.5);  // the owner's thread, at the end: may allocate
+        st.p99_ms = percentile(v, 0.99);
+    } else {
+        // The publisher computes these after every result: sorted in a reserved scratch copy.
+        scratch_ms_.assign(v.begin(), v.end());
+        st.p50_ms = io::percentile_sorting(scratch_ms_, 0.5);
+        st.p99_ms = io::percentile_sorting(scratch_ms_, 0.99);
+    }
+    scratch_ms_.assign(core_window_ms_.begin(), core_window_ms_.end());
+    st.core_p50_ms = io::percentile_sorting(scratch_ms_, 0.5);
+    st.core_p99_ms = io::percentile_sorting(scratch_ms_, 0.99);
     if (publish_ns_window_.size() >= 2) {
         const auto [lo, hi] =
             std::minmax_element(publish_ns_window_.begin(), publish_ns_window_.end());

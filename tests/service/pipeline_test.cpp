@@ -1,6 +1,6 @@
 // The daemon pipeline without DDS: a fake reader (this test thread) pushes a synthetic rig's
 // IMU and scans into the rings, a fake sink collects what the publisher hands out.
-// - the trajectory equals the one EstimatorLoop gives when called directly (bit for bit);
+// - the trajectory equals the one the driver gives when called directly (bit for bit);
 // - overflow of small rings is counted exactly, a late scan is dropped whole;
 // - after warm-up the whole process allocates nothing while the pipeline runs;
 // - stop() returns within a bounded time with the threads joined.
@@ -17,6 +17,7 @@
 
 #include "common/counting_new.hpp"
 #include "core/synthetic_rig.hpp"
+#include "support/service_recording.hpp"
 #include "plumb/io/preprocess.hpp"
 #include "plumb/service/ring_source.hpp"
 
@@ -24,79 +25,26 @@ namespace plumb::service {
 namespace {
 
 using core::testing::SyntheticRig;
+using test_support::feed;
+using test_support::kEpoch;
+using test_support::make_recording;
+using test_support::Pose;
+using test_support::Recording;
+using test_support::rig_config;
 using plumb::test_support::g_allocations;
 using Clock = std::chrono::steady_clock;
-
-constexpr double kEpoch = 1.7e9;
-
-io::PlumbConfig rig_config() {
-    const SyntheticRig rig(42);
-    io::PlumbConfig c;
-    c.estimator.R_imu_lidar = rig.R_imu_lidar;
-    c.estimator.t_imu_lidar_m = rig.t_imu_lidar;
-    c.estimator.max_scan_points = 8000;
-    c.estimator.map.capacity_voxels = 40000;
-    c.estimator.init.window_s = 1.0;
-    c.preprocess.point_filter_num = 1;
-    c.preprocess.filter_size_surf_m = 0.3;
-    c.service.imu_ring_capacity = 4096;
-    c.service.scan_ring_capacity = 4;
-    c.service.output_ring_capacity = 64;
-    c.service.max_scan_points = 8000;
-    return c;
-}
-
-// One recording in bag order: every IMU sample stamped at or before a scan's end precedes it.
-struct Recording {
-    struct Event {
-        bool is_scan;
-        std::size_t index;
-    };
-    std::vector<core::ImuSample> imu;
-    std::vector<core::Scan> scans;
-    std::vector<Event> order;
-};
-
-Recording make_recording(double duration_s) {
-    SyntheticRig imu_rig(42);
-    SyntheticRig scan_rig(43);
-    Recording r;
-    const int n_scans = static_cast<int>(duration_s * 10.0);
-    for (int k = 0; k < n_scans; ++k) {
-        r.scans.push_back(scan_rig.scan(0.1 * k));
-        r.scans.back().start_stamp_s += kEpoch;
-    }
-    for (int i = 0; i <= static_cast<int>(duration_s * 200.0) + 40; ++i) {
-        r.imu.push_back(imu_rig.imu(0.005 * i));
-        r.imu.back().stamp_s += kEpoch;
-    }
-    std::size_t next_imu = 0;
-    for (std::size_t k = 0; k < r.scans.size(); ++k) {
-        while (next_imu < r.imu.size() && r.imu[next_imu].stamp_s <= r.scans[k].end_stamp_s()) {
-            r.order.push_back({false, next_imu++});
-        }
-        r.order.push_back({true, k});
-    }
-    while (next_imu < r.imu.size()) r.order.push_back({false, next_imu++});
-    return r;
-}
-
-struct Pose {
-    double stamp_s;
-    Eigen::Vector3d p;
-    Eigen::Quaterniond q;
-    core::ScanStatus status;
-};
 
 bool same(const Pose& a, const Pose& b) {
     return a.stamp_s == b.stamp_s && a.p == b.p && a.q.coeffs() == b.q.coeffs() &&
            a.status == b.status;
 }
 
-class CollectingHandler final : public ResultHandler {
+class CollectingHandler final : public DriverSink {
   public:
-    void on_result(const OutputRecord& r) noexcept override {
-        poses.push_back({r.stamp_s, r.pos_world_m, r.q_world_imu, r.result.status});
+    void on_result(const core::Estimator& est, const ScanOutcome& o) override {
+        const core::NavState& x = est.state();
+        poses.push_back({o.result.stamp_s, x.pos_world_m,
+                         Eigen::Quaterniond(x.R_world_imu).normalized(), o.result.status});
     }
     std::vector<Pose> poses;
 };
@@ -135,39 +83,25 @@ class CollectingSink final : public OutputSink {
     CountersSnapshot final_counters;
 };
 
-// Direct path: the same loop, one thread, no rings.
+// Direct path: the same driver, one thread, no rings; scans preprocessed by the driver.
 std::vector<Pose> run_direct(const io::PlumbConfig& config, const Recording& rec) {
-    PipelineCounters counters;
     CollectingHandler handler;
-    EstimatorLoop loop(config, &counters, &handler);
-    io::Preprocessor pre(config.preprocess, config.estimator.max_scan_points);
-    core::Scan down;
-    down.points.reserve(config.estimator.max_scan_points);
+    Driver driver(config, DriverOptions{}, &handler);
+    io::SourceEvent ev;
+    ev.scan.points.reserve(config.estimator.max_scan_points);
     for (const auto& e : rec.order) {
         if (e.is_scan) {
-            const io::PreprocessStats st = pre.run(rec.scans[e.index], &down);
-            ScanFacts f;
-            f.points_raw = st.points_in;
-            loop.on_scan(down, f);
+            ev.kind = io::EventKind::kScan;
+            ev.scan = rec.scans[e.index];
+            ev.scan_preprocessed = false;
         } else {
-            loop.on_imu(rec.imu[e.index]);
+            ev.kind = io::EventKind::kImu;
+            ev.imu = rec.imu[e.index];
         }
+        driver.handle(ev);
     }
-    loop.finish();
+    driver.finish();
     return handler.poses;
-}
-
-// Feeds the recording as fast as the rings take it, waiting (not dropping) when they are full.
-void feed(Pipeline& p, const Recording& rec) {
-    for (const auto& e : rec.order) {
-        if (e.is_scan) {
-            while (p.scan_queued() >= p.scan_capacity()) std::this_thread::yield();
-            ASSERT_TRUE(p.push_scan(rec.scans[e.index]));
-        } else {
-            while (p.imu_queued() >= 4000) std::this_thread::yield();
-            ASSERT_TRUE(p.push_imu(rec.imu[e.index]));
-        }
-    }
 }
 
 TEST(Pipeline, SameTrajectoryAsTheEstimatorCalledDirectly) {
@@ -498,7 +432,7 @@ TEST(RingSource, MergesRingsInRecordedOrder) {
     }
     src.close();
     io::SourceEvent ev;
-    src.reserve(&ev, 16);
+    ev.scan.points.reserve(16);
     std::vector<double> order;  // IMU stamps, and -1 for the scan
     while (src.next(&ev)) order.push_back(ev.kind == io::EventKind::kScan ? -1.0 : ev.imu.stamp_s);
     EXPECT_EQ(order, (std::vector<double>{0.0, 0.05, 0.05 * 2, -1.0, 0.05 * 3, 0.05 * 4}));

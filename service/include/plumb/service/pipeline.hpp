@@ -192,6 +192,7 @@ class Pipeline final : private DriverSink {
     mutable std::mutex stats_mutex_;         // publisher writes, owner reads
     std::vector<double> latency_window_ms_;  // ring of the last kWindow
     std::vector<double> core_window_ms_;     // same slots: the results' core times
+    mutable std::vector<double> scratch_ms_;  // sorted copies for the window's percentiles
     std::size_t latency_next_ = 0;
     std::vector<double> latency_all_ms_;  // whole run, up to kAllCapacity
     std::vector<std::int64_t> publish_ns_window_;
