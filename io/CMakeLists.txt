@@ -21,6 +21,17 @@ target_link_libraries(plumb_io PUBLIC plumb_core Threads::Threads
 target_include_directories(plumb_io SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(plumb_io PRIVATE ${PCL_DEFINITIONS})
 
+# The simulator (DESIGN.md §6): a sensor rig with ground truth as an io::Source. It links the
+# core and plumb_io only, so plumbd --demo carries no bag, DDS or study code for it.
+add_library(plumb_io_sim STATIC
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/sim/lidar.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/sim/scene.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/sim/simulator.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/sim/trajectory.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/sim/world.cpp)
+target_include_directories(plumb_io_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(plumb_io_sim PUBLIC plumb_io plumb_core PRIVATE plumb_warnings)
+
 # ROS1 bag reading and writing (Debian's librosbag-storage). The only target that sees the
 # rosbag headers, which pull in pluginlib and class_loader.
 file(GLOB PLUMB_IO_BAG_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/bag/*.cpp)

@@ -14,7 +14,7 @@ if(PLUMB_SERVICE_SOURCES)
 
   # plumbd: field mode (DDS in and out) and --demo (the built-in simulator as the sensor).
   add_executable(plumbd ${CMAKE_CURRENT_SOURCE_DIR}/tools/plumbd_main.cpp)
-  target_link_libraries(plumbd PRIVATE plumb_service plumb_bench plumb_warnings)
+  target_link_libraries(plumbd PRIVATE plumb_service plumb_io_sim plumb_warnings)
   # Where --demo finds config/sim.yaml and the loopback Cyclone XML in a build tree.
   target_compile_definitions(plumbd PRIVATE PLUMB_SOURCE_DIR_STR="${PROJECT_SOURCE_DIR}")
   # IMU over SocketCAN and the health heartbeat (io/src/can/can.cmake).

@@ -22,7 +22,7 @@
 #include <string>
 #include <thread>
 
-#include "plumb/bench/sim/simulator.hpp"
+#include "plumb/io/sim/simulator.hpp"
 #include "plumb/io/config.hpp"
 #include "plumb/io/encode.hpp"
 #include "plumb/service/log.hpp"
@@ -126,7 +126,7 @@ int parse_args(int argc, char** argv, Args* a) {
 
 // Paces the simulator in real time and hands its events to `emit`.
 template <class Emit>
-void run_simulator(plumb::bench::sim::Simulator& sim, double t0_steady_s, double stamp0_s,
+void run_simulator(plumb::sim::Simulator& sim, double t0_steady_s, double stamp0_s,
                    const std::atomic<bool>& stop, Emit&& emit) {
     plumb::io::SourceEvent ev;
     while (!stop.load() && sim.next(&ev)) {
@@ -289,12 +289,12 @@ int main(int argc, char** argv) {
     log(LogLevel::kInfo, "plumbd " + std::string(args.demo ? "demo" : "field") + " mode, config " +
                              args.config_path + ", layout " +
                              std::string(plumb::core::layout_name(config.estimator.layout)));
-    std::unique_ptr<plumb::bench::sim::Simulator> sim;
+    std::unique_ptr<plumb::sim::Simulator> sim;
     if (args.demo) {
-        plumb::bench::sim::SimSpec spec;
+        plumb::sim::SimSpec spec;
         spec.duration_s = args.duration_s;
         spec.seed = args.seed;
-        auto s = plumb::bench::sim::Simulator::create(spec);
+        auto s = plumb::sim::Simulator::create(spec);
         if (!s) {
             std::fprintf(stderr, "plumbd: simulator: %s\n", s.error().c_str());
             return 1;
@@ -385,7 +385,7 @@ int main(int argc, char** argv) {
 
     if (sim) {
         const double t0 = steady_s() + 0.2;
-        const double stamp0 = plumb::bench::sim::Simulator::kEpoch_s;
+        const double stamp0 = plumb::sim::Simulator::kEpoch_s;
         pipeline.set_sensor_clock_offset(t0 - stamp0);
 #ifdef PLUMB_HAVE_DDS
         const plumb::io::DdsTopics topics = plumb::io::resolve_dds_topics(config);

@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "plumb/bench/commands.hpp"
 #include "plumb/bench/json.hpp"
+#include "support/bench_cli.hpp"
 
 namespace plumb::bench {
 namespace {
@@ -479,23 +479,11 @@ TEST(Eval, ModeNames) {
 
 // ---- `plumb eval` ----
 
-struct CommandRun {
-    int rc;
-    std::string out;
-    std::string err;
-};
+using CommandRun = test::CliRun;
 
 CommandRun run_eval(std::vector<std::string> args) {
     args.insert(args.begin(), "eval");
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    testing::internal::CaptureStdout();
-    testing::internal::CaptureStderr();
-    const int rc = cmd_eval(static_cast<int>(args.size()), argv.data());
-    CommandRun run{rc, testing::internal::GetCapturedStdout(),
-                   testing::internal::GetCapturedStderr()};
-    return run;
+    return test::run_plumb(args);
 }
 
 TEST(EvalCommand, JsonReproducesTheTable) {

@@ -11,22 +11,18 @@
 
 #include "plumb/bench/json.hpp"
 #include "plumb/bench/replay.hpp"
-#include "plumb/bench/sim/simulator.hpp"
+#include "plumb/bench/write_bag.hpp"
 #include "plumb/io/bag_source.hpp"
 #include "plumb/io/config.hpp"
 #include "plumb/io/modifiers.hpp"
+#include "support/bench_files.hpp"
+#include "support/sim_fixture.hpp"
 
 namespace plumb::bench {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string slurp(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
+using test::slurp;
 
 std::vector<std::string> lines(const std::string& text) {
     std::vector<std::string> out;
@@ -77,21 +73,11 @@ class CorruptImu final : public io::Source {
 class HealthReplay : public ::testing::Test {
   protected:
     static void SetUpTestSuite() {
-        dir_ = (fs::temp_directory_path() /
-                ("plumb_health_replay_" + std::to_string(static_cast<long>(::getpid()))))
-                   .string();
-        fs::remove_all(dir_);
-        fs::create_directories(dir_);
-        sim::SimSpec spec;
-        spec.scene = sim::SceneKind::kHall;
-        spec.motion = sim::MotionKind::kHandheld;
-        spec.lidar = sim::LidarKind::kVlp16;
-        spec.duration_s = 50.0;
-        spec.seed = 5;
+        dir_ = test::fresh_temp_dir("plumb_health_replay");
         bag_ = dir_ + "/hall50.bag";
-        auto summary = sim::simulate_to_bag(spec, bag_);
+        auto summary = simulate_to_bag(sim::test::hall_walk_spec(50.0, 5), bag_);
         ASSERT_TRUE(summary.ok()) << summary.error();
-        gt_ = sim::ground_truth_path(bag_);
+        gt_ = ground_truth_path(bag_);
     }
     static void TearDownTestSuite() {
         std::error_code ec;

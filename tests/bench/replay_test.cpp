@@ -12,42 +12,28 @@
 
 #include "plumb/bench/eval.hpp"
 #include "plumb/bench/json.hpp"
-#include "plumb/bench/sim/simulator.hpp"
+#include "plumb/bench/write_bag.hpp"
 #include "plumb/io/bag_source.hpp"
 #include "plumb/io/config.hpp"
 #include "plumb/io/trajectory_io.hpp"
+#include "support/bench_files.hpp"
+#include "support/sim_fixture.hpp"
 
 namespace plumb::bench {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string slurp(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
+using test::slurp;
 
 class ReplayTest : public ::testing::Test {
   protected:
     static void SetUpTestSuite() {
         // One directory per process: ctest runs the tests of this suite in parallel processes.
-        dir_ = (fs::temp_directory_path() /
-                ("plumb_replay_test_" + std::to_string(static_cast<long>(::getpid()))))
-                   .string();
-        fs::remove_all(dir_);
-        fs::create_directories(dir_);
-        sim::SimSpec spec;
-        spec.scene = sim::SceneKind::kHall;
-        spec.motion = sim::MotionKind::kHandheld;
-        spec.lidar = sim::LidarKind::kVlp16;
-        spec.duration_s = 15.0;
-        spec.seed = 3;
+        dir_ = test::fresh_temp_dir("plumb_replay_test");
         bag_ = dir_ + "/hall.bag";
-        auto summary = sim::simulate_to_bag(spec, bag_);
+        auto summary = simulate_to_bag(sim::test::hall_walk_spec(15.0, 3), bag_);
         ASSERT_TRUE(summary.ok()) << summary.error();
-        gt_ = sim::ground_truth_path(bag_);
+        gt_ = ground_truth_path(bag_);
         path_length_m_ = summary->path_length_m;
     }
 
@@ -207,14 +193,14 @@ TEST_F(ReplayTest, ImuInGUnitsIsDetectedAndScaled) {
     spec.seed = 4;
     spec.imu_g_units = true;
     const std::string bag = dir_ + "/g_units.bag";
-    ASSERT_TRUE(sim::simulate_to_bag(spec, bag).ok());
+    ASSERT_TRUE(simulate_to_bag(spec, bag).ok());
     auto config = io::load_config(std::string(PLUMB_SOURCE_DIR) + "/config/vlp16.yaml");
     ASSERT_TRUE(config.ok());
     auto source = io::BagSource::open(bag, *config);
     ASSERT_TRUE(source.ok()) << source.error();
     ReplayOptions opt;
     opt.out_dir = dir_ + "/g_units";
-    opt.gt_path = sim::ground_truth_path(bag);
+    opt.gt_path = ground_truth_path(bag);
     opt.progress = false;
     auto r = run_replay(**source, *config, opt);
     ASSERT_TRUE(r.ok()) << r.error();

@@ -15,28 +15,19 @@
 #include <sstream>
 
 #include "plumb/bench/eval.hpp"
-#include "plumb/bench/sim/simulator.hpp"
 #include "plumb/bench/study.hpp"
+#include "plumb/io/sim/simulator.hpp"
 #include "plumb/io/trajectory_io.hpp"
+#include "support/bench_files.hpp"
 
 namespace plumb::bench {
 namespace {
 
 namespace fs = std::filesystem;
+using test::slurp;
+using test::write_file;
 
 constexpr double kPi = 3.14159265358979323846;
-
-std::string slurp(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
-
-void write(const std::string& path, const std::string& text) {
-    fs::create_directories(fs::path(path).parent_path());
-    std::ofstream(path) << text;
-}
 
 std::string num(double x) {
     char b[64];
@@ -76,7 +67,7 @@ class ReportTest : public ::testing::Test {
                    .string();
         fs::remove_all(dir_);
         fs::create_directories(dir_);
-        write(dir_ + "/cfg.yaml", "estimator:\n    gravity_mps2: 9.81\n");
+        write_file(dir_ + "/cfg.yaml", "estimator:\n    gravity_mps2: 9.81\n");
         ASSERT_TRUE(io::write_tum(dir_ + "/gt.tum", circle_gt()).ok());
     }
     // PLUMB_KEEP_TEST_OUTPUT=1 keeps the directory, to look at the report and its plots.
@@ -102,7 +93,7 @@ class ReportTest : public ::testing::Test {
     // manifest.json, job.json, trajectory.tum, scans.csv.
     void make(const std::string& campaign_yaml, const std::vector<Run>& runs) {
         const std::string r = dir_ + "/results";
-        write(r + "/campaign.yaml", campaign_yaml);
+        write_file(r + "/campaign.yaml", campaign_yaml);
         std::string jobs =
             "id,sequence,modifier,layout,repeat,status,exit_code,wall_s,sleep_growth_s,outcome,"
             "dir\n";
@@ -116,7 +107,7 @@ class ReportTest : public ::testing::Test {
                                          : ", \"eval\": {\"gt\": \"" + dir_ +
                                                "/gt.tum\", \"ate_rmse_m\": " + num(run.ate_m) +
                                                ", \"rmse_z_m\": " + num(0.3 * run.ate_m) + "}";
-            write(r + "/" + id + "/manifest.json",
+            write_file(r + "/" + id + "/manifest.json",
                   "{\"binary_hash\": \"b\", \"config\": \"" + dir_ +
                       "/cfg.yaml\", \"config_hash\": \"c\", \"input\": \"" + run.sequence +
                       ".bag\", \"input_hash\": \"" + run.sequence + "\", \"sequence\": \"" +
@@ -130,7 +121,7 @@ class ReportTest : public ::testing::Test {
                            : ", \"modifiers\": [{\"name\": \"dropout\", \"params\": \"" +
                                  run.dropout_params + "\", \"scans_removed\": 30}]") +
                       "}\n");
-            write(r + "/" + id + "/job.json", "{\"command\": \"" + run.command + "\"}");
+            write_file(r + "/" + id + "/job.json", "{\"command\": \"" + run.command + "\"}");
             ASSERT_TRUE(io::write_tum(r + "/" + id + "/trajectory.tum",
                                       drifting(gt, run.layout == "online" ? 0.01 : 0.1))
                             .ok());
@@ -142,9 +133,9 @@ class ReportTest : public ::testing::Test {
                 scans += num(100.0 + t) + ",corrected," + num(9.81 * std::sin(a)) + ",0," +
                          num(-9.81 * std::cos(a)) + "\n";
             }
-            write(r + "/" + id + "/scans.csv", scans);
+            write_file(r + "/" + id + "/scans.csv", scans);
         }
-        write(r + "/jobs.csv", jobs);
+        write_file(r + "/jobs.csv", jobs);
     }
 
     std::string dir_;
@@ -393,9 +384,9 @@ TEST_F(ReportTest, RuntimeTablesKeepTheSerialOrderOfEachPair) {
             csv += std::to_string(k) + ".0,corrected," + num(core) + "," + num(0.88 * core) +
                    ",0.2," + num(algebra) + "\n";
         }
-        write(r + "/" + id + "/scans.csv", csv);
+        write_file(r + "/" + id + "/scans.csv", csv);
     }
-    write(r + "/jobs.csv", jobs);
+    write_file(r + "/jobs.csv", jobs);
     auto rt = runtime_audit(r);
     ASSERT_TRUE(rt.ok()) << rt.error();
     ASSERT_EQ(rt->pairs.size(), 2u);
@@ -536,10 +527,10 @@ TEST_F(ReportTest, ShippedCampaignFilesParseAndExpandOnTheCoreSuite) {
     std::string csv = "name,bag,gt,lidar,config,duration_s\n";
     for (const auto& e : sim::core_suite(1)) {
         csv += e.name + "," + e.name + ".bag," + e.name + ".gt.tum,x," + dir_ + "/cfg.yaml,1\n";
-        write(suite + "/" + e.name + ".bag", "x");
-        write(suite + "/" + e.name + ".gt.tum", "x");
+        write_file(suite + "/" + e.name + ".bag", "x");
+        write_file(suite + "/" + e.name + ".gt.tum", "x");
     }
-    write(suite + "/suite.csv", csv);
+    write_file(suite + "/suite.csv", csv);
     const std::map<std::string, std::size_t> want_jobs = {
         {"factorial", 14 * 4},      {"dropout", 14 * 5 * 2},      {"range_fov", 14 * 3 * 2},
         {"matched_switch", 14 * 6}, {"runtime", 2 * 2 * 4},       {"direction_factor", 2 * 4 * 2},

@@ -17,8 +17,8 @@
 #include <string>
 #include <vector>
 
-#include "plumb/bench/commands.hpp"
 #include "plumb/bench/json.hpp"
+#include "support/bench_cli.hpp"
 
 namespace plumb::bench {
 namespace {
@@ -765,17 +765,8 @@ struct CommandResult {
 
 CommandResult run_stats(std::vector<std::string> args) {
     args.insert(args.begin(), "stats");
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    ::testing::internal::CaptureStdout();
-    ::testing::internal::CaptureStderr();
-    const int code = cmd_stats(static_cast<int>(args.size()), argv.data());
-    std::fflush(stdout);
-    std::fflush(stderr);
-    CommandResult r{code, ::testing::internal::GetCapturedStdout(),
-                    ::testing::internal::GetCapturedStderr()};
-    return r;
+    test::CliRun run = test::run_plumb(args);
+    return CommandResult{run.rc, std::move(run.out), std::move(run.err)};
 }
 
 TEST(CmdStats, TostJsonCarriesTheContractFields) {

@@ -16,24 +16,16 @@
 #include <sstream>
 
 #include "plumb/bench/json.hpp"
-#include "plumb/bench/sim/simulator.hpp"
+#include "plumb/bench/write_bag.hpp"
+#include "support/bench_files.hpp"
+#include "support/sim_fixture.hpp"
 
 namespace plumb::bench {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string slurp(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
-
-void write(const std::string& path, const std::string& text) {
-    fs::create_directories(fs::path(path).parent_path());
-    std::ofstream(path) << text;
-}
+using test::slurp;
+using test::write_file;
 
 class StudyTest : public ::testing::Test {
   protected:
@@ -46,10 +38,10 @@ class StudyTest : public ::testing::Test {
         fs::remove_all(dir_);
         fs::create_directories(dir_);
         // Existing files for expansion (contents do not matter until something replays them).
-        write(dir_ + "/a.bag", "x");
-        write(dir_ + "/b.bag", "x");
-        write(dir_ + "/a.gt.tum", "x");
-        write(dir_ + "/c.yaml", "x");
+        write_file(dir_ + "/a.bag", "x");
+        write_file(dir_ + "/b.bag", "x");
+        write_file(dir_ + "/a.gt.tum", "x");
+        write_file(dir_ + "/c.yaml", "x");
     }
     void TearDown() override {
         if (!HasFailure()) fs::remove_all(dir_);
@@ -81,7 +73,7 @@ class StudyTest : public ::testing::Test {
     // can be tested without running the estimator.
     std::string fake_binary() const {
         const std::string path = dir_ + "/fake_replay.sh";
-        write(path,
+        write_file(path,
               "#!/bin/sh\n"
               "out=''\n"
               "while [ $# -gt 0 ]; do [ \"$1\" = --out ] && out=$2; shift; done\n"
@@ -189,7 +181,7 @@ TEST_F(StudyTest, ValidationErrorsNameTheFileAndLine) {
 }
 
 TEST_F(StudyTest, ReadsSequencesFromASuiteDirectory) {
-    write(dir_ + "/suite/suite.csv",
+    write_file(dir_ + "/suite/suite.csv",
           "name,bag,gt,lidar,config,duration_s\n"
           "s1,s1.bag,s1.gt.tum,vlp16," +
               dir_ +
@@ -197,7 +189,7 @@ TEST_F(StudyTest, ReadsSequencesFromASuiteDirectory) {
               "s2,s2.bag,s2.gt.tum,vlp16," +
               dir_ + "/c.yaml,8\n");
     for (const char* f : {"s1.bag", "s1.gt.tum", "s2.bag", "s2.gt.tum"}) {
-        write(dir_ + "/suite/" + f, "x");
+        write_file(dir_ + "/suite/" + f, "x");
     }
     auto c = parse_campaign("name: t\noutput: o\nsuite: " + dir_ +
                                 "/suite\nsuite_sequences: [s2]\nlayouts: [online, fix_g]\n",
@@ -253,7 +245,7 @@ TEST_F(StudyTest, RunnerResumesFromManifestsAndWritesJobsCsv) {
     EXPECT_TRUE(fs::exists(dir_ + "/results/b__clean__fix_g__r1/replay.log"));
 
     // A failing job is counted, not fatal.
-    write(opt.binary, "#!/bin/sh\nexit 3\n");
+    write_file(opt.binary, "#!/bin/sh\nexit 3\n");
     fs::remove(dir_ + "/results/a__clean__online__r0/manifest.json");
     auto fourth = run_campaign(*c, *jobs, opt);
     ASSERT_TRUE(fourth.ok()) << fourth.error();
@@ -327,9 +319,9 @@ TEST_F(StudyTest, RuntimeAuditSkipsWarmUpAndPairsSerialRuns) {
                           0.88 * core, algebra);
             csv += line;
         }
-        write(dir_ + "/rt/" + id + "/scans.csv", csv);
+        write_file(dir_ + "/rt/" + id + "/scans.csv", csv);
     }
-    write(dir_ + "/rt/jobs.csv", jobs);
+    write_file(dir_ + "/rt/jobs.csv", jobs);
     auto rt = runtime_audit(dir_ + "/rt");
     ASSERT_TRUE(rt.ok()) << rt.error();
     EXPECT_EQ(rt->layout_a, "online");
@@ -359,7 +351,7 @@ class AdmissionTest : public StudyTest {
         std::string g_final = "[0, 0, -9.809]";
     };
     void make(const std::vector<Fake>& runs) {
-        write(dir_ + "/cfg.yaml", "estimator:\n    gravity_mps2: 9.809\n");
+        write_file(dir_ + "/cfg.yaml", "estimator:\n    gravity_mps2: 9.809\n");
         std::string csv =
             "id,sequence,modifier,layout,repeat,status,exit_code,wall_s,sleep_growth_s,outcome,"
             "dir\n";
@@ -370,7 +362,7 @@ class AdmissionTest : public StudyTest {
             std::string eval = f.outcome == "R" ? ""
                                                 : ",\n\"eval\": {\"ate_rmse_m\": 0.5, "
                                                   "\"rmse_z_m\": 0.1}";
-            write(dir_ + "/r/" + id + "/manifest.json",
+            write_file(dir_ + "/r/" + id + "/manifest.json",
                   "{\"binary_hash\": \"" + f.binary_hash + "\", \"config\": \"" + dir_ +
                       "/cfg.yaml\", \"config_hash\": \"c1\", \"input\": \"s.bag\", "
                       "\"input_hash\": \"i1\", \"layout\": \"" +
@@ -381,7 +373,7 @@ class AdmissionTest : public StudyTest {
                       f.g0 + "}, \"final_state\": {\"gravity_mps2\": " + f.g_final +
                       "}, \"modifiers\": []" + eval + "}\n");
         }
-        write(dir_ + "/r/jobs.csv", csv);
+        write_file(dir_ + "/r/jobs.csv", csv);
     }
     const AdmissionCheck* find(const Admission& a, const std::string& name) {
         for (const auto& c : a.checks) {
@@ -471,12 +463,7 @@ TEST_F(AdmissionTest, GravityNormAndInitialDirectionAreAudited) {
 TEST_F(StudyTest, TinyRealCampaignEndToEnd) {
     const std::string plumb = std::string(PLUMB_BINARY_DIR) + "/bench/plumb";
     if (!fs::exists(plumb)) GTEST_SKIP() << plumb << " is not built (cmake --build --target plumb)";
-    sim::SimSpec spec;
-    spec.scene = sim::SceneKind::kHall;
-    spec.motion = sim::MotionKind::kHandheld;
-    spec.lidar = sim::LidarKind::kVlp16;
-    spec.duration_s = 8.0;
-    auto simulated = sim::simulate_to_bag(spec, dir_ + "/hall.bag");
+    auto simulated = simulate_to_bag(sim::test::hall_walk_spec(8.0, 1), dir_ + "/hall.bag");
     ASSERT_TRUE(simulated.ok()) << simulated.error();
     const std::string text = "name: tiny\noutput: " + dir_ +
                              "/results\nsequences:\n  - {name: hall"
@@ -485,7 +472,7 @@ TEST_F(StudyTest, TinyRealCampaignEndToEnd) {
                              "/hall.gt.tum, config: " + PLUMB_SOURCE_DIR +
                              "/config/vlp16.yaml}\nlayouts: [online, fix_g]\n"
                              "workers: 2\n";
-    write(dir_ + "/tiny.yaml", text);
+    write_file(dir_ + "/tiny.yaml", text);
     auto c = load_campaign(dir_ + "/tiny.yaml");
     ASSERT_TRUE(c.ok()) << c.error();
     auto jobs = expand_campaign(*c);

@@ -4,9 +4,9 @@
 #include <limits>
 #include <utility>
 
-#include "plumb/bench/sim/simulator.hpp"
+#include "plumb/io/sim/simulator.hpp"
 
-namespace plumb::bench::sim {
+namespace plumb::sim {
 namespace {
 
 // Poses are evaluated exactly at knots every 0.5 ms of a sweep and interpolated per ray: the
@@ -14,25 +14,6 @@ namespace {
 constexpr int kKnotsPerSweep = 200;
 
 }  // namespace
-
-const char* to_string(io::BagCompression c) {
-    switch (c) {
-        case io::BagCompression::kNone:
-            return "none";
-        case io::BagCompression::kBz2:
-            return "bz2";
-        case io::BagCompression::kLz4:
-            return "lz4";
-    }
-    return "?";
-}
-
-io::Expected<io::BagCompression> parse_compression(const std::string& name) {
-    if (name == "none") return io::BagCompression::kNone;
-    if (name == "bz2") return io::BagCompression::kBz2;
-    if (name == "lz4") return io::BagCompression::kLz4;
-    return io::Error{"unknown compression '" + name + "' (none | bz2 | lz4)"};
-}
 
 io::Status validate(const SimSpec& spec) {
     if (!(spec.duration_s > 0.0 && spec.duration_s <= 7200.0)) {
@@ -339,4 +320,4 @@ std::vector<SuiteEntry> core_suite(std::uint64_t seed) {
     return out;
 }
 
-}  // namespace plumb::bench::sim
+}  // namespace plumb::sim

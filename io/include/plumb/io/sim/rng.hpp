@@ -6,7 +6,7 @@
 #include <cmath>
 #include <cstdint>
 
-namespace plumb::bench::sim {
+namespace plumb::sim {
 
 // splitmix64 (Steele, Lea, Flood 2014): expands one 64-bit seed into well-mixed words.
 inline std::uint64_t splitmix64(std::uint64_t* state) {
@@ -81,4 +81,4 @@ class Rng {
     bool has_spare_ = false;
 };
 
-}  // namespace plumb::bench::sim
+}  // namespace plumb::sim

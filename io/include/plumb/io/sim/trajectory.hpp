@@ -11,10 +11,10 @@
 #include <string>
 #include <vector>
 
-#include "plumb/bench/sim/scene.hpp"
+#include "plumb/io/sim/scene.hpp"
 #include "plumb/io/expected.hpp"
 
-namespace plumb::bench::sim {
+namespace plumb::sim {
 
 enum class MotionKind { kVehicle, kHandheld, kQuadruped };
 enum class StartKind { kStatic, kDynamic };
@@ -125,4 +125,4 @@ class Trajectory {
     static constexpr double kSNodeT0_s = -2.0;
 };
 
-}  // namespace plumb::bench::sim
+}  // namespace plumb::sim

@@ -10,6 +10,7 @@
 #include <set>
 #include <sstream>
 
+#include "plumb/bench/csv.hpp"
 #include "plumb/bench/study.hpp"
 #include "plumb/core/layout.hpp"
 #include "plumb/io/config.hpp"
@@ -355,16 +356,6 @@ Campaign parse_root(const YAML::Node& root, const std::string& origin, bool chec
 std::string join_path(const std::string& dir, const std::string& file) {
     if (file.empty() || fs::path(file).is_absolute() || dir.empty()) return file;
     return (fs::path(dir) / file).lexically_normal().string();
-}
-
-// Splits one CSV line without quoting (suite.csv has none).
-std::vector<std::string> split_csv(const std::string& line) {
-    std::vector<std::string> out;
-    std::string cell;
-    std::istringstream in(line);
-    while (std::getline(in, cell, ',')) out.push_back(cell);
-    if (!line.empty() && line.back() == ',') out.emplace_back();
-    return out;
 }
 
 io::Expected<std::vector<StudySequence>> read_suite(const std::string& dir) {

@@ -1,8 +1,8 @@
 #include <cmath>
 
-#include "plumb/bench/sim/lidar.hpp"
+#include "plumb/io/sim/lidar.hpp"
 
-namespace plumb::bench::sim {
+namespace plumb::sim {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -184,4 +184,4 @@ void sweep_rays(const LidarRig& rig, std::int64_t index, std::vector<LidarRay>* 
     }
 }
 
-}  // namespace plumb::bench::sim
+}  // namespace plumb::sim

@@ -5,10 +5,10 @@
 #include <utility>
 #include <vector>
 
-#include "plumb/bench/sim/rng.hpp"
-#include "plumb/bench/sim/world.hpp"
+#include "plumb/io/sim/rng.hpp"
+#include "plumb/io/sim/world.hpp"
 
-namespace plumb::bench::sim {
+namespace plumb::sim {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -520,4 +520,4 @@ io::Expected<World> build_world(SceneKind scene, MotionKind motion, std::uint64_
     return io::Error{"unknown scene"};
 }
 
-}  // namespace plumb::bench::sim
+}  // namespace plumb::sim

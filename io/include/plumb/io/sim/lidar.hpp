@@ -10,7 +10,7 @@
 
 #include "plumb/io/expected.hpp"
 
-namespace plumb::bench::sim {
+namespace plumb::sim {
 
 enum class LidarKind { kVlp16, kOs1_64, kAvia };
 
@@ -51,4 +51,4 @@ void sweep_rays(const LidarRig& rig, std::int64_t index, std::vector<LidarRay>* 
 // Elevation of ring r (spinning rigs), radians.
 double ring_elevation_rad(const LidarRig& rig, int ring);
 
-}  // namespace plumb::bench::sim
+}  // namespace plumb::sim

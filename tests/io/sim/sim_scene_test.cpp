@@ -5,11 +5,11 @@
 #include <limits>
 #include <vector>
 
-#include "plumb/bench/sim/rng.hpp"
-#include "plumb/bench/sim/scene.hpp"
-#include "plumb/bench/sim/world.hpp"
+#include "plumb/io/sim/rng.hpp"
+#include "plumb/io/sim/scene.hpp"
+#include "plumb/io/sim/world.hpp"
 
-namespace plumb::bench::sim {
+namespace plumb::sim {
 namespace {
 
 TEST(SimRng, SameSeedSameSequenceOtherStreamDiffers) {
@@ -246,4 +246,4 @@ TEST(SimWorld, CorridorHasSparseFittingsAlongItsAxis) {
 }
 
 }  // namespace
-}  // namespace plumb::bench::sim
+}  // namespace plumb::sim

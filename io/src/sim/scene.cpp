@@ -4,9 +4,9 @@
 #include <limits>
 #include <utility>
 
-#include "plumb/bench/sim/scene.hpp"
+#include "plumb/io/sim/scene.hpp"
 
-namespace plumb::bench::sim {
+namespace plumb::sim {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -584,4 +584,4 @@ double Scene::distance_to_surface(const Eigen::Vector3d& p, double search_m) con
     return best;
 }
 
-}  // namespace plumb::bench::sim
+}  // namespace plumb::sim

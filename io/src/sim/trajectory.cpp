@@ -3,10 +3,10 @@
 #include <limits>
 #include <utility>
 
-#include "plumb/bench/sim/rng.hpp"
-#include "plumb/bench/sim/trajectory.hpp"
+#include "plumb/io/sim/rng.hpp"
+#include "plumb/io/sim/trajectory.hpp"
 
-namespace plumb::bench::sim {
+namespace plumb::sim {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -415,4 +415,4 @@ Kinematics Trajectory::kinematics(double t_s) const {
     return k;
 }
 
-}  // namespace plumb::bench::sim
+}  // namespace plumb::sim

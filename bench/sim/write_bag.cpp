@@ -1,13 +1,18 @@
+#include "plumb/bench/write_bag.hpp"
+
 #include <cinttypes>
 #include <cstdio>
 #include <memory>
 
-#include "plumb/bench/sim/simulator.hpp"
 #include "plumb/io/bag.hpp"
 #include "plumb/io/encode.hpp"
 
-namespace plumb::bench::sim {
+namespace plumb::bench {
 namespace {
+
+using sim::LidarKind;
+using sim::LidarRig;
+using sim::Simulator;
 
 struct FileCloser {
     void operator()(std::FILE* f) const {
@@ -28,6 +33,25 @@ bool write_gt_line(std::FILE* f, std::int64_t stamp_ns, const io::GroundTruthPos
 
 }  // namespace
 
+const char* to_string(io::BagCompression c) {
+    switch (c) {
+        case io::BagCompression::kNone:
+            return "none";
+        case io::BagCompression::kBz2:
+            return "bz2";
+        case io::BagCompression::kLz4:
+            return "lz4";
+    }
+    return "?";
+}
+
+io::Expected<io::BagCompression> parse_compression(const std::string& name) {
+    if (name == "none") return io::BagCompression::kNone;
+    if (name == "bz2") return io::BagCompression::kBz2;
+    if (name == "lz4") return io::BagCompression::kLz4;
+    return io::Error{"unknown compression '" + name + "' (none | bz2 | lz4)"};
+}
+
 std::string ground_truth_path(const std::string& bag_path) {
     const std::string ext = ".bag";
     if (bag_path.size() > ext.size() &&
@@ -37,11 +61,12 @@ std::string ground_truth_path(const std::string& bag_path) {
     return bag_path + ".gt.tum";
 }
 
-io::Expected<SimSummary> simulate_to_bag(const SimSpec& spec, const std::string& bag_path) {
+io::Expected<sim::SimSummary> simulate_to_bag(const sim::SimSpec& spec, const std::string& bag_path,
+                                              io::BagCompression compression) {
     auto created = Simulator::create(spec);
     if (!created) return io::Error{created.error()};
     Simulator& sim = **created;
-    auto writer = io::BagWriter::open(bag_path, spec.compression);
+    auto writer = io::BagWriter::open(bag_path, compression);
     if (!writer) return io::Error{writer.error()};
     const std::string gt_path = ground_truth_path(bag_path);
     std::unique_ptr<std::FILE, FileCloser> gt(std::fopen(gt_path.c_str(), "w"));
@@ -66,7 +91,7 @@ io::Expected<SimSummary> simulate_to_bag(const SimSpec& spec, const std::string&
                 m.header = io::Header{seq_gt++, stamp_ns, "world"};
                 m.position_m = ev.ground_truth.pos_world_m;
                 m.orientation = ev.ground_truth.q_world_body;
-                st = writer->write(kGroundTruthTopic, m);
+                st = writer->write(sim::kGroundTruthTopic, m);
                 if (st && !write_gt_line(gt.get(), stamp_ns, ev.ground_truth)) {
                     return io::Error{"write failed on " + gt_path};
                 }
@@ -96,4 +121,4 @@ io::Expected<SimSummary> simulate_to_bag(const SimSpec& spec, const std::string&
     return sim.summary();
 }
 
-}  // namespace plumb::bench::sim
+}  // namespace plumb::bench

@@ -1,6 +1,8 @@
 // The simulator: a sensor rig (IMU + one of three LiDARs) moving through a scene, with ground
 // truth, deterministic by seed (DESIGN.md §6). It is an io::Source, generating lazily one IMU
 // sample or one sweep at a time, so the daemon's --demo mode and the bag writer use it alike.
+// Its library (plumb_io_sim) links plumb_io and plumb_core only; writing a drive into a bag is
+// plumb/bench/write_bag.hpp.
 #pragma once
 
 #include <Eigen/Core>
@@ -10,16 +12,15 @@
 #include <string>
 #include <vector>
 
-#include "plumb/bench/sim/lidar.hpp"
-#include "plumb/bench/sim/rng.hpp"
-#include "plumb/bench/sim/scene.hpp"
-#include "plumb/bench/sim/trajectory.hpp"
-#include "plumb/bench/sim/world.hpp"
-#include "plumb/io/bag.hpp"
 #include "plumb/io/expected.hpp"
+#include "plumb/io/sim/lidar.hpp"
+#include "plumb/io/sim/rng.hpp"
+#include "plumb/io/sim/scene.hpp"
+#include "plumb/io/sim/trajectory.hpp"
+#include "plumb/io/sim/world.hpp"
 #include "plumb/io/source.hpp"
 
-namespace plumb::bench::sim {
+namespace plumb::sim {
 
 // IMU noise model (per-sample sigma = density * sqrt(rate)) and initial biases.
 struct ImuNoiseModel {
@@ -44,11 +45,8 @@ struct SimSpec {
     double noise_scale = 1.0;        // scales IMU white noise, bias walk and range noise
     bool imu_initial_biases = true;  // start from ImuNoiseModel's biases (else zero)
     double dropout_fraction = 0.01;  // returns removed at random
-    io::BagCompression compression = io::BagCompression::kNone;
 };
 
-const char* to_string(io::BagCompression c);
-io::Expected<io::BagCompression> parse_compression(const std::string& name);
 // A clear message for every field out of range; Ok otherwise.
 io::Status validate(const SimSpec& spec);
 // "vehicle_urban_vlp16_static"
@@ -141,11 +139,6 @@ class Simulator final : public io::Source {
     std::vector<Eigen::Quaterniond> knot_q_;
 };
 
-// Drains a simulator into a ROS1 bag (LiDAR, IMU and /ground_truth topics of the rig) and writes
-// the ground truth of the IMU frame next to it as TUM (X.bag -> X.gt.tum).
-io::Expected<SimSummary> simulate_to_bag(const SimSpec& spec, const std::string& bag_path);
-std::string ground_truth_path(const std::string& bag_path);
-
 inline constexpr const char* kGroundTruthTopic = "/ground_truth";
 
 // The standard population for the study tools: >= 12 sequences over the three motions, three
@@ -156,4 +149,4 @@ struct SuiteEntry {
 };
 std::vector<SuiteEntry> core_suite(std::uint64_t seed = 1);
 
-}  // namespace plumb::bench::sim
+}  // namespace plumb::sim

@@ -6,11 +6,11 @@
 #include <cstdint>
 #include <string>
 
-#include "plumb/bench/sim/scene.hpp"
-#include "plumb/bench/sim/trajectory.hpp"
+#include "plumb/io/sim/scene.hpp"
+#include "plumb/io/sim/trajectory.hpp"
 #include "plumb/io/expected.hpp"
 
-namespace plumb::bench::sim {
+namespace plumb::sim {
 
 enum class SceneKind { kUrban, kHall, kCampus, kCorridor, kTunnel };
 
@@ -34,4 +34,4 @@ struct World {
 io::Expected<World> build_world(SceneKind scene, MotionKind motion, std::uint64_t seed,
                                 double path_length_m);
 
-}  // namespace plumb::bench::sim
+}  // namespace plumb::sim

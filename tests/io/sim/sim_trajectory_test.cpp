@@ -5,10 +5,10 @@
 #include <cstdio>
 #include <vector>
 
-#include "plumb/bench/sim/simulator.hpp"
+#include "plumb/io/sim/simulator.hpp"
 #include "plumb/core/so3.hpp"
 
-namespace plumb::bench::sim {
+namespace plumb::sim {
 namespace {
 
 struct Recorded {
@@ -214,4 +214,4 @@ TEST(SimMotion, PathIsContinuousAcrossTurns) {
 }
 
 }  // namespace
-}  // namespace plumb::bench::sim
+}  // namespace plumb::sim

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-namespace plumb::bench::sim {
+namespace plumb::sim {
 
 enum class PrimitiveKind : std::uint8_t { kBox, kCylinder, kSphere, kTriangle };
 
@@ -119,4 +119,4 @@ double distance_to(const Primitive& p, const Eigen::Vector3d& q);
 // Footprint of a primitive in xy: centre and a conservative radius.
 void footprint(const Primitive& p, Eigen::Vector2d* centre, double* radius_m);
 
-}  // namespace plumb::bench::sim
+}  // namespace plumb::sim

@@ -8,7 +8,8 @@
 #include <vector>
 
 #include "plumb/bench/commands.hpp"
-#include "plumb/bench/sim/simulator.hpp"
+#include "plumb/bench/write_bag.hpp"
+#include "plumb/io/sim/simulator.hpp"
 
 namespace plumb::bench {
 namespace {
@@ -56,7 +57,7 @@ bool parse_u64(const char* s, std::uint64_t* out) {
     return true;
 }
 
-void print_spec(const SimSpec& s, const std::string& out) {
+void print_spec(const SimSpec& s, io::BagCompression compression, const std::string& out) {
     const sim::LidarRig& rig = sim::lidar_rig(s.lidar);
     std::printf("plumb sim configuration\n");
     std::printf("  %-18s %s\n", "scene", sim::to_string(s.scene));
@@ -73,7 +74,7 @@ void print_spec(const SimSpec& s, const std::string& out) {
                 rig.range_sigma_m * s.noise_scale, 100.0 * s.dropout_fraction);
     std::printf("  %-18s t=[%.5f %.5f %.5f] m\n", "extrinsic T_il", rig.t_imu_lidar_m.x(),
                 rig.t_imu_lidar_m.y(), rig.t_imu_lidar_m.z());
-    std::printf("  %-18s %s\n", "compression", sim::to_string(s.compression));
+    std::printf("  %-18s %s\n", "compression", to_string(compression));
     std::printf("  %-18s %s\n", "out", out.c_str());
 }
 
@@ -95,7 +96,8 @@ void print_row(const std::string& name, const SimSummary& s) {
                 s.ms_per_scan());
 }
 
-int run_suite(const SimSpec& base, double scale, const std::string& dir) {
+int run_suite(const SimSpec& base, io::BagCompression compression, double scale,
+              const std::string& dir) {
     std::error_code ec;
     std::filesystem::create_directories(dir, ec);
     if (ec) {
@@ -123,9 +125,8 @@ int run_suite(const SimSpec& base, double scale, const std::string& dir) {
         s.gravity_mps2 = base.gravity_mps2;
         s.imu_g_units = base.imu_g_units;
         s.noise_scale = base.noise_scale;
-        s.compression = base.compression;
         const std::string bag = e.name + ".bag";
-        const auto result = sim::simulate_to_bag(s, dir + "/" + bag);
+        const auto result = simulate_to_bag(s, dir + "/" + bag, compression);
         if (!result) {
             std::fprintf(stderr, "plumb sim: %s: %s\n", e.name.c_str(), result.error().c_str());
             rc = 1;
@@ -134,7 +135,7 @@ int run_suite(const SimSpec& base, double scale, const std::string& dir) {
         print_row(e.name, *result);
         std::fflush(stdout);
         std::fprintf(csv, "%s,%s,%s,%s,%s,%.3f,%.3f,%s,%s,%s,%llu,%lld,%lld,%.3f\n", e.name.c_str(),
-                     bag.c_str(), sim::ground_truth_path(bag).c_str(), sim::to_string(s.lidar),
+                     bag.c_str(), ground_truth_path(bag).c_str(), sim::to_string(s.lidar),
                      sim::lidar_rig(s.lidar).config_file.c_str(), s.duration_s,
                      result->path_length_m, sim::to_string(s.motion), sim::to_string(s.scene),
                      sim::to_string(s.start), static_cast<unsigned long long>(s.seed),
@@ -150,6 +151,7 @@ int run_suite(const SimSpec& base, double scale, const std::string& dir) {
 
 int cmd_sim(int argc, char** argv) {
     SimSpec spec;
+    io::BagCompression compression = io::BagCompression::kNone;
     std::string out;
     std::string suite;
     double suite_scale = 1.0;
@@ -196,9 +198,9 @@ int cmd_sim(int argc, char** argv) {
             else
                 err = r.error();
         } else if (a == "--compression") {
-            const auto r = sim::parse_compression(v);
+            const auto r = parse_compression(v);
             if (r)
-                spec.compression = *r;
+                compression = *r;
             else
                 err = r.error();
         } else if (a == "--duration-s") {
@@ -247,13 +249,13 @@ int cmd_sim(int argc, char** argv) {
             "compression %s, seed %llu, out %s\n",
             suite.c_str(), spec.imu_rate_hz, spec.gravity_mps2,
             spec.imu_g_units ? ", acc in g" : "", spec.noise_scale,
-            sim::to_string(spec.compression), static_cast<unsigned long long>(spec.seed),
+            to_string(compression), static_cast<unsigned long long>(spec.seed),
             out.c_str());
-        return run_suite(spec, suite_scale, out);
+        return run_suite(spec, compression, suite_scale, out);
     }
-    print_spec(spec, out);
+    print_spec(spec, compression, out);
     std::fflush(stdout);
-    const auto result = sim::simulate_to_bag(spec, out);
+    const auto result = simulate_to_bag(spec, out, compression);
     if (!result) {
         std::fprintf(stderr, "plumb sim: %s\n", result.error().c_str());
         return 1;
@@ -261,7 +263,7 @@ int cmd_sim(int argc, char** argv) {
     print_header();
     print_row(sim::sequence_name(spec), *result);
     std::printf("\nwrote %s and %s (%lld points, %lld returns dropped, %lld GT poses)\n",
-                out.c_str(), sim::ground_truth_path(out).c_str(),
+                out.c_str(), ground_truth_path(out).c_str(),
                 static_cast<long long>(result->points),
                 static_cast<long long>(result->dropped_returns),
                 static_cast<long long>(result->ground_truth_poses));
