@@ -6,6 +6,7 @@
 
 #include "plumb/io/bag.hpp"
 #include "plumb/io/encode.hpp"
+#include "plumb/io/sim/names.hpp"
 
 namespace plumb::bench {
 namespace {
@@ -33,23 +34,15 @@ bool write_gt_line(std::FILE* f, std::int64_t stamp_ns, const io::GroundTruthPos
 
 }  // namespace
 
-const char* to_string(io::BagCompression c) {
-    switch (c) {
-        case io::BagCompression::kNone:
-            return "none";
-        case io::BagCompression::kBz2:
-            return "bz2";
-        case io::BagCompression::kLz4:
-            return "lz4";
-    }
-    return "?";
-}
+constexpr sim::NameTable<io::BagCompression, 3> kCompressionNames = {
+    {io::BagCompression::kNone, "none"},
+    {io::BagCompression::kBz2, "bz2"},
+    {io::BagCompression::kLz4, "lz4"}};
+
+const char* to_string(io::BagCompression c) { return sim::name_of(kCompressionNames, c); }
 
 io::Expected<io::BagCompression> parse_compression(const std::string& name) {
-    if (name == "none") return io::BagCompression::kNone;
-    if (name == "bz2") return io::BagCompression::kBz2;
-    if (name == "lz4") return io::BagCompression::kLz4;
-    return io::Error{"unknown compression '" + name + "' (none | bz2 | lz4)"};
+    return sim::parse_name(kCompressionNames, name, "compression");
 }
 
 std::string ground_truth_path(const std::string& bag_path) {

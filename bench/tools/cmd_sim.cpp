@@ -248,9 +248,8 @@ int cmd_sim(int argc, char** argv) {
             "plumb sim --suite %s: imu %d Hz, gravity %.4f m/s^2%s, noise x %.3f, "
             "compression %s, seed %llu, out %s\n",
             suite.c_str(), spec.imu_rate_hz, spec.gravity_mps2,
-            spec.imu_g_units ? ", acc in g" : "", spec.noise_scale,
-            to_string(compression), static_cast<unsigned long long>(spec.seed),
-            out.c_str());
+            spec.imu_g_units ? ", acc in g" : "", spec.noise_scale, to_string(compression),
+            static_cast<unsigned long long>(spec.seed), out.c_str());
         return run_suite(spec, compression, suite_scale, out);
     }
     print_spec(spec, compression, out);
@@ -263,8 +262,7 @@ int cmd_sim(int argc, char** argv) {
     print_header();
     print_row(sim::sequence_name(spec), *result);
     std::printf("\nwrote %s and %s (%lld points, %lld returns dropped, %lld GT poses)\n",
-                out.c_str(), ground_truth_path(out).c_str(),
-                static_cast<long long>(result->points),
+                out.c_str(), ground_truth_path(out).c_str(), static_cast<long long>(result->points),
                 static_cast<long long>(result->dropped_returns),
                 static_cast<long long>(result->ground_truth_poses));
     return 0;

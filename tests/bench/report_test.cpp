@@ -108,19 +108,19 @@ class ReportTest : public ::testing::Test {
                                                "/gt.tum\", \"ate_rmse_m\": " + num(run.ate_m) +
                                                ", \"rmse_z_m\": " + num(0.3 * run.ate_m) + "}";
             write_file(r + "/" + id + "/manifest.json",
-                  "{\"binary_hash\": \"b\", \"config\": \"" + dir_ +
-                      "/cfg.yaml\", \"config_hash\": \"c\", \"input\": \"" + run.sequence +
-                      ".bag\", \"input_hash\": \"" + run.sequence + "\", \"sequence\": \"" +
-                      run.sequence + "\", \"layout\": \"" + run.layout + "\", \"outcome\": \"" +
-                      run.outcome +
-                      "\", \"counts\": {\"imu_events\": 8000, \"scan_events\": 400}, "
-                      "\"init\": {\"gravity0_imu_mps2\": " +
-                      run.g0 + "}, \"final_state\": {\"gravity_mps2\": [0, 0, -9.81]}" + eval +
-                      (run.dropout_params.empty()
-                           ? std::string()
-                           : ", \"modifiers\": [{\"name\": \"dropout\", \"params\": \"" +
-                                 run.dropout_params + "\", \"scans_removed\": 30}]") +
-                      "}\n");
+                       "{\"binary_hash\": \"b\", \"config\": \"" + dir_ +
+                           "/cfg.yaml\", \"config_hash\": \"c\", \"input\": \"" + run.sequence +
+                           ".bag\", \"input_hash\": \"" + run.sequence + "\", \"sequence\": \"" +
+                           run.sequence + "\", \"layout\": \"" + run.layout +
+                           "\", \"outcome\": \"" + run.outcome +
+                           "\", \"counts\": {\"imu_events\": 8000, \"scan_events\": 400}, "
+                           "\"init\": {\"gravity0_imu_mps2\": " +
+                           run.g0 + "}, \"final_state\": {\"gravity_mps2\": [0, 0, -9.81]}" + eval +
+                           (run.dropout_params.empty()
+                                ? std::string()
+                                : ", \"modifiers\": [{\"name\": \"dropout\", \"params\": \"" +
+                                      run.dropout_params + "\", \"scans_removed\": 30}]") +
+                           "}\n");
             write_file(r + "/" + id + "/job.json", "{\"command\": \"" + run.command + "\"}");
             ASSERT_TRUE(io::write_tum(r + "/" + id + "/trajectory.tum",
                                       drifting(gt, run.layout == "online" ? 0.01 : 0.1))

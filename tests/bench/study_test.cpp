@@ -74,12 +74,12 @@ class StudyTest : public ::testing::Test {
     std::string fake_binary() const {
         const std::string path = dir_ + "/fake_replay.sh";
         write_file(path,
-              "#!/bin/sh\n"
-              "out=''\n"
-              "while [ $# -gt 0 ]; do [ \"$1\" = --out ] && out=$2; shift; done\n"
-              "mkdir -p \"$out\"\n"
-              "echo '{\"layout\": \"online\", \"outcome\": \"ok\", \"input\": \"a.bag\"}' > "
-              "\"$out/manifest.json\"\n");
+                   "#!/bin/sh\n"
+                   "out=''\n"
+                   "while [ $# -gt 0 ]; do [ \"$1\" = --out ] && out=$2; shift; done\n"
+                   "mkdir -p \"$out\"\n"
+                   "echo '{\"layout\": \"online\", \"outcome\": \"ok\", \"input\": \"a.bag\"}' > "
+                   "\"$out/manifest.json\"\n");
         fs::permissions(path, fs::perms::owner_all);
         return path;
     }
@@ -182,12 +182,12 @@ TEST_F(StudyTest, ValidationErrorsNameTheFileAndLine) {
 
 TEST_F(StudyTest, ReadsSequencesFromASuiteDirectory) {
     write_file(dir_ + "/suite/suite.csv",
-          "name,bag,gt,lidar,config,duration_s\n"
-          "s1,s1.bag,s1.gt.tum,vlp16," +
-              dir_ +
-              "/c.yaml,8\n"
-              "s2,s2.bag,s2.gt.tum,vlp16," +
-              dir_ + "/c.yaml,8\n");
+               "name,bag,gt,lidar,config,duration_s\n"
+               "s1,s1.bag,s1.gt.tum,vlp16," +
+                   dir_ +
+                   "/c.yaml,8\n"
+                   "s2,s2.bag,s2.gt.tum,vlp16," +
+                   dir_ + "/c.yaml,8\n");
     for (const char* f : {"s1.bag", "s1.gt.tum", "s2.bag", "s2.gt.tum"}) {
         write_file(dir_ + "/suite/" + f, "x");
     }
@@ -363,15 +363,15 @@ class AdmissionTest : public StudyTest {
                                                 : ",\n\"eval\": {\"ate_rmse_m\": 0.5, "
                                                   "\"rmse_z_m\": 0.1}";
             write_file(dir_ + "/r/" + id + "/manifest.json",
-                  "{\"binary_hash\": \"" + f.binary_hash + "\", \"config\": \"" + dir_ +
-                      "/cfg.yaml\", \"config_hash\": \"c1\", \"input\": \"s.bag\", "
-                      "\"input_hash\": \"i1\", \"layout\": \"" +
-                      f.layout + "\", \"outcome\": \"" + f.outcome +
-                      "\", \"counts\": {\"imu_events\": 1600, "
-                      "\"scan_events\": " +
-                      std::to_string(f.scan_events) + "}, \"init\": {\"gravity0_imu_mps2\": " +
-                      f.g0 + "}, \"final_state\": {\"gravity_mps2\": " + f.g_final +
-                      "}, \"modifiers\": []" + eval + "}\n");
+                       "{\"binary_hash\": \"" + f.binary_hash + "\", \"config\": \"" + dir_ +
+                           "/cfg.yaml\", \"config_hash\": \"c1\", \"input\": \"s.bag\", "
+                           "\"input_hash\": \"i1\", \"layout\": \"" +
+                           f.layout + "\", \"outcome\": \"" + f.outcome +
+                           "\", \"counts\": {\"imu_events\": 1600, "
+                           "\"scan_events\": " +
+                           std::to_string(f.scan_events) + "}, \"init\": {\"gravity0_imu_mps2\": " +
+                           f.g0 + "}, \"final_state\": {\"gravity_mps2\": " + f.g_final +
+                           "}, \"modifiers\": []" + eval + "}\n");
         }
         write_file(dir_ + "/r/jobs.csv", csv);
     }

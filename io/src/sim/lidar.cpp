@@ -1,6 +1,8 @@
+#include "plumb/io/sim/lidar.hpp"
+
 #include <cmath>
 
-#include "plumb/io/sim/lidar.hpp"
+#include "plumb/io/sim/names.hpp"
 
 namespace plumb::sim {
 namespace {
@@ -78,23 +80,13 @@ LidarRig make_avia() {
 
 }  // namespace
 
-const char* to_string(LidarKind l) {
-    switch (l) {
-        case LidarKind::kVlp16:
-            return "vlp16";
-        case LidarKind::kOs1_64:
-            return "os1-64";
-        case LidarKind::kAvia:
-            return "avia";
-    }
-    return "?";
-}
+constexpr NameTable<LidarKind, 3> kLidarNames = {
+    {LidarKind::kVlp16, "vlp16"}, {LidarKind::kOs1_64, "os1-64"}, {LidarKind::kAvia, "avia"}};
+
+const char* to_string(LidarKind l) { return name_of(kLidarNames, l); }
 
 io::Expected<LidarKind> parse_lidar(const std::string& name) {
-    if (name == "vlp16") return LidarKind::kVlp16;
-    if (name == "os1-64") return LidarKind::kOs1_64;
-    if (name == "avia") return LidarKind::kAvia;
-    return io::Error{"unknown lidar '" + name + "' (vlp16 | os1-64 | avia)"};
+    return parse_name(kLidarNames, name, "lidar");
 }
 
 const LidarRig& lidar_rig(LidarKind kind) {

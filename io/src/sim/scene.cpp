@@ -1,10 +1,10 @@
+#include "plumb/io/sim/scene.hpp"
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <utility>
-
-#include "plumb/io/sim/scene.hpp"
 
 namespace plumb::sim {
 namespace {

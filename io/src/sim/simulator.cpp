@@ -1,10 +1,10 @@
+#include "plumb/io/sim/simulator.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <ctime>
 #include <limits>
 #include <utility>
-
-#include "plumb/io/sim/simulator.hpp"
 
 namespace plumb::sim {
 namespace {

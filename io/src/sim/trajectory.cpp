@@ -1,10 +1,12 @@
+#include "plumb/io/sim/trajectory.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <utility>
 
+#include "plumb/io/sim/names.hpp"
 #include "plumb/io/sim/rng.hpp"
-#include "plumb/io/sim/trajectory.hpp"
 
 namespace plumb::sim {
 namespace {
@@ -68,31 +70,22 @@ Eigen::Vector3d log_small(const Eigen::Matrix3d& r) {
 
 }  // namespace
 
-const char* to_string(MotionKind m) {
-    switch (m) {
-        case MotionKind::kVehicle:
-            return "vehicle";
-        case MotionKind::kHandheld:
-            return "handheld";
-        case MotionKind::kQuadruped:
-            return "quadruped";
-    }
-    return "?";
-}
+constexpr NameTable<MotionKind, 3> kMotionNames = {{MotionKind::kVehicle, "vehicle"},
+                                                   {MotionKind::kHandheld, "handheld"},
+                                                   {MotionKind::kQuadruped, "quadruped"}};
+constexpr NameTable<StartKind, 2> kStartNames = {{StartKind::kStatic, "static"},
+                                                 {StartKind::kDynamic, "dynamic"}};
 
-const char* to_string(StartKind s) { return s == StartKind::kStatic ? "static" : "dynamic"; }
+const char* to_string(MotionKind m) { return name_of(kMotionNames, m); }
+
+const char* to_string(StartKind s) { return name_of(kStartNames, s); }
 
 io::Expected<MotionKind> parse_motion(const std::string& name) {
-    if (name == "vehicle") return MotionKind::kVehicle;
-    if (name == "handheld") return MotionKind::kHandheld;
-    if (name == "quadruped") return MotionKind::kQuadruped;
-    return io::Error{"unknown motion '" + name + "' (vehicle | handheld | quadruped)"};
+    return parse_name(kMotionNames, name, "motion");
 }
 
 io::Expected<StartKind> parse_start(const std::string& name) {
-    if (name == "static") return StartKind::kStatic;
-    if (name == "dynamic") return StartKind::kDynamic;
-    return io::Error{"unknown start '" + name + "' (static | dynamic)"};
+    return parse_name(kStartNames, name, "start");
 }
 
 double smooth_step(double u) {

@@ -1,3 +1,5 @@
+#include "plumb/io/sim/world.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -5,8 +7,8 @@
 #include <utility>
 #include <vector>
 
+#include "plumb/io/sim/names.hpp"
 #include "plumb/io/sim/rng.hpp"
-#include "plumb/io/sim/world.hpp"
 
 namespace plumb::sim {
 namespace {
@@ -475,29 +477,16 @@ io::Expected<World> build_campus(MotionKind motion, std::uint64_t seed, double l
 
 }  // namespace
 
-const char* to_string(SceneKind s) {
-    switch (s) {
-        case SceneKind::kUrban:
-            return "urban";
-        case SceneKind::kHall:
-            return "hall";
-        case SceneKind::kCampus:
-            return "campus";
-        case SceneKind::kCorridor:
-            return "corridor";
-        case SceneKind::kTunnel:
-            return "tunnel";
-    }
-    return "?";
-}
+constexpr NameTable<SceneKind, 5> kSceneNames = {{SceneKind::kUrban, "urban"},
+                                                 {SceneKind::kHall, "hall"},
+                                                 {SceneKind::kCampus, "campus"},
+                                                 {SceneKind::kCorridor, "corridor"},
+                                                 {SceneKind::kTunnel, "tunnel"}};
+
+const char* to_string(SceneKind s) { return name_of(kSceneNames, s); }
 
 io::Expected<SceneKind> parse_scene(const std::string& name) {
-    if (name == "urban") return SceneKind::kUrban;
-    if (name == "hall") return SceneKind::kHall;
-    if (name == "campus") return SceneKind::kCampus;
-    if (name == "corridor") return SceneKind::kCorridor;
-    if (name == "tunnel") return SceneKind::kTunnel;
-    return io::Error{"unknown scene '" + name + "' (urban | hall | campus | corridor | tunnel)"};
+    return parse_name(kSceneNames, name, "scene");
 }
 
 io::Expected<World> build_world(SceneKind scene, MotionKind motion, std::uint64_t seed,

@@ -5,8 +5,8 @@
 #include <cstdio>
 #include <vector>
 
-#include "plumb/io/sim/simulator.hpp"
 #include "plumb/core/so3.hpp"
+#include "plumb/io/sim/simulator.hpp"
 
 namespace plumb::sim {
 namespace {

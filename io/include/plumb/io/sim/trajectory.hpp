@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "plumb/io/sim/scene.hpp"
 #include "plumb/io/expected.hpp"
+#include "plumb/io/sim/scene.hpp"
 
 namespace plumb::sim {
 

@@ -6,9 +6,9 @@
 #include <cstdint>
 #include <string>
 
+#include "plumb/io/expected.hpp"
 #include "plumb/io/sim/scene.hpp"
 #include "plumb/io/sim/trajectory.hpp"
-#include "plumb/io/expected.hpp"
 
 namespace plumb::sim {
 
