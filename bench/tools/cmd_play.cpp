@@ -285,15 +285,9 @@ class ReadAhead {
     std::thread thread_;
 };
 
-}  // namespace
-
-int cmd_play(int argc, char** argv) {
-    // Each cloud written is serialised into a buffer of megabytes that Cyclone frees once it is
-    // acknowledged. Keep freed memory in the heap (not handed back to the kernel), so the next
-    // cloud reuses warm pages instead of faulting in fresh ones while it is due on the wire.
-    mallopt(M_MMAP_THRESHOLD, 32 << 20);
-    mallopt(M_TRIM_THRESHOLD, 512 << 20);
-    PlayOptions opt;
+// The command line into *opt; -1 to go on, else the exit code (0 after --help, 2 on a usage
+// error, with its message printed).
+int parse_args(int argc, char** argv, PlayOptions* opt) {
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         auto value = [&](const char* name) { return option_value(argc, argv, &i, "play", name); };
@@ -301,15 +295,15 @@ int cmd_play(int argc, char** argv) {
             std::fputs(kUsage, stdout);
             return 0;
         } else if (a == "--config") {
-            opt.config_path = value("--config");
+            opt->config_path = value("--config");
         } else if (a == "--rate") {
             const char* v = value("--rate");
-            if (!parse_number(v, &opt.rate) || !(opt.rate >= 0.0)) {
+            if (!parse_number(v, &opt->rate) || !(opt->rate >= 0.0)) {
                 std::fprintf(stderr, "plumb play: --rate needs a number >= 0, got '%s'\n", v);
                 return 2;
             }
         } else if (a == "--loop") {
-            opt.loop = true;
+            opt->loop = true;
         } else if (a == "--wait-readers") {
             const char* v = value("--wait-readers");
             double n = 0.0;
@@ -317,10 +311,10 @@ int cmd_play(int argc, char** argv) {
                 std::fprintf(stderr, "plumb play: --wait-readers needs 0..1000, got '%s'\n", v);
                 return 2;
             }
-            opt.wait_readers = static_cast<std::size_t>(n);
+            opt->wait_readers = static_cast<std::size_t>(n);
         } else if (a == "--wait-s") {
             const char* v = value("--wait-s");
-            if (!parse_number(v, &opt.wait_s) || !(opt.wait_s >= 0.0)) {
+            if (!parse_number(v, &opt->wait_s) || !(opt->wait_s >= 0.0)) {
                 std::fprintf(stderr, "plumb play: --wait-s needs a number >= 0, got '%s'\n", v);
                 return 2;
             }
@@ -333,27 +327,295 @@ int cmd_play(int argc, char** argv) {
                              a.c_str(), v);
                 return 2;
             }
-            (a == "--mute-lidar" ? opt.mute_lidar : opt.mute_imu).push_back(w);
+            (a == "--mute-lidar" ? opt->mute_lidar : opt->mute_imu).push_back(w);
         } else if (a == "--clouds-at-end") {
-            opt.clouds_at_end = true;
+            opt->clouds_at_end = true;
         } else if (a == "--clock-out") {
-            opt.clock_out = value("--clock-out");
+            opt->clock_out = value("--clock-out");
         } else if (a == "--quiet") {
-            opt.quiet = true;
+            opt->quiet = true;
         } else if (!a.empty() && a[0] == '-') {
             std::fprintf(stderr, "plumb play: unknown option '%s'\n\n%s", a.c_str(), kUsage);
             return 2;
-        } else if (opt.bag_path.empty()) {
-            opt.bag_path = a;
+        } else if (opt->bag_path.empty()) {
+            opt->bag_path = a;
         } else {
             std::fprintf(stderr, "plumb play: one bag only ('%s')\n", a.c_str());
             return 2;
         }
     }
-    if (opt.bag_path.empty() || opt.config_path.empty()) {
+    if (opt->bag_path.empty() || opt->config_path.empty()) {
         std::fprintf(stderr, "plumb play: BAG and --config are required\n\n%s", kUsage);
         return 2;
     }
+    return -1;
+}
+
+// The bag's two topics as the config names them, checked for their types.
+struct PlayTopics {
+    std::optional<io::BagTopicInfo> lid_info;
+    std::optional<io::BagTopicInfo> imu_info;
+    bool livox = false;  // the LiDAR topic holds Livox CustomMsg
+};
+
+// False, with the message printed, when the bag has neither topic or one of another type.
+bool check_topics(const PlayOptions& opt, const io::PlumbConfig& config, const io::BagReader& bag,
+                  PlayTopics* t) {
+    const std::string& lid_topic = config.common.lid_topic;
+    const std::string& imu_topic = config.common.imu_topic;
+    t->lid_info = bag.topic(lid_topic);
+    t->imu_info = bag.topic(imu_topic);
+    if (!t->lid_info && !t->imu_info) {
+        std::string have;
+        for (const auto& info : bag.topics()) {
+            have += " " + info.topic + " (" + info.datatype + ")";
+        }
+        std::fprintf(stderr, "plumb play: %s has neither %s nor %s; it has:%s\n",
+                     opt.bag_path.c_str(), lid_topic.c_str(), imu_topic.c_str(), have.c_str());
+        return false;
+    }
+    t->livox = t->lid_info && (t->lid_info->datatype == io::kLivoxCustomType ||
+                               t->lid_info->datatype == io::kLivoxCustomType2);
+    if (t->lid_info && !t->livox && t->lid_info->datatype != io::kPointCloud2Type) {
+        std::fprintf(stderr, "plumb play: %s is %s; expected %s or a Livox CustomMsg\n",
+                     lid_topic.c_str(), t->lid_info->datatype.c_str(), io::kPointCloud2Type);
+        return false;
+    }
+    if (t->imu_info && t->imu_info->datatype != io::kImuType) {
+        std::fprintf(stderr, "plumb play: %s is %s; expected %s\n", imu_topic.c_str(),
+                     t->imu_info->datatype.c_str(), io::kImuType);
+        return false;
+    }
+    return true;
+}
+
+// The DDS side: one participant and a writer per topic the bag has. Declared before the
+// writers, the participant outlives them.
+struct PlayWriters {
+    io::DdsTopics topics;
+    io::DdsQos cloud_qos;
+    std::optional<io::DdsParticipant> participant;
+    std::optional<io::DdsWriter<io::PointCloud2Msg>> cloud;
+    std::optional<io::DdsWriter<io::LivoxCustomMsg>> livox;
+    std::optional<io::DdsWriter<io::ImuMsg>> imu;
+};
+
+// "" when every writer the topics need exists, else the first error.
+std::string open_writers(const io::PlumbConfig& config, const PlayTopics& t, PlayWriters* w) {
+    const io::DdsConfig& dds = config.dds;
+    w->topics = io::resolve_dds_topics(config);
+    w->cloud_qos = io::dds_cloud_qos(dds);
+    w->cloud_qos.depth = std::max(w->cloud_qos.depth, kPlayCloudDepth);
+    auto participant = io::DdsParticipant::create(dds);
+    if (!participant) return participant.error();
+    w->participant.emplace(std::move(participant).value());
+    std::string error;
+    if (t.lid_info && t.livox) {
+        auto l = io::DdsWriter<io::LivoxCustomMsg>::create(*w->participant, w->topics.lidar,
+                                                           w->cloud_qos);
+        if (l)
+            w->livox.emplace(std::move(l).value());
+        else
+            error = l.error();
+    } else if (t.lid_info) {
+        auto c = io::DdsWriter<io::PointCloud2Msg>::create(*w->participant, w->topics.lidar,
+                                                           w->cloud_qos);
+        if (c)
+            w->cloud.emplace(std::move(c).value());
+        else
+            error = c.error();
+    }
+    if (t.imu_info && error.empty()) {
+        auto m =
+            io::DdsWriter<io::ImuMsg>::create(*w->participant, w->topics.imu, io::dds_imu_qos(dds));
+        if (m)
+            w->imu.emplace(std::move(m).value());
+        else
+            error = m.error();
+    }
+    return error;
+}
+
+void print_configuration(const PlayOptions& opt, const io::PlumbConfig& config, const PlayTopics& t,
+                         const PlayWriters& w) {
+    const io::DdsConfig& dds = config.dds;
+    std::printf("plumb play configuration\n");
+    std::printf("  %-14s %s\n", "bag", opt.bag_path.c_str());
+    std::printf("  %-14s %s\n", "config", opt.config_path.c_str());
+    std::printf("  %-14s domain %d, xml %s\n", "dds", dds.domain_id,
+                dds.config_xml.empty() ? "(CYCLONEDDS_URI or defaults)" : dds.config_xml.c_str());
+    if (t.lid_info) {
+        std::printf("  %-14s %s -> %s (%s, %llu msgs, %s depth %zu)\n", "lidar",
+                    config.common.lid_topic.c_str(), w.topics.lidar.c_str(),
+                    t.livox ? io::kDdsLivoxCustomTypeName : io::kDdsPointCloud2TypeName,
+                    static_cast<unsigned long long>(t.lid_info->count),
+                    w.cloud_qos.reliable ? "reliable" : "best effort", w.cloud_qos.depth);
+    }
+    if (t.imu_info) {
+        std::printf("  %-14s %s -> %s (%s, %llu msgs, %s depth %zu)\n", "imu",
+                    config.common.imu_topic.c_str(), w.topics.imu.c_str(), io::kDdsImuTypeName,
+                    static_cast<unsigned long long>(t.imu_info->count),
+                    dds.input_best_effort ? "best effort" : "reliable", dds.imu_depth);
+    }
+    std::printf("  %-14s %g%s%s\n", "rate", opt.rate, opt.rate == 0.0 ? " (flat out)" : " x",
+                opt.loop ? ", loop" : "");
+    std::fflush(stdout);
+}
+
+// --wait-readers: false, with the message printed, when too few matched within --wait-s.
+bool wait_for_readers(const PlayOptions& opt, const PlayWriters& w) {
+    auto matched = [&] {
+        const bool c = !w.cloud || w.cloud->matched_readers() >= opt.wait_readers;
+        const bool l = !w.livox || w.livox->matched_readers() >= opt.wait_readers;
+        const bool m = !w.imu || w.imu->matched_readers() >= opt.wait_readers;
+        return c && l && m;
+    };
+    const auto deadline = std::chrono::steady_clock::now() +
+                          std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                              std::chrono::duration<double>(opt.wait_s));
+    while (!matched() && !g_stop.load()) {
+        if (std::chrono::steady_clock::now() >= deadline) {
+            std::fprintf(stderr, "plumb play: fewer than %zu readers matched within %g s\n",
+                         opt.wait_readers, opt.wait_s);
+            return false;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return true;
+}
+
+// The playing thread: paces the read-ahead's items to their record times and writes them, with
+// the mute windows and --clouds-at-end's held cloud; counts what went out.
+class Player {
+  public:
+    Player(const PlayOptions& opt, PlayWriters* writers, ReadAhead* ahead)
+        : opt_(opt), w_(*writers), ahead_(*ahead) {}
+
+    // Every item of every pass; false after a failure (its message printed).
+    bool run() {
+        PlayItem item;
+        while (!g_stop.load() && ahead_.pop(&item)) {
+            if (item.kind == PlayItem::Kind::kPassEnd || item.kind == PlayItem::Kind::kFailed) {
+                if (!g_stop.load()) send_held();
+                ahead_.recycle(std::move(held_cloud_));
+                bag_t0_ns_ = -1;
+                if (item.kind == PlayItem::Kind::kFailed) {
+                    std::fprintf(stderr, "plumb play: %s\n", item.error.c_str());
+                    return false;
+                }
+                continue;
+            }
+            if (bag_t0_ns_ < 0 && !start_pass(item.time_ns)) return false;
+            const double offset_s = static_cast<double>(item.time_ns - bag_t0_ns_) * 1e-9;
+            // A cloud held for its end time goes out before anything recorded after that time.
+            if (held_cloud_ && held_due_s_ <= offset_s) send_held();
+            if (opt_.rate > 0.0) {
+                sleep_until(due(offset_s));
+                if (g_stop.load()) break;
+            }
+            play(&item, offset_s);
+        }
+        return true;
+    }
+
+    std::uint64_t clouds = 0;
+    std::uint64_t imus = 0;
+    std::uint64_t muted_msgs = 0;
+    std::uint64_t write_errors = 0;
+
+  private:
+    // A pass starts when its first message is played (the read-ahead is filling before that);
+    // the first pass writes --clock-out. False when that file cannot be written.
+    bool start_pass(std::int64_t time_ns) {
+        bag_t0_ns_ = time_ns;
+        pass_start_ = std::chrono::steady_clock::now();
+        if (opt_.clock_out.empty() || clock_written_) return true;
+        clock_written_ = true;
+        std::FILE* f = std::fopen(opt_.clock_out.c_str(), "w");
+        if (f == nullptr) {
+            std::fprintf(stderr, "plumb play: cannot write %s\n", opt_.clock_out.c_str());
+            return false;
+        }
+        // steady_clock is CLOCK_MONOTONIC: other processes on the host read the same.
+        std::fprintf(f, "steady_t0_ns %lld\nbag_t0_ns %lld\nrate %.9g\n",
+                     static_cast<long long>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                                pass_start_.time_since_epoch())
+                                                .count()),
+                     static_cast<long long>(bag_t0_ns_), opt_.rate);
+        std::fclose(f);
+        return true;
+    }
+
+    std::chrono::steady_clock::time_point due(double offset_s) const {
+        return pass_start_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                 std::chrono::duration<double>(offset_s / opt_.rate));
+    }
+
+    void report(const io::Status& st) {
+        if (!st && write_errors++ < 5) std::fprintf(stderr, "plumb play: %s\n", st.error().c_str());
+    }
+
+    void send_held() {
+        if (!held_cloud_) return;
+        if (opt_.rate > 0.0) sleep_until(due(held_due_s_));
+        const io::Status st = w_.cloud->write(*held_cloud_);
+        if (st) ++clouds;
+        report(st);
+        ahead_.recycle(std::move(held_cloud_));
+    }
+
+    // One item at its due time: muted, held for its end time, or written.
+    void play(PlayItem* item, double offset_s) {
+        const bool is_lidar = item->kind != PlayItem::Kind::kImu;
+        if (muted(is_lidar ? opt_.mute_lidar : opt_.mute_imu, offset_s)) {
+            ++muted_msgs;
+            ahead_.recycle(std::move(item->cloud));
+            ahead_.recycle(std::move(item->livox));
+            return;
+        }
+        io::Status st = io::Ok{};
+        if (item->kind == PlayItem::Kind::kCloud && w_.cloud) {
+            if (item->end_stamp_s >= 0.0) {
+                send_held();  // the previous sweep ended before this one's record time
+                held_due_s_ =
+                    std::max(offset_s, item->end_stamp_s - static_cast<double>(bag_t0_ns_) * 1e-9);
+                held_cloud_ = std::move(item->cloud);
+                return;
+            }
+            st = w_.cloud->write(*item->cloud);
+            if (st) ++clouds;
+            ahead_.recycle(std::move(item->cloud));
+        } else if (item->kind == PlayItem::Kind::kLivox && w_.livox) {
+            st = w_.livox->write(*item->livox);
+            if (st) ++clouds;
+            ahead_.recycle(std::move(item->livox));
+        } else if (item->kind == PlayItem::Kind::kImu && w_.imu) {
+            st = w_.imu->write(item->imu);
+            if (st) ++imus;
+        }
+        report(st);
+    }
+
+    const PlayOptions& opt_;
+    PlayWriters& w_;
+    ReadAhead& ahead_;
+    std::int64_t bag_t0_ns_ = -1;
+    std::chrono::steady_clock::time_point pass_start_;
+    std::unique_ptr<io::PointCloud2Msg> held_cloud_;  // --clouds-at-end: waits for its end time
+    double held_due_s_ = -1.0;                        // bag-relative
+    bool clock_written_ = false;
+};
+
+}  // namespace
+
+int cmd_play(int argc, char** argv) {
+    // Each cloud written is serialised into a buffer of megabytes that Cyclone frees once it is
+    // acknowledged. Keep freed memory in the heap (not handed back to the kernel), so the next
+    // cloud reuses warm pages instead of faulting in fresh ones while it is due on the wire.
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
+    mallopt(M_TRIM_THRESHOLD, 512 << 20);
+    PlayOptions opt;
+    if (const int rc = parse_args(argc, argv, &opt); rc >= 0) return rc;
 
     auto config = io::load_config(opt.config_path);
     if (!config) {
@@ -365,231 +627,41 @@ int cmd_play(int argc, char** argv) {
         std::fprintf(stderr, "plumb play: %s\n", bag.error().c_str());
         return 1;
     }
-    const std::string& lid_topic = config->common.lid_topic;
-    const std::string& imu_topic = config->common.imu_topic;
-    const std::optional<io::BagTopicInfo> lid_info = bag->topic(lid_topic);
-    const std::optional<io::BagTopicInfo> imu_info = bag->topic(imu_topic);
-    if (!lid_info && !imu_info) {
-        std::string have;
-        for (const auto& t : bag->topics()) have += " " + t.topic + " (" + t.datatype + ")";
-        std::fprintf(stderr, "plumb play: %s has neither %s nor %s; it has:%s\n",
-                     opt.bag_path.c_str(), lid_topic.c_str(), imu_topic.c_str(), have.c_str());
-        return 1;
-    }
-    const bool livox = lid_info && (lid_info->datatype == io::kLivoxCustomType ||
-                                    lid_info->datatype == io::kLivoxCustomType2);
-    if (lid_info && !livox && lid_info->datatype != io::kPointCloud2Type) {
-        std::fprintf(stderr, "plumb play: %s is %s; expected %s or a Livox CustomMsg\n",
-                     lid_topic.c_str(), lid_info->datatype.c_str(), io::kPointCloud2Type);
-        return 1;
-    }
-    if (imu_info && imu_info->datatype != io::kImuType) {
-        std::fprintf(stderr, "plumb play: %s is %s; expected %s\n", imu_topic.c_str(),
-                     imu_info->datatype.c_str(), io::kImuType);
-        return 1;
-    }
-
-    const io::DdsConfig& dds = config->dds;
-    const io::DdsTopics topics = io::resolve_dds_topics(*config);
-    io::DdsQos cloud_qos = io::dds_cloud_qos(dds);
-    cloud_qos.depth = std::max(cloud_qos.depth, kPlayCloudDepth);
-    auto participant = io::DdsParticipant::create(dds);
-    if (!participant) {
-        std::fprintf(stderr, "plumb play: %s\n", participant.error().c_str());
-        return 1;
-    }
-    std::optional<io::DdsWriter<io::PointCloud2Msg>> cloud_writer;
-    std::optional<io::DdsWriter<io::LivoxCustomMsg>> livox_writer;
-    std::optional<io::DdsWriter<io::ImuMsg>> imu_writer;
-    std::string error;
-    if (lid_info && livox) {
-        auto w = io::DdsWriter<io::LivoxCustomMsg>::create(*participant, topics.lidar, cloud_qos);
-        if (w)
-            livox_writer.emplace(std::move(w).value());
-        else
-            error = w.error();
-    } else if (lid_info) {
-        auto w = io::DdsWriter<io::PointCloud2Msg>::create(*participant, topics.lidar, cloud_qos);
-        if (w)
-            cloud_writer.emplace(std::move(w).value());
-        else
-            error = w.error();
-    }
-    if (imu_info && error.empty()) {
-        auto w = io::DdsWriter<io::ImuMsg>::create(*participant, topics.imu, io::dds_imu_qos(dds));
-        if (w)
-            imu_writer.emplace(std::move(w).value());
-        else
-            error = w.error();
-    }
-    if (!error.empty()) {
+    PlayTopics topics;
+    if (!check_topics(opt, *config, *bag, &topics)) return 1;
+    PlayWriters writers;
+    if (const std::string error = open_writers(*config, topics, &writers); !error.empty()) {
         std::fprintf(stderr, "plumb play: %s\n", error.c_str());
         return 1;
     }
-
-    if (!opt.quiet) {
-        std::printf("plumb play configuration\n");
-        std::printf("  %-14s %s\n", "bag", opt.bag_path.c_str());
-        std::printf("  %-14s %s\n", "config", opt.config_path.c_str());
-        std::printf(
-            "  %-14s domain %d, xml %s\n", "dds", dds.domain_id,
-            dds.config_xml.empty() ? "(CYCLONEDDS_URI or defaults)" : dds.config_xml.c_str());
-        if (lid_info) {
-            std::printf("  %-14s %s -> %s (%s, %llu msgs, %s depth %zu)\n", "lidar",
-                        lid_topic.c_str(), topics.lidar.c_str(),
-                        livox ? io::kDdsLivoxCustomTypeName : io::kDdsPointCloud2TypeName,
-                        static_cast<unsigned long long>(lid_info->count),
-                        cloud_qos.reliable ? "reliable" : "best effort", cloud_qos.depth);
-        }
-        if (imu_info) {
-            std::printf("  %-14s %s -> %s (%s, %llu msgs, %s depth %zu)\n", "imu",
-                        imu_topic.c_str(), topics.imu.c_str(), io::kDdsImuTypeName,
-                        static_cast<unsigned long long>(imu_info->count),
-                        dds.input_best_effort ? "best effort" : "reliable", dds.imu_depth);
-        }
-        std::printf("  %-14s %g%s%s\n", "rate", opt.rate, opt.rate == 0.0 ? " (flat out)" : " x",
-                    opt.loop ? ", loop" : "");
-        std::fflush(stdout);
-    }
+    if (!opt.quiet) print_configuration(opt, *config, topics, writers);
 
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
+    if (opt.wait_readers > 0 && !wait_for_readers(opt, writers)) return 1;
 
-    if (opt.wait_readers > 0) {
-        auto matched = [&] {
-            const bool c = !cloud_writer || cloud_writer->matched_readers() >= opt.wait_readers;
-            const bool l = !livox_writer || livox_writer->matched_readers() >= opt.wait_readers;
-            const bool m = !imu_writer || imu_writer->matched_readers() >= opt.wait_readers;
-            return c && l && m;
-        };
-        const auto deadline = std::chrono::steady_clock::now() +
-                              std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                  std::chrono::duration<double>(opt.wait_s));
-        while (!matched() && !g_stop.load()) {
-            if (std::chrono::steady_clock::now() >= deadline) {
-                std::fprintf(stderr, "plumb play: fewer than %zu readers matched within %g s\n",
-                             opt.wait_readers, opt.wait_s);
-                return 1;
-            }
-            std::this_thread::sleep_for(std::chrono::milliseconds(10));
-        }
-    }
-
-    std::uint64_t clouds = 0;
-    std::uint64_t imus = 0;
-    std::uint64_t muted_msgs = 0;
-    std::uint64_t write_errors = 0;
-    std::unique_ptr<io::PointCloud2Msg> held_cloud;  // --clouds-at-end: waits for its end time
-    double held_due_s = -1.0;                        // bag-relative
-    bool clock_written = false;
-    bool failed = false;
-    auto report = [&](const io::Status& st) {
-        if (!st && write_errors++ < 5) std::fprintf(stderr, "plumb play: %s\n", st.error().c_str());
-    };
-    ReadAhead ahead(&*bag, &*config, livox, opt.clouds_at_end && cloud_writer.has_value(),
+    ReadAhead ahead(&*bag, &*config, topics.livox, opt.clouds_at_end && writers.cloud.has_value(),
                     opt.loop);
     const auto wall_start = std::chrono::steady_clock::now();
-    // A pass starts when its first message is played (the read-ahead is filling before that).
-    std::int64_t bag_t0_ns = -1;
-    std::chrono::steady_clock::time_point pass_start;
-    auto due = [&](double offset_s) {
-        return pass_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                std::chrono::duration<double>(offset_s / opt.rate));
-    };
-    auto send_held = [&] {
-        if (!held_cloud) return;
-        if (opt.rate > 0.0) sleep_until(due(held_due_s));
-        const io::Status st = cloud_writer->write(*held_cloud);
-        if (st) ++clouds;
-        report(st);
-        ahead.recycle(std::move(held_cloud));
-    };
-    PlayItem item;
-    while (!g_stop.load() && ahead.pop(&item)) {
-        if (item.kind == PlayItem::Kind::kPassEnd || item.kind == PlayItem::Kind::kFailed) {
-            if (!g_stop.load()) send_held();
-            ahead.recycle(std::move(held_cloud));
-            bag_t0_ns = -1;
-            if (item.kind == PlayItem::Kind::kFailed) {
-                std::fprintf(stderr, "plumb play: %s\n", item.error.c_str());
-                failed = true;
-                break;
-            }
-            continue;
-        }
-        if (bag_t0_ns < 0) {
-            bag_t0_ns = item.time_ns;
-            pass_start = std::chrono::steady_clock::now();
-            if (!opt.clock_out.empty() && !clock_written) {
-                clock_written = true;
-                std::FILE* f = std::fopen(opt.clock_out.c_str(), "w");
-                if (f == nullptr) {
-                    std::fprintf(stderr, "plumb play: cannot write %s\n", opt.clock_out.c_str());
-                    failed = true;
-                    break;
-                }
-                // steady_clock is CLOCK_MONOTONIC: other processes on the host read the same.
-                std::fprintf(
-                    f, "steady_t0_ns %lld\nbag_t0_ns %lld\nrate %.9g\n",
-                    static_cast<long long>(std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                               pass_start.time_since_epoch())
-                                               .count()),
-                    static_cast<long long>(bag_t0_ns), opt.rate);
-                std::fclose(f);
-            }
-        }
-        const double offset_s = static_cast<double>(item.time_ns - bag_t0_ns) * 1e-9;
-        // A cloud held for its end time goes out before anything recorded after that time.
-        if (held_cloud && held_due_s <= offset_s) send_held();
-        if (opt.rate > 0.0) {
-            sleep_until(due(offset_s));
-            if (g_stop.load()) break;
-        }
-        const bool is_lidar = item.kind != PlayItem::Kind::kImu;
-        if (muted(is_lidar ? opt.mute_lidar : opt.mute_imu, offset_s)) {
-            ++muted_msgs;
-            ahead.recycle(std::move(item.cloud));
-            ahead.recycle(std::move(item.livox));
-            continue;
-        }
-        io::Status st = io::Ok{};
-        if (item.kind == PlayItem::Kind::kCloud && cloud_writer) {
-            if (item.end_stamp_s >= 0.0) {
-                send_held();  // the previous sweep ended before this one's record time
-                held_due_s =
-                    std::max(offset_s, item.end_stamp_s - static_cast<double>(bag_t0_ns) * 1e-9);
-                held_cloud = std::move(item.cloud);
-                continue;
-            }
-            st = cloud_writer->write(*item.cloud);
-            if (st) ++clouds;
-            ahead.recycle(std::move(item.cloud));
-        } else if (item.kind == PlayItem::Kind::kLivox && livox_writer) {
-            st = livox_writer->write(*item.livox);
-            if (st) ++clouds;
-            ahead.recycle(std::move(item.livox));
-        } else if (item.kind == PlayItem::Kind::kImu && imu_writer) {
-            st = imu_writer->write(item.imu);
-            if (st) ++imus;
-        }
-        report(st);
-    }
+    Player player(opt, &writers, &ahead);
+    const bool played = player.run();
     ahead.close();
     const std::uint64_t unreadable = ahead.unreadable();
-    if (failed) return 1;
+    if (!played) return 1;
 
     // Reliable readers get everything before the writers go away.
     constexpr double kAckTimeoutS = 5.0;
     bool acked = true;
-    if (cloud_writer) acked = cloud_writer->wait_for_acks(kAckTimeoutS) && acked;
-    if (livox_writer) acked = livox_writer->wait_for_acks(kAckTimeoutS) && acked;
-    if (imu_writer) acked = imu_writer->wait_for_acks(kAckTimeoutS) && acked;
+    if (writers.cloud) acked = writers.cloud->wait_for_acks(kAckTimeoutS) && acked;
+    if (writers.livox) acked = writers.livox->wait_for_acks(kAckTimeoutS) && acked;
+    if (writers.imu) acked = writers.imu->wait_for_acks(kAckTimeoutS) && acked;
     const double wall_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
     if (!opt.quiet) {
         std::printf("published %llu clouds and %llu IMU samples in %.2f s (%llu muted)%s%s\n",
-                    static_cast<unsigned long long>(clouds), static_cast<unsigned long long>(imus),
-                    wall_s, static_cast<unsigned long long>(muted_msgs),
+                    static_cast<unsigned long long>(player.clouds),
+                    static_cast<unsigned long long>(player.imus), wall_s,
+                    static_cast<unsigned long long>(player.muted_msgs),
                     g_stop.load() ? " (stopped)" : "",
                     acked ? "" : "; some readers did not acknowledge everything");
     }
@@ -597,11 +669,11 @@ int cmd_play(int argc, char** argv) {
         std::fprintf(stderr, "plumb play: %llu messages could not be read and were skipped\n",
                      static_cast<unsigned long long>(unreadable));
     }
-    if (write_errors > 0) {
+    if (player.write_errors > 0) {
         std::fprintf(stderr, "plumb play: %llu messages could not be written\n",
-                     static_cast<unsigned long long>(write_errors));
+                     static_cast<unsigned long long>(player.write_errors));
     }
-    return write_errors > 0 || unreadable > 0 ? 1 : 0;
+    return player.write_errors > 0 || unreadable > 0 ? 1 : 0;
 }
 
 }  // namespace plumb::bench
