@@ -493,6 +493,142 @@ std::string outcome_counts_text(const LayoutCounts& c) {
     return text.empty() ? "-" : text;
 }
 
+// `plumb stats DIR --json`: the campaign statistics as one JSON object.
+void print_dir_json(const std::string& dir, const CampaignOptions& options,
+                    const CampaignRuns& scanned, const CampaignStats& stats) {
+    JsonWriter w(2);
+    w.begin_object()
+        .field("results_dir", dir)
+        .field("baseline_layout", stats.baseline_layout)
+        .field("margin", options.tost.margin)
+        .field("manifests", scanned.runs.size())
+        .field("repeated_cells", stats.repeated_cells);
+    w.key("unreadable").begin_array();
+    for (const auto& u : scanned.unreadable) {
+        w.begin_object().field("path", u.path).field("reason", u.reason).end_object();
+    }
+    w.end_array();
+    w.key("layouts").begin_object();
+    for (const auto& [layout, c] : stats.counts) {
+        w.key(layout).begin_object();
+        w.field("runs", c.runs).field("accuracy_runs", c.accuracy_runs);
+        w.field("resets", c.resets).field("arc_flagged", c.arc_flagged);
+        w.key("other").begin_object();
+        for (const auto& [outcome, count] : c.other) w.field(outcome, count);
+        w.end_object().end_object();
+    }
+    w.end_object();
+    w.key("comparisons").begin_array();
+    for (const auto& cmp : stats.comparisons) {
+        w.begin_object().field("layout", cmp.layout).field("metric", to_string(cmp.metric));
+        if (cmp.has_result) {
+            write_tost_fields(w, cmp.tost);
+        } else {
+            w.field("n", cmp.sequences.size()).field("why_not", cmp.why_not);
+        }
+        w.key("sequences").begin_array();
+        for (const auto& s : cmp.sequences) w.value(s);
+        w.end_array();
+        write_excluded(w, cmp.excluded);
+        write_unpaired(w, cmp.unpaired);
+        w.end_object();
+    }
+    w.end_array();
+    w.key("interactions").begin_array();
+    for (const auto& in : stats.interactions) {
+        w.begin_object().field("metric", to_string(in.metric));
+        if (in.has_result) {
+            w.field("n", in.result.sequences.size());
+            write_summary(w, "interaction", in.result.interaction_summary);
+            w.key("wilcoxon").begin_object();
+            write_wilcoxon_fields(w, in.result.wilcoxon);
+            w.end_object();
+        } else {
+            w.field("why_not", in.why_not);
+        }
+        write_excluded(w, in.excluded);
+        write_unpaired(w, in.unpaired);
+        w.end_object();
+    }
+    w.end_array();
+    w.end_object();
+    std::fputs(w.str().c_str(), stdout);
+}
+
+// The unpaired and excluded values of every comparison, under one heading.
+void print_not_paired(const CampaignStats& stats) {
+    bool header = false;
+    for (const auto& cmp : stats.comparisons) {
+        for (const auto& u : cmp.unpaired) {
+            if (!header) std::printf("\n  not paired (reset, failed or missing runs):\n");
+            header = true;
+            std::string missing;
+            for (const auto& l : u.missing_from) missing += (missing.empty() ? "" : ", ") + l;
+            std::printf("    %-16s %-7s %s: no %s value\n", cmp.layout.c_str(),
+                        to_string(cmp.metric), u.sequence.c_str(), missing.c_str());
+        }
+        for (const auto& e : cmp.excluded) {
+            if (!header) std::printf("\n  not paired (reset, failed or missing runs):\n");
+            header = true;
+            std::printf("    %-16s %-7s %s: %s value %g is %s\n", cmp.layout.c_str(),
+                        to_string(cmp.metric), e.sequence.c_str(), e.label.c_str(), e.value,
+                        e.reason.c_str());
+        }
+    }
+}
+
+// `plumb stats DIR`: outcome counts, the TOST table and the interactions.
+void print_dir_table(const std::string& dir, const CampaignOptions& options,
+                     const CampaignRuns& scanned, const CampaignStats& stats) {
+    std::printf("plumb stats %s\n", dir.c_str());
+    std::printf("  manifests  %zu read, %zu skipped\n", scanned.runs.size(),
+                scanned.unreadable.size());
+    std::printf("  baseline   %s\n", stats.baseline_layout.c_str());
+    std::printf("  margin     +-%g%%\n", 100.0 * options.tost.margin);
+    if (stats.repeated_cells > 0) {
+        std::printf("  repeats    %zu (sequence, layout) cells have repeats: median used\n",
+                    stats.repeated_cells);
+    }
+    std::printf("\n  %-16s %6s %9s %7s %6s  %s\n", "layout", "runs", "accuracy", "resets (R)", "A",
+                "other outcomes (not paired)");
+    for (const auto& [layout, c] : stats.counts) {
+        std::printf("  %-16s %6zu %9zu %10zu %6zu  %s\n", layout.c_str(), c.runs, c.accuracy_runs,
+                    c.resets, c.arc_flagged, outcome_counts_text(c).c_str());
+    }
+    std::printf("  (R: reset, no accuracy value; A: path length implausible, metrics kept)\n");
+    std::printf("\n  %-16s %-7s %4s %9s %21s %10s %-6s %14s\n", "layout", "metric", "n", "mean %",
+                "90% CI %", "p", "equiv", "median B-A m");
+    for (const auto& cmp : stats.comparisons) {
+        if (!cmp.has_result) {
+            std::printf("  %-16s %-7s %4zu  (%s)\n", cmp.layout.c_str(), to_string(cmp.metric),
+                        cmp.sequences.size(), cmp.why_not.c_str());
+            continue;
+        }
+        const TostResult& r = cmp.tost;
+        char ci[64];
+        std::snprintf(ci, sizeof(ci), "[%+.2f, %+.2f]", r.ci_lo_pct, r.ci_hi_pct);
+        std::printf("  %-16s %-7s %4zu %+9.2f %21s %10.3g %-6s %+14.6g\n", cmp.layout.c_str(),
+                    to_string(cmp.metric), r.n, r.mean_effect_pct, ci, r.p,
+                    r.equivalent ? "yes" : "no", r.diff_m.median);
+    }
+    if (!stats.interactions.empty()) {
+        std::printf("\n  interaction I = D(g,ba) - D(g) - D(ba), D(x) = x - online, Wilcoxon:\n");
+        std::printf("  %-7s %4s %14s %14s %10s %s\n", "metric", "n", "mean I m", "median I m", "p",
+                    "method");
+    }
+    for (const auto& in : stats.interactions) {
+        if (!in.has_result) {
+            std::printf("  %-7s (%s)\n", to_string(in.metric), in.why_not.c_str());
+            continue;
+        }
+        const InteractionResult& r = in.result;
+        std::printf("  %-7s %4zu %+14.6g %+14.6g %10.3g %s\n", to_string(in.metric),
+                    r.sequences.size(), r.interaction_summary.mean, r.interaction_summary.median,
+                    r.wilcoxon.p, to_string(r.wilcoxon.method));
+    }
+    print_not_paired(stats);
+}
+
 int run_dir(int argc, char** argv) {
     Args args;
     if (int rc = parse_args(argc, argv, 1, {"--margin", "--baseline-layout"}, {"--json"}, kDirUsage,
@@ -526,128 +662,9 @@ int run_dir(int argc, char** argv) {
         return 1;
     }
     if (args.flags.count("--json") != 0) {
-        JsonWriter w(2);
-        w.begin_object()
-            .field("results_dir", dir)
-            .field("baseline_layout", stats->baseline_layout)
-            .field("margin", options.tost.margin)
-            .field("manifests", scanned->runs.size())
-            .field("repeated_cells", stats->repeated_cells);
-        w.key("unreadable").begin_array();
-        for (const auto& u : scanned->unreadable) {
-            w.begin_object().field("path", u.path).field("reason", u.reason).end_object();
-        }
-        w.end_array();
-        w.key("layouts").begin_object();
-        for (const auto& [layout, c] : stats->counts) {
-            w.key(layout).begin_object();
-            w.field("runs", c.runs).field("accuracy_runs", c.accuracy_runs);
-            w.field("resets", c.resets).field("arc_flagged", c.arc_flagged);
-            w.key("other").begin_object();
-            for (const auto& [outcome, count] : c.other) w.field(outcome, count);
-            w.end_object().end_object();
-        }
-        w.end_object();
-        w.key("comparisons").begin_array();
-        for (const auto& cmp : stats->comparisons) {
-            w.begin_object().field("layout", cmp.layout).field("metric", to_string(cmp.metric));
-            if (cmp.has_result) {
-                write_tost_fields(w, cmp.tost);
-            } else {
-                w.field("n", cmp.sequences.size()).field("why_not", cmp.why_not);
-            }
-            w.key("sequences").begin_array();
-            for (const auto& s : cmp.sequences) w.value(s);
-            w.end_array();
-            write_excluded(w, cmp.excluded);
-            write_unpaired(w, cmp.unpaired);
-            w.end_object();
-        }
-        w.end_array();
-        w.key("interactions").begin_array();
-        for (const auto& in : stats->interactions) {
-            w.begin_object().field("metric", to_string(in.metric));
-            if (in.has_result) {
-                w.field("n", in.result.sequences.size());
-                write_summary(w, "interaction", in.result.interaction_summary);
-                w.key("wilcoxon").begin_object();
-                write_wilcoxon_fields(w, in.result.wilcoxon);
-                w.end_object();
-            } else {
-                w.field("why_not", in.why_not);
-            }
-            write_excluded(w, in.excluded);
-            write_unpaired(w, in.unpaired);
-            w.end_object();
-        }
-        w.end_array();
-        w.end_object();
-        std::fputs(w.str().c_str(), stdout);
-        return 0;
-    }
-    std::printf("plumb stats %s\n", dir.c_str());
-    std::printf("  manifests  %zu read, %zu skipped\n", scanned->runs.size(),
-                scanned->unreadable.size());
-    std::printf("  baseline   %s\n", stats->baseline_layout.c_str());
-    std::printf("  margin     +-%g%%\n", 100.0 * options.tost.margin);
-    if (stats->repeated_cells > 0) {
-        std::printf("  repeats    %zu (sequence, layout) cells have repeats: median used\n",
-                    stats->repeated_cells);
-    }
-    std::printf("\n  %-16s %6s %9s %7s %6s  %s\n", "layout", "runs", "accuracy", "resets (R)", "A",
-                "other outcomes (not paired)");
-    for (const auto& [layout, c] : stats->counts) {
-        std::printf("  %-16s %6zu %9zu %10zu %6zu  %s\n", layout.c_str(), c.runs, c.accuracy_runs,
-                    c.resets, c.arc_flagged, outcome_counts_text(c).c_str());
-    }
-    std::printf("  (R: reset, no accuracy value; A: path length implausible, metrics kept)\n");
-    std::printf("\n  %-16s %-7s %4s %9s %21s %10s %-6s %14s\n", "layout", "metric", "n", "mean %",
-                "90% CI %", "p", "equiv", "median B-A m");
-    for (const auto& cmp : stats->comparisons) {
-        if (!cmp.has_result) {
-            std::printf("  %-16s %-7s %4zu  (%s)\n", cmp.layout.c_str(), to_string(cmp.metric),
-                        cmp.sequences.size(), cmp.why_not.c_str());
-            continue;
-        }
-        const TostResult& r = cmp.tost;
-        char ci[64];
-        std::snprintf(ci, sizeof(ci), "[%+.2f, %+.2f]", r.ci_lo_pct, r.ci_hi_pct);
-        std::printf("  %-16s %-7s %4zu %+9.2f %21s %10.3g %-6s %+14.6g\n", cmp.layout.c_str(),
-                    to_string(cmp.metric), r.n, r.mean_effect_pct, ci, r.p,
-                    r.equivalent ? "yes" : "no", r.diff_m.median);
-    }
-    if (!stats->interactions.empty()) {
-        std::printf("\n  interaction I = D(g,ba) - D(g) - D(ba), D(x) = x - online, Wilcoxon:\n");
-        std::printf("  %-7s %4s %14s %14s %10s %s\n", "metric", "n", "mean I m", "median I m", "p",
-                    "method");
-    }
-    for (const auto& in : stats->interactions) {
-        if (!in.has_result) {
-            std::printf("  %-7s (%s)\n", to_string(in.metric), in.why_not.c_str());
-            continue;
-        }
-        const InteractionResult& r = in.result;
-        std::printf("  %-7s %4zu %+14.6g %+14.6g %10.3g %s\n", to_string(in.metric),
-                    r.sequences.size(), r.interaction_summary.mean, r.interaction_summary.median,
-                    r.wilcoxon.p, to_string(r.wilcoxon.method));
-    }
-    bool header = false;
-    for (const auto& cmp : stats->comparisons) {
-        for (const auto& u : cmp.unpaired) {
-            if (!header) std::printf("\n  not paired (reset, failed or missing runs):\n");
-            header = true;
-            std::string missing;
-            for (const auto& l : u.missing_from) missing += (missing.empty() ? "" : ", ") + l;
-            std::printf("    %-16s %-7s %s: no %s value\n", cmp.layout.c_str(),
-                        to_string(cmp.metric), u.sequence.c_str(), missing.c_str());
-        }
-        for (const auto& e : cmp.excluded) {
-            if (!header) std::printf("\n  not paired (reset, failed or missing runs):\n");
-            header = true;
-            std::printf("    %-16s %-7s %s: %s value %g is %s\n", cmp.layout.c_str(),
-                        to_string(cmp.metric), e.sequence.c_str(), e.label.c_str(), e.value,
-                        e.reason.c_str());
-        }
+        print_dir_json(dir, options, *scanned, *stats);
+    } else {
+        print_dir_table(dir, options, *scanned, *stats);
     }
     return 0;
 }
