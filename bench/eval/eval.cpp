@@ -6,7 +6,9 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <optional>
 #include <tuple>
+#include <utility>
 
 namespace plumb::bench {
 namespace {
@@ -106,43 +108,44 @@ double median_of(std::vector<double> values) {
     return 0.5 * (lower + upper);
 }
 
+constexpr std::pair<AssociationMode, const char*> kAssociationNames[] = {
+    {AssociationMode::kNearest, "nearest"},
+    {AssociationMode::kInterpolate, "interpolate"},
+    {AssociationMode::kIndex, "index"}};
+constexpr std::pair<AlignmentMode, const char*> kAlignmentNames[] = {
+    {AlignmentMode::kPrefix, "prefix"},
+    {AlignmentMode::kAll, "all"},
+    {AlignmentMode::kNone, "none"}};
+
+template <class E, std::size_t N>
+const char* name_in(const std::pair<E, const char*> (&names)[N], E value) {
+    for (const auto& [v, name] : names) {
+        if (v == value) return name;
+    }
+    return "unknown";
+}
+
+template <class E, std::size_t N>
+std::optional<E> value_in(const std::pair<E, const char*> (&names)[N], const std::string& name) {
+    for (const auto& [v, n] : names) {
+        if (name == n) return v;
+    }
+    return std::nullopt;
+}
+
 }  // namespace
 
-const char* to_string(AssociationMode mode) {
-    switch (mode) {
-        case AssociationMode::kNearest:
-            return "nearest";
-        case AssociationMode::kInterpolate:
-            return "interpolate";
-        case AssociationMode::kIndex:
-            return "index";
-    }
-    return "unknown";
-}
+const char* to_string(AssociationMode mode) { return name_in(kAssociationNames, mode); }
 
-const char* to_string(AlignmentMode mode) {
-    switch (mode) {
-        case AlignmentMode::kPrefix:
-            return "prefix";
-        case AlignmentMode::kAll:
-            return "all";
-        case AlignmentMode::kNone:
-            return "none";
-    }
-    return "unknown";
-}
+const char* to_string(AlignmentMode mode) { return name_in(kAlignmentNames, mode); }
 
 io::Expected<AssociationMode> parse_association_mode(const std::string& name) {
-    if (name == "nearest") return AssociationMode::kNearest;
-    if (name == "interpolate") return AssociationMode::kInterpolate;
-    if (name == "index") return AssociationMode::kIndex;
+    if (const auto mode = value_in(kAssociationNames, name)) return *mode;
     return io::Error{"unknown association '" + name + "' (expected nearest, interpolate or index)"};
 }
 
 io::Expected<AlignmentMode> parse_alignment_mode(const std::string& name) {
-    if (name == "prefix") return AlignmentMode::kPrefix;
-    if (name == "all") return AlignmentMode::kAll;
-    if (name == "none") return AlignmentMode::kNone;
+    if (const auto mode = value_in(kAlignmentNames, name)) return *mode;
     return io::Error{"unknown alignment '" + name + "' (expected prefix, all or none)"};
 }
 

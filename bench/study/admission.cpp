@@ -9,6 +9,7 @@
 #include <map>
 #include <set>
 
+#include "job_keys.hpp"
 #include "plumb/bench/csv.hpp"
 #include "plumb/bench/json.hpp"
 #include "plumb/bench/stats.hpp"
@@ -175,11 +176,7 @@ void read_runs(AdmissionWork& w) {
     for (std::size_t i = 0; i < rows->size(); ++i) {
         const JobsCsvRow& row = (*rows)[i];
         AdmittedRun run;
-        run.id = row.id;
-        run.sequence = row.sequence;
-        run.modifier = row.modifier;
-        run.layout = row.layout;
-        run.repeat = row.repeat;
+        copy_job_keys(row, &run);
         const std::string dir = (fs::path(results_dir) / row.dir).string();
         std::string text;
         RunFacts& f = facts[i];

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <map>
 
+#include "job_keys.hpp"
 #include "plumb/bench/csv.hpp"
 #include "plumb/bench/stats.hpp"
 #include "plumb/bench/study.hpp"
@@ -49,11 +50,7 @@ io::Expected<RuntimeAudit> runtime_audit(const std::string& results_dir,
             continue;
         }
         RunTiming rt;
-        rt.id = row.id;
-        rt.sequence = row.sequence;
-        rt.modifier = row.modifier;
-        rt.layout = row.layout;
-        rt.repeat = row.repeat;
+        copy_job_keys(row, &rt);
         std::vector<double> core, match, jac, alg;
         double sum_core = 0.0, sum_match = 0.0, sum_alg = 0.0;
         // The first scans build the map and warm caches: excluded (DESIGN.md §6).

@@ -57,6 +57,17 @@ bool parse_u64(const char* s, std::uint64_t* out) {
     return true;
 }
 
+// `parse(v)` into *out, or its message into *err.
+template <class T, class Parse>
+void parse_into(Parse parse, const char* v, T* out, std::string* err) {
+    const auto r = parse(v);
+    if (r) {
+        *out = *r;
+    } else {
+        *err = r.error();
+    }
+}
+
 void print_spec(const SimSpec& s, io::BagCompression compression, const std::string& out) {
     const sim::LidarRig& rig = sim::lidar_rig(s.lidar);
     std::printf("plumb sim configuration\n");
@@ -174,35 +185,15 @@ int cmd_sim(int argc, char** argv) {
         bool ok = true;
         std::string err;
         if (a == "--scene") {
-            const auto r = sim::parse_scene(v);
-            if (r)
-                spec.scene = *r;
-            else
-                err = r.error();
+            parse_into(sim::parse_scene, v, &spec.scene, &err);
         } else if (a == "--motion") {
-            const auto r = sim::parse_motion(v);
-            if (r)
-                spec.motion = *r;
-            else
-                err = r.error();
+            parse_into(sim::parse_motion, v, &spec.motion, &err);
         } else if (a == "--lidar") {
-            const auto r = sim::parse_lidar(v);
-            if (r)
-                spec.lidar = *r;
-            else
-                err = r.error();
+            parse_into(sim::parse_lidar, v, &spec.lidar, &err);
         } else if (a == "--start") {
-            const auto r = sim::parse_start(v);
-            if (r)
-                spec.start = *r;
-            else
-                err = r.error();
+            parse_into(sim::parse_start, v, &spec.start, &err);
         } else if (a == "--compression") {
-            const auto r = parse_compression(v);
-            if (r)
-                compression = *r;
-            else
-                err = r.error();
+            parse_into(parse_compression, v, &compression, &err);
         } else if (a == "--duration-s") {
             ok = parse_double(v, &spec.duration_s);
         } else if (a == "--gravity-mps2") {

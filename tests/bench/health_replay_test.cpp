@@ -16,6 +16,7 @@
 #include "plumb/io/config.hpp"
 #include "plumb/io/modifiers.hpp"
 #include "support/bench_files.hpp"
+#include "support/bench_sim_bag.hpp"
 #include "support/sim_fixture.hpp"
 
 namespace plumb::bench {
@@ -73,16 +74,13 @@ class CorruptImu final : public io::Source {
 class HealthReplay : public ::testing::Test {
   protected:
     static void SetUpTestSuite() {
-        dir_ = test::fresh_temp_dir("plumb_health_replay");
-        bag_ = dir_ + "/hall50.bag";
-        auto summary = simulate_to_bag(sim::test::hall_walk_spec(50.0, 5), bag_);
-        ASSERT_TRUE(summary.ok()) << summary.error();
-        gt_ = ground_truth_path(bag_);
+        const test::SimulatedBag s = test::simulated_bag("plumb_health_replay", "hall50.bag",
+                                                         sim::test::hall_walk_spec(50.0, 5));
+        dir_ = s.dir;
+        bag_ = s.bag;
+        gt_ = s.gt;
     }
-    static void TearDownTestSuite() {
-        std::error_code ec;
-        fs::remove_all(dir_, ec);
-    }
+    static void TearDownTestSuite() { test::remove_dir(dir_); }
 
     static io::PlumbConfig config() {
         auto c = io::load_config(std::string(PLUMB_SOURCE_DIR) + "/config/vlp16.yaml");

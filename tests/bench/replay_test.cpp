@@ -17,6 +17,7 @@
 #include "plumb/io/config.hpp"
 #include "plumb/io/trajectory_io.hpp"
 #include "support/bench_files.hpp"
+#include "support/bench_sim_bag.hpp"
 #include "support/sim_fixture.hpp"
 
 namespace plumb::bench {
@@ -29,18 +30,15 @@ class ReplayTest : public ::testing::Test {
   protected:
     static void SetUpTestSuite() {
         // One directory per process: ctest runs the tests of this suite in parallel processes.
-        dir_ = test::fresh_temp_dir("plumb_replay_test");
-        bag_ = dir_ + "/hall.bag";
-        auto summary = simulate_to_bag(sim::test::hall_walk_spec(15.0, 3), bag_);
-        ASSERT_TRUE(summary.ok()) << summary.error();
-        gt_ = ground_truth_path(bag_);
-        path_length_m_ = summary->path_length_m;
+        const test::SimulatedBag s = test::simulated_bag("plumb_replay_test", "hall.bag",
+                                                         sim::test::hall_walk_spec(15.0, 3));
+        dir_ = s.dir;
+        bag_ = s.bag;
+        gt_ = s.gt;
+        path_length_m_ = s.summary.path_length_m;
     }
 
-    static void TearDownTestSuite() {
-        std::error_code ec;
-        fs::remove_all(dir_, ec);
-    }
+    static void TearDownTestSuite() { test::remove_dir(dir_); }
 
     static ReplaySummary replay(const std::string& out, bool timing) {
         auto config = io::load_config(std::string(PLUMB_SOURCE_DIR) + "/config/vlp16.yaml");

@@ -34,4 +34,10 @@ inline std::string fresh_temp_dir(const std::string& name) {
     return dir.string();
 }
 
+// Removes `dir` and everything in it, quietly.
+inline void remove_dir(const std::string& dir) {
+    std::error_code ec;
+    std::filesystem::remove_all(dir, ec);
+}
+
 }  // namespace plumb::bench::test
