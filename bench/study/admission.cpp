@@ -2,6 +2,8 @@
 // paired runs saw the same frames, the host did not sleep, |g| kept its magnitude, removed
 // states stayed put and paired runs started from the same gravity direction. Each check is
 // one function over the facts read once from the results directory.
+#include "plumb/bench/study/admission.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -13,7 +15,7 @@
 #include "plumb/bench/csv.hpp"
 #include "plumb/bench/json.hpp"
 #include "plumb/bench/stats.hpp"
-#include "plumb/bench/study.hpp"
+#include "plumb/bench/study/run.hpp"
 #include "plumb/io/config.hpp"
 
 namespace plumb::bench {

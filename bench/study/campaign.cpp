@@ -1,5 +1,7 @@
 // Campaign files: parsing with file:line errors, expansion into the job list, command lines and
 // the Slurm job array script (DESIGN.md §6).
+#include "plumb/bench/study/campaign.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <cctype>
@@ -11,7 +13,6 @@
 #include <sstream>
 
 #include "plumb/bench/csv.hpp"
-#include "plumb/bench/study.hpp"
 #include "plumb/core/layout.hpp"
 #include "plumb/io/config.hpp"
 #include "plumb/io/modifiers.hpp"

@@ -2,7 +2,7 @@
 // record the admission or the runtime audit keeps of it. Private to plumb_bench_study.
 #pragma once
 
-#include "plumb/bench/study.hpp"
+#include "plumb/bench/study/run.hpp"
 
 namespace plumb::bench {
 

@@ -4,7 +4,7 @@
 #include <fstream>
 
 #include "plumb/bench/csv.hpp"
-#include "plumb/bench/study.hpp"
+#include "plumb/bench/study/run.hpp"
 
 namespace plumb::bench {
 

@@ -2,6 +2,8 @@
 // correction-regime boundary under dropouts, direction-factor effects, per-modifier cells,
 // declared contrasts, runtime audit), outcome counts and admission, the data files the plots
 // are drawn from, and the PNG plots through bench/scripts/report.py (DESIGN.md §6).
+#include "plumb/bench/study/report.hpp"
+
 #include <unistd.h>
 
 #include <algorithm>
@@ -12,7 +14,8 @@
 #include <map>
 #include <sstream>
 
-#include "plumb/bench/study.hpp"
+#include "plumb/bench/study/admission.hpp"
+#include "plumb/bench/study/campaign.hpp"
 #include "report_parts.hpp"
 
 namespace plumb::bench {

@@ -13,7 +13,8 @@
 #include <vector>
 
 #include "plumb/bench/stats.hpp"
-#include "plumb/bench/study.hpp"
+#include "plumb/bench/study/admission.hpp"
+#include "plumb/bench/study/campaign.hpp"
 
 namespace plumb::bench::report {
 

@@ -4,6 +4,7 @@
 #include <ostream>
 #include <vector>
 
+#include "plumb/bench/study/runtime_audit.hpp"
 #include "report_parts.hpp"
 
 namespace plumb::bench::report {

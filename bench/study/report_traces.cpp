@@ -9,6 +9,7 @@
 #include "plumb/bench/csv.hpp"
 #include "plumb/bench/eval.hpp"
 #include "plumb/bench/json.hpp"
+#include "plumb/bench/study/run.hpp"
 #include "plumb/io/modifiers.hpp"
 #include "plumb/io/trajectory_io.hpp"
 #include "report_parts.hpp"

@@ -1,5 +1,7 @@
 // The campaign runner: one `plumb replay` child process per job (fork/exec), N at a time, or
 // one at a time under an exclusive flock for timing; resume by manifest; jobs.csv at the end.
+#include "plumb/bench/study/run.hpp"
+
 #include <fcntl.h>
 #include <sys/file.h>
 #include <sys/wait.h>
@@ -16,7 +18,6 @@
 #include <sstream>
 
 #include "plumb/bench/json.hpp"
-#include "plumb/bench/study.hpp"
 
 namespace plumb::bench {
 namespace {

@@ -1,5 +1,7 @@
 // The runtime audit over each run's scans.csv timing columns (DESIGN.md §6): medians per run,
 // shares of the core time, and serial A/B pairs of two layouts.
+#include "plumb/bench/study/runtime_audit.hpp"
+
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -7,7 +9,7 @@
 #include "job_keys.hpp"
 #include "plumb/bench/csv.hpp"
 #include "plumb/bench/stats.hpp"
-#include "plumb/bench/study.hpp"
+#include "plumb/bench/study/run.hpp"
 
 namespace plumb::bench {
 namespace {

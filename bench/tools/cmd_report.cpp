@@ -5,7 +5,7 @@
 #include <string>
 
 #include "plumb/bench/commands.hpp"
-#include "plumb/bench/study.hpp"
+#include "plumb/bench/study/report.hpp"
 
 namespace plumb::bench {
 namespace {
