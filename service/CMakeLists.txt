@@ -43,41 +43,41 @@ else()
 endif()
 include(GNUInstallDirs)
 
-  # plumbd: field mode (DDS in and out) and --demo (the built-in simulator as the sensor).
-  add_executable(plumbd ${CMAKE_CURRENT_SOURCE_DIR}/tools/plumbd_main.cpp)
-  target_link_libraries(plumbd PRIVATE plumb_service plumb_bench plumb_warnings)
-  # --demo finds sim.yaml and the loopback Cyclone XML under the install prefix, or next to the
-  # binary (BINDIR/../etc/plumb): the build tree gets a copy of config/ there, so no path of the
-  # build machine is compiled in.
-  target_compile_definitions(plumbd PRIVATE
-    PLUMB_INSTALL_CONFIG_DIR="${CMAKE_INSTALL_FULL_SYSCONFDIR}/plumb")
-  file(GLOB_RECURSE PLUMB_CONFIG_TREE RELATIVE ${PROJECT_SOURCE_DIR}/config CONFIGURE_DEPENDS
-    ${PROJECT_SOURCE_DIR}/config/*.yaml ${PROJECT_SOURCE_DIR}/config/*.xml)
-  foreach(f ${PLUMB_CONFIG_TREE})
-    configure_file(${PROJECT_SOURCE_DIR}/config/${f} ${PROJECT_BINARY_DIR}/etc/plumb/${f} COPYONLY)
-  endforeach()
-  # cmake --install: binary, every rig config and the Cyclone XML under SYSCONFDIR/plumb, the
-  # unit (its paths rewritten to this prefix) and the real-time drop-in. The drop-in is always
-  # installed as an example under DATADIR/plumb/systemd; with PLUMB_INSTALL_REALTIME_DROPIN it is
-  # also put in plumbd.service.d/, where systemd applies it.
-  option(PLUMB_INSTALL_REALTIME_DROPIN "install the real-time drop-in into plumbd.service.d" OFF)
-  install(TARGETS plumbd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-  file(GLOB PLUMB_CONFIG_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/config/*.yaml)
-  install(FILES ${PLUMB_CONFIG_FILES} ${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml
-    DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/plumb)  # /etc/plumb for prefix /usr
-  file(READ ${PROJECT_SOURCE_DIR}/systemd/plumbd.service PLUMB_UNIT)
-  string(REPLACE "/usr/local/bin/plumbd" "${CMAKE_INSTALL_FULL_BINDIR}/plumbd" PLUMB_UNIT
-    "${PLUMB_UNIT}")
-  string(REPLACE "/etc/plumb/" "${CMAKE_INSTALL_FULL_SYSCONFDIR}/plumb/" PLUMB_UNIT "${PLUMB_UNIT}")
-  file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/plumbd.service CONTENT "${PLUMB_UNIT}")
-  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
-    ${PROJECT_SOURCE_DIR}/systemd/plumbd.service)
-  # systemd reads units from PREFIX/lib/systemd/system (/usr and /usr/local), never lib64/.
-  set(PLUMB_UNIT_DIR lib/systemd/system)
-  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/plumbd.service DESTINATION ${PLUMB_UNIT_DIR})
+# plumbd: field mode (DDS in and out) and --demo (the built-in simulator as the sensor).
+add_executable(plumbd ${CMAKE_CURRENT_SOURCE_DIR}/tools/plumbd_main.cpp)
+target_link_libraries(plumbd PRIVATE plumb_service plumb_io_sim plumb_warnings)
+# --demo finds sim.yaml and the loopback Cyclone XML under the install prefix, or next to the
+# binary (BINDIR/../etc/plumb): the build tree gets a copy of config/ there, so no path of the
+# build machine is compiled in.
+target_compile_definitions(plumbd PRIVATE
+  PLUMB_INSTALL_CONFIG_DIR="${CMAKE_INSTALL_FULL_SYSCONFDIR}/plumb")
+file(GLOB_RECURSE PLUMB_CONFIG_TREE RELATIVE ${PROJECT_SOURCE_DIR}/config CONFIGURE_DEPENDS
+  ${PROJECT_SOURCE_DIR}/config/*.yaml ${PROJECT_SOURCE_DIR}/config/*.xml)
+foreach(f ${PLUMB_CONFIG_TREE})
+  configure_file(${PROJECT_SOURCE_DIR}/config/${f} ${PROJECT_BINARY_DIR}/etc/plumb/${f} COPYONLY)
+endforeach()
+# cmake --install: binary, every rig config and the Cyclone XML under SYSCONFDIR/plumb, the
+# unit (its paths rewritten to this prefix) and the real-time drop-in. The drop-in is always
+# installed as an example under DATADIR/plumb/systemd; with PLUMB_INSTALL_REALTIME_DROPIN it is
+# also put in plumbd.service.d/, where systemd applies it.
+option(PLUMB_INSTALL_REALTIME_DROPIN "install the real-time drop-in into plumbd.service.d" OFF)
+install(TARGETS plumbd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+file(GLOB PLUMB_CONFIG_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/config/*.yaml)
+install(FILES ${PLUMB_CONFIG_FILES} ${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml
+  DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/plumb)  # /etc/plumb for prefix /usr
+file(READ ${PROJECT_SOURCE_DIR}/systemd/plumbd.service PLUMB_UNIT)
+string(REPLACE "/usr/local/bin/plumbd" "${CMAKE_INSTALL_FULL_BINDIR}/plumbd" PLUMB_UNIT
+  "${PLUMB_UNIT}")
+string(REPLACE "/etc/plumb/" "${CMAKE_INSTALL_FULL_SYSCONFDIR}/plumb/" PLUMB_UNIT "${PLUMB_UNIT}")
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/plumbd.service CONTENT "${PLUMB_UNIT}")
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+  ${PROJECT_SOURCE_DIR}/systemd/plumbd.service)
+# systemd reads units from PREFIX/lib/systemd/system (/usr and /usr/local), never lib64/.
+set(PLUMB_UNIT_DIR lib/systemd/system)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/plumbd.service DESTINATION ${PLUMB_UNIT_DIR})
+install(FILES ${PROJECT_SOURCE_DIR}/systemd/plumbd-realtime.conf
+  DESTINATION ${CMAKE_INSTALL_DATADIR}/plumb/systemd)
+if(PLUMB_INSTALL_REALTIME_DROPIN)
   install(FILES ${PROJECT_SOURCE_DIR}/systemd/plumbd-realtime.conf
-    DESTINATION ${CMAKE_INSTALL_DATADIR}/plumb/systemd)
-  if(PLUMB_INSTALL_REALTIME_DROPIN)
-    install(FILES ${PROJECT_SOURCE_DIR}/systemd/plumbd-realtime.conf
-      DESTINATION ${PLUMB_UNIT_DIR}/plumbd.service.d RENAME realtime.conf)
-  endif()
+    DESTINATION ${PLUMB_UNIT_DIR}/plumbd.service.d RENAME realtime.conf)
+endif()

@@ -32,8 +32,15 @@ foreach(lib plumb_io_dds plumb_io_can)
   endif()
 endforeach()
 plumb_test_folder(io ${PLUMB_IO_TEST_LIBS})
-# Bench tests compare replay with the daemon's pipeline (one driver), so they link both.
-plumb_test_folder(bench plumb_bench plumb_service)
+plumb_test_folder(io/sim plumb_io_sim plumb_io)
+if(PLUMB_BUILD_BENCH)
+  # Bench tests also compare replay with the daemon's pipeline (one driver).
+  plumb_test_folder(bench plumb_bench plumb_service)
+  # These run the `plumb` executable (the command code lives there only).
+  foreach(name eval_test stats_test report_test study_test)
+    add_dependencies(${name} plumb)
+  endforeach()
+endif()
 if(TARGET plumb_service)
   plumb_test_folder(service plumb_service)
 endif()

@@ -24,7 +24,7 @@
 #include <thread>
 #include <vector>
 
-#include "plumb/bench/sim/simulator.hpp"
+#include "plumb/io/sim/simulator.hpp"
 #include "plumb/io/config.hpp"
 #include "plumb/io/modifier_flags.hpp"
 #include "plumb/service/edge.hpp"
@@ -36,7 +36,7 @@
 
 namespace {
 
-namespace sim = plumb::bench::sim;
+namespace sim = plumb::sim;
 using plumb::service::LogLevel;
 using Clock = std::chrono::steady_clock;
 

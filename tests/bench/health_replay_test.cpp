@@ -11,22 +11,19 @@
 
 #include "plumb/bench/json.hpp"
 #include "plumb/bench/replay.hpp"
-#include "plumb/bench/sim/simulator.hpp"
+#include "plumb/bench/write_bag.hpp"
 #include "plumb/io/bag_source.hpp"
 #include "plumb/io/config.hpp"
 #include "plumb/io/modifiers.hpp"
+#include "support/bench_files.hpp"
+#include "support/bench_sim_bag.hpp"
+#include "support/sim_fixture.hpp"
 
 namespace plumb::bench {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string slurp(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
+using test::slurp;
 
 std::vector<std::string> lines(const std::string& text) {
     std::vector<std::string> out;
@@ -77,26 +74,13 @@ class CorruptImu final : public io::Source {
 class HealthReplay : public ::testing::Test {
   protected:
     static void SetUpTestSuite() {
-        dir_ = (fs::temp_directory_path() /
-                ("plumb_health_replay_" + std::to_string(static_cast<long>(::getpid()))))
-                   .string();
-        fs::remove_all(dir_);
-        fs::create_directories(dir_);
-        sim::SimSpec spec;
-        spec.scene = sim::SceneKind::kHall;
-        spec.motion = sim::MotionKind::kHandheld;
-        spec.lidar = sim::LidarKind::kVlp16;
-        spec.duration_s = 50.0;
-        spec.seed = 5;
-        bag_ = dir_ + "/hall50.bag";
-        auto summary = sim::simulate_to_bag(spec, bag_);
-        ASSERT_TRUE(summary.ok()) << summary.error();
-        gt_ = sim::ground_truth_path(bag_);
+        const test::SimulatedBag s = test::simulated_bag("plumb_health_replay", "hall50.bag",
+                                                         sim::test::hall_walk_spec(50.0, 5));
+        dir_ = s.dir;
+        bag_ = s.bag;
+        gt_ = s.gt;
     }
-    static void TearDownTestSuite() {
-        std::error_code ec;
-        fs::remove_all(dir_, ec);
-    }
+    static void TearDownTestSuite() { test::remove_dir(dir_); }
 
     static io::PlumbConfig config() {
         auto c = io::load_config(std::string(PLUMB_SOURCE_DIR) + "/config/vlp16.yaml");

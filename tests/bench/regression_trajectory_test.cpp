@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "plumb/bench/sim/simulator.hpp"
+#include "plumb/io/sim/simulator.hpp"
 #include "plumb/io/config.hpp"
 #include "plumb/service/driver.hpp"
 
