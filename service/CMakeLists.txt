@@ -21,26 +21,20 @@ add_library(plumb_service STATIC ${PLUMB_SERVICE_SOURCES})
 target_include_directories(plumb_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(plumb_service PUBLIC plumb_driver plumb_io plumb_core Threads::Threads
   PRIVATE plumb_warnings spdlog::spdlog)
-# The DDS edges (readers into the rings, the Odometry/Health/tf sink), when the DDS target
-# exists (io/src/dds/dds.cmake), and the CAN heartbeat sink when the CAN target does.
+# The DDS edge (readers into the rings, the Odometry/Health/tf sink) when the DDS target exists
+# (io/src/dds/dds.cmake), the CAN edge (IMU reader, heartbeat sink) when the CAN target does.
 # Each transport is an Edge (edge.hpp) in its own file; a build without it gets the file that
 # says so (edges/absent_*.cpp), so no source tests for it with the preprocessor.
-if(TARGET plumb_io_dds)
-  target_sources(plumb_service PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/dds_io.cpp
-    ${CMAKE_CURRENT_SOURCE_DIR}/src/edges/dds.cpp)
-  target_link_libraries(plumb_service PUBLIC plumb_io_dds)
-  target_compile_definitions(plumb_service PUBLIC PLUMB_HAVE_DDS=1)
-else()
-  target_sources(plumb_service PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/edges/absent_dds.cpp)
-endif()
-if(TARGET plumb_io_can)
-  target_sources(plumb_service PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/can_heartbeat_sink.cpp
-    ${CMAKE_CURRENT_SOURCE_DIR}/src/edges/can.cpp)
-  target_link_libraries(plumb_service PUBLIC plumb_io_can)
-  target_compile_definitions(plumb_service PUBLIC PLUMB_HAVE_CAN=1)
-else()
-  target_sources(plumb_service PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/edges/absent_can.cpp)
-endif()
+function(plumb_service_edge io_target edge)
+  if(TARGET ${io_target})
+    target_sources(plumb_service PRIVATE ${ARGN} ${CMAKE_CURRENT_SOURCE_DIR}/src/edges/${edge}.cpp)
+    target_link_libraries(plumb_service PUBLIC ${io_target})
+  else()
+    target_sources(plumb_service PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/edges/absent_${edge}.cpp)
+  endif()
+endfunction()
+plumb_service_edge(plumb_io_dds dds ${CMAKE_CURRENT_SOURCE_DIR}/src/dds_io.cpp)
+plumb_service_edge(plumb_io_can can ${CMAKE_CURRENT_SOURCE_DIR}/src/can_heartbeat_sink.cpp)
 include(GNUInstallDirs)
 
 # plumbd: field mode (DDS in and out) and --demo (the built-in simulator as the sensor).

@@ -104,9 +104,9 @@ bool parse_switch(const std::string& spec, core::HealthConfig* h) {
     return true;
 }
 
-}  // namespace
 
-int cmd_replay(int argc, char** argv) {
+// What the command line asked for.
+struct ReplayArgs {
     ReplayOptions opt;
     std::string layout_override;
     std::vector<std::string> overrides;  // --set KEY=VALUE, applied in order
@@ -114,6 +114,17 @@ int cmd_replay(int argc, char** argv) {
     std::string conditioning;
     bool no_reset = false;
     io::ModifierSpec mods;
+};
+
+// -1: parsed; otherwise the exit code (0 after --help).
+int parse_replay_args(int argc, char** argv, ReplayArgs* args) {
+    ReplayOptions& opt = args->opt;
+    std::string& layout_override = args->layout_override;
+    std::vector<std::string>& overrides = args->overrides;
+    std::string& switch_spec = args->switch_spec;
+    std::string& conditioning = args->conditioning;
+    bool& no_reset = args->no_reset;
+    io::ModifierSpec& mods = args->mods;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         auto value = [&](const char* name) { return option_value(argc, argv, &i, "replay", name); };
@@ -174,25 +185,102 @@ int cmd_replay(int argc, char** argv) {
         std::fprintf(stderr, "plumb replay: BAG, --config and --out are required\n\n%s", kUsage);
         return 2;
     }
-    auto config = io::load_config(opt.config_path, overrides);
+    return -1;
+}
+
+// The config file with the overrides and the health options of the command line applied.
+// 0, or the exit code after saying why (1: the file, 2: an option).
+int replay_config(const ReplayArgs& args, io::PlumbConfig* out) {
+    auto config = io::load_config(args.opt.config_path, args.overrides);
     if (!config) {
         std::fprintf(stderr, "plumb replay: %s\n", config.error().c_str());
         return 1;
     }
-    if (!layout_override.empty() &&
-        !core::parse_layout(layout_override, &config->estimator.layout)) {
-        std::fprintf(stderr, "plumb replay: unknown layout '%s'\n", layout_override.c_str());
+    if (!args.layout_override.empty() &&
+        !core::parse_layout(args.layout_override, &config->estimator.layout)) {
+        std::fprintf(stderr, "plumb replay: unknown layout '%s'\n", args.layout_override.c_str());
         return 2;
     }
-    if (!switch_spec.empty() && !parse_switch(switch_spec, &config->health)) {
+    if (!args.switch_spec.empty() && !parse_switch(args.switch_spec, &config->health)) {
         std::fprintf(stderr,
                      "plumb replay: --switch '%s': expected never, at_time_s=T, "
                      "first_correction_gap_s=G or gravity_converged=SIGMA_DEG[/DURATION_S]\n",
-                     switch_spec.c_str());
+                     args.switch_spec.c_str());
         return 2;
     }
-    if (!conditioning.empty()) config->health.switch_conditioning = conditioning;
-    if (no_reset) config->health.reset_enabled = false;
+    if (!args.conditioning.empty()) config->health.switch_conditioning = args.conditioning;
+    if (args.no_reset) config->health.reset_enabled = false;
+    *out = std::move(*config);
+    return 0;
+}
+
+// The run's result table on stdout.
+void print_summary(const ReplaySummary& s, const ReplayOptions& opt,
+                   const io::PlumbConfig& cfg) {
+    std::printf("\n%-22s %s\n", "outcome", s.outcome.c_str());
+    if (s.imu_g_units) {
+        std::printf("%-22s accelerometer in g units detected: every sample scaled by %.4f\n", "imu",
+                    s.acc_scale);
+    } else if (s.acc_scale != 1.0) {
+        std::printf("%-22s accelerometer rescaled by %.6f (init.rescale_acc)\n", "imu",
+                    s.acc_scale);
+    }
+    if (s.init_gave_up) {
+        std::printf("%-22s never static: initialised anyway after %d moving windows\n", "init",
+                    s.init_moving_windows);
+    } else if (s.init_moving_windows > 0) {
+        std::printf("%-22s waited %d moving windows for a static one\n", "init",
+                    s.init_moving_windows);
+    }
+    std::printf("%-22s %llu imu, %llu scans\n", "events",
+                static_cast<unsigned long long>(s.imu_events),
+                static_cast<unsigned long long>(s.scan_events));
+    std::printf("%-22s %llu processed, %llu corrected\n", "scans",
+                static_cast<unsigned long long>(s.scans_processed),
+                static_cast<unsigned long long>(s.corrected));
+    for (const auto& [k, v] : s.rejections) {
+        std::printf("%-22s %s: %llu\n", "rejected", k.c_str(), static_cast<unsigned long long>(v));
+    }
+    std::printf("%-22s %.1f s sensor in %.2f s wall (x%.1f real time)\n", "throughput",
+                s.sensor_duration_s, s.wall_s, s.realtime_factor);
+    std::printf("%-22s p50 %.2f ms, p99 %.2f ms\n", "per-scan core time", s.core_ms_p50,
+                s.core_ms_p99);
+    std::printf("%-22s %.2f s\n", "longest gap", s.longest_gap_s);
+    if (s.switch_events > 0) {
+        if (s.switched) {
+            std::printf("%-22s at %.3f s (%s -> 21D family, g fixed)\n", "matched switch",
+                        s.switch_stamp_s, cfg.health.switch_conditioning.c_str());
+        } else {
+            std::printf("%-22s refused (see manifest.json health.switch_events)\n",
+                        "matched switch");
+        }
+    }
+    if (s.resets > 0) {
+        std::printf("%-22s %llu (outcome R: no accuracy value)\n", "resets",
+                    static_cast<unsigned long long>(s.resets));
+    }
+    if (s.arc_warning) {
+        std::printf("%-22s path length ratio %.3f outside [0.6, 1.6] (outcome A)\n", "warning",
+                    s.est_path_length_m / s.gt_path_length_m);
+    }
+    if (s.has_eval) {
+        std::printf("%-22s ATE %.4f m, RMSE_z %.4f m, path %.1f m (est %.1f m)\n", "accuracy",
+                    s.ate_rmse_m, s.rmse_z_m, s.gt_path_length_m, s.est_path_length_m);
+    }
+    std::printf("%-22s %s/{trajectory.tum,scans.csv,manifest.json}\n", "written",
+                opt.out_dir.c_str());
+}
+
+}  // namespace
+
+int cmd_replay(int argc, char** argv) {
+    ReplayArgs args;
+    if (const int rc = parse_replay_args(argc, argv, &args); rc >= 0) return rc;
+    ReplayOptions& opt = args.opt;
+    const io::ModifierSpec& mods = args.mods;
+    io::PlumbConfig cfg;
+    if (const int rc = replay_config(args, &cfg); rc != 0) return rc;
+    const io::PlumbConfig* config = &cfg;
     if (opt.gt_path.empty()) {
         std::string stem = opt.input_path;
         if (stem.size() > 4 && stem.compare(stem.size() - 4, 4, ".bag") == 0) {
@@ -231,60 +319,10 @@ int cmd_replay(int argc, char** argv) {
         return 1;
     }
     const ReplaySummary& s = *result;
-    std::printf("\n%-22s %s\n", "outcome", s.outcome.c_str());
-    if (s.imu_g_units) {
-        std::printf("%-22s accelerometer in g units detected: every sample scaled by %.4f\n", "imu",
-                    s.acc_scale);
-    } else if (s.acc_scale != 1.0) {
-        std::printf("%-22s accelerometer rescaled by %.6f (init.rescale_acc)\n", "imu",
-                    s.acc_scale);
-    }
-    if (s.init_gave_up) {
-        std::printf("%-22s never static: initialised anyway after %d moving windows\n", "init",
-                    s.init_moving_windows);
-    } else if (s.init_moving_windows > 0) {
-        std::printf("%-22s waited %d moving windows for a static one\n", "init",
-                    s.init_moving_windows);
-    }
-    std::printf("%-22s %llu imu, %llu scans\n", "events",
-                static_cast<unsigned long long>(s.imu_events),
-                static_cast<unsigned long long>(s.scan_events));
-    std::printf("%-22s %llu processed, %llu corrected\n", "scans",
-                static_cast<unsigned long long>(s.scans_processed),
-                static_cast<unsigned long long>(s.corrected));
-    for (const auto& [k, v] : s.rejections) {
-        std::printf("%-22s %s: %llu\n", "rejected", k.c_str(), static_cast<unsigned long long>(v));
-    }
-    std::printf("%-22s %.1f s sensor in %.2f s wall (x%.1f real time)\n", "throughput",
-                s.sensor_duration_s, s.wall_s, s.realtime_factor);
-    std::printf("%-22s p50 %.2f ms, p99 %.2f ms\n", "per-scan core time", s.core_ms_p50,
-                s.core_ms_p99);
-    std::printf("%-22s %.2f s\n", "longest gap", s.longest_gap_s);
-    if (s.switch_events > 0) {
-        if (s.switched) {
-            std::printf("%-22s at %.3f s (%s -> 21D family, g fixed)\n", "matched switch",
-                        s.switch_stamp_s, config->health.switch_conditioning.c_str());
-        } else {
-            std::printf("%-22s refused (see manifest.json health.switch_events)\n",
-                        "matched switch");
-        }
-    }
-    if (s.resets > 0) {
-        std::printf("%-22s %llu (outcome R: no accuracy value)\n", "resets",
-                    static_cast<unsigned long long>(s.resets));
-    }
-    if (s.arc_warning) {
-        std::printf("%-22s path length ratio %.3f outside [0.6, 1.6] (outcome A)\n", "warning",
-                    s.est_path_length_m / s.gt_path_length_m);
-    }
-    if (s.has_eval) {
-        std::printf("%-22s ATE %.4f m, RMSE_z %.4f m, path %.1f m (est %.1f m)\n", "accuracy",
-                    s.ate_rmse_m, s.rmse_z_m, s.gt_path_length_m, s.est_path_length_m);
-    }
-    std::printf("%-22s %s/{trajectory.tum,scans.csv,manifest.json}\n", "written",
-                opt.out_dir.c_str());
+    print_summary(s, opt, *config);
     // R and A are outcomes of a completed run, not failures of the tool.
     return s.outcome == "ok" || s.outcome == "R" || s.outcome == "A" ? 0 : 1;
 }
+
 
 }  // namespace plumb::bench

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <initializer_list>
 #include <limits>
 
 #include "plumb/io/percentile.hpp"
@@ -39,6 +40,18 @@ DriverOptions driver_options(const io::ServiceConfig& s) {
     return o;
 }
 
+// The sum of a per-status count over every status but the good ones.
+template <class Status, std::size_t N>
+std::uint64_t sum_except(const std::array<std::atomic<std::uint64_t>, N>& by_status,
+                         std::initializer_list<Status> good) {
+    std::uint64_t n = 0;
+    for (std::size_t i = 0; i < N; ++i) {
+        const auto st = static_cast<Status>(i);
+        if (std::find(good.begin(), good.end(), st) == good.end()) n += load(by_status[i]);
+    }
+    return n;
+}
+
 RingSourceOptions ring_options(const io::ServiceConfig& s) {
     RingSourceOptions o;
     o.sync_wait_s = s.sync_wait_s;
@@ -53,12 +66,8 @@ CountersSnapshot snapshot(const PipelineCounters& c) {
     s.imu_in = load(c.imu_in);
     s.imu_ring_full = load(c.imu_ring_full);
     s.imu_processed = load(c.imu_processed);
-    for (std::size_t i = 0; i < c.imu_status.size(); ++i) {
-        const auto st = static_cast<core::ImuStatus>(i);
-        if (st != core::ImuStatus::kAccepted && st != core::ImuStatus::kUsedForInit) {
-            s.imu_rejected += load(c.imu_status[i]);
-        }
-    }
+    s.imu_rejected = sum_except(c.imu_status, {core::ImuStatus::kAccepted,
+                                                core::ImuStatus::kUsedForInit});
     s.input_imu_rejected = load(c.input_imu_rejected);
     s.input_scans_rejected = load(c.input_scans_rejected);
     s.points_nonfinite = load(c.input_points_nonfinite);
@@ -66,11 +75,7 @@ CountersSnapshot snapshot(const PipelineCounters& c) {
     s.scan_ring_full = load(c.scan_ring_full);
     s.scan_oversized = load(c.scan_oversized);
     s.scan_late = load(c.scan_late);
-    for (std::size_t i = 0; i < c.scan_queue_status.size(); ++i) {
-        if (static_cast<core::ScanQueueStatus>(i) != core::ScanQueueStatus::kQueued) {
-            s.scan_queue_rejected += load(c.scan_queue_status[i]);
-        }
-    }
+    s.scan_queue_rejected = sum_except(c.scan_queue_status, {core::ScanQueueStatus::kQueued});
     s.scans_processed = load(c.scans_processed);
     s.corrected = load(c.corrected);
     s.output_ring_full = load(c.output_ring_full);

@@ -210,6 +210,22 @@ struct Daemon {
     void log(LogLevel l, const std::string& m) { logger->log(l, m); }
 };
 
+// A sink that writes a file (TrajectorySink, TimingSink) when `path` is set; false when it
+// cannot be opened (said on stderr).
+template <class Sink>
+bool add_file_sink(const std::string& path, plumb::service::Pipeline& pipeline,
+                   std::unique_ptr<Sink>* sink) {
+    if (path.empty()) return true;
+    auto opened = Sink::open(path);
+    if (!opened) {
+        std::fprintf(stderr, "plumbd: %s\n", opened.error().c_str());
+        return false;
+    }
+    *sink = std::move(*opened);
+    pipeline.add_sink(sink->get());
+    return true;
+}
+
 // Config, pipeline, sinks and transports: everything that can fail before a sensor is touched.
 // 0 when ready, else the exit code.
 int build(Daemon& d) {
@@ -234,15 +250,7 @@ int build(Daemon& d) {
     d.pipeline = std::make_unique<plumb::service::Pipeline>(d.config);
     d.pipeline->set_logger(d.logger.get());
     d.pipeline->set_modifiers(d.args.modifiers);
-    if (!d.config.service.trajectory_path.empty()) {
-        auto t = plumb::service::TrajectorySink::open(d.config.service.trajectory_path);
-        if (!t) {
-            std::fprintf(stderr, "plumbd: %s\n", t.error().c_str());
-            return 2;
-        }
-        d.traj = std::move(*t);
-        d.pipeline->add_sink(d.traj.get());
-    }
+    if (!add_file_sink(d.config.service.trajectory_path, *d.pipeline, &d.traj)) return 2;
     auto edges = plumb::service::make_edges(d.config, d.args.demo);
     if (!edges) {
         std::fprintf(stderr, "plumbd: %s\n", edges.error().c_str());
@@ -256,15 +264,7 @@ int build(Daemon& d) {
         }
     }
     // Last, so its time stamp is taken once the transports are done with the pose.
-    if (!d.config.service.timing_path.empty()) {
-        auto t = plumb::service::TimingSink::open(d.config.service.timing_path);
-        if (!t) {
-            std::fprintf(stderr, "plumbd: %s\n", t.error().c_str());
-            return 2;
-        }
-        d.timing = std::move(*t);
-        d.pipeline->add_sink(d.timing.get());
-    }
+    if (!add_file_sink(d.config.service.timing_path, *d.pipeline, &d.timing)) return 2;
     return 0;
 }
 

@@ -18,15 +18,11 @@
 #include <vector>
 
 #include "common/netns.hpp"
+#include "support/bench_files.hpp"
 
 namespace {
 
-std::string read_file(const std::string& path) {
-    std::ifstream in(path);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
+using plumb::bench::test::slurp;
 
 std::vector<std::string> lines_of(const std::string& text) {
     std::vector<std::string> out;
@@ -59,7 +55,7 @@ TEST(DaemonEndToEnd, LiveTrajectoryOverDdsEqualsReplay) {
     const std::string cfg = dir + "/plumbd.yaml";
     {
         std::ofstream out(cfg);
-        out << read_file(std::string(PLUMB_SOURCE_DIR) + "/config/sim.yaml") << "\ndds:\n"
+        out << slurp(std::string(PLUMB_SOURCE_DIR) + "/config/sim.yaml") << "\ndds:\n"
             << "    config_xml: " << plumb::test::loopback_dds_xml() << "\n"
             << "service:\n    trajectory_path: " << live_tum
             << "\n    status_period_s: 0\n"
@@ -88,13 +84,13 @@ TEST(DaemonEndToEnd, LiveTrajectoryOverDdsEqualsReplay) {
     kill(pid, SIGTERM);
     int status = 0;
     waitpid(pid, &status, 0);
-    ASSERT_EQ(play_rc, 0) << read_file(dir + "/play.log");
-    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << read_file(daemon_log);
-    const std::string log = read_file(daemon_log);
+    ASSERT_EQ(play_rc, 0) << slurp(dir + "/play.log");
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << slurp(daemon_log);
+    const std::string log = slurp(daemon_log);
     EXPECT_NE(log.find("dropped 0,"), std::string::npos) << log;
 
-    const std::vector<std::string> replay = lines_of(read_file(dir + "/replay/trajectory.tum"));
-    const std::vector<std::string> live = lines_of(read_file(live_tum));
+    const std::vector<std::string> replay = lines_of(slurp(dir + "/replay/trajectory.tum"));
+    const std::vector<std::string> live = lines_of(slurp(live_tum));
     ASSERT_GE(replay.size(), 60U);
     ASSERT_EQ(live.size(), replay.size()) << log;
     std::size_t differ = 0;

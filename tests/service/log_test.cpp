@@ -10,16 +10,12 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include "support/bench_files.hpp"
 
 namespace plumb::service {
 namespace {
 
-std::string read_file(const std::string& path) {
-    std::ifstream in(path);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
+using plumb::bench::test::slurp;
 
 int count(const std::string& text, const std::string& part) {
     int n = 0;
@@ -49,7 +45,7 @@ TEST(Logger, QueueRecordsRepeatsAndLevels) {
         logger.stop();
         EXPECT_EQ(logger.suppressed_total(), 9U);
     }
-    const std::string text = read_file(path);
+    const std::string text = slurp(path);
     EXPECT_EQ(count(text, "<6>initialised at t=1.5 s"), 1) << text;
     EXPECT_EQ(count(text, "<4>scan 0 rejected"), 1) << text;  // first of the call site only
     EXPECT_EQ(count(text, "rejected"), 1) << text;
@@ -71,7 +67,7 @@ TEST(Logger, RepeatCountIsReportedAfterTheWindow) {
         logger.log(LogLevel::kWarn, "imu ring full");
         logger.flush();
     }
-    const std::string text = read_file(path);
+    const std::string text = slurp(path);
     EXPECT_EQ(count(text, "imu ring full"), 2) << text;
     EXPECT_EQ(count(text, "(3 similar suppressed)"), 1) << text;
     std::remove(path.c_str());

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
+#include <initializer_list>
 #include <string>
 
 #include "common/netns.hpp"
@@ -41,28 +42,31 @@ DaemonRun run_plumbd(const std::string& yaml, const std::string& extra_args) {
     return r;
 }
 
+// plumbd run with `can_yaml` stops with `exit_code` and says each of `expected`.
+DaemonRun expect_stop(const std::string& can_yaml, const std::string& args, int exit_code,
+                      std::initializer_list<const char*> expected) {
+    const DaemonRun r = run_plumbd(can_yaml, args);
+    EXPECT_EQ(r.exit_code, exit_code) << r.output;
+    for (const char* text : expected) {
+        EXPECT_NE(r.output.find(text), std::string::npos) << text << "\n" << r.output;
+    }
+    return r;
+}
+
 TEST(PlumbdCan, MissingImuInterfaceStopsWithItsName) {
-    const DaemonRun r = run_plumbd("can:\n  enabled: true\n  interface: vcan_absent\n", "");
-    EXPECT_EQ(r.exit_code, 1) << r.output;
-    EXPECT_NE(r.output.find("CAN IMU input"), std::string::npos) << r.output;
-    EXPECT_NE(r.output.find("vcan_absent"), std::string::npos) << r.output;
-    // The DDS IMU reader is not created when the IMU comes over CAN.
-    EXPECT_NE(r.output.find("IMU over CAN vcan_absent"), std::string::npos) << r.output;
+    // The DDS IMU reader is not created when the IMU comes over CAN ("IMU over CAN ...").
+    expect_stop("can:\n  enabled: true\n  interface: vcan_absent\n", "", 1,
+                {"CAN IMU input", "vcan_absent", "IMU over CAN vcan_absent"});
 }
 
 TEST(PlumbdCan, MissingHeartbeatInterfaceStopsWithItsName) {
-    const DaemonRun r =
-        run_plumbd("can:\n  interface: vcan_absent\n  heartbeat:\n    enabled: true\n", "");
-    EXPECT_EQ(r.exit_code, 1) << r.output;
-    EXPECT_NE(r.output.find("CAN heartbeat"), std::string::npos) << r.output;
-    EXPECT_NE(r.output.find("vcan_absent"), std::string::npos) << r.output;
+    expect_stop("can:\n  interface: vcan_absent\n  heartbeat:\n    enabled: true\n", "", 1,
+                {"CAN heartbeat", "vcan_absent"});
 }
 
 TEST(PlumbdCan, DemoRefusesCanInput) {
-    const DaemonRun r =
-        run_plumbd("can:\n  enabled: true\n  interface: vcan_absent\n", "--demo --duration-s 2");
-    EXPECT_EQ(r.exit_code, 2) << r.output;
-    EXPECT_NE(r.output.find("disable can for --demo"), std::string::npos) << r.output;
+    expect_stop("can:\n  enabled: true\n  interface: vcan_absent\n", "--demo --duration-s 2", 2,
+                {"disable can for --demo"});
 }
 
 }  // namespace

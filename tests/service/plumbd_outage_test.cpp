@@ -120,21 +120,20 @@ void expect_recovered(const OutageRun& run, bool poses_inside_hole_allowed) {
     EXPECT_GE(last.correction_gap_longest_s, kMuteS - 0.5);
 }
 
+bool binaries_built() {
+    return access(plumb::test::plumbd_exe().c_str(), X_OK) == 0 &&
+           access(plumb::test::plumb_exe().c_str(), X_OK) == 0;
+}
+
 TEST(PlumbdOutage, LidarStopsAndComesBack) {
-    if (access(plumb::test::plumbd_exe().c_str(), X_OK) != 0 ||
-        access(plumb::test::plumb_exe().c_str(), X_OK) != 0) {
-        GTEST_SKIP() << "plumbd and plumb not built";
-    }
+    if (!binaries_built()) GTEST_SKIP() << "plumbd and plumb not built";
     const OutageRun run = run_with_outage("plumbd_lidar_outage", "--mute-lidar");
     expect_outage_in_health(run);
     expect_recovered(run, false);
 }
 
 TEST(PlumbdOutage, ImuStopsAndComesBack) {
-    if (access(plumb::test::plumbd_exe().c_str(), X_OK) != 0 ||
-        access(plumb::test::plumb_exe().c_str(), X_OK) != 0) {
-        GTEST_SKIP() << "plumbd and plumb not built";
-    }
+    if (!binaries_built()) GTEST_SKIP() << "plumbd and plumb not built";
     const OutageRun run = run_with_outage("plumbd_imu_outage", "--mute-imu");
     expect_outage_in_health(run);
     expect_recovered(run, true);
