@@ -11,7 +11,13 @@ file(GLOB PLUMB_IDL_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/io/idl/*.idl)
 idlc_generate(TARGET plumb_dds_types FILES ${PLUMB_IDL_FILES}
   INCLUDES ${PROJECT_SOURCE_DIR}/io/idl DEFAULT_EXTENSIBILITY final)
 
-file(GLOB PLUMB_IO_DDS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_LIST_DIR}/*.cpp)
+# One file per concept: the participant and its domain, QoS, the wire conversions (by message
+# family), readers, writers and wire serialisation for tests. Listed, so a dropped file is an error.
+set(PLUMB_IO_DDS_SOURCES
+  domain.cpp participant.cpp qos.cpp
+  wire_common.cpp wire_cloud.cpp wire_motion.cpp wire_health.cpp
+  reader.cpp writer.cpp serialize.cpp)
+list(TRANSFORM PLUMB_IO_DDS_SOURCES PREPEND ${CMAKE_CURRENT_LIST_DIR}/)
 add_library(plumb_io_dds STATIC ${PLUMB_IO_DDS_SOURCES})
 target_include_directories(plumb_io_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(plumb_io_dds PUBLIC plumb_io

@@ -1,0 +1,67 @@
+// DdsParticipant and the Cyclone entity helpers every endpoint uses.
+#include <string>
+#include <utility>
+
+#include "entity.hpp"
+
+namespace plumb::io {
+
+const char* const kDdsPointCloud2TypeName = "sensor_msgs::msg::dds_::PointCloud2_";
+const char* const kDdsImuTypeName = "sensor_msgs::msg::dds_::Imu_";
+const char* const kDdsLivoxCustomTypeName = "livox_ros_driver2::msg::dds_::CustomMsg_";
+const char* const kDdsOdometryTypeName = "nav_msgs::msg::dds_::Odometry_";
+const char* const kDdsTfMessageTypeName = "tf2_msgs::msg::dds_::TFMessage_";
+const char* const kDdsHealthTypeName = "plumb_msgs::msg::dds_::Health_";
+
+namespace dds_detail {
+
+std::string dds_error(const char* what, dds_return_t rc) {
+    return std::string(what) + ": " + dds_strretcode(rc);
+}
+
+Expected<dds_entity_t> make_topic(dds_entity_t participant, const dds_topic_descriptor_t* desc,
+                                  const std::string& topic) {
+    if (topic.empty()) return Error{"DDS topic name is empty"};
+    const dds_entity_t t = dds_create_topic(participant, desc, topic.c_str(), nullptr, nullptr);
+    if (t < 0) {
+        return Error{dds_error(
+            ("creating DDS topic \"" + topic + "\" of type " + desc->m_typename).c_str(), t)};
+    }
+    return t;
+}
+
+std::string topic_type_name(dds_entity_t topic) {
+    char name[256] = {};
+    if (dds_get_type_name(topic, name, sizeof(name)) < 0) return {};
+    return name;
+}
+
+}  // namespace dds_detail
+
+using dds_detail::acquire_domain;
+using dds_detail::dds_error;
+using dds_detail::release_domain;
+
+Expected<DdsParticipant> DdsParticipant::create(const DdsConfig& cfg) {
+    const Status domain = acquire_domain(cfg.domain_id, cfg.config_xml);
+    if (!domain) return Error{domain.error()};
+    const dds_entity_t pp =
+        dds_create_participant(static_cast<dds_domainid_t>(cfg.domain_id), nullptr, nullptr);
+    if (pp < 0) {
+        release_domain(cfg.domain_id);
+        return Error{dds_error(
+            ("creating a DDS participant in domain " + std::to_string(cfg.domain_id)).c_str(), pp)};
+    }
+    auto impl = std::make_shared<Impl>();
+    impl->domain_id = cfg.domain_id;
+    impl->handle = pp;
+    return DdsParticipant(std::move(impl));
+}
+
+DdsParticipant::DdsParticipant(std::shared_ptr<Impl> impl) : impl_(std::move(impl)) {}
+DdsParticipant::DdsParticipant(DdsParticipant&&) noexcept = default;
+DdsParticipant& DdsParticipant::operator=(DdsParticipant&&) noexcept = default;
+DdsParticipant::~DdsParticipant() = default;
+int DdsParticipant::domain_id() const { return impl_ ? impl_->domain_id : -1; }
+
+}  // namespace plumb::io
