@@ -23,7 +23,11 @@ target_compile_definitions(plumb_io PRIVATE ${PCL_DEFINITIONS})
 
 # ROS1 bag reading and writing (Debian's librosbag-storage). The only target that sees the
 # rosbag headers, which pull in pluginlib and class_loader.
-file(GLOB PLUMB_IO_BAG_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/bag/*.cpp)
+# One file per concept: reading, writing, the messages' typed accessors, the ROS type conversions,
+# the Livox message's ROS traits, the file structure check, and the bag-backed Source.
+set(PLUMB_IO_BAG_SOURCES
+  reader.cpp writer.cpp message.cpp ros_convert.cpp livox_msg.cpp structure.cpp bag_source.cpp)
+list(TRANSFORM PLUMB_IO_BAG_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/src/bag/)
 add_library(plumb_io_bag STATIC ${PLUMB_IO_BAG_SOURCES})
 target_include_directories(plumb_io_bag PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(plumb_io_bag SYSTEM PRIVATE

@@ -1,0 +1,169 @@
+// The structure check of a ROS1 bag v2.0 file: record framing, chunks and their index.
+#include <ros/header.h>
+#include <rosbag/chunked_file.h>
+#include <rosbag/constants.h>
+
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "detail.hpp"
+
+namespace plumb::io::bag_detail {
+namespace {
+
+// librosbag-storage trusts the offsets and lengths it reads: a record length or an index offset
+// overwritten by corruption makes it read past its buffers (a crash, not an exception). Before
+// handing a file to it, walk the record framing of the ROS1 bag v2.0 format once: every record
+// fits in the file, every chunk decompresses (with rosbag's own decompressors) to records that
+// fit in the chunk, and every index entry points at the start of a message record of the chunk
+// it follows. Reading itself stays librosbag's.
+
+struct RecordHeader {
+    std::map<std::string, std::string> fields;
+    std::uint8_t op = 0;
+};
+
+bool parse_record_header(std::uint8_t* data, std::uint32_t len, RecordHeader* out) {
+    ros::Header header;
+    std::string error;
+    if (!header.parse(data, len, error)) return false;
+    out->fields.clear();
+    for (const auto& [name, value] : *header.getValues()) out->fields[name] = value;
+    const auto op = out->fields.find("op");
+    if (op == out->fields.end() || op->second.size() != 1) return false;
+    out->op = static_cast<std::uint8_t>(op->second[0]);
+    return true;
+}
+
+template <class T>
+bool field_as(const RecordHeader& h, const std::string& name, T* out) {
+    const auto it = h.fields.find(name);
+    if (it == h.fields.end() || it->second.size() != sizeof(T)) return false;
+    std::memcpy(out, it->second.data(), sizeof(T));
+    return true;
+}
+
+// Walks the records inside one (decompressed) chunk; fills the offsets of message records.
+std::string check_chunk_records(std::vector<std::uint8_t>* chunk, std::set<std::uint32_t>* msgs) {
+    msgs->clear();
+    const std::uint64_t size = chunk->size();
+    std::uint64_t pos = 0;
+    RecordHeader header;
+    while (pos < size) {
+        std::uint32_t header_len = 0;
+        std::uint32_t data_len = 0;
+        if (pos + 4 > size) return "record length cut at chunk offset " + std::to_string(pos);
+        std::memcpy(&header_len, chunk->data() + pos, 4);
+        if (pos + 4 + header_len + 4 > size) {
+            return "record header overruns the chunk at offset " + std::to_string(pos);
+        }
+        if (!parse_record_header(chunk->data() + pos + 4, header_len, &header)) {
+            return "unparsable record header at chunk offset " + std::to_string(pos);
+        }
+        std::memcpy(&data_len, chunk->data() + pos + 4 + header_len, 4);
+        if (pos + 8 + header_len + data_len > size) {
+            return "record data overruns the chunk at offset " + std::to_string(pos);
+        }
+        if (header.op == rosbag::OP_MSG_DATA) msgs->insert(static_cast<std::uint32_t>(pos));
+        pos += 8ULL + header_len + data_len;
+    }
+    return {};
+}
+
+}  // namespace
+
+std::string check_bag_structure(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    in.seekg(0, std::ios::end);
+    const std::uint64_t file_size = static_cast<std::uint64_t>(in.tellg());
+    in.seekg(0);
+    char magic[13] = {};
+    in.read(magic, 13);
+    if (!in || std::string(magic, 13) != "#ROSBAG V2.0\n") return {};  // rosbag judges others
+    std::uint64_t pos = 13;
+    std::vector<std::uint8_t> header_bytes;
+    std::vector<std::uint8_t> data;
+    std::vector<std::uint8_t> chunk;
+    std::set<std::uint32_t> msg_offsets;
+    bool encrypted = false;
+    rosbag::ChunkedFile decompressor;
+    RecordHeader header;
+    const auto where = [&](std::uint64_t at) { return " at file offset " + std::to_string(at); };
+    while (pos < file_size) {
+        std::uint32_t header_len = 0;
+        std::uint32_t data_len = 0;
+        if (pos + 4 > file_size) return "record length cut off" + where(pos);
+        in.seekg(static_cast<std::streamoff>(pos));
+        in.read(reinterpret_cast<char*>(&header_len), 4);
+        if (pos + 8 + static_cast<std::uint64_t>(header_len) > file_size) {
+            return "record header overruns the file" + where(pos);
+        }
+        header_bytes.resize(header_len);
+        in.read(reinterpret_cast<char*>(header_bytes.data()), header_len);
+        in.read(reinterpret_cast<char*>(&data_len), 4);
+        if (!in) return "read error" + where(pos);
+        if (!parse_record_header(header_bytes.data(), header_len, &header)) {
+            return "unparsable record header" + where(pos);
+        }
+        const std::uint64_t data_pos = pos + 8 + header_len;
+        if (data_pos + data_len > file_size) return "record data overruns the file" + where(pos);
+        if (header.op == rosbag::OP_FILE_HEADER) {
+            const auto it = header.fields.find("encryptor");
+            encrypted = it != header.fields.end() && !it->second.empty();
+        } else if (header.op == rosbag::OP_CHUNK && !encrypted) {
+            std::string compression;
+            std::uint32_t size = 0;
+            const auto it = header.fields.find("compression");
+            if (it != header.fields.end()) compression = it->second;
+            if (!field_as(header, "size", &size)) return "chunk without size" + where(pos);
+            data.resize(data_len);
+            in.read(reinterpret_cast<char*>(data.data()), data_len);
+            if (!in) return "read error in chunk" + where(pos);
+            if (compression == "none") {
+                if (size != data_len) return "chunk size mismatch" + where(pos);
+                chunk.swap(data);
+            } else {
+                rosbag::compression::CompressionType type = rosbag::compression::Uncompressed;
+                if (compression == "bz2") {
+                    type = rosbag::compression::BZ2;
+                } else if (compression == "lz4") {
+                    type = rosbag::compression::LZ4;
+                } else {
+                    return "unknown chunk compression '" + compression + "'" + where(pos);
+                }
+                chunk.resize(size);
+                try {
+                    decompressor.decompress(type, chunk.data(), size, data.data(), data_len);
+                } catch (const std::exception& e) {
+                    return "chunk does not decompress (" + describe_exception(e) + ")" + where(pos);
+                }
+            }
+            const std::string problem = check_chunk_records(&chunk, &msg_offsets);
+            if (!problem.empty()) return problem + " in the chunk" + where(pos);
+        } else if (header.op == rosbag::OP_INDEX_DATA && !encrypted) {
+            std::uint32_t count = 0;
+            if (!field_as(header, "count", &count) ||
+                static_cast<std::uint64_t>(count) * 12 != data_len) {
+                return "index record count does not match its size" + where(pos);
+            }
+            data.resize(data_len);
+            in.read(reinterpret_cast<char*>(data.data()), data_len);
+            for (std::uint32_t i = 0; i < count; ++i) {
+                std::uint32_t offset = 0;
+                std::memcpy(&offset, data.data() + 12 * i + 8, 4);  // after the 8-byte time
+                if (msg_offsets.count(offset) == 0) {
+                    return "index entry points inside a record" + where(pos);
+                }
+            }
+        }
+        pos = data_pos + data_len;
+    }
+    return {};
+}
+
+}  // namespace plumb::io::bag_detail
