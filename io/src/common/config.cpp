@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -29,7 +30,7 @@ namespace config_detail {
 
 int CrossCheck::line(std::string_view path) const {
     const auto it = lines_.find(std::string(path));
-    return it == lines_.end() ? -1 : it->second;
+    return it == lines_.end() ? -1 : it->second.line;
 }
 
 bool CrossCheck::fail(std::initializer_list<const char*> paths, std::string message,
@@ -39,7 +40,9 @@ bool CrossCheck::fail(std::initializer_list<const char*> paths, std::string mess
     for (const char* p : paths) {
         if (line(p) > best.first) best = {line(p), p};
     }
-    *err = {best.first, best.second, std::move(message)};
+    const auto it = lines_.find(best.second);
+    *err = {best.first, best.second, std::move(message),
+            it == lines_.end() ? std::string() : it->second.origin};
     return false;
 }
 
@@ -54,11 +57,13 @@ constexpr double kRotationTolerance = 1e-6;
 // Smallest non-zero input leaf: PCL's VoxelGrid indexes voxels with int32.
 constexpr double kMinLeafM = 1e-3;
 
-// Order matters where rows share a destination: rows are applied in table order, so FAST-LIO2's
-// launch-file spellings (top level, then mapping.*) come first and plumb's own keys override.
-const std::vector<KeySpec>& schema() {
-    static const std::vector<KeySpec> kRows = [] {
-        std::vector<KeySpec> rows = {
+// FAST-LIO2's keys: its launch parameters (top level), common, mapping and preprocess, and the
+// publish / pcd_save switches plumb accepts unused. They come first, so that where plumb's own
+// keys share a destination, plumb's override (rows apply in table order).
+void append_fastlio_rows(std::vector<KeySpec>* rows) {
+    rows->insert(
+        rows->end(),
+        {
             // FAST-LIO2 launch parameters, accepted at the top level.
             {"point_filter_num", Kind::kInt, closed(1, 1000),
              PLUMB_FIELD(preprocess.point_filter_num), Role::kAlias,
@@ -170,7 +175,14 @@ const std::vector<KeySpec>& schema() {
              "unused: plumb writes no PCD maps"},
             {"pcd_save.interval", Kind::kInt, closed(-1, 1e9), std::monostate{}, Role::kUnused,
              "unused"},
+        });
+}
 
+// plumb's `estimator` section: core::EstimatorConfig.
+void append_estimator_rows(std::vector<KeySpec>* rows) {
+    rows->insert(
+        rows->end(),
+        {
             {"estimator.layout", Kind::kLayout, kAnyValue, PLUMB_FIELD(estimator.layout),
              Role::kCanonical, "state layout (DESIGN.md §2)"},
             {"estimator.gravity_mps2", Kind::kDouble, left_open(0, 20),
@@ -305,7 +317,16 @@ const std::vector<KeySpec>& schema() {
             {"estimator.ahrs.acc_gate_mps2", Kind::kDouble, kNonNegative,
              PLUMB_FIELD(estimator.ahrs.acc_gate_mps2), Role::kCanonical,
              "m/s^2, tilt corrected only while | |a| - |g| | is below this"},
-        };
+        });
+}
+
+// Order matters where rows share a destination: rows are applied in table order, so FAST-LIO2's
+// launch-file spellings (top level, then mapping.*) come first and plumb's own keys override.
+const std::vector<KeySpec>& schema() {
+    static const std::vector<KeySpec> kRows = [] {
+        std::vector<KeySpec> rows;
+        append_fastlio_rows(&rows);
+        append_estimator_rows(&rows);
         append_health_rows(&rows);
         append_dds_rows(&rows);
         append_service_rows(&rows);
@@ -390,7 +411,7 @@ std::string describe(const KeySpec& row) {
 }
 
 std::string render(const ConfigError& e, const std::string& origin) {
-    std::string s = origin;
+    std::string s = e.origin.empty() ? origin : e.origin;
     if (e.line > 0) s += ":" + std::to_string(e.line);
     s += ": error: ";
     if (!e.key.empty()) s += e.key + ": ";
@@ -704,7 +725,8 @@ bool walk(const YAML::Node& map, const std::string& prefix, std::vector<Assignme
 }
 
 // Rules that tie several keys together, checked after every key is applied.
-bool check_cross(const PlumbConfig& c, const std::map<std::string, int>& lines, ConfigError* err) {
+bool check_cross(const PlumbConfig& c, const std::map<std::string, KeyLocation>& lines,
+                 ConfigError* err) {
     const CrossCheck cc(lines);
     const PreprocessConfig& pre = c.preprocess;
     if (pre.det_range_m <= pre.blind_m) {
@@ -817,62 +839,196 @@ Expected<std::string> apply_override(YAML::Node* doc, const std::string& text) {
     return path;
 }
 
+// One YAML document of the configuration: the file being loaded, a file it includes, or one
+// --set override. Layers apply in order, so a later layer's keys win.
+struct Layer {
+    std::string origin;  // for messages: the file, or "FILE (--set KEY=VALUE)"
+    YAML::Node root;
+    bool is_override = false;  // its lines are not a file's: messages name none
+};
+
+// How deep includes nest (a file, its base, the base's base, ...) before it is an error.
+constexpr std::size_t kMaxIncludeDepth = 8;
+constexpr const char* kIncludeKey = "include";
+
+bool read_text(const std::string& path, std::string* text) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return false;
+    std::ostringstream out;
+    out << in.rdbuf();
+    *text = out.str();
+    return !in.bad();
+}
+
+bool parse_yaml(const std::string& text, YAML::Node* root, ConfigError* err) {
+    try {
+        *root = YAML::Load(text);
+    } catch (const YAML::Exception& e) {
+        err->line = e.mark.is_null() ? -1 : e.mark.line + 1;
+        err->key.clear();
+        err->message = "YAML syntax error: " + e.msg;
+        return false;
+    }
+    if (!root->IsNull() && !root->IsMap()) {
+        *err = {line_of(*root), "",
+                "expected a mapping of sections (" + names_under("", true) + "), got " +
+                    node_text(*root)};
+        return false;
+    }
+    return true;
+}
+
+// The files a document's top-level `include:` names (one name or a sequence), resolved against
+// the directory of `origin`; the key is removed from the document.
+bool take_includes(YAML::Node* root, const std::string& origin, std::vector<std::string>* paths,
+                   int* line, ConfigError* err) {
+    paths->clear();
+    const YAML::Node& doc = *root;  // const: looking a key up must not add it
+    if (!doc.IsMap() || !doc[kIncludeKey]) return true;
+    const YAML::Node node = doc[kIncludeKey];
+    *line = line_of(node);
+    std::vector<YAML::Node> names;
+    if (node.IsSequence()) {
+        for (std::size_t i = 0; i < node.size(); ++i) names.push_back(node[i]);
+    } else {
+        names.push_back(node);
+    }
+    const std::filesystem::path dir = std::filesystem::path(origin).parent_path();
+    for (const YAML::Node& name : names) {
+        if (!name.IsScalar() || name.Scalar().empty()) {
+            *err = {line_of(name), kIncludeKey,
+                    "expected a file name or a sequence of file names, got " + node_text(name)};
+            return false;
+        }
+        const std::filesystem::path p(name.Scalar());
+        paths->push_back((p.is_absolute() ? p : dir / p).lexically_normal().string());
+    }
+    root->remove(kIncludeKey);
+    return true;
+}
+
+// Appends the layers of `text` (read from `origin`): first, depth first, those of the files it
+// includes, then its own, so the including file's keys override its bases'. `chain` holds the
+// files being included, outermost first, for the cycle and depth checks.
+bool collect_layers(const std::string& text, const std::string& origin,
+                    std::vector<std::string>* chain, std::vector<Layer>* layers, ConfigError* err) {
+    Layer layer{origin, YAML::Node(), false};
+    std::vector<std::string> includes;
+    int line = -1;
+    if (!parse_yaml(text, &layer.root, err) ||
+        !take_includes(&layer.root, origin, &includes, &line, err)) {
+        err->origin = origin;
+        return false;
+    }
+    for (const std::string& path : includes) {
+        const auto fail = [&](const std::string& message) {
+            *err = {line, kIncludeKey, message, origin};
+            return false;
+        };
+        std::error_code ec;
+        const std::string id = std::filesystem::weakly_canonical(path, ec).string();
+        if (std::find(chain->begin(), chain->end(), id) != chain->end()) {
+            std::string cycle;
+            for (const std::string& f : *chain) cycle += f + " -> ";
+            return fail("include cycle: " + cycle + id);
+        }
+        if (chain->size() >= kMaxIncludeDepth) {
+            return fail("'" + path + "': includes nest deeper than " +
+                        std::to_string(kMaxIncludeDepth) + " files");
+        }
+        std::string included;
+        if (!read_text(path, &included)) {
+            return fail("cannot read included file '" + path + "': " + std::strerror(errno));
+        }
+        chain->push_back(id);
+        if (!collect_layers(included, path, chain, layers, err)) return false;
+        chain->pop_back();
+    }
+    layers->push_back(std::move(layer));
+    return true;
+}
+
+// The --set overrides as layers after the files, in command-line order.
+bool override_layers(const std::vector<std::string>& overrides, const std::string& origin,
+                     std::vector<Layer>* layers, std::string* error) {
+    for (const std::string& o : overrides) {
+        YAML::Node doc;
+        auto path = apply_override(&doc, o);
+        if (!path) {
+            *error = origin + ": error: " + path.error();
+            return false;
+        }
+        layers->push_back({origin + " (--set " + o + ")", doc, true});
+    }
+    return true;
+}
+
+// Walks every layer against the table. A file's own keys apply in table order, so that plumb's
+// keys override FAST-LIO2's aliases of the same field; an override's in its own order, after
+// every file, so that one always wins, alias or not.
+bool collect_assignments(const std::vector<Layer>& layers, std::vector<Assignment>* out,
+                         std::vector<std::size_t>* layer_of, ConfigError* err) {
+    for (std::size_t l = 0; l < layers.size(); ++l) {
+        const Layer& layer = layers[l];
+        std::vector<Assignment> mine;
+        if (layer.root.IsMap() && !walk(layer.root, "", &mine, err)) {
+            err->origin = layer.origin;
+            if (layer.is_override) err->line = -1;
+            return false;
+        }
+        if (!layer.is_override) {
+            // Indices are sorted, not the nodes: assigning a YAML::Node rebinds the document.
+            std::vector<std::size_t> order(mine.size());
+            for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+            std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+                return mine[a].row < mine[b].row;
+            });
+            for (const std::size_t i : order) out->push_back(mine[i]);
+        } else {
+            out->insert(out->end(), mine.begin(), mine.end());
+        }
+        layer_of->resize(out->size(), l);
+    }
+    return true;
+}
+
 }  // namespace
 
 Expected<PlumbConfig> parse_config(const std::string& yaml_text, const std::string& origin,
                                    const std::vector<std::string>& overrides) {
-    YAML::Node root;
-    try {
-        root = YAML::Load(yaml_text);
-    } catch (const YAML::Exception& e) {
-        ConfigError err{e.mark.is_null() ? -1 : e.mark.line + 1, "", "YAML syntax error: " + e.msg};
-        return Error{render(err, origin)};
-    }
     PlumbConfig config;
     config.source_file = origin;
-    if (!root.IsNull() && !root.IsMap()) {
-        ConfigError err{line_of(root), "",
-                        "expected a mapping of sections (" + names_under("", true) + "), got " +
-                            node_text(root)};
-        return Error{render(err, origin)};
-    }
-    std::vector<Assignment> assignments;
     ConfigError err;
+    std::vector<Layer> layers;
+    std::string override_error;
     try {
-        if (root.IsMap() && !walk(root, "", &assignments, &err)) return Error{render(err, origin)};
-        // Table order, so that plumb's own keys override FAST-LIO2's aliases of the same field.
-        // Indices are sorted, not the nodes: assigning a YAML::Node rebinds the document.
-        std::vector<std::size_t> order(assignments.size());
-        for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-        std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-            return assignments[a].row < assignments[b].row;
-        });
-        // Overrides come after the whole file, in command-line order, so that one always wins,
-        // alias or not. Each is its own small document, walked against the same table.
-        std::vector<std::string> override_origin(order.size(), origin);
-        for (const std::string& o : overrides) {
-            YAML::Node doc;
-            auto path = apply_override(&doc, o);
-            if (!path) return Error{origin + ": error: " + path.error()};
-            const std::string where = origin + " (--set " + o + ")";
-            if (!walk(doc, "", &assignments, &err)) {
-                err.line = -1;
-                return Error{render(err, where)};
-            }
-            while (order.size() < assignments.size()) {
-                order.push_back(order.size());
-                override_origin.push_back(where);
-            }
+        std::vector<std::string> chain;
+        std::error_code ec;
+        chain.push_back(std::filesystem::weakly_canonical(origin, ec).string());
+        if (!collect_layers(yaml_text, origin, &chain, &layers, &err)) {
+            return Error{render(err, origin)};
         }
-        std::map<std::string, int> lines;
-        for (std::size_t k = 0; k < order.size(); ++k) {
-            const Assignment& a = assignments[order[k]];
+        if (!override_layers(overrides, origin, &layers, &override_error)) {
+            return Error{override_error};
+        }
+        std::vector<Assignment> assignments;
+        std::vector<std::size_t> layer_of;
+        if (!collect_assignments(layers, &assignments, &layer_of, &err)) {
+            return Error{render(err, origin)};
+        }
+        std::map<std::string, KeyLocation> lines;
+        for (std::size_t k = 0; k < assignments.size(); ++k) {
+            const Assignment& a = assignments[k];
+            const Layer& layer = layers[layer_of[k]];
             if (!apply(*a.row, a.value, &config, &err)) {
-                if (override_origin[k] != origin) err.line = -1;
-                return Error{render(err, override_origin[k])};
+                err.origin = layer.origin;
+                if (layer.is_override) err.line = -1;
+                return Error{render(err, origin)};
             }
-            lines[std::string(a.row->path)] = override_origin[k] == origin ? line_of(a.value) : -1;
+            lines[std::string(a.row->path)] =
+                layer.is_override ? KeyLocation{} : KeyLocation{line_of(a.value), layer.origin};
         }
+        err = ConfigError{};
         if (!check_cross(config, lines, &err)) return Error{render(err, origin)};
         // The yaw-based time fallback needs the sweep length; FAST-LIO2 derives it the same way.
         config.estimator.scan_period_s = 1.0 / config.preprocess.scan_rate_hz;

@@ -78,24 +78,40 @@ struct KeySpec {
 
 // A located failure; converted to the user's message at the top.
 struct ConfigError {
+    ConfigError() = default;
+    ConfigError(int line_in, std::string key_in, std::string message_in,
+                std::string origin_in = {})
+        : line(line_in),
+          key(std::move(key_in)),
+          message(std::move(message_in)),
+          origin(std::move(origin_in)) {}
+
     int line = -1;  // 1-based, -1 when unknown
     std::string key;
     std::string message;
+    std::string origin;  // the file that holds `line`; empty: the file being loaded
 };
 
-// What a cross check needs to blame the right line: the line each applied key came from.
+// Where an applied key was written: the file (empty: the file being loaded, or a --set override)
+// and the 1-based line (-1 for an override).
+struct KeyLocation {
+    int line = -1;
+    std::string origin;
+};
+
+// What a cross check needs to blame the right line: where each applied key came from.
 class CrossCheck {
   public:
-    explicit CrossCheck(const std::map<std::string, int>& lines) : lines_(lines) {}
+    explicit CrossCheck(const std::map<std::string, KeyLocation>& lines) : lines_(lines) {}
     // 1-based line of `path`, -1 when the file did not set it.
     int line(std::string_view path) const;
-    // Fills `err` blaming the key of `paths` written last in the file (or the first one named
+    // Fills `err` blaming the key of `paths` written last in its file (or the first one named
     // when none was written) and returns false, so a check reads `return cc.fail(...)`.
     bool fail(std::initializer_list<const char*> paths, std::string message,
               ConfigError* err) const;
 
   private:
-    const std::map<std::string, int>& lines_;
+    const std::map<std::string, KeyLocation>& lines_;
 };
 
 // Per-section rows and checks, each in its own config_<section>.cpp.
