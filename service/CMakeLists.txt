@@ -32,6 +32,11 @@ if(PLUMB_SERVICE_SOURCES)
   file(GLOB PLUMB_CONFIG_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/config/*.yaml)
   install(FILES ${PLUMB_CONFIG_FILES} ${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml
     DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/plumb)  # /etc/plumb for prefix /usr
+  # The files the configs include (paths relative to the including file), in their folders.
+  install(FILES ${PROJECT_SOURCE_DIR}/config/base/estimator.yaml
+    DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/plumb/base)
+  install(FILES ${PROJECT_SOURCE_DIR}/config/rigs/vlp16.yaml ${PROJECT_SOURCE_DIR}/config/rigs/os1-64.yaml
+    ${PROJECT_SOURCE_DIR}/config/rigs/avia.yaml DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/plumb/rigs)
   file(READ ${PROJECT_SOURCE_DIR}/systemd/plumbd.service PLUMB_UNIT)
   string(REPLACE "/usr/local/bin/plumbd" "${CMAKE_INSTALL_FULL_BINDIR}/plumbd" PLUMB_UNIT
     "${PLUMB_UNIT}")

@@ -18,6 +18,15 @@ void expect_error(const std::string& yaml, const std::string& key, int line,
     test::expect_config_error("test.yaml", yaml, key, line, fragment);
 }
 
+// FAST-LIO2's own config files (its config/ folder), as its users would bring them.
+const std::string kFastLioDir = std::string(PLUMB_SOURCE_DIR) + "/tests/io/data/fastlio/";
+
+PlumbConfig load_ok(const std::string& path) {
+    auto result = load_config(path);
+    EXPECT_TRUE(result.ok()) << result.error();
+    return result.ok() ? result.value() : PlumbConfig{};
+}
+
 PlumbConfig parse_ok(const std::string& yaml) {
     auto result = parse_config(yaml, "test.yaml");
     EXPECT_TRUE(result.ok()) << result.error();
@@ -173,118 +182,8 @@ TEST(Config, FastLioAliasesAndPlumbKeysShareFieldsPlumbWins) {
     EXPECT_DOUBLE_EQ(c.estimator.scan_period_s, 0.05);
 }
 
-// FAST-LIO2's config/velodyne.yaml, as shipped with it.
-constexpr const char* kFastLioVelodyne = R"(common:
-    lid_topic:  "/velodyne_points"
-    imu_topic:  "/imu/data"
-    time_sync_en: false         # ONLY turn on when external time synchronization is really not possible
-    time_offset_lidar_to_imu: 0.0 # Time offset between lidar and IMU calibrated by other algorithms
-
-preprocess:
-    lidar_type: 2                # 1 for Livox serials LiDAR, 2 for Velodyne LiDAR, 3 for ouster LiDAR,
-    scan_line: 32
-    scan_rate: 10                # only need to be set for velodyne, unit: Hz,
-    timestamp_unit: 2            # the unit of time/t field in the PointCloud2 rostopic
-    blind: 2
-
-mapping:
-    acc_cov: 0.1
-    gyr_cov: 0.1
-    b_acc_cov: 0.0001
-    b_gyr_cov: 0.0001
-    fov_degree:    180
-    det_range:     100.0
-    extrinsic_est_en:  false      # true: enable the online estimation of IMU-LiDAR extrinsic,
-    extrinsic_T: [ 0, 0, 0.28]
-    extrinsic_R: [ 1, 0, 0,
-                   0, 1, 0,
-                   0, 0, 1]
-
-publish:
-    path_en:  false
-    scan_publish_en:  true       # false: close all the point cloud output
-    dense_publish_en: true       # false: low down the points number in a global-frame point clouds scan.
-    scan_bodyframe_pub_en: true  # true: output the point cloud scans in IMU-body-frame
-
-pcd_save:
-    pcd_save_en: true
-    interval: -1                 # how many LiDAR frames saved in each pcd file;
-)";
-
-// FAST-LIO2's config/ouster64.yaml (note the 0/1 booleans under publish).
-constexpr const char* kFastLioOuster64 = R"(common:
-    lid_topic:  "/os_cloud_node/points"
-    imu_topic:  "/os_cloud_node/imu"
-    time_sync_en: false         # ONLY turn on when external time synchronization is really not possible
-
-preprocess:
-    lidar_type: 3                # 1 for Livox serials LiDAR, 2 for Velodyne LiDAR, 3 for ouster LiDAR,
-    scan_line: 64
-    timestamp_unit: 3            # 0-second, 1-milisecond, 2-microsecond, 3-nanosecond.
-    blind: 4
-
-mapping:
-    acc_cov: 0.1
-    gyr_cov: 0.1
-    b_acc_cov: 0.0001
-    b_gyr_cov: 0.0001
-    fov_degree:    180
-    det_range:     150.0
-    extrinsic_est_en:  false      # true: enable the online estimation of IMU-LiDAR extrinsic,
-    extrinsic_T: [ 0.0, 0.0, 0.0 ]
-    extrinsic_R: [1, 0, 0,
-                  0, 1, 0,
-                  0, 0, 1]
-
-publish:
-    path_en:  false
-    scan_publish_en:  1       # 'false' will close all the point cloud output
-    dense_publish_en: 1       # false will low down the points number in a global-frame point clouds scan.
-    scan_bodyframe_pub_en: 1  # output the point cloud scans in IMU-body-frame
-
-pcd_save:
-    pcd_save_en: true
-    interval: -1
-)";
-
-// FAST-LIO2's config/avia.yaml.
-constexpr const char* kFastLioAvia = R"(common:
-    lid_topic:  "/livox/lidar"
-    imu_topic:  "/livox/imu"
-    time_sync_en: false         # ONLY turn on when external time synchronization is really not possible
-    time_offset_lidar_to_imu: 0.0
-
-preprocess:
-    lidar_type: 1                # 1 for Livox serials LiDAR, 2 for Velodyne LiDAR, 3 for ouster LiDAR,
-    scan_line: 6
-    blind: 4
-
-mapping:
-    acc_cov: 0.1
-    gyr_cov: 0.1
-    b_acc_cov: 0.0001
-    b_gyr_cov: 0.0001
-    fov_degree:    90
-    det_range:     450.0
-    extrinsic_est_en:  false      # true: enable the online estimation of IMU-LiDAR extrinsic,
-    extrinsic_T: [ 0.04165, 0.02326, -0.0284 ]
-    extrinsic_R: [ 1, 0, 0,
-                   0, 1, 0,
-                   0, 0, 1]
-
-publish:
-    path_en:  false
-    scan_publish_en:  true
-    dense_publish_en: true
-    scan_bodyframe_pub_en: true
-
-pcd_save:
-    pcd_save_en: true
-    interval: -1
-)";
-
 TEST(Config, FastLioVelodyneFileMapsToFields) {
-    const PlumbConfig c = parse_ok(kFastLioVelodyne);
+    const PlumbConfig c = load_ok(kFastLioDir + "velodyne.yaml");
     EXPECT_EQ(c.common.lid_topic, "/velodyne_points");
     EXPECT_EQ(c.common.imu_topic, "/imu/data");
     EXPECT_EQ(c.common.time_offset_lidar_to_imu_s, 0.0);
@@ -303,8 +202,9 @@ TEST(Config, FastLioVelodyneFileMapsToFields) {
     EXPECT_EQ(c.estimator.R_imu_lidar, Eigen::Matrix3d::Identity());
 }
 
+// ouster64.yaml writes its publish switches as 0/1.
 TEST(Config, FastLioOuster64FileMapsToFields) {
-    const PlumbConfig c = parse_ok(kFastLioOuster64);
+    const PlumbConfig c = load_ok(kFastLioDir + "ouster64.yaml");
     EXPECT_EQ(c.common.lid_topic, "/os_cloud_node/points");
     EXPECT_EQ(c.common.imu_topic, "/os_cloud_node/imu");
     EXPECT_EQ(c.preprocess.lidar_type, LidarType::kOuster);
@@ -316,7 +216,7 @@ TEST(Config, FastLioOuster64FileMapsToFields) {
 }
 
 TEST(Config, FastLioAviaFileMapsToFields) {
-    const PlumbConfig c = parse_ok(kFastLioAvia);
+    const PlumbConfig c = load_ok(kFastLioDir + "avia.yaml");
     EXPECT_EQ(c.common.lid_topic, "/livox/lidar");
     EXPECT_EQ(c.common.imu_topic, "/livox/imu");
     EXPECT_EQ(c.preprocess.lidar_type, LidarType::kLivox);
@@ -342,17 +242,6 @@ struct Rig {
 // The simulated rigs' table (task brief; the simulator uses the same numbers).
 const Rig kRigs[] = {
     {"vlp16.yaml",
-     "/velodyne_points",
-     "/imu/data",
-     LidarType::kVelodyne,
-     16,
-     TimeUnit::kSecond,
-     0.5,
-     100.0,
-     Eigen::Vector3d(0.25, -0.05, 0.18),
-     {0.999048360743, -0.035350753780, -0.025547937370, 0.034887537517, 0.999222671095,
-      -0.018355198084, 0.026176948308, 0.017446425933, 0.999505072323}},
-    {"sim.yaml",
      "/velodyne_points",
      "/imu/data",
      LidarType::kVelodyne,
@@ -414,14 +303,24 @@ TEST(Config, ShippedRigFilesLoadAndMatchTheRigTable) {
     }
 }
 
+// The demo's config is the VLP-16 rig's: sim.yaml includes vlp16.yaml and changes nothing.
+TEST(Config, ShippedSimConfigIsTheVlp16Rig) {
+    const std::string dir = std::string(PLUMB_SOURCE_DIR) + "/config/";
+    EXPECT_EQ(dump_config(load_ok(dir + "sim.yaml")), dump_config(load_ok(dir + "vlp16.yaml")));
+}
+
+// Every value line of the replay configs and of the files they include carries a comment.
 TEST(Config, ShippedRigFilesCommentEveryValueLine) {
-    for (const Rig& rig : kRigs) {
-        SCOPED_TRACE(rig.file);
-        std::ifstream in(std::string(PLUMB_SOURCE_DIR) + "/config/" + rig.file);
+    const std::string dir = std::string(PLUMB_SOURCE_DIR) + "/config/";
+    int value_lines = 0;
+    for (const char* file : {"vlp16.yaml", "sim.yaml", "os1-64.yaml", "avia.yaml",
+                             "base/estimator.yaml", "rigs/vlp16.yaml", "rigs/os1-64.yaml",
+                             "rigs/avia.yaml"}) {
+        SCOPED_TRACE(file);
+        std::ifstream in(dir + file);
         ASSERT_TRUE(in.good());
         std::string line;
         int number = 0;
-        int value_lines = 0;
         while (std::getline(in, line)) {
             ++number;
             const auto first = line.find_first_not_of(' ');
@@ -433,8 +332,8 @@ TEST(Config, ShippedRigFilesCommentEveryValueLine) {
             ++value_lines;
             EXPECT_NE(line.find('#'), std::string::npos) << "line " << number << ": " << line;
         }
-        EXPECT_GT(value_lines, 30);
     }
+    EXPECT_GT(value_lines, 80);
 }
 
 TEST(Config, DumpRoundTripsEveryCanonicalKey) {
