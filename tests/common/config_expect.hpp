@@ -1,6 +1,6 @@
-// Shared checks of the config loader's error messages, for the tests of every config section:
-// a refusal must name the file, the 1-based line (when the file wrote the key), the key path and
-// what was expected.
+// Shared checks of the config loader, for the tests of every config section: a refusal must name
+// the file, the 1-based line (when the file wrote the key), the key path and what was expected;
+// a dumped config must read back to itself.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -28,6 +28,15 @@ inline void expect_config_error(const std::string& origin, const std::string& ya
                               ": error: " + (key.empty() ? "" : key + ": ");
     EXPECT_TRUE(contains(msg, where)) << msg;
     EXPECT_TRUE(contains(msg, fragment)) << msg;
+}
+
+// dump_config(c) must read back to a config that dumps the same; the config read back.
+inline io::PlumbConfig expect_dump_round_trip(const io::PlumbConfig& c) {
+    const auto again = io::parse_config(io::dump_config(c), "dump.yaml");
+    EXPECT_TRUE(again.ok()) << again.error();
+    if (!again.ok()) return {};
+    EXPECT_EQ(io::dump_config(*again), io::dump_config(c));
+    return *again;
 }
 
 }  // namespace plumb::test

@@ -243,6 +243,7 @@ TEST(DirectionFactor, OnlineMovesBothAttitudeAndGravityFixGOnlyAttitude) {
 
 // --- the estimator on the synthetic rig --------------------------------------------------
 
+using testing::rig_config;
 using testing::SyntheticRig;
 
 struct RigRun {
@@ -250,17 +251,6 @@ struct RigRun {
     std::vector<NavState> states;
     long allocations_after_warmup = -1;
 };
-
-EstimatorConfig rig_config(LayoutId layout) {
-    const SyntheticRig rig;
-    EstimatorConfig c;
-    c.layout = layout;
-    c.R_imu_lidar = rig.R_imu_lidar;
-    c.t_imu_lidar_m = rig.t_imu_lidar;
-    c.max_scan_points = 8000;
-    c.map.capacity_voxels = 40000;
-    return c;
-}
 
 RigRun run(const EstimatorConfig& config, double duration_s, int warmup_scans = 30) {
     SyntheticRig imu_rig(42);

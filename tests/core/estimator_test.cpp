@@ -18,18 +18,8 @@ using plumb::test_support::g_allocations;
 namespace plumb::core {
 namespace {
 
+using testing::rig_config;
 using testing::SyntheticRig;
-
-EstimatorConfig rig_config(const SyntheticRig& rig, LayoutId layout) {
-    EstimatorConfig c;
-    c.layout = layout;
-    c.R_imu_lidar = rig.R_imu_lidar;
-    c.t_imu_lidar_m = rig.t_imu_lidar;
-    c.max_scan_points = 8000;
-    c.map.capacity_voxels = 40000;
-    c.init.window_s = 1.0;
-    return c;
-}
 
 struct RunSummary {
     int corrected = 0;

@@ -108,18 +108,8 @@ TEST(InitPerturbation, ZeroAngleTouchesNothing) {
 
 // --- through the estimator ---------------------------------------------------------------
 
+using testing::rig_config;
 using testing::SyntheticRig;
-
-EstimatorConfig rig_config(LayoutId layout) {
-    const SyntheticRig rig;
-    EstimatorConfig c;
-    c.layout = layout;
-    c.R_imu_lidar = rig.R_imu_lidar;
-    c.t_imu_lidar_m = rig.t_imu_lidar;
-    c.max_scan_points = 8000;
-    c.map.capacity_voxels = 40000;
-    return c;
-}
 
 struct Trace {
     InitReport init;

@@ -17,6 +17,7 @@ using plumb::test_support::g_allocations;
 namespace plumb::core {
 namespace {
 
+using testing::rig_config;
 using testing::SyntheticRig;
 constexpr double kT0 = 1.7e9;  // absolute epoch, as real stamps are
 
@@ -41,17 +42,6 @@ const Stream& stream() {
         return out;
     }();
     return s;
-}
-
-EstimatorConfig rig_config(LayoutId layout) {
-    const SyntheticRig rig;
-    EstimatorConfig c;
-    c.layout = layout;
-    c.R_imu_lidar = rig.R_imu_lidar;
-    c.t_imu_lidar_m = rig.t_imu_lidar;
-    c.max_scan_points = 8000;
-    c.map.capacity_voxels = 40000;
-    return c;
 }
 
 struct Step {

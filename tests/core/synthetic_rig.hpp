@@ -11,6 +11,7 @@
 #include <random>
 #include <vector>
 
+#include "plumb/core/config.hpp"
 #include "plumb/core/so3.hpp"
 #include "plumb/core/types.hpp"
 
@@ -159,5 +160,18 @@ class SyntheticRig {
     std::normal_distribution<double> normal_{0.0, 1.0};
     bool noise_;
 };
+
+// The estimator config the closed-loop tests run `rig` with: its extrinsic, and buffers sized for
+// its 16 x 500-point sweeps and its small room.
+inline EstimatorConfig rig_config(const SyntheticRig& rig, LayoutId layout) {
+    EstimatorConfig c;
+    c.layout = layout;
+    c.R_imu_lidar = rig.R_imu_lidar;
+    c.t_imu_lidar_m = rig.t_imu_lidar;
+    c.max_scan_points = 8000;
+    c.map.capacity_voxels = 40000;
+    return c;
+}
+inline EstimatorConfig rig_config(LayoutId layout) { return rig_config(SyntheticRig(), layout); }
 
 }  // namespace plumb::core::testing

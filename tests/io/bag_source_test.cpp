@@ -16,6 +16,7 @@
 
 #include "plumb/io/decode.hpp"
 #include "plumb/io/encode.hpp"
+#include "support/messages.hpp"
 
 namespace plumb::io {
 namespace {
@@ -31,12 +32,7 @@ std::string temp_path(const std::string& name) {
     return (dir / name).string();
 }
 
-Header header_at(std::int64_t stamp_ns, const char* frame = "sensor") {
-    Header h;
-    h.stamp_ns = stamp_ns;
-    h.frame_id = frame;
-    return h;
-}
+using test::header_at;
 
 core::Scan sweep(int k) {
     core::Scan scan;

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "plumb/io/encode.hpp"
+#include "support/messages.hpp"
 
 namespace plumb::io {
 namespace {
@@ -174,13 +175,7 @@ TEST(BagFixtures, VisitStopsWhenTheCallbackSaysSo) {
 
 // --- round trips ----------------------------------------------------------------------------
 
-Header header_at(std::int64_t stamp_ns, const std::string& frame, std::uint32_t seq) {
-    Header h;
-    h.stamp_ns = stamp_ns;
-    h.frame_id = frame;
-    h.seq = seq;
-    return h;
-}
+using test::header_at;
 
 core::Scan small_scan(int k) {
     core::Scan scan;

@@ -90,12 +90,10 @@ TEST(ConfigDds, EveryKeyIsApplied) {
     EXPECT_EQ(resolve_dds_topics(*c).lidar, "rt/points_raw");
 
     // The dump reads back to the same section.
-    const auto back = parse_config(dump_config(*c), "dump.yaml");
-    ASSERT_TRUE(back.ok()) << back.error();
-    EXPECT_EQ(dump_config(*back), dump_config(*c));
-    EXPECT_EQ(back->dds.domain_id, 42);
-    EXPECT_EQ(back->dds.body_frame, "base_imu");
-    EXPECT_EQ(back->dds.imu_depth, 4000U);
+    const PlumbConfig back = test::expect_dump_round_trip(*c);
+    EXPECT_EQ(back.dds.domain_id, 42);
+    EXPECT_EQ(back.dds.body_frame, "base_imu");
+    EXPECT_EQ(back.dds.imu_depth, 4000U);
 }
 
 TEST(ConfigDds, RangeAndTypeErrorsNameKeyAndLine) {

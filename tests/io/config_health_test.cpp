@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "common/config_expect.hpp"
 #include "plumb/io/config.hpp"
 
 namespace plumb::io {
@@ -61,11 +62,9 @@ TEST(ConfigHealth, EveryKeyIsApplied) {
     EXPECT_FALSE(h.reset_enabled);
     EXPECT_FALSE(h.reset_clear_map);
     // dump_config writes them back to the same config.
-    auto again = parse_config(dump_config(*c), "dump.yaml");
-    ASSERT_TRUE(again.ok()) << again.error();
-    EXPECT_EQ(dump_config(*again), dump_config(*c));
-    EXPECT_EQ(again->health.switch_conditioning, "marginal");
-    EXPECT_EQ(again->health.max_low_point_scans, 50);
+    const PlumbConfig again = test::expect_dump_round_trip(*c);
+    EXPECT_EQ(again.health.switch_conditioning, "marginal");
+    EXPECT_EQ(again.health.max_low_point_scans, 50);
 }
 
 void expect_error(const std::string& yaml, const std::string& where, const std::string& what) {

@@ -78,12 +78,10 @@ TEST(ConfigService, EveryKeyIsApplied) {
     EXPECT_EQ(s.timing_path, "/tmp/timing.csv");
 
     // dump_config writes the section back to the same values.
-    const auto again = parse_config(dump_config(*c), "dump.yaml");
-    ASSERT_TRUE(again.ok()) << again.error();
-    EXPECT_EQ(dump_config(*again), dump_config(*c));
-    EXPECT_EQ(again->service.cpu_affinity, "2,3");
-    EXPECT_EQ(again->service.imu_ring_capacity, 1024U);
-    EXPECT_TRUE(again->service.mlockall);
+    const PlumbConfig again = test::expect_dump_round_trip(*c);
+    EXPECT_EQ(again.service.cpu_affinity, "2,3");
+    EXPECT_EQ(again.service.imu_ring_capacity, 1024U);
+    EXPECT_TRUE(again.service.mlockall);
 }
 
 TEST(ConfigService, ErrorsNameKeyAndLine) {
