@@ -12,18 +12,6 @@
 
 namespace plumb::io {
 
-const char* to_string(HealthLevel level) {
-    switch (level) {
-        case HealthLevel::kOk:
-            return "OK";
-        case HealthLevel::kWarn:
-            return "WARN";
-        case HealthLevel::kError:
-            return "ERROR";
-    }
-    return "UNKNOWN";
-}
-
 std::string ros2_dds_topic(const std::string& ros_topic) {
     return (ros_topic.rfind('/', 0) == 0 ? "rt" : "rt/") + ros_topic;
 }

@@ -147,6 +147,17 @@ bool is_float_type(std::uint8_t datatype) {
            datatype == static_cast<std::uint8_t>(PointFieldType::kFloat64);
 }
 
+// Counts the non-finite points a decoder skipped; a scan left with none is refused, with the
+// detail `describe()` gives (built only then).
+template <class Describe>
+bool keep_finite_points(std::uint64_t nonfinite, const std::string& topic, double stamp_s,
+                        const core::Scan* out, Diagnostics* diag, Describe describe) {
+    if (nonfinite > 0) diag->count(kCloudNonfinitePoints, nonfinite);
+    if (!out->points.empty()) return true;
+    diag->reject(kCloudEmpty, topic, stamp_s, describe());
+    return false;
+}
+
 // Shifts the start back to the earliest point when offsets are negative, then checks the span.
 bool finish_times(double min_offset_s, double max_offset_s, double limit_s,
                   const std::string& topic, double stamp_s, const std::string& unit_hint,
@@ -295,10 +306,9 @@ bool decode_pointcloud2(const PointCloud2Msg& msg, const PreprocessConfig& cfg,
             out->points.push_back(pt);
         }
     }
-    if (nonfinite > 0) diag->count(kCloudNonfinitePoints, nonfinite);
-    if (out->points.empty()) {
-        diag->reject(kCloudEmpty, topic, stamp_s,
-                     "all " + std::to_string(width * height) + " points are NaN or infinite");
+    if (!keep_finite_points(nonfinite, topic, stamp_s, out, diag, [&] {
+            return "all " + std::to_string(width * height) + " points are NaN or infinite";
+        })) {
         return false;
     }
     const std::string hint = ", check preprocess.timestamp_unit (" +
@@ -345,11 +355,10 @@ bool decode_livox(const LivoxCustomMsg& msg, const std::string& topic, core::Sca
         max_offset_s = std::max(max_offset_s, offset_s);
         out->points.push_back(pt);
     }
-    if (nonfinite > 0) diag->count(kCloudNonfinitePoints, nonfinite);
-    if (out->points.empty()) {
-        diag->reject(kCloudEmpty, topic, stamp_s,
-                     "Livox message has no finite points (" + std::to_string(msg.points.size()) +
-                         " points)");
+    if (!keep_finite_points(nonfinite, topic, stamp_s, out, diag, [&] {
+            return "Livox message has no finite points (" + std::to_string(msg.points.size()) +
+                   " points)";
+        })) {
         return false;
     }
     // offset_time is unsigned, so min_offset_s >= 0 and the start never moves here.

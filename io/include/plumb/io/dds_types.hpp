@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "plumb/core/health.hpp"
 #include "plumb/io/config.hpp"
 #include "plumb/io/messages.hpp"
 
@@ -38,7 +39,8 @@ struct RegisteredCloudSample {
     std::vector<float> intensity;
 };
 
-enum class HealthLevel : std::uint8_t { kOk = 0, kWarn = 1, kError = 2 };
+// The health level is the core's (plumb/core/health.hpp), carried on the wire as its uint8.
+using HealthLevel = core::HealthLevel;
 
 // plumb_msgs/Health (io/idl/plumb_msgs.idl), field for field.
 struct HealthSample {
@@ -87,7 +89,7 @@ struct HealthSample {
     bool heartbeat = false;  // sent between scans (no new pose): a sensor outage
 };
 
-const char* to_string(HealthLevel level);
+using core::to_string;  // of a HealthLevel: "OK", "WARN", "ERROR"
 
 // ROS 2's DDS name of a ROS topic: "/velodyne_points" and "velodyne_points" both give
 // "rt/velodyne_points" (rmw_cyclonedds' "rt" prefix for topics).
