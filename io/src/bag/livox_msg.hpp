@@ -49,26 +49,35 @@ struct Definition<plumb::io::LivoxCustomMsg> {
 namespace serialization {
 template <>
 struct Serializer<plumb::io::LivoxCustomMsg> {
+    // Writing and reading walk the same fields in wire order: an OStream's next() takes them
+    // const, an IStream's fills them. `Msg` and `Point` are const when writing.
+    template <typename Stream, typename Msg>
+    static void next_fields(Stream& stream, Msg& m) {  // between the header and the points
+        stream.next(m.timebase_ns);
+        stream.next(m.point_num);
+        stream.next(m.lidar_id);
+        for (auto& b : m.rsvd) stream.next(b);  // fixed-size array: no length
+    }
+    template <typename Stream, typename Point>
+    static void next_point(Stream& stream, Point& p) {
+        stream.next(p.offset_time_ns);
+        stream.next(p.x_m);
+        stream.next(p.y_m);
+        stream.next(p.z_m);
+        stream.next(p.reflectivity);
+        stream.next(p.tag);
+        stream.next(p.line);
+    }
+
     template <typename Stream>
     static void write(Stream& stream, const plumb::io::LivoxCustomMsg& m) {
         stream.next(m.header.seq);
         stream.next(static_cast<std::uint32_t>(m.header.stamp_ns / 1000000000));
         stream.next(static_cast<std::uint32_t>(m.header.stamp_ns % 1000000000));
         stream.next(m.header.frame_id);
-        stream.next(m.timebase_ns);
-        stream.next(m.point_num);
-        stream.next(m.lidar_id);
-        for (const std::uint8_t b : m.rsvd) stream.next(b);  // fixed-size array: no length
+        next_fields(stream, m);
         stream.next(static_cast<std::uint32_t>(m.points.size()));
-        for (const auto& p : m.points) {
-            stream.next(p.offset_time_ns);
-            stream.next(p.x_m);
-            stream.next(p.y_m);
-            stream.next(p.z_m);
-            stream.next(p.reflectivity);
-            stream.next(p.tag);
-            stream.next(p.line);
-        }
+        for (const auto& p : m.points) next_point(stream, p);
     }
 
     template <typename Stream>
@@ -80,10 +89,7 @@ struct Serializer<plumb::io::LivoxCustomMsg> {
         stream.next(nsec);
         m.header.stamp_ns = static_cast<std::int64_t>(sec) * 1000000000 + nsec;
         stream.next(m.header.frame_id);
-        stream.next(m.timebase_ns);
-        stream.next(m.point_num);
-        stream.next(m.lidar_id);
-        for (std::uint8_t& b : m.rsvd) stream.next(b);
+        next_fields(stream, m);
         std::uint32_t n = 0;
         stream.next(n);
         // Check the claimed length against the bytes left before allocating for it.
@@ -92,15 +98,7 @@ struct Serializer<plumb::io::LivoxCustomMsg> {
             throwStreamOverrun();
         }
         m.points.resize(n);
-        for (auto& p : m.points) {
-            stream.next(p.offset_time_ns);
-            stream.next(p.x_m);
-            stream.next(p.y_m);
-            stream.next(p.z_m);
-            stream.next(p.reflectivity);
-            stream.next(p.tag);
-            stream.next(p.line);
-        }
+        for (auto& p : m.points) next_point(stream, p);
     }
 
     static std::uint32_t serializedLength(const plumb::io::LivoxCustomMsg& m) {

@@ -18,13 +18,19 @@ PointField make_field(const char* name, std::uint32_t offset, PointFieldType typ
     return f;
 }
 
-PointCloud2Msg make_cloud(const core::Scan& scan, const Header& header,
-                          std::initializer_list<PointField> fields, std::uint32_t point_step) {
+// Every layout starts with float32 x, y, z at bytes 0, 4, 8 and has a float32 intensity at
+// `intensity_at`; `rest` are the layout's other fields.
+PointCloud2Msg make_cloud(const core::Scan& scan, const Header& header, std::uint32_t intensity_at,
+                          std::initializer_list<PointField> rest, std::uint32_t point_step) {
     PointCloud2Msg msg;
     msg.header = header;
     msg.height = 1;
     msg.width = static_cast<std::uint32_t>(scan.points.size());
-    msg.fields.assign(fields.begin(), fields.end());
+    msg.fields = {make_field("x", 0, PointFieldType::kFloat32),
+                  make_field("y", 4, PointFieldType::kFloat32),
+                  make_field("z", 8, PointFieldType::kFloat32),
+                  make_field("intensity", intensity_at, PointFieldType::kFloat32)};
+    msg.fields.insert(msg.fields.end(), rest.begin(), rest.end());
     msg.is_bigendian = false;
     msg.point_step = point_step;
     msg.row_step = point_step * msg.width;
@@ -41,6 +47,14 @@ void store(std::uint8_t* p, T v) {
     std::memcpy(p, &v, sizeof(T));
 }
 
+// The fields every layout has (make_cloud's first four).
+void store_xyzi(std::uint8_t* p, const core::LidarPoint& pt, std::uint32_t intensity_at) {
+    store(p + 0, pt.x_m);
+    store(p + 4, pt.y_m);
+    store(p + 8, pt.z_m);
+    store(p + intensity_at, pt.intensity);
+}
+
 std::uint32_t seconds_to_ns_u32(double t_s) {
     const double ns = std::round(t_s * 1e9);
     return static_cast<std::uint32_t>(std::clamp(ns, 0.0, 4294967295.0));
@@ -49,20 +63,13 @@ std::uint32_t seconds_to_ns_u32(double t_s) {
 }  // namespace
 
 PointCloud2Msg encode_velodyne(const core::Scan& scan, const Header& header) {
-    PointCloud2Msg msg = make_cloud(
-        scan, header,
-        {make_field("x", 0, PointFieldType::kFloat32), make_field("y", 4, PointFieldType::kFloat32),
-         make_field("z", 8, PointFieldType::kFloat32),
-         make_field("intensity", 12, PointFieldType::kFloat32),
-         make_field("ring", 16, PointFieldType::kUint16),
-         make_field("time", 18, PointFieldType::kFloat32)},
-        22);
+    PointCloud2Msg msg = make_cloud(scan, header, 12,
+                                    {make_field("ring", 16, PointFieldType::kUint16),
+                                     make_field("time", 18, PointFieldType::kFloat32)},
+                                    22);
     std::uint8_t* p = msg.data.data();
     for (const auto& pt : scan.points) {
-        store(p + 0, pt.x_m);
-        store(p + 4, pt.y_m);
-        store(p + 8, pt.z_m);
-        store(p + 12, pt.intensity);
+        store_xyzi(p, pt, 12);
         store(p + 16, pt.ring);
         store(p + 18, pt.time_s);
         p += msg.point_step;
@@ -71,23 +78,16 @@ PointCloud2Msg encode_velodyne(const core::Scan& scan, const Header& header) {
 }
 
 PointCloud2Msg encode_ouster(const core::Scan& scan, const Header& header) {
-    PointCloud2Msg msg = make_cloud(
-        scan, header,
-        {make_field("x", 0, PointFieldType::kFloat32), make_field("y", 4, PointFieldType::kFloat32),
-         make_field("z", 8, PointFieldType::kFloat32),
-         make_field("intensity", 16, PointFieldType::kFloat32),
-         make_field("t", 20, PointFieldType::kUint32),
-         make_field("reflectivity", 24, PointFieldType::kUint16),
-         make_field("ring", 26, PointFieldType::kUint16),
-         make_field("ambient", 28, PointFieldType::kUint16),
-         make_field("range", 32, PointFieldType::kUint32)},
-        48);
+    PointCloud2Msg msg = make_cloud(scan, header, 16,
+                                    {make_field("t", 20, PointFieldType::kUint32),
+                                     make_field("reflectivity", 24, PointFieldType::kUint16),
+                                     make_field("ring", 26, PointFieldType::kUint16),
+                                     make_field("ambient", 28, PointFieldType::kUint16),
+                                     make_field("range", 32, PointFieldType::kUint32)},
+                                    48);
     std::uint8_t* p = msg.data.data();
     for (const auto& pt : scan.points) {
-        store(p + 0, pt.x_m);
-        store(p + 4, pt.y_m);
-        store(p + 8, pt.z_m);
-        store(p + 16, pt.intensity);
+        store_xyzi(p, pt, 16);
         store(p + 20, seconds_to_ns_u32(pt.time_s));
         const double reflectivity = std::isfinite(pt.intensity) ? pt.intensity : 0.0;
         store(p + 24, static_cast<std::uint16_t>(std::clamp(reflectivity, 0.0, 65535.0)));
@@ -106,21 +106,14 @@ PointCloud2Msg encode_ouster(const core::Scan& scan, const Header& header) {
 }
 
 PointCloud2Msg encode_hesai(const core::Scan& scan, const Header& header) {
-    PointCloud2Msg msg = make_cloud(
-        scan, header,
-        {make_field("x", 0, PointFieldType::kFloat32), make_field("y", 4, PointFieldType::kFloat32),
-         make_field("z", 8, PointFieldType::kFloat32),
-         make_field("intensity", 16, PointFieldType::kFloat32),
-         make_field("timestamp", 24, PointFieldType::kFloat64),
-         make_field("ring", 32, PointFieldType::kUint16)},
-        48);
+    PointCloud2Msg msg = make_cloud(scan, header, 16,
+                                    {make_field("timestamp", 24, PointFieldType::kFloat64),
+                                     make_field("ring", 32, PointFieldType::kUint16)},
+                                    48);
     const double start_s = header.stamp_s();
     std::uint8_t* p = msg.data.data();
     for (const auto& pt : scan.points) {
-        store(p + 0, pt.x_m);
-        store(p + 4, pt.y_m);
-        store(p + 8, pt.z_m);
-        store(p + 16, pt.intensity);
+        store_xyzi(p, pt, 16);
         store(p + 24, start_s + static_cast<double>(pt.time_s));
         store(p + 32, pt.ring);
         p += msg.point_step;
