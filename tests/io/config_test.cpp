@@ -182,50 +182,6 @@ TEST(Config, FastLioAliasesAndPlumbKeysShareFieldsPlumbWins) {
     EXPECT_DOUBLE_EQ(c.estimator.scan_period_s, 0.05);
 }
 
-TEST(Config, FastLioVelodyneFileMapsToFields) {
-    const PlumbConfig c = load_ok(kFastLioDir + "velodyne.yaml");
-    EXPECT_EQ(c.common.lid_topic, "/velodyne_points");
-    EXPECT_EQ(c.common.imu_topic, "/imu/data");
-    EXPECT_EQ(c.common.time_offset_lidar_to_imu_s, 0.0);
-    EXPECT_EQ(c.preprocess.lidar_type, LidarType::kVelodyne);
-    EXPECT_EQ(c.preprocess.scan_line, 32);
-    EXPECT_DOUBLE_EQ(c.preprocess.scan_rate_hz, 10.0);
-    EXPECT_EQ(c.preprocess.timestamp_unit, TimeUnit::kMicrosecond);
-    EXPECT_DOUBLE_EQ(c.preprocess.blind_m, 2.0);
-    EXPECT_DOUBLE_EQ(c.preprocess.det_range_m, 100.0);
-    EXPECT_DOUBLE_EQ(c.estimator.noise.acc_cov, 0.1);
-    EXPECT_DOUBLE_EQ(c.estimator.noise.gyr_cov, 0.1);
-    EXPECT_DOUBLE_EQ(c.estimator.noise.b_acc_cov, 1e-4);
-    EXPECT_DOUBLE_EQ(c.estimator.noise.b_gyr_cov, 1e-4);
-    EXPECT_FALSE(c.estimator.update.estimate_extrinsic);
-    EXPECT_EQ(c.estimator.t_imu_lidar_m, Eigen::Vector3d(0, 0, 0.28));
-    EXPECT_EQ(c.estimator.R_imu_lidar, Eigen::Matrix3d::Identity());
-}
-
-// ouster64.yaml writes its publish switches as 0/1.
-TEST(Config, FastLioOuster64FileMapsToFields) {
-    const PlumbConfig c = load_ok(kFastLioDir + "ouster64.yaml");
-    EXPECT_EQ(c.common.lid_topic, "/os_cloud_node/points");
-    EXPECT_EQ(c.common.imu_topic, "/os_cloud_node/imu");
-    EXPECT_EQ(c.preprocess.lidar_type, LidarType::kOuster);
-    EXPECT_EQ(c.preprocess.scan_line, 64);
-    EXPECT_EQ(c.preprocess.timestamp_unit, TimeUnit::kNanosecond);
-    EXPECT_DOUBLE_EQ(c.preprocess.blind_m, 4.0);
-    EXPECT_DOUBLE_EQ(c.preprocess.det_range_m, 150.0);
-    EXPECT_EQ(c.estimator.t_imu_lidar_m, Eigen::Vector3d::Zero());
-}
-
-TEST(Config, FastLioAviaFileMapsToFields) {
-    const PlumbConfig c = load_ok(kFastLioDir + "avia.yaml");
-    EXPECT_EQ(c.common.lid_topic, "/livox/lidar");
-    EXPECT_EQ(c.common.imu_topic, "/livox/imu");
-    EXPECT_EQ(c.preprocess.lidar_type, LidarType::kLivox);
-    EXPECT_EQ(c.preprocess.scan_line, 6);
-    EXPECT_DOUBLE_EQ(c.preprocess.blind_m, 4.0);
-    EXPECT_DOUBLE_EQ(c.preprocess.det_range_m, 450.0);
-    EXPECT_EQ(c.estimator.t_imu_lidar_m, Eigen::Vector3d(0.04165, 0.02326, -0.0284));
-}
-
 struct Rig {
     const char* file;
     const char* lid_topic;
@@ -275,31 +231,83 @@ const Rig kRigs[] = {
       -0.000913388380, 0.052335956243, 0.0, 0.998629534755}},
 };
 
+// The fields a rig table row fixes, checked on a loaded config.
+void expect_rig(const PlumbConfig& c, const Rig& rig) {
+    EXPECT_EQ(c.common.lid_topic, rig.lid_topic);
+    EXPECT_EQ(c.common.imu_topic, rig.imu_topic);
+    EXPECT_EQ(c.preprocess.lidar_type, rig.type);
+    EXPECT_EQ(c.preprocess.scan_line, rig.rings);
+    EXPECT_EQ(c.preprocess.timestamp_unit, rig.unit);
+    EXPECT_DOUBLE_EQ(c.preprocess.scan_rate_hz, 10.0);
+    EXPECT_DOUBLE_EQ(c.preprocess.blind_m, rig.blind_m);
+    EXPECT_DOUBLE_EQ(c.preprocess.det_range_m, rig.det_range_m);
+    EXPECT_LE((c.estimator.t_imu_lidar_m - rig.t_imu_lidar).cwiseAbs().maxCoeff(), 1e-9);
+    for (int r = 0; r < 3; ++r) {
+        for (int k = 0; k < 3; ++k) {
+            EXPECT_NEAR(c.estimator.R_imu_lidar(r, k), rig.R_imu_lidar[3 * r + k], 1e-9)
+                << "R(" << r << "," << k << ")";
+        }
+    }
+}
+
 TEST(Config, ShippedRigFilesLoadAndMatchTheRigTable) {
     for (const Rig& rig : kRigs) {
         SCOPED_TRACE(rig.file);
         const std::string path = std::string(PLUMB_SOURCE_DIR) + "/config/" + rig.file;
-        const auto result = load_config(path);
-        ASSERT_TRUE(result.ok()) << result.error();
-        const PlumbConfig& c = result.value();
+        const PlumbConfig c = load_ok(path);
         EXPECT_EQ(c.source_file, path);
-        EXPECT_EQ(c.common.lid_topic, rig.lid_topic);
-        EXPECT_EQ(c.common.imu_topic, rig.imu_topic);
         EXPECT_EQ(c.common.gt_topic, "/ground_truth");
-        EXPECT_EQ(c.preprocess.lidar_type, rig.type);
-        EXPECT_EQ(c.preprocess.scan_line, rig.rings);
-        EXPECT_EQ(c.preprocess.timestamp_unit, rig.unit);
-        EXPECT_DOUBLE_EQ(c.preprocess.scan_rate_hz, 10.0);
-        EXPECT_DOUBLE_EQ(c.preprocess.blind_m, rig.blind_m);
-        EXPECT_DOUBLE_EQ(c.preprocess.det_range_m, rig.det_range_m);
         EXPECT_EQ(c.estimator.layout, core::LayoutId::kOnline);
-        EXPECT_LE((c.estimator.t_imu_lidar_m - rig.t_imu_lidar).cwiseAbs().maxCoeff(), 1e-9);
-        for (int r = 0; r < 3; ++r) {
-            for (int k = 0; k < 3; ++k) {
-                EXPECT_NEAR(c.estimator.R_imu_lidar(r, k), rig.R_imu_lidar[3 * r + k], 1e-9)
-                    << "R(" << r << "," << k << ")";
-            }
-        }
+        expect_rig(c, rig);
+    }
+}
+
+// FAST-LIO2's own files (config/velodyne.yaml, ouster64.yaml, avia.yaml), as its users bring
+// them. ouster64.yaml writes its publish switches as 0/1; avia.yaml sets no timestamp_unit.
+const Rig kFastLioFiles[] = {
+    {"velodyne.yaml",
+     "/velodyne_points",
+     "/imu/data",
+     LidarType::kVelodyne,
+     32,
+     TimeUnit::kMicrosecond,
+     2.0,
+     100.0,
+     Eigen::Vector3d(0, 0, 0.28),
+     {1, 0, 0, 0, 1, 0, 0, 0, 1}},
+    {"ouster64.yaml",
+     "/os_cloud_node/points",
+     "/os_cloud_node/imu",
+     LidarType::kOuster,
+     64,
+     TimeUnit::kNanosecond,
+     4.0,
+     150.0,
+     Eigen::Vector3d::Zero(),
+     {1, 0, 0, 0, 1, 0, 0, 0, 1}},
+    {"avia.yaml",
+     "/livox/lidar",
+     "/livox/imu",
+     LidarType::kLivox,
+     6,
+     TimeUnit::kSecond,
+     4.0,
+     450.0,
+     Eigen::Vector3d(0.04165, 0.02326, -0.0284),
+     {1, 0, 0, 0, 1, 0, 0, 0, 1}},
+};
+
+TEST(Config, FastLioFilesMapToFields) {
+    for (const Rig& rig : kFastLioFiles) {
+        SCOPED_TRACE(rig.file);
+        const PlumbConfig c = load_ok(kFastLioDir + rig.file);
+        expect_rig(c, rig);
+        EXPECT_EQ(c.common.time_offset_lidar_to_imu_s, 0.0);
+        EXPECT_DOUBLE_EQ(c.estimator.noise.acc_cov, 0.1);
+        EXPECT_DOUBLE_EQ(c.estimator.noise.gyr_cov, 0.1);
+        EXPECT_DOUBLE_EQ(c.estimator.noise.b_acc_cov, 1e-4);
+        EXPECT_DOUBLE_EQ(c.estimator.noise.b_gyr_cov, 1e-4);
+        EXPECT_FALSE(c.estimator.update.estimate_extrinsic);
     }
 }
 
@@ -313,9 +321,9 @@ TEST(Config, ShippedSimConfigIsTheVlp16Rig) {
 TEST(Config, ShippedRigFilesCommentEveryValueLine) {
     const std::string dir = std::string(PLUMB_SOURCE_DIR) + "/config/";
     int value_lines = 0;
-    for (const char* file : {"vlp16.yaml", "sim.yaml", "os1-64.yaml", "avia.yaml",
-                             "base/estimator.yaml", "rigs/vlp16.yaml", "rigs/os1-64.yaml",
-                             "rigs/avia.yaml"}) {
+    for (const char* file :
+         {"vlp16.yaml", "sim.yaml", "os1-64.yaml", "avia.yaml", "base/estimator.yaml",
+          "rigs/vlp16.yaml", "rigs/os1-64.yaml", "rigs/avia.yaml"}) {
         SCOPED_TRACE(file);
         std::ifstream in(dir + file);
         ASSERT_TRUE(in.good());
