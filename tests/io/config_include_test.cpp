@@ -58,10 +58,11 @@ TEST_F(ConfigInclude, IncludingFileOverridesItsBase) {
 TEST_F(ConfigInclude, NestedIncludesResolveAgainstTheIncludingFile) {
     write("rigs/sensor.yaml", "preprocess:\n  scan_line: 32\n  blind: 1.5\n  det_range: 80\n");
     write("rigs/rig.yaml", "include: sensor.yaml\npreprocess:\n  blind: 2.5\n");
-    const std::string top = write("use/top.yaml", "include: ../rigs/rig.yaml\n"
-                                                  "preprocess:\n  det_range: 60\n");
+    const std::string top = write("use/top.yaml",
+                                  "include: ../rigs/rig.yaml\n"
+                                  "preprocess:\n  det_range: 60\n");
     const PlumbConfig c = load_ok(top);
-    EXPECT_EQ(c.preprocess.scan_line, 32);          // from the innermost file
+    EXPECT_EQ(c.preprocess.scan_line, 32);           // from the innermost file
     EXPECT_DOUBLE_EQ(c.preprocess.blind_m, 2.5);     // the middle file overrides it
     EXPECT_DOUBLE_EQ(c.preprocess.det_range_m, 60);  // the top file overrides both
 }
@@ -100,9 +101,8 @@ TEST_F(ConfigInclude, DepthIsBounded) {
 }
 
 TEST_F(ConfigInclude, MissingFileIsAnErrorNamingFileAndLine) {
-    const std::string e =
-        load_error(write("top.yaml", "mapping:\n  acc_cov: 0.1\ninclude: rigs/nope.yaml\n"),
-                   "top.yaml", 3);
+    const std::string e = load_error(
+        write("top.yaml", "mapping:\n  acc_cov: 0.1\ninclude: rigs/nope.yaml\n"), "top.yaml", 3);
     EXPECT_TRUE(contains(e, "cannot read included file '" + dir_ / "rigs/nope.yaml" + "'")) << e;
     EXPECT_TRUE(contains(e, "No such file or directory")) << e;
 }

@@ -49,8 +49,8 @@ TEST(ShippedConfigs, ReplayAndSimConfigsResolveAsBefore) {
 TEST(ShippedConfigs, FieldConfigDiffersFromTheSimulatorOnlyWhereIntended) {
     const PlumbConfig field = load_ok(kConfig + "plumbd.yaml");
     PlumbConfig expected = load_ok(kBefore + "plumbd.yaml");
-    expected.common.gt_topic = "";                       // no ground truth in the field
-    expected.preprocess.blind_m = 2.0;                   // vehicle and mount returns
+    expected.common.gt_topic = "";                               // no ground truth in the field
+    expected.preprocess.blind_m = 2.0;                           // vehicle and mount returns
     expected.estimator.t_imu_lidar_m = Eigen::Vector3d::Zero();  // a placeholder mount
     expected.estimator.R_imu_lidar = Eigen::Matrix3d::Identity();
     EXPECT_EQ(dump_config(field), dump_config(expected));

@@ -79,8 +79,7 @@ struct KeySpec {
 // A located failure; converted to the user's message at the top.
 struct ConfigError {
     ConfigError() = default;
-    ConfigError(int line_in, std::string key_in, std::string message_in,
-                std::string origin_in = {})
+    ConfigError(int line_in, std::string key_in, std::string message_in, std::string origin_in = {})
         : line(line_in),
           key(std::move(key_in)),
           message(std::move(message_in)),
