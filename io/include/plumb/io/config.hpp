@@ -56,6 +56,13 @@ struct PlumbConfig {
 
 // Loads and validates a config file. An unknown key, a wrong type, an out-of-range value or a
 // missing file is an error naming the key, the file and the line.
+//
+// A top-level `include: FILE` (or `include: [A, B]`) loads those files first, paths relative to
+// the including file; the including file's keys then override theirs (a later list entry
+// overrides an earlier one), alias spellings included. Included files may include others, up to
+// 8 files deep; a cycle, a missing file or a non-name is an error at the include's line, and a
+// problem inside an included file names that file and its line. config/rigs/ and config/base/
+// hold the files the shipped configs include.
 Expected<PlumbConfig> load_config(const std::string& path);
 
 // The same, then each "KEY=VALUE" of `overrides` (a dotted key path, a YAML value) replaces or
@@ -65,7 +72,7 @@ Expected<PlumbConfig> load_config(const std::string& path,
                                   const std::vector<std::string>& overrides);
 
 // Parses YAML text (used by tests and by `plumb` for built-in defaults); `origin` names the
-// source in messages.
+// source in messages, and its directory is where relative includes are looked up.
 Expected<PlumbConfig> parse_config(const std::string& yaml_text, const std::string& origin,
                                    const std::vector<std::string>& overrides = {});
 
