@@ -18,6 +18,15 @@ void expect_error(const std::string& yaml, const std::string& key, int line,
     test::expect_config_error("test.yaml", yaml, key, line, fragment);
 }
 
+// FAST-LIO2's own config files (its config/ folder), as its users would bring them.
+const std::string kFastLioDir = std::string(PLUMB_SOURCE_DIR) + "/tests/io/data/fastlio/";
+
+PlumbConfig load_ok(const std::string& path) {
+    auto result = load_config(path);
+    EXPECT_TRUE(result.ok()) << result.error();
+    return result.ok() ? result.value() : PlumbConfig{};
+}
+
 PlumbConfig parse_ok(const std::string& yaml) {
     auto result = parse_config(yaml, "test.yaml");
     EXPECT_TRUE(result.ok()) << result.error();
@@ -173,159 +182,6 @@ TEST(Config, FastLioAliasesAndPlumbKeysShareFieldsPlumbWins) {
     EXPECT_DOUBLE_EQ(c.estimator.scan_period_s, 0.05);
 }
 
-// FAST-LIO2's config/velodyne.yaml, as shipped with it.
-constexpr const char* kFastLioVelodyne = R"(common:
-    lid_topic:  "/velodyne_points"
-    imu_topic:  "/imu/data"
-    time_sync_en: false         # ONLY turn on when external time synchronization is really not possible
-    time_offset_lidar_to_imu: 0.0 # Time offset between lidar and IMU calibrated by other algorithms
-
-preprocess:
-    lidar_type: 2                # 1 for Livox serials LiDAR, 2 for Velodyne LiDAR, 3 for ouster LiDAR,
-    scan_line: 32
-    scan_rate: 10                # only need to be set for velodyne, unit: Hz,
-    timestamp_unit: 2            # the unit of time/t field in the PointCloud2 rostopic
-    blind: 2
-
-mapping:
-    acc_cov: 0.1
-    gyr_cov: 0.1
-    b_acc_cov: 0.0001
-    b_gyr_cov: 0.0001
-    fov_degree:    180
-    det_range:     100.0
-    extrinsic_est_en:  false      # true: enable the online estimation of IMU-LiDAR extrinsic,
-    extrinsic_T: [ 0, 0, 0.28]
-    extrinsic_R: [ 1, 0, 0,
-                   0, 1, 0,
-                   0, 0, 1]
-
-publish:
-    path_en:  false
-    scan_publish_en:  true       # false: close all the point cloud output
-    dense_publish_en: true       # false: low down the points number in a global-frame point clouds scan.
-    scan_bodyframe_pub_en: true  # true: output the point cloud scans in IMU-body-frame
-
-pcd_save:
-    pcd_save_en: true
-    interval: -1                 # how many LiDAR frames saved in each pcd file;
-)";
-
-// FAST-LIO2's config/ouster64.yaml (note the 0/1 booleans under publish).
-constexpr const char* kFastLioOuster64 = R"(common:
-    lid_topic:  "/os_cloud_node/points"
-    imu_topic:  "/os_cloud_node/imu"
-    time_sync_en: false         # ONLY turn on when external time synchronization is really not possible
-
-preprocess:
-    lidar_type: 3                # 1 for Livox serials LiDAR, 2 for Velodyne LiDAR, 3 for ouster LiDAR,
-    scan_line: 64
-    timestamp_unit: 3            # 0-second, 1-milisecond, 2-microsecond, 3-nanosecond.
-    blind: 4
-
-mapping:
-    acc_cov: 0.1
-    gyr_cov: 0.1
-    b_acc_cov: 0.0001
-    b_gyr_cov: 0.0001
-    fov_degree:    180
-    det_range:     150.0
-    extrinsic_est_en:  false      # true: enable the online estimation of IMU-LiDAR extrinsic,
-    extrinsic_T: [ 0.0, 0.0, 0.0 ]
-    extrinsic_R: [1, 0, 0,
-                  0, 1, 0,
-                  0, 0, 1]
-
-publish:
-    path_en:  false
-    scan_publish_en:  1       # 'false' will close all the point cloud output
-    dense_publish_en: 1       # false will low down the points number in a global-frame point clouds scan.
-    scan_bodyframe_pub_en: 1  # output the point cloud scans in IMU-body-frame
-
-pcd_save:
-    pcd_save_en: true
-    interval: -1
-)";
-
-// FAST-LIO2's config/avia.yaml.
-constexpr const char* kFastLioAvia = R"(common:
-    lid_topic:  "/livox/lidar"
-    imu_topic:  "/livox/imu"
-    time_sync_en: false         # ONLY turn on when external time synchronization is really not possible
-    time_offset_lidar_to_imu: 0.0
-
-preprocess:
-    lidar_type: 1                # 1 for Livox serials LiDAR, 2 for Velodyne LiDAR, 3 for ouster LiDAR,
-    scan_line: 6
-    blind: 4
-
-mapping:
-    acc_cov: 0.1
-    gyr_cov: 0.1
-    b_acc_cov: 0.0001
-    b_gyr_cov: 0.0001
-    fov_degree:    90
-    det_range:     450.0
-    extrinsic_est_en:  false      # true: enable the online estimation of IMU-LiDAR extrinsic,
-    extrinsic_T: [ 0.04165, 0.02326, -0.0284 ]
-    extrinsic_R: [ 1, 0, 0,
-                   0, 1, 0,
-                   0, 0, 1]
-
-publish:
-    path_en:  false
-    scan_publish_en:  true
-    dense_publish_en: true
-    scan_bodyframe_pub_en: true
-
-pcd_save:
-    pcd_save_en: true
-    interval: -1
-)";
-
-TEST(Config, FastLioVelodyneFileMapsToFields) {
-    const PlumbConfig c = parse_ok(kFastLioVelodyne);
-    EXPECT_EQ(c.common.lid_topic, "/velodyne_points");
-    EXPECT_EQ(c.common.imu_topic, "/imu/data");
-    EXPECT_EQ(c.common.time_offset_lidar_to_imu_s, 0.0);
-    EXPECT_EQ(c.preprocess.lidar_type, LidarType::kVelodyne);
-    EXPECT_EQ(c.preprocess.scan_line, 32);
-    EXPECT_DOUBLE_EQ(c.preprocess.scan_rate_hz, 10.0);
-    EXPECT_EQ(c.preprocess.timestamp_unit, TimeUnit::kMicrosecond);
-    EXPECT_DOUBLE_EQ(c.preprocess.blind_m, 2.0);
-    EXPECT_DOUBLE_EQ(c.preprocess.det_range_m, 100.0);
-    EXPECT_DOUBLE_EQ(c.estimator.noise.acc_cov, 0.1);
-    EXPECT_DOUBLE_EQ(c.estimator.noise.gyr_cov, 0.1);
-    EXPECT_DOUBLE_EQ(c.estimator.noise.b_acc_cov, 1e-4);
-    EXPECT_DOUBLE_EQ(c.estimator.noise.b_gyr_cov, 1e-4);
-    EXPECT_FALSE(c.estimator.update.estimate_extrinsic);
-    EXPECT_EQ(c.estimator.t_imu_lidar_m, Eigen::Vector3d(0, 0, 0.28));
-    EXPECT_EQ(c.estimator.R_imu_lidar, Eigen::Matrix3d::Identity());
-}
-
-TEST(Config, FastLioOuster64FileMapsToFields) {
-    const PlumbConfig c = parse_ok(kFastLioOuster64);
-    EXPECT_EQ(c.common.lid_topic, "/os_cloud_node/points");
-    EXPECT_EQ(c.common.imu_topic, "/os_cloud_node/imu");
-    EXPECT_EQ(c.preprocess.lidar_type, LidarType::kOuster);
-    EXPECT_EQ(c.preprocess.scan_line, 64);
-    EXPECT_EQ(c.preprocess.timestamp_unit, TimeUnit::kNanosecond);
-    EXPECT_DOUBLE_EQ(c.preprocess.blind_m, 4.0);
-    EXPECT_DOUBLE_EQ(c.preprocess.det_range_m, 150.0);
-    EXPECT_EQ(c.estimator.t_imu_lidar_m, Eigen::Vector3d::Zero());
-}
-
-TEST(Config, FastLioAviaFileMapsToFields) {
-    const PlumbConfig c = parse_ok(kFastLioAvia);
-    EXPECT_EQ(c.common.lid_topic, "/livox/lidar");
-    EXPECT_EQ(c.common.imu_topic, "/livox/imu");
-    EXPECT_EQ(c.preprocess.lidar_type, LidarType::kLivox);
-    EXPECT_EQ(c.preprocess.scan_line, 6);
-    EXPECT_DOUBLE_EQ(c.preprocess.blind_m, 4.0);
-    EXPECT_DOUBLE_EQ(c.preprocess.det_range_m, 450.0);
-    EXPECT_EQ(c.estimator.t_imu_lidar_m, Eigen::Vector3d(0.04165, 0.02326, -0.0284));
-}
-
 struct Rig {
     const char* file;
     const char* lid_topic;
@@ -342,17 +198,6 @@ struct Rig {
 // The simulated rigs' table (task brief; the simulator uses the same numbers).
 const Rig kRigs[] = {
     {"vlp16.yaml",
-     "/velodyne_points",
-     "/imu/data",
-     LidarType::kVelodyne,
-     16,
-     TimeUnit::kSecond,
-     0.5,
-     100.0,
-     Eigen::Vector3d(0.25, -0.05, 0.18),
-     {0.999048360743, -0.035350753780, -0.025547937370, 0.034887537517, 0.999222671095,
-      -0.018355198084, 0.026176948308, 0.017446425933, 0.999505072323}},
-    {"sim.yaml",
      "/velodyne_points",
      "/imu/data",
      LidarType::kVelodyne,
@@ -386,42 +231,104 @@ const Rig kRigs[] = {
       -0.000913388380, 0.052335956243, 0.0, 0.998629534755}},
 };
 
-TEST(Config, ShippedRigFilesLoadAndMatchTheRigTable) {
-    for (const Rig& rig : kRigs) {
-        SCOPED_TRACE(rig.file);
-        const std::string path = std::string(PLUMB_SOURCE_DIR) + "/config/" + rig.file;
-        const auto result = load_config(path);
-        ASSERT_TRUE(result.ok()) << result.error();
-        const PlumbConfig& c = result.value();
-        EXPECT_EQ(c.source_file, path);
-        EXPECT_EQ(c.common.lid_topic, rig.lid_topic);
-        EXPECT_EQ(c.common.imu_topic, rig.imu_topic);
-        EXPECT_EQ(c.common.gt_topic, "/ground_truth");
-        EXPECT_EQ(c.preprocess.lidar_type, rig.type);
-        EXPECT_EQ(c.preprocess.scan_line, rig.rings);
-        EXPECT_EQ(c.preprocess.timestamp_unit, rig.unit);
-        EXPECT_DOUBLE_EQ(c.preprocess.scan_rate_hz, 10.0);
-        EXPECT_DOUBLE_EQ(c.preprocess.blind_m, rig.blind_m);
-        EXPECT_DOUBLE_EQ(c.preprocess.det_range_m, rig.det_range_m);
-        EXPECT_EQ(c.estimator.layout, core::LayoutId::kOnline);
-        EXPECT_LE((c.estimator.t_imu_lidar_m - rig.t_imu_lidar).cwiseAbs().maxCoeff(), 1e-9);
-        for (int r = 0; r < 3; ++r) {
-            for (int k = 0; k < 3; ++k) {
-                EXPECT_NEAR(c.estimator.R_imu_lidar(r, k), rig.R_imu_lidar[3 * r + k], 1e-9)
-                    << "R(" << r << "," << k << ")";
-            }
+// The fields a rig table row fixes, checked on a loaded config.
+void expect_rig(const PlumbConfig& c, const Rig& rig) {
+    EXPECT_EQ(c.common.lid_topic, rig.lid_topic);
+    EXPECT_EQ(c.common.imu_topic, rig.imu_topic);
+    EXPECT_EQ(c.preprocess.lidar_type, rig.type);
+    EXPECT_EQ(c.preprocess.scan_line, rig.rings);
+    EXPECT_EQ(c.preprocess.timestamp_unit, rig.unit);
+    EXPECT_DOUBLE_EQ(c.preprocess.scan_rate_hz, 10.0);
+    EXPECT_DOUBLE_EQ(c.preprocess.blind_m, rig.blind_m);
+    EXPECT_DOUBLE_EQ(c.preprocess.det_range_m, rig.det_range_m);
+    EXPECT_LE((c.estimator.t_imu_lidar_m - rig.t_imu_lidar).cwiseAbs().maxCoeff(), 1e-9);
+    for (int r = 0; r < 3; ++r) {
+        for (int k = 0; k < 3; ++k) {
+            EXPECT_NEAR(c.estimator.R_imu_lidar(r, k), rig.R_imu_lidar[3 * r + k], 1e-9)
+                << "R(" << r << "," << k << ")";
         }
     }
 }
 
-TEST(Config, ShippedRigFilesCommentEveryValueLine) {
+TEST(Config, ShippedRigFilesLoadAndMatchTheRigTable) {
     for (const Rig& rig : kRigs) {
         SCOPED_TRACE(rig.file);
-        std::ifstream in(std::string(PLUMB_SOURCE_DIR) + "/config/" + rig.file);
+        const std::string path = std::string(PLUMB_SOURCE_DIR) + "/config/" + rig.file;
+        const PlumbConfig c = load_ok(path);
+        EXPECT_EQ(c.source_file, path);
+        EXPECT_EQ(c.common.gt_topic, "/ground_truth");
+        EXPECT_EQ(c.estimator.layout, core::LayoutId::kOnline);
+        expect_rig(c, rig);
+    }
+}
+
+// FAST-LIO2's own files (config/velodyne.yaml, ouster64.yaml, avia.yaml), as its users bring
+// them. ouster64.yaml writes its publish switches as 0/1; avia.yaml sets no timestamp_unit.
+const Rig kFastLioFiles[] = {
+    {"velodyne.yaml",
+     "/velodyne_points",
+     "/imu/data",
+     LidarType::kVelodyne,
+     32,
+     TimeUnit::kMicrosecond,
+     2.0,
+     100.0,
+     Eigen::Vector3d(0, 0, 0.28),
+     {1, 0, 0, 0, 1, 0, 0, 0, 1}},
+    {"ouster64.yaml",
+     "/os_cloud_node/points",
+     "/os_cloud_node/imu",
+     LidarType::kOuster,
+     64,
+     TimeUnit::kNanosecond,
+     4.0,
+     150.0,
+     Eigen::Vector3d::Zero(),
+     {1, 0, 0, 0, 1, 0, 0, 0, 1}},
+    {"avia.yaml",
+     "/livox/lidar",
+     "/livox/imu",
+     LidarType::kLivox,
+     6,
+     TimeUnit::kSecond,
+     4.0,
+     450.0,
+     Eigen::Vector3d(0.04165, 0.02326, -0.0284),
+     {1, 0, 0, 0, 1, 0, 0, 0, 1}},
+};
+
+TEST(Config, FastLioFilesMapToFields) {
+    for (const Rig& rig : kFastLioFiles) {
+        SCOPED_TRACE(rig.file);
+        const PlumbConfig c = load_ok(kFastLioDir + rig.file);
+        expect_rig(c, rig);
+        EXPECT_EQ(c.common.time_offset_lidar_to_imu_s, 0.0);
+        EXPECT_DOUBLE_EQ(c.estimator.noise.acc_cov, 0.1);
+        EXPECT_DOUBLE_EQ(c.estimator.noise.gyr_cov, 0.1);
+        EXPECT_DOUBLE_EQ(c.estimator.noise.b_acc_cov, 1e-4);
+        EXPECT_DOUBLE_EQ(c.estimator.noise.b_gyr_cov, 1e-4);
+        EXPECT_FALSE(c.estimator.update.estimate_extrinsic);
+    }
+}
+
+// The demo's config is the VLP-16 rig's: sim.yaml includes vlp16.yaml and changes nothing.
+TEST(Config, ShippedSimConfigIsTheVlp16Rig) {
+    const std::string dir = std::string(PLUMB_SOURCE_DIR) + "/config/";
+    EXPECT_EQ(dump_config(load_ok(dir + "sim.yaml")), dump_config(load_ok(dir + "vlp16.yaml")));
+}
+
+// Every value line of the replay configs and of the files they include carries a comment.
+TEST(Config, ShippedRigFilesCommentEveryValueLine) {
+    const std::string dir = std::string(PLUMB_SOURCE_DIR) + "/config/";
+    int value_lines = 0;
+    for (const char* file :
+         {"vlp16.yaml", "sim.yaml", "os1-64.yaml", "avia.yaml", "base/estimator.yaml",
+          "rigs/vlp16.yaml", "rigs/os1-64.yaml", "rigs/avia.yaml"}) {
+        SCOPED_TRACE(file);
+        std::ifstream in(dir + file);
         ASSERT_TRUE(in.good());
         std::string line;
         int number = 0;
-        int value_lines = 0;
         while (std::getline(in, line)) {
             ++number;
             const auto first = line.find_first_not_of(' ');
@@ -433,8 +340,8 @@ TEST(Config, ShippedRigFilesCommentEveryValueLine) {
             ++value_lines;
             EXPECT_NE(line.find('#'), std::string::npos) << "line " << number << ": " << line;
         }
-        EXPECT_GT(value_lines, 30);
     }
+    EXPECT_GT(value_lines, 80);
 }
 
 TEST(Config, DumpRoundTripsEveryCanonicalKey) {
