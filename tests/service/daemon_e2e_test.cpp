@@ -55,7 +55,8 @@ TEST(DaemonEndToEnd, LiveTrajectoryOverDdsEqualsReplay) {
     const std::string cfg = dir + "/plumbd.yaml";
     {
         std::ofstream out(cfg);
-        out << slurp(std::string(PLUMB_SOURCE_DIR) + "/config/sim.yaml") << "\ndds:\n"
+        // sim.yaml includes its rig by a relative path: include it, do not copy it.
+        out << "include: " << PLUMB_SOURCE_DIR << "/config/sim.yaml\ndds:\n"
             << "    config_xml: " << plumb::test::loopback_dds_xml() << "\n"
             << "service:\n    trajectory_path: " << live_tum
             << "\n    status_period_s: 0\n"

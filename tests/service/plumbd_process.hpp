@@ -55,7 +55,8 @@ struct ScratchDir {
 inline std::string write_sim_config(const std::string& path, const std::string& dds_extra,
                                     const std::string& service_extra) {
     std::ofstream out(path);
-    out << read_text(std::string(PLUMB_SOURCE_DIR) + "/config/sim.yaml") << "\ndds:\n"
+    // sim.yaml includes its rig by a relative path: include it, do not copy it.
+    out << "include: " << PLUMB_SOURCE_DIR << "/config/sim.yaml\ndds:\n"
         << "    config_xml: " << loopback_dds_xml() << "\n"
         << dds_extra << "service:\n    status_period_s: 0\n"
         << service_extra;

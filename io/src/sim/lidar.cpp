@@ -27,7 +27,7 @@ LidarRig make_vlp16() {
     r.imu_topic = "/imu/data";
     r.lidar_frame = "velodyne";
     r.config_file = "config/vlp16.yaml";
-    // Rz(2 deg) Ry(-1.5 deg) Rx(1 deg), the rounded matrix config/vlp16.yaml carries.
+    // Rz(2 deg) Ry(-1.5 deg) Rx(1 deg), the rounded matrix config/rigs/vlp16.yaml carries.
     r.R_imu_lidar =
         row_major({0.999048360743, -0.035350753780, -0.025547937370, 0.034887537517, 0.999222671095,
                    -0.018355198084, 0.026176948308, 0.017446425933, 0.999505072323});
