@@ -161,13 +161,8 @@ bool Pipeline::push_imu(const core::ImuSample& imu) {
 }
 
 bool Pipeline::push_scan(const core::Scan& raw) {
-    counters_.scan_in.fetch_add(1, std::memory_order_relaxed);
     const std::int64_t arrival = now_ns();
-    if (raw.points.size() > max_raw_points_) {
-        counters_.scan_oversized.fetch_add(1, std::memory_order_relaxed);
-        return false;
-    }
-    const bool ok = scan_ring_.try_push_with([&](ScanRecord& slot) {
+    return push_scan_slot(raw.points.size(), max_raw_points_, [&](ScanRecord& slot) {
         const auto t0 = Clock::now();
         const io::PreprocessStats st = preprocessor_.run(raw, &slot.scan);
         slot.facts.points_raw = st.points_in;
@@ -175,25 +170,26 @@ bool Pipeline::push_scan(const core::Scan& raw) {
         slot.facts.pre_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
         slot.facts.arrival_ns = arrival;
         slot.facts.queued_ns = now_ns();
-        return true;
     });
-    if (!ok) {
-        counters_.scan_ring_full.fetch_add(1, std::memory_order_relaxed);
-        return false;
-    }
-    input_bell_.ring();
-    return true;
 }
 
 bool Pipeline::push_preprocessed(const core::Scan& down, const ScanFacts& facts) {
+    return push_scan_slot(down.points.size(), config_.estimator.max_scan_points,
+                          [&](ScanRecord& slot) {
+                              slot.scan = down;
+                              slot.facts = facts;
+                          });
+}
+
+template <class Fill>
+bool Pipeline::push_scan_slot(std::size_t points, std::size_t max_points, Fill&& fill) {
     counters_.scan_in.fetch_add(1, std::memory_order_relaxed);
-    if (down.points.size() > config_.estimator.max_scan_points) {
+    if (points > max_points) {
         counters_.scan_oversized.fetch_add(1, std::memory_order_relaxed);
         return false;
     }
     const bool ok = scan_ring_.try_push_with([&](ScanRecord& slot) {
-        slot.scan = down;
-        slot.facts = facts;
+        fill(slot);
         return true;
     });
     if (!ok) {

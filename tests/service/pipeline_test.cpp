@@ -412,19 +412,36 @@ TEST(Pipeline, StopReturnsWithinABoundedTimeWhileInputFlows) {
 }
 
 // RingSource alone: events leave in the recording's order however the rings were filled.
-TEST(RingSource, MergesRingsInRecordedOrder) {
-    SpscRing<ImuRecord> imu(64);
-    SpscRing<ScanRecord> scans(4, [](ScanRecord& r) { r.scan.points.reserve(16); });
+// Two rings and the RingSource over them; `sync_wait_s` the scan's longest wait for IMU.
+struct Rings {
+    explicit Rings(double sync_wait_s, std::size_t imu_capacity)
+        : imu(imu_capacity), scans(4, [](ScanRecord& r) { r.scan.points.reserve(16); }),
+          src(&imu, &scans, &bell, &counters, options(sync_wait_s)) {}
+    static RingSourceOptions options(double sync_wait_s) {
+        RingSourceOptions o;
+        o.sync_wait_s = sync_wait_s;
+        return o;
+    }
+    // A scan covering [0.0, 0.1] s.
+    bool push_scan() {
+        ScanRecord s;
+        s.scan.start_stamp_s = 0.0;
+        s.scan.duration_s = 0.1;
+        return scans.try_push(s);
+    }
+    SpscRing<ImuRecord> imu;
+    SpscRing<ScanRecord> scans;
     Doorbell bell;
     PipelineCounters counters;
-    RingSourceOptions opt;
-    opt.sync_wait_s = 0.05;
-    RingSource src(&imu, &scans, &bell, &counters, opt);
+    RingSource src;
+};
+
+TEST(RingSource, MergesRingsInRecordedOrder) {
+    Rings rings(0.05, 64);
+    SpscRing<ImuRecord>& imu = rings.imu;
+    RingSource& src = rings.src;
     // A scan [0.0, 0.1] pushed before any IMU, then IMU at 0.00 .. 0.20 every 0.05.
-    ScanRecord s;
-    s.scan.start_stamp_s = 0.0;
-    s.scan.duration_s = 0.1;
-    ASSERT_TRUE(scans.try_push(s));
+    ASSERT_TRUE(rings.push_scan());
     for (int i = 0; i <= 4; ++i) {
         ImuRecord r;
         r.imu.stamp_s = 0.05 * i;
@@ -439,20 +456,12 @@ TEST(RingSource, MergesRingsInRecordedOrder) {
 }
 
 TEST(RingSource, ScanWaitsForImuAtMostSyncWait) {
-    SpscRing<ImuRecord> imu(8);
-    SpscRing<ScanRecord> scans(2);
-    Doorbell bell;
-    PipelineCounters counters;
-    RingSourceOptions opt;
-    opt.sync_wait_s = 0.1;
-    RingSource src(&imu, &scans, &bell, &counters, opt);
+    Rings rings(0.1, 8);
+    RingSource& src = rings.src;
     ImuRecord r;
     r.imu.stamp_s = 0.05;
-    ASSERT_TRUE(imu.try_push(r));
-    ScanRecord s;
-    s.scan.start_stamp_s = 0.0;
-    s.scan.duration_s = 0.1;
-    ASSERT_TRUE(scans.try_push(s));
+    ASSERT_TRUE(rings.imu.try_push(r));
+    ASSERT_TRUE(rings.push_scan());
     io::SourceEvent ev;
     ASSERT_TRUE(src.next(&ev));
     EXPECT_EQ(ev.kind, io::EventKind::kImu);

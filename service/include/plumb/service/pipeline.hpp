@@ -151,6 +151,9 @@ class Pipeline final : private DriverSink {
     void on_heartbeat(const core::Estimator& estimator, const HeartbeatOutcome& beat) override;
     // Hands a record to the publisher through the output ring (never blocks).
     void forward(const OutputRecord& record) noexcept;
+    // A scan into a ring slot that `fill` writes (counted: in, oversized, ring full).
+    template <class Fill>
+    bool push_scan_slot(std::size_t points, std::size_t max_points, Fill&& fill);
     bool push_cloud(const OutputRecord& record) noexcept;
     void estimator_main();
     void publisher_main();
