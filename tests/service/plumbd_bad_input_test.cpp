@@ -41,6 +41,44 @@ bool wait_until(Pred pred, double timeout_s) {
     return true;
 }
 
+// The last good IMU sample again three times (duplicate stamps), one 1 s back, one NaN: 5 bad.
+std::vector<ImuMsg> bad_imu(const ImuMsg& imu) {
+    std::vector<ImuMsg> out(3, imu);
+    ImuMsg back = imu;
+    back.header.stamp_ns -= 1000000000;
+    out.push_back(back);
+    ImuMsg nan_imu = imu;
+    nan_imu.header.stamp_ns += 100000;
+    nan_imu.linear_acceleration_mps2.x() = std::nan("");
+    out.push_back(nan_imu);
+    return out;
+}
+
+// Copies of a good sweep (x y z intensity ring time) with one thing wrong each: 6 bad clouds,
+// the last one with every point non-finite.
+std::vector<PointCloud2Msg> bad_clouds(const PointCloud2Msg& tmpl, std::uint32_t max_points) {
+    PointCloud2Msg short_step = tmpl;
+    short_step.point_step = 12;  // intensity at offset 12 and the rest no longer fit
+    PointCloud2Msg no_time = tmpl;
+    no_time.fields.pop_back();
+    PointCloud2Msg int_x = tmpl;
+    int_x.fields[0].datatype = 1;  // INT8
+    PointCloud2Msg short_data = tmpl;
+    short_data.data.resize(short_data.data.size() / 2);
+    PointCloud2Msg oversized = tmpl;
+    oversized.width = max_points + 1000;
+    oversized.row_step = oversized.width * oversized.point_step;
+    oversized.data.resize(static_cast<std::size_t>(oversized.row_step));
+    PointCloud2Msg all_nan = tmpl;
+    const float nan_f = std::nanf("");
+    for (std::uint32_t i = 0; i < all_nan.width; ++i) {
+        std::memcpy(all_nan.data.data() + static_cast<std::size_t>(i) * all_nan.point_step +
+                        all_nan.fields[0].offset,
+                    &nan_f, sizeof(nan_f));
+    }
+    return {short_step, no_time, int_x, short_data, oversized, all_nan};
+}
+
 TEST(PlumbdBadInput, EachBadSampleIsCountedInHealthAndPosesContinue) {
     if (access(plumb::test::plumbd_exe().c_str(), X_OK) != 0 ||
         access(plumb::test::plumb_exe().c_str(), X_OK) != 0) {
@@ -139,40 +177,11 @@ TEST(PlumbdBadInput, EachBadSampleIsCountedInHealthAndPosesContinue) {
         tmpl = good_cloud;
         imu = last_imu;
     }
-    // --- IMU: the last sample again three times (duplicate stamps), one 1 s back, one NaN.
-    for (int i = 0; i < 3; ++i) ASSERT_TRUE(imu_w->write(imu).ok());
-    ImuMsg back = imu;
-    back.header.stamp_ns -= 1000000000;
-    ASSERT_TRUE(imu_w->write(back).ok());
-    ImuMsg nan_imu = imu;
-    nan_imu.header.stamp_ns += 100000;
-    nan_imu.linear_acceleration_mps2.x() = std::nan("");
-    ASSERT_TRUE(imu_w->write(nan_imu).ok());
-    // --- clouds, each a copy of a good sweep with one thing wrong.
+    for (const ImuMsg& bad : bad_imu(imu)) ASSERT_TRUE(imu_w->write(bad).ok());
     ASSERT_EQ(tmpl.fields.size(), 6U);  // x y z intensity ring time
-    PointCloud2Msg short_step = tmpl;
-    short_step.point_step = 12;  // intensity at offset 12 and the rest no longer fit
-    PointCloud2Msg no_time = tmpl;
-    no_time.fields.pop_back();
     ASSERT_EQ(tmpl.fields.back().name, "time");
-    PointCloud2Msg int_x = tmpl;
-    int_x.fields[0].datatype = 1;  // INT8
-    PointCloud2Msg short_data = tmpl;
-    short_data.data.resize(short_data.data.size() / 2);
-    PointCloud2Msg oversized = tmpl;
-    oversized.width = kMaxPoints + 1000;
-    oversized.row_step = oversized.width * oversized.point_step;
-    oversized.data.resize(static_cast<std::size_t>(oversized.row_step));
-    PointCloud2Msg all_nan = tmpl;
-    const float nan_f = std::nanf("");
-    for (std::uint32_t i = 0; i < all_nan.width; ++i) {
-        std::memcpy(all_nan.data.data() + static_cast<std::size_t>(i) * all_nan.point_step +
-                        all_nan.fields[0].offset,
-                    &nan_f, sizeof(nan_f));
-    }
-    for (const PointCloud2Msg* c :
-         {&short_step, &no_time, &int_x, &short_data, &oversized, &all_nan}) {
-        ASSERT_TRUE(cloud_w->write(*c).ok());
+    for (const PointCloud2Msg& bad : bad_clouds(tmpl, kMaxPoints)) {
+        ASSERT_TRUE(cloud_w->write(bad).ok());
     }
     // Returns once acknowledged; the bound only matters when plumbd stopped reading.
     ASSERT_TRUE(cloud_w->wait_for_acks(10.0));
