@@ -38,18 +38,18 @@ int run(const std::string& cmd) {
     return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
 
-TEST(DaemonEndToEnd, LiveTrajectoryOverDdsEqualsReplay) {
+// plumb sim -> plumb replay and plumb play -> plumbd over DDS, both with `modifiers`; the live
+// TUM file must equal replay's trajectory.tum line for line. Returns plumbd's log.
+std::string expect_live_equals_replay(const std::string& name, const std::string& modifiers,
+                                      std::size_t min_poses) {
     const std::string bin = PLUMB_BINARY_DIR;
     const std::string plumb = bin + "/bench/plumb";
     const std::string plumbd = bin + "/service/plumbd";
-    if (access(plumb.c_str(), X_OK) != 0 || access(plumbd.c_str(), X_OK) != 0) {
-        GTEST_SKIP() << "needs " << plumb << " and " << plumbd << " built";
-    }
-    const std::string dir = "/tmp/plumbd_e2e_" + std::to_string(getpid());
+    const std::string dir = "/tmp/plumbd_e2e_" + name + "_" + std::to_string(getpid());
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir);
     const std::string bag = dir + "/seq.bag";
-    ASSERT_EQ(run(plumb + " sim --duration-s 8 --seed 3 --out " + bag + " > " + dir + "/sim.log"),
+    EXPECT_EQ(run(plumb + " sim --duration-s 8 --seed 3 --out " + bag + " > " + dir + "/sim.log"),
               0);
     const std::string live_tum = dir + "/live.tum";
     const std::string cfg = dir + "/plumbd.yaml";
@@ -64,17 +64,19 @@ TEST(DaemonEndToEnd, LiveTrajectoryOverDdsEqualsReplay) {
             // dropped, so let the estimator fall 1.6 s behind before a scan is lost.
             << "    scan_ring_capacity: 16\n    late_scan_s: 5.0\n";
     }
-    ASSERT_EQ(run(plumb + " replay " + bag + " --config " + cfg + " --out " + dir +
-                  "/replay --no-timing --no-progress > " + dir + "/replay.log 2>&1"),
+    EXPECT_EQ(run(plumb + " replay " + bag + " --config " + cfg + " --out " + dir +
+                  "/replay --no-timing --no-progress " + modifiers + " > " + dir +
+                  "/replay.log 2>&1"),
               0);
 
     const std::string daemon_log = dir + "/plumbd.log";
     const pid_t pid = fork();
-    ASSERT_GE(pid, 0);
+    EXPECT_GE(pid, 0);
     if (pid == 0) {
         freopen(daemon_log.c_str(), "w", stdout);
         freopen(daemon_log.c_str(), "a", stderr);
-        execl(plumbd.c_str(), plumbd.c_str(), "--config", cfg.c_str(), nullptr);
+        const std::string cmd = plumbd + " --config " + cfg + " " + modifiers;
+        execl("/bin/sh", "sh", "-c", ("exec " + cmd).c_str(), nullptr);
         _exit(127);
     }
     // play waits until plumbd's readers match, then plays at the recorded pace.
@@ -85,15 +87,16 @@ TEST(DaemonEndToEnd, LiveTrajectoryOverDdsEqualsReplay) {
     kill(pid, SIGTERM);
     int status = 0;
     waitpid(pid, &status, 0);
-    ASSERT_EQ(play_rc, 0) << slurp(dir + "/play.log");
-    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << slurp(daemon_log);
+    EXPECT_EQ(play_rc, 0) << slurp(dir + "/play.log");
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << slurp(daemon_log);
     const std::string log = slurp(daemon_log);
     EXPECT_NE(log.find("dropped 0,"), std::string::npos) << log;
 
     const std::vector<std::string> replay = lines_of(slurp(dir + "/replay/trajectory.tum"));
     const std::vector<std::string> live = lines_of(slurp(live_tum));
-    ASSERT_GE(replay.size(), 60U);
-    ASSERT_EQ(live.size(), replay.size()) << log;
+    EXPECT_GE(replay.size(), min_poses);
+    EXPECT_EQ(live.size(), replay.size()) << log;
+    if (live.size() != replay.size()) return log;
     std::size_t differ = 0;
     for (std::size_t i = 0; i < replay.size(); ++i) {
         if (live[i] != replay[i]) {
@@ -103,7 +106,29 @@ TEST(DaemonEndToEnd, LiveTrajectoryOverDdsEqualsReplay) {
         }
     }
     EXPECT_EQ(differ, 0U);
-    if (!HasFailure()) std::filesystem::remove_all(dir);
+    if (!::testing::Test::HasFailure()) std::filesystem::remove_all(dir);
+    return log;
+}
+
+bool binaries_built() {
+    const std::string bin = PLUMB_BINARY_DIR;
+    return access((bin + "/bench/plumb").c_str(), X_OK) == 0 &&
+           access((bin + "/service/plumbd").c_str(), X_OK) == 0;
+}
+
+TEST(DaemonEndToEnd, LiveTrajectoryOverDdsEqualsReplay) {
+    if (!binaries_built()) GTEST_SKIP() << "needs plumb and plumbd built";
+    expect_live_equals_replay("plain", "", 60);
+}
+
+// plumbd's stream modifiers are replay's: the same 1.45 s dropout windows (every 4 s from 1.95 s
+// after the stream start: scans 2.0-3.3 s and 6.0-7.3 s) remove the same 28 scans, so the
+// trajectories still agree line for line.
+TEST(DaemonEndToEnd, DropoutInPlumbdEqualsDropoutInReplay) {
+    if (!binaries_built()) GTEST_SKIP() << "needs plumb and plumbd built";
+    const std::string log = expect_live_equals_replay("dropout", "--dropout 1.45/4@1.95", 40);
+    EXPECT_NE(log.find("modifier dropout "), std::string::npos) << log;
+    EXPECT_NE(log.find(": 28 of "), std::string::npos) << log;
 }
 
 }  // namespace
