@@ -1,10 +1,12 @@
 // `plumb replay BAG --config FILE [--layout NAME] --out DIR ...`
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include "plumb/bench/cli.hpp"
 #include "plumb/bench/commands.hpp"
@@ -125,18 +127,26 @@ int parse_replay_args(int argc, char** argv, ReplayArgs* args) {
     std::string& conditioning = args->conditioning;
     bool& no_reset = args->no_reset;
     io::ModifierSpec& mods = args->mods;
+    // Options that store their value / set a switch, by name.
+    const std::pair<const char*, std::string*> text_options[] = {
+        {"--config", &opt.config_path}, {"--out", &opt.out_dir},
+        {"--layout", &layout_override}, {"--gt", &opt.gt_path},
+        {"--save-map", &opt.save_map_pcd}, {"--switch", &switch_spec}};
+    const std::pair<const char*, bool*> switches[] = {{"--no-reset", &no_reset}};
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         auto value = [&](const char* name) { return option_value(argc, argv, &i, "replay", name); };
+        const auto text = std::find_if(std::begin(text_options), std::end(text_options),
+                                       [&](const auto& o) { return a == o.first; });
+        const auto flag = std::find_if(std::begin(switches), std::end(switches),
+                                       [&](const auto& o) { return a == o.first; });
         if (a == "--help" || a == "-h") {
             std::fputs(kUsage, stdout);
             return 0;
-        } else if (a == "--config") {
-            opt.config_path = value("--config");
-        } else if (a == "--out") {
-            opt.out_dir = value("--out");
-        } else if (a == "--layout") {
-            layout_override = value("--layout");
+        } else if (text != std::end(text_options)) {
+            *text->second = value(text->first);
+        } else if (flag != std::end(switches)) {
+            *flag->second = true;
         } else if (a == "--set") {
             overrides.emplace_back(value("--set"));
         } else if (a == "--rate") {
@@ -147,24 +157,16 @@ int parse_replay_args(int argc, char** argv, ReplayArgs* args) {
                 std::fprintf(stderr, "plumb replay: --rate needs a number >= 0, got '%s'\n", v);
                 return 2;
             }
-        } else if (a == "--gt") {
-            opt.gt_path = value("--gt");
-        } else if (a == "--save-map") {
-            opt.save_map_pcd = value("--save-map");
         } else if (a == "--no-progress") {
             opt.progress = false;
         } else if (a == "--no-timing") {
             opt.timing = false;
-        } else if (a == "--switch") {
-            switch_spec = value("--switch");
         } else if (a == "--conditioning") {
             conditioning = value("--conditioning");
             if (conditioning != "conditioned" && conditioning != "marginal") {
                 std::fprintf(stderr, "plumb replay: --conditioning is conditioned or marginal\n");
                 return 2;
             }
-        } else if (a == "--no-reset") {
-            no_reset = true;
         } else if (const io::ModifierFlag f = io::modifier_flag(a); f != io::ModifierFlag::kNone) {
             const std::string v = f == io::ModifierFlag::kTakesValue ? value(a.c_str()) : "";
             if (const io::Status st = io::apply_modifier_flag(a, v, &mods); !st) {

@@ -74,11 +74,7 @@ std::vector<Row> run_daemon(const io::PlumbConfig& config, const Recording& rec,
     p.set_modifiers(mods);
     RowSink sink;
     p.add_sink(&sink);
-    EXPECT_TRUE(p.start().empty());
-    test_support::feed(p, rec);
-    p.close_input();
-    EXPECT_TRUE(p.wait_finished(60.0));
-    p.stop();
+    test_support::run_through(p, rec);
     *reports = p.modifier_reports();
     return sink.rows;
 }

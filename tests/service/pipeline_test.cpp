@@ -113,11 +113,7 @@ TEST(Pipeline, SameTrajectoryAsTheEstimatorCalledDirectly) {
     Pipeline p(config);
     CollectingSink sink(1000);
     p.add_sink(&sink);
-    EXPECT_TRUE(p.start().empty());
-    feed(p, rec);
-    p.close_input();
-    ASSERT_TRUE(p.wait_finished(60.0));
-    p.stop();
+    test_support::run_through(p, rec);
 
     ASSERT_EQ(sink.poses.size(), direct.size());
     std::size_t corrected = 0;
@@ -170,11 +166,7 @@ TEST(Pipeline, CorruptedImuBurstIsResetOnceAndPublished) {
     Pipeline p(config);
     HealthSink sink;
     p.add_sink(&sink);
-    EXPECT_TRUE(p.start().empty());
-    feed(p, rec);
-    p.close_input();
-    ASSERT_TRUE(p.wait_finished(60.0));
-    p.stop();
+    test_support::run_through(p, rec);
 
     ASSERT_GE(sink.records.size(), 100U);
     int reset_records = 0;

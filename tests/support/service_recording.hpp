@@ -89,4 +89,13 @@ inline void feed(service::Pipeline& p, const Recording& rec) {
     }
 }
 
+// Starts `p`, feeds the whole recording, lets the pipeline drain and stops it.
+inline void run_through(service::Pipeline& p, const Recording& rec) {
+    EXPECT_TRUE(p.start().empty());
+    feed(p, rec);
+    p.close_input();
+    EXPECT_TRUE(p.wait_finished(60.0));
+    p.stop();
+}
+
 }  // namespace plumb::test_support
