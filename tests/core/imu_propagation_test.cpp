@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "support/io_layout_types.hpp"
+
 namespace plumb::core {
 namespace {
 
@@ -38,10 +40,7 @@ ImuStep test_step() {
 
 template <class L>
 class PropagationTest : public ::testing::Test {};
-using AllLayouts =
-    ::testing::Types<LayoutOnline, LayoutFixG, LayoutFixBa, LayoutFixGBa, LayoutOnlineNoExt,
-                     LayoutFixGNoExt, LayoutFixBaNoExt, LayoutFixGBaNoExt>;
-TYPED_TEST_SUITE(PropagationTest, AllLayouts);
+TYPED_TEST_SUITE(PropagationTest, test::AllLayouts);
 
 TYPED_TEST(PropagationTest, JacobianMatchesNumericalDifferentiation) {
     using L = TypeParam;

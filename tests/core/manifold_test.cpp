@@ -6,6 +6,7 @@
 #include "plumb/core/layout.hpp"
 #include "plumb/core/so3.hpp"
 #include "plumb/core/state.hpp"
+#include "support/io_layout_types.hpp"
 
 namespace plumb::core {
 namespace {
@@ -28,10 +29,7 @@ NavState random_state(std::mt19937* rng) {
 template <class L>
 class ManifoldTest : public ::testing::Test {};
 
-using AllLayouts =
-    ::testing::Types<LayoutOnline, LayoutFixG, LayoutFixBa, LayoutFixGBa, LayoutOnlineNoExt,
-                     LayoutFixGNoExt, LayoutFixBaNoExt, LayoutFixGBaNoExt>;
-TYPED_TEST_SUITE(ManifoldTest, AllLayouts);
+TYPED_TEST_SUITE(ManifoldTest, test::AllLayouts);
 
 TYPED_TEST(ManifoldTest, BoxplusThenBoxminusRecoversTheStep) {
     using L = TypeParam;

@@ -34,6 +34,13 @@ PreprocessConfig plain_config() {
     return cfg;
 }
 
+// One run of a fresh preprocessor with room for `capacity` points.
+PreprocessStats preprocess_once(const PreprocessConfig& cfg, std::size_t capacity,
+                                const core::Scan& in, core::Scan* out) {
+    Preprocessor pre(cfg, capacity);
+    return pre.run(in, out);
+}
+
 // Random points in a box, times spread over one 0.1 s sweep in random order.
 core::Scan random_scan(std::size_t n, float half_extent_m, std::uint32_t seed) {
     std::mt19937 rng(seed);
@@ -74,9 +81,8 @@ TEST(Preprocess, NonFinitePointsAreRemovedAndCounted) {
     in.points[6].z_m = -inf;
     in.points[8].time_s = nan;
     in.points[9].intensity = nan;
-    Preprocessor pre(plain_config(), 100);
     core::Scan out;
-    const PreprocessStats s = pre.run(in, &out);
+    const PreprocessStats s = preprocess_once(plain_config(), 100, in, &out);
     EXPECT_EQ(s.points_in, 10U);
     EXPECT_EQ(s.nonfinite, 5U);
     EXPECT_EQ(s.points_kept, 5U);
@@ -90,9 +96,8 @@ TEST(Preprocess, BlindAndFarPointsAreRemovedWithInclusiveBounds) {
     core::Scan in;
     const float ranges[] = {0.3F, 0.5F, 1.0F, 99.9F, 100.0F, 100.5F, 250.0F};
     for (int i = 0; i < 7; ++i) in.points.push_back(make_point(0.0F, ranges[i], 0.0F, 0.01F * i));
-    Preprocessor pre(plain_config(), 100);
     core::Scan out;
-    const PreprocessStats s = pre.run(in, &out);
+    const PreprocessStats s = preprocess_once(plain_config(), 100, in, &out);
     EXPECT_EQ(s.blind, 1U);
     EXPECT_EQ(s.far, 2U);
     ASSERT_EQ(out.points.size(), 4U);
@@ -131,9 +136,8 @@ TEST(Preprocess, KeepsHeaderAndSortsByTime) {
                                        static_cast<std::uint16_t>(i)));
     }
     in.points.push_back(make_point(6.0F, 0.0F, 1.0F, 0.05F));  // same time as another point
-    Preprocessor pre(plain_config(), 100);
     core::Scan out;
-    pre.run(in, &out);
+    preprocess_once(plain_config(), 100, in, &out);
     EXPECT_EQ(out.start_stamp_s, 100.25);
     EXPECT_EQ(out.duration_s, 0.0995);
     EXPECT_FALSE(out.has_point_time);
@@ -169,9 +173,8 @@ TEST(Preprocess, VoxelLeafHoldsAtMostOnePointAndItIsTheCentroid) {
         const double r = std::sqrt(p.x_m * p.x_m + p.y_m * p.y_m + p.z_m * p.z_m);
         if (r >= cfg.blind_m && r <= cfg.det_range_m) occupied.insert(leaf_of(p, 0.5F));
     }
-    Preprocessor pre(cfg, 50000);
     core::Scan out;
-    const PreprocessStats s = pre.run(in, &out);
+    const PreprocessStats s = preprocess_once(cfg, 50000, in, &out);
     EXPECT_EQ(s.points_down, out.points.size());
     EXPECT_LT(s.points_down, s.points_kept);
     // Exactly one output point per occupied leaf, inside that leaf.
@@ -226,9 +229,8 @@ TEST(Preprocess, ExtentBeyondPclIndexRangeIsStillDownsampled) {
         p.z_m = (iz + 0.7F) * 0.01F;
         in.points.push_back(p);
     }
-    Preprocessor pre(cfg, 20000);
     core::Scan out;
-    const PreprocessStats s = pre.run(in, &out);
+    const PreprocessStats s = preprocess_once(cfg, 20000, in, &out);
     EXPECT_EQ(s.points_kept, 2 * originals);
     EXPECT_EQ(s.points_down, originals);
     std::set<std::tuple<std::int64_t, std::int64_t, std::int64_t>> seen;
@@ -240,9 +242,8 @@ TEST(Preprocess, ExtentBeyondPclIndexRangeIsStillDownsampled) {
 TEST(Preprocess, CapacityOverflowIsCountedNotGrown) {
     core::Scan in;
     for (int i = 0; i < 25; ++i) in.points.push_back(make_point(1.0F + i, 0.0F, 0.0F, 1e-3F * i));
-    Preprocessor pre(plain_config(), 10);
     core::Scan out;
-    const PreprocessStats s = pre.run(in, &out);
+    const PreprocessStats s = preprocess_once(plain_config(), 10, in, &out);
     EXPECT_EQ(s.points_kept, 10U);
     EXPECT_EQ(s.over_capacity, 15U);
     EXPECT_EQ(out.points.size(), 10U);

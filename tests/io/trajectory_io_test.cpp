@@ -213,6 +213,15 @@ void expect_close(const Trajectory& a, const Trajectory& b, double stamp_tol, do
     }
 }
 
+// Writes t to a temporary file in the format and reads it back; a failed write is the error.
+Expected<Trajectory> write_then_read(const Trajectory& t, TrajectoryFormat format,
+                                     const char* name) {
+    TempFile file(name);
+    const Status written = write_trajectory(file.path(), t, format);
+    if (!written.ok()) return Error{written.error()};
+    return read_trajectory(file.path(), format);
+}
+
 TEST(TrajectoryIo, TumWriteReadRoundTrip) {
     const Trajectory t = crafted_trajectory();
     TempFile file("tum");
@@ -233,9 +242,7 @@ TEST(TrajectoryIo, TumLineFormat) {
 
 TEST(TrajectoryIo, KittiWriteReadRoundTripUsesIndexStamps) {
     const Trajectory t = crafted_trajectory();
-    TempFile file("kitti");
-    ASSERT_TRUE(write_trajectory(file.path(), t, TrajectoryFormat::kKitti).ok());
-    const auto back = read_trajectory(file.path(), TrajectoryFormat::kKitti);
+    const auto back = write_then_read(t, TrajectoryFormat::kKitti, "kitti");
     ASSERT_TRUE(back.ok()) << back.error();
     Trajectory indexed = t;
     for (std::size_t i = 0; i < indexed.size(); ++i) indexed[i].stamp_s = static_cast<double>(i);
@@ -244,9 +251,7 @@ TEST(TrajectoryIo, KittiWriteReadRoundTripUsesIndexStamps) {
 
 TEST(TrajectoryIo, EurocWriteReadRoundTrip) {
     const Trajectory t = crafted_trajectory();
-    TempFile file("euroc");
-    ASSERT_TRUE(write_trajectory(file.path(), t, TrajectoryFormat::kEuroc).ok());
-    const auto back = read_trajectory(file.path(), TrajectoryFormat::kEuroc);
+    const auto back = write_then_read(t, TrajectoryFormat::kEuroc, "euroc");
     ASSERT_TRUE(back.ok()) << back.error();
     // Integer nanoseconds, then one double rounding near 1.7e9 s (about 2.4e-7 s).
     expect_close(t, *back, 5e-7, 1e-8);

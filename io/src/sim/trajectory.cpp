@@ -236,33 +236,36 @@ std::vector<Eigen::Vector2d> PlanarPath::sample(double length_m, double step_m) 
     return out;
 }
 
-MotionParams motion_params(MotionKind m) {
+namespace {
+
+// The walking platforms: a slow speed with two small waves, a 1.5 s ramp and 2 m per radian of
+// turn; they differ in pace and mount height.
+MotionParams walking(double mean_mps, const double (&wave_mps)[2], const double (&period_s)[2],
+                     double mount_height_m) {
     MotionParams p;
+    p.speed_mean_mps = mean_mps;
+    for (int i = 0; i < 2; ++i) {
+        p.speed_wave_mps[i] = wave_mps[i];
+        p.speed_period_s[i] = period_s[i];
+    }
+    p.ramp_s = 1.5;
+    p.mount_height_m = mount_height_m;
+    p.turn_m_per_rad = 2.0;
+    return p;
+}
+
+}  // namespace
+
+MotionParams motion_params(MotionKind m) {
     switch (m) {
         case MotionKind::kVehicle:
             break;  // the defaults: 5.5-14.5 m/s
         case MotionKind::kHandheld:
-            p.speed_mean_mps = 1.25;
-            p.speed_wave_mps[0] = 0.12;
-            p.speed_wave_mps[1] = 0.06;
-            p.speed_period_s[0] = 23.0;
-            p.speed_period_s[1] = 7.0;
-            p.ramp_s = 1.5;
-            p.mount_height_m = 1.3;
-            p.turn_m_per_rad = 2.0;
-            break;
+            return walking(1.25, {0.12, 0.06}, {23.0, 7.0}, 1.3);
         case MotionKind::kQuadruped:
-            p.speed_mean_mps = 1.0;
-            p.speed_wave_mps[0] = 0.10;
-            p.speed_wave_mps[1] = 0.05;
-            p.speed_period_s[0] = 19.0;
-            p.speed_period_s[1] = 5.3;
-            p.ramp_s = 1.5;
-            p.mount_height_m = 0.45;
-            p.turn_m_per_rad = 2.0;
-            break;
+            return walking(1.0, {0.10, 0.05}, {19.0, 5.3}, 0.45);
     }
-    return p;
+    return MotionParams{};
 }
 
 Trajectory::Trajectory(MotionKind motion, StartKind start, std::uint64_t seed, double duration_s)
