@@ -207,6 +207,16 @@ class ReadAhead {
         pool->pop_back();
         return b;
     }
+    // A pooled buffer that convert() fills from the message; when the message is unreadable it
+    // is counted, the buffer goes back to its pool and the result is null.
+    template <class T, class Convert>
+    std::unique_ptr<T> fill_buffer(std::vector<std::unique_ptr<T>>* pool, Convert convert) {
+        std::unique_ptr<T> b = take_buffer(pool);
+        if (convert(b.get())) return b;
+        ++unreadable_;
+        give_back(std::move(b), pool);
+        return nullptr;
+    }
     void finish() {
         const std::lock_guard<std::mutex> lock(mutex_);
         done_ = true;
@@ -230,20 +240,14 @@ class ReadAhead {
                 item.time_ns = msg.time_ns();
                 if (is_lidar && livox_) {
                     item.kind = PlayItem::Kind::kLivox;
-                    item.livox = take_buffer(&free_livox_);
-                    if (!msg.to_livox(item.livox.get())) {
-                        ++unreadable_;
-                        recycle(std::move(item.livox));
-                        continue;
-                    }
+                    item.livox = fill_buffer(
+                        &free_livox_, [&](io::LivoxCustomMsg* b) { return msg.to_livox(b); });
+                    if (!item.livox) continue;
                 } else if (is_lidar) {
                     item.kind = PlayItem::Kind::kCloud;
-                    item.cloud = take_buffer(&free_clouds_);
-                    if (!msg.to_pointcloud2(item.cloud.get())) {
-                        ++unreadable_;
-                        recycle(std::move(item.cloud));
-                        continue;
-                    }
+                    item.cloud = fill_buffer(
+                        &free_clouds_, [&](io::PointCloud2Msg* b) { return msg.to_pointcloud2(b); });
+                    if (!item.cloud) continue;
                     if (decode_end_ && io::decode_pointcloud2(*item.cloud, config_->preprocess,
                                                               lid_topic, &decoded, &diag, true)) {
                         item.end_stamp_s = decoded.end_stamp_s();

@@ -80,6 +80,14 @@ Tracking track(Motion* motion, const AhrsConfig& config, const Eigen::Vector3d& 
     return out;
 }
 
+// The same motion tracked again under another config, its noise drawn afresh from seed 11.
+Tracking track_again(const Motion& m, const AhrsConfig& config, const Eigen::Vector3d& d0,
+                     double duration_s) {
+    Motion again = m;
+    again.rng.seed(11);
+    return track(&again, config, d0, duration_s);
+}
+
 const Eigen::Matrix3d kTilt = so3_exp(Eigen::Vector3d(10.0, -5.0, 30.0) * M_PI / 180.0);
 
 TEST(Ahrs, StaticTiltConvergesWithTheGainsTimeConstant) {
@@ -113,9 +121,7 @@ TEST(Ahrs, RotatingMotionStaysWithinABoundAndGyroIntegrationAloneIsClose) {
     const Tracking t = track(&m, c, d0, 60.0);
     AhrsConfig gyro_only = c;
     gyro_only.gain_per_s = 0.0;
-    Motion m2 = m;
-    m2.rng.seed(11);
-    const Tracking g = track(&m2, gyro_only, d0, 60.0);
+    const Tracking g = track_again(m, gyro_only, d0, 60.0);
     std::printf("rotating: worst tilt error %.4f deg (gyro only %.4f deg)\n", t.worst_deg,
                 g.worst_deg);
     EXPECT_LT(t.worst_deg, 0.2);
@@ -135,9 +141,7 @@ TEST(Ahrs, GateRejectsHighDynamicsThatWouldPullTheTilt) {
     const Tracking gated = track(&m, c, d0, 10.0);
     AhrsConfig open = c;
     open.acc_gate_mps2 = 100.0;
-    Motion m2 = m;
-    m2.rng.seed(11);
-    const Tracking pulled = track(&m2, open, d0, 10.0);
+    const Tracking pulled = track_again(m, open, d0, 10.0);
     std::printf("3 m/s^2 for 10 s: gated error %.4f deg (%lu gated), ungated %.3f deg\n",
                 gated.final_deg, static_cast<unsigned long>(gated.gated), pulled.final_deg);
     EXPECT_EQ(gated.gated, 2000U);
@@ -242,12 +246,15 @@ TEST(Ahrs, ExtrapolatesWithTheLastRateAndIgnoresStaleSamples) {
 
 TEST(Ahrs, SourceNames) {
     AhrsSource s = AhrsSource::kMessage;
-    EXPECT_TRUE(parse_ahrs_source("auto", &s));
-    EXPECT_EQ(s, AhrsSource::kAuto);
-    EXPECT_TRUE(parse_ahrs_source("message", &s));
-    EXPECT_EQ(s, AhrsSource::kMessage);
-    EXPECT_TRUE(parse_ahrs_source("complementary", &s));
-    EXPECT_EQ(s, AhrsSource::kComplementary);
+    const std::pair<const char*, AhrsSource> names[] = {
+        {"auto", AhrsSource::kAuto},
+        {"message", AhrsSource::kMessage},
+        {"complementary", AhrsSource::kComplementary},
+    };
+    for (const auto& [name, source] : names) {
+        EXPECT_TRUE(parse_ahrs_source(name, &s)) << name;
+        EXPECT_EQ(s, source) << name;
+    }
     EXPECT_FALSE(parse_ahrs_source("madgwick", &s));
     EXPECT_EQ(s, AhrsSource::kComplementary);
 }

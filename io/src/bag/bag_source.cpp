@@ -21,6 +21,17 @@ std::string list_topics(const BagReader& reader) {
     return out.empty() ? std::string("none") : out;
 }
 
+// The bag's entry for a topic the config names (with `key`), or an error listing its topics.
+Expected<BagTopicInfo> find_topic(const BagReader& reader, const std::string& path,
+                                  const char* what, const std::string& topic, const char* key) {
+    auto info = reader.topic(topic);
+    if (!info) {
+        return Error{"bag '" + path + "': " + what + " topic '" + topic + "' (" + key +
+                     ") is not in the bag; its topics are: " + list_topics(reader)};
+    }
+    return std::move(*info);
+}
+
 bool is_livox_type(const std::string& datatype) {
     return datatype == kLivoxCustomType || datatype == kLivoxCustomType2;
 }
@@ -39,12 +50,8 @@ Expected<std::unique_ptr<BagSource>> BagSource::open(const std::string& path,
     if (!reader) return Error{reader.error()};
 
     const std::string& lid = cfg.common.lid_topic;
-    const auto lid_info = reader->topic(lid);
-    if (!lid_info) {
-        return Error{
-            "bag '" + path + "': LiDAR topic '" + lid +
-            "' (common.lid_topic) is not in the bag; its topics are: " + list_topics(*reader)};
-    }
+    const auto lid_info = find_topic(*reader, path, "LiDAR", lid, "common.lid_topic");
+    if (!lid_info) return Error{lid_info.error()};
     if (lid_info->datatype != kPointCloud2Type && !is_livox_type(lid_info->datatype)) {
         return Error{"bag '" + path + "': LiDAR topic '" + lid + "' has type " +
                      lid_info->datatype + "; expected " + kPointCloud2Type + " or " +
@@ -56,12 +63,8 @@ Expected<std::unique_ptr<BagSource>> BagSource::open(const std::string& path,
                      kLivoxCustomMd5};
     }
     const std::string& imu = cfg.common.imu_topic;
-    const auto imu_info = reader->topic(imu);
-    if (!imu_info) {
-        return Error{
-            "bag '" + path + "': IMU topic '" + imu +
-            "' (common.imu_topic) is not in the bag; its topics are: " + list_topics(*reader)};
-    }
+    const auto imu_info = find_topic(*reader, path, "IMU", imu, "common.imu_topic");
+    if (!imu_info) return Error{imu_info.error()};
     if (imu_info->datatype != kImuType) {
         return Error{"bag '" + path + "': IMU topic '" + imu + "' has type " + imu_info->datatype +
                      "; expected " + kImuType};
