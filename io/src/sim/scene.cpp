@@ -80,6 +80,21 @@ void to_box_frame(const Primitive& p, const Eigen::Vector3d& v, bool is_point,
     *out = Eigen::Vector3d(c * x + s * y, -s * x + c * y, v.z());
 }
 
+// One axis of a ray-slab test: the ray o + t d (on this axis) against lo <= x <= hi. False when
+// the ray runs parallel outside the slab; else [*t_in, *t_out] is where it is inside (all t when
+// it runs parallel inside).
+bool slab_span(double o, double d, double lo, double hi, double* t_in, double* t_out) {
+    if (std::abs(d) < 1e-15) {
+        *t_in = -kInf;
+        *t_out = kInf;
+        return !(o < lo || o > hi);
+    }
+    *t_in = (lo - o) / d;
+    *t_out = (hi - o) / d;
+    if (*t_in > *t_out) std::swap(*t_in, *t_out);
+    return true;
+}
+
 bool intersect_box(const Primitive& p, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
                    double t_max, double* t_hit, Eigen::Vector3d* normal) {
     Eigen::Vector3d ol;
@@ -93,13 +108,9 @@ bool intersect_box(const Primitive& p, const Eigen::Vector3d& o, const Eigen::Ve
     int axis_near = 0;
     int axis_far = 0;
     for (int i = 0; i < 3; ++i) {
-        if (std::abs(dl[i]) < 1e-15) {
-            if (ol[i] < lo[i] || ol[i] > hi[i]) return false;
-            continue;
-        }
-        double ta = (lo[i] - ol[i]) / dl[i];
-        double tb = (hi[i] - ol[i]) / dl[i];
-        if (ta > tb) std::swap(ta, tb);
+        double ta = 0.0;
+        double tb = 0.0;
+        if (!slab_span(ol[i], dl[i], lo[i], hi[i], &ta, &tb)) return false;
         if (ta > t_near) {
             t_near = ta;
             axis_near = i;
@@ -465,13 +476,9 @@ bool Scene::cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, doub
     double t0 = 0.0;
     double t1 = max_range_m;
     for (int a = 0; a < 2; ++a) {
-        if (std::abs(dir[a]) < 1e-15) {
-            if (origin[a] < min_xy_[a] || origin[a] > max_xy_[a]) return false;
-            continue;
-        }
-        double ta = (min_xy_[a] - origin[a]) / dir[a];
-        double tb = (max_xy_[a] - origin[a]) / dir[a];
-        if (ta > tb) std::swap(ta, tb);
+        double ta = 0.0;
+        double tb = 0.0;
+        if (!slab_span(origin[a], dir[a], min_xy_[a], max_xy_[a], &ta, &tb)) return false;
         t0 = std::max(t0, ta);
         t1 = std::min(t1, tb);
         if (t0 > t1) return false;
