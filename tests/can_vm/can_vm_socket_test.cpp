@@ -91,6 +91,23 @@ class ReaderThread {
     std::vector<core::ImuSample> samples_;
 };
 
+// What each frame test sets up, in this order: the config's frame map, a reader on its thread
+// and a socket to send from (CAN FD when `fd`).
+struct FrameRig {
+    FrameRig(const CanConfig& config, bool fd)
+        : map(make_imu_frame_map(config)), rt(config), tx(CanSocket::open(kInterface, {}, fd)) {}
+    // "" when all three are up, else what is not.
+    std::string failure() const {
+        if (!map.ok()) return "frame map: " + map.error();
+        if (!rt.ok()) return "reader did not open";
+        if (!tx.ok()) return "send socket: " + tx.error();
+        return "";
+    }
+    Expected<ImuFrameMap> map;
+    ReaderThread rt;
+    Expected<CanSocket> tx;
+};
+
 TEST(CanVm, InterfaceStateAndClearErrors) {
     const auto up = can_interface_up(kInterface);
     ASSERT_TRUE(up.ok()) << up.error();
@@ -103,12 +120,8 @@ TEST(CanVm, InterfaceStateAndClearErrors) {
 
 TEST(CanVm, ImuFramesInSamplesOutInOrderWithKernelStamps) {
     const CanConfig config = split_config();
-    const auto map = make_imu_frame_map(config);
-    ASSERT_TRUE(map.ok()) << map.error();
-    ReaderThread rt(config);
-    ASSERT_TRUE(rt.ok());
-    auto tx = CanSocket::open(kInterface, {}, false);
-    ASSERT_TRUE(tx.ok()) << tx.error();
+    FrameRig rig(config, false);
+    ASSERT_EQ(rig.failure(), "");
 
     constexpr int kSamples = 300;
     std::vector<std::int64_t> before(kSamples);
@@ -116,19 +129,19 @@ TEST(CanVm, ImuFramesInSamplesOutInOrderWithKernelStamps) {
     for (int i = 0; i < kSamples; ++i) {
         CanFrame a;
         CanFrame g;
-        ASSERT_EQ(encode_imu_frames(*map, sample(i), static_cast<std::uint8_t>(i), &a, &g), 2);
+        ASSERT_EQ(encode_imu_frames(*rig.map, sample(i), static_cast<std::uint8_t>(i), &a, &g), 2);
         before[i] = realtime_ns();
-        ASSERT_TRUE(tx->send(a).ok());
-        ASSERT_TRUE(tx->send(g).ok());
+        ASSERT_TRUE(rig.tx->send(a).ok());
+        ASSERT_TRUE(rig.tx->send(g).ok());
         after[i] = realtime_ns();
         // Keep the receive queue short, as a 1 kHz IMU would.
         if (i % 25 == 24) {
-            ASSERT_TRUE(rt.wait_frames(2U * (i + 1)));
+            ASSERT_TRUE(rig.rt.wait_frames(2U * (i + 1)));
         }
     }
-    ASSERT_TRUE(rt.wait_frames(2 * kSamples));
-    rt.stop();
-    const std::vector<core::ImuSample> got = rt.samples();
+    ASSERT_TRUE(rig.rt.wait_frames(2 * kSamples));
+    rig.rt.stop();
+    const std::vector<core::ImuSample> got = rig.rt.samples();
     ASSERT_EQ(got.size(), static_cast<std::size_t>(kSamples));
     for (int i = 0; i < kSamples; ++i) {
         const core::ImuSample want = sample(i);
@@ -143,7 +156,7 @@ TEST(CanVm, ImuFramesInSamplesOutInOrderWithKernelStamps) {
             ASSERT_GT(got[i].stamp_s, got[i - 1].stamp_s) << i;
         }
     }
-    const CanReaderStats s = rt.reader().stats();
+    const CanReaderStats s = rig.rt.reader().stats();
     EXPECT_EQ(s.frames, 2U * kSamples);
     EXPECT_EQ(s.samples, static_cast<std::uint64_t>(kSamples));
     EXPECT_EQ(s.rejects.total(), 0U);
@@ -152,15 +165,11 @@ TEST(CanVm, ImuFramesInSamplesOutInOrderWithKernelStamps) {
 
 TEST(CanVm, KernelFilterDropsForeignIds) {
     const CanConfig config = split_config();
-    const auto map = make_imu_frame_map(config);
-    ASSERT_TRUE(map.ok());
-    ReaderThread rt(config);
-    ASSERT_TRUE(rt.ok());
-    auto tx = CanSocket::open(kInterface, {}, false);
-    ASSERT_TRUE(tx.ok()) << tx.error();
+    FrameRig rig(config, false);
+    ASSERT_EQ(rig.failure(), "");
     CanFrame a;
     CanFrame g;
-    encode_imu_frames(*map, sample(1), 0, &a, &g);
+    encode_imu_frames(*rig.map, sample(1), 0, &a, &g);
     CanFrame foreign = a;
     foreign.id = 0x102;
     CanFrame extended_twin = a;  // 0x100 as a 29-bit id is another id
@@ -168,62 +177,58 @@ TEST(CanVm, KernelFilterDropsForeignIds) {
     CanFrame high = a;
     high.id = 0x7FF;
     for (int i = 0; i < 20; ++i) {
-        ASSERT_TRUE(tx->send(foreign).ok());
-        ASSERT_TRUE(tx->send(extended_twin).ok());
-        ASSERT_TRUE(tx->send(high).ok());
+        ASSERT_TRUE(rig.tx->send(foreign).ok());
+        ASSERT_TRUE(rig.tx->send(extended_twin).ok());
+        ASSERT_TRUE(rig.tx->send(high).ok());
     }
-    ASSERT_TRUE(tx->send(a).ok());
-    ASSERT_TRUE(tx->send(g).ok());
-    ASSERT_TRUE(rt.wait_frames(2));
+    ASSERT_TRUE(rig.tx->send(a).ok());
+    ASSERT_TRUE(rig.tx->send(g).ok());
+    ASSERT_TRUE(rig.rt.wait_frames(2));
     // Anything foreign that got through would be counted before or after the pair: give it time.
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    rt.stop();
-    const CanReaderStats s = rt.reader().stats();
+    rig.rt.stop();
+    const CanReaderStats s = rig.rt.reader().stats();
     EXPECT_EQ(s.frames, 2U);
     EXPECT_EQ(s.rejects[CanReject::kUnknownId], 0U);
-    ASSERT_EQ(rt.samples().size(), 1U);
-    EXPECT_NEAR(rt.samples()[0].acc_mps2.x(), sample(1).acc_mps2.x(), 1e-3);
+    ASSERT_EQ(rig.rt.samples().size(), 1U);
+    EXPECT_NEAR(rig.rt.samples()[0].acc_mps2.x(), sample(1).acc_mps2.x(), 1e-3);
 }
 
 TEST(CanVm, BadFramesAreCountedAndNeverReachTheSink) {
     const CanConfig config = split_config();
-    const auto map = make_imu_frame_map(config);
-    ASSERT_TRUE(map.ok());
-    ReaderThread rt(config);
-    ASSERT_TRUE(rt.ok());
-    auto tx = CanSocket::open(kInterface, {}, false);
-    ASSERT_TRUE(tx.ok()) << tx.error();
+    FrameRig rig(config, false);
+    ASSERT_EQ(rig.failure(), "");
     const auto pair = [&](int i, std::uint8_t counter, CanFrame* a, CanFrame* g) {
-        encode_imu_frames(*map, sample(i), counter, a, g);
+        encode_imu_frames(*rig.map, sample(i), counter, a, g);
     };
     CanFrame a;
     CanFrame g;
     pair(0, 0, &a, &g);  // good: counters 0
-    ASSERT_TRUE(tx->send(a).ok());
-    ASSERT_TRUE(tx->send(g).ok());
+    ASSERT_TRUE(rig.tx->send(a).ok());
+    ASSERT_TRUE(rig.tx->send(g).ok());
     pair(1, 1, &a, &g);
     CanFrame short_frame = a;
     short_frame.len = 6;
-    ASSERT_TRUE(tx->send(short_frame).ok());  // wrong DLC
+    ASSERT_TRUE(rig.tx->send(short_frame).ok());  // wrong DLC
     CanFrame corrupt = a;
     corrupt.data[0] ^= 0x01;
-    ASSERT_TRUE(tx->send(corrupt).ok());  // checksum mismatch
-    ASSERT_TRUE(tx->send(a).ok());        // good accel, counter 1
-    ASSERT_TRUE(tx->send(g).ok());        // good gyro, counter 1
-    pair(2, 5, &a, &g);                   // counters jump 1 -> 5 on both frames
-    ASSERT_TRUE(tx->send(a).ok());
-    ASSERT_TRUE(tx->send(g).ok());
+    ASSERT_TRUE(rig.tx->send(corrupt).ok());  // checksum mismatch
+    ASSERT_TRUE(rig.tx->send(a).ok());        // good accel, counter 1
+    ASSERT_TRUE(rig.tx->send(g).ok());        // good gyro, counter 1
+    pair(2, 5, &a, &g);                       // counters jump 1 -> 5 on both frames
+    ASSERT_TRUE(rig.tx->send(a).ok());
+    ASSERT_TRUE(rig.tx->send(g).ok());
     pair(3, 6, &a, &g);  // in sequence again after the resync
-    ASSERT_TRUE(tx->send(a).ok());
-    ASSERT_TRUE(tx->send(g).ok());
-    ASSERT_TRUE(rt.wait_frames(10));
-    rt.stop();
-    const CanReaderStats s = rt.reader().stats();
+    ASSERT_TRUE(rig.tx->send(a).ok());
+    ASSERT_TRUE(rig.tx->send(g).ok());
+    ASSERT_TRUE(rig.rt.wait_frames(10));
+    rig.rt.stop();
+    const CanReaderStats s = rig.rt.reader().stats();
     EXPECT_EQ(s.rejects[CanReject::kWrongDlc], 1U);
     EXPECT_EQ(s.rejects[CanReject::kChecksumMismatch], 1U);
     EXPECT_EQ(s.rejects[CanReject::kCounterJump], 2U);
     EXPECT_EQ(s.rejects[CanReject::kPairMismatch], 0U);
-    const auto got = rt.samples();
+    const auto got = rig.rt.samples();
     ASSERT_EQ(got.size(), 3U);
     EXPECT_NEAR(got[0].acc_mps2.x(), sample(0).acc_mps2.x(), 1e-3);
     EXPECT_NEAR(got[1].acc_mps2.x(), sample(1).acc_mps2.x(), 1e-3);
@@ -244,24 +249,21 @@ TEST(CanVm, CombinedCanFdFramesWithExtendedIds) {
     config.imu_map.counter_byte = 12;
     config.imu_map.checksum = "sum";
     config.imu_map.checksum_byte = 15;
-    const auto map = make_imu_frame_map(config);
-    ASSERT_TRUE(map.ok()) << map.error();
-    ReaderThread rt(config);
-    ASSERT_TRUE(rt.ok());
-    auto tx = CanSocket::open(kInterface, {}, true);
-    ASSERT_TRUE(tx.ok()) << tx.error();
+    FrameRig rig(config, true);
+    ASSERT_EQ(rig.failure(), "");
     constexpr int kFrames = 100;
     for (int i = 0; i < kFrames; ++i) {
         CanFrame f;
-        ASSERT_EQ(encode_imu_frames(*map, sample(i), static_cast<std::uint8_t>(i), &f, nullptr), 1);
-        ASSERT_TRUE(tx->send(f).ok());
+        ASSERT_EQ(encode_imu_frames(*rig.map, sample(i), static_cast<std::uint8_t>(i), &f, nullptr),
+                  1);
+        ASSERT_TRUE(rig.tx->send(f).ok());
         if (i % 25 == 24) {
-            ASSERT_TRUE(rt.wait_frames(i + 1));
+            ASSERT_TRUE(rig.rt.wait_frames(i + 1));
         }
     }
-    ASSERT_TRUE(rt.wait_frames(kFrames));
-    rt.stop();
-    const auto got = rt.samples();
+    ASSERT_TRUE(rig.rt.wait_frames(kFrames));
+    rig.rt.stop();
+    const auto got = rig.rt.samples();
     ASSERT_EQ(got.size(), static_cast<std::size_t>(kFrames));
     for (int i = 0; i < kFrames; ++i) {
         EXPECT_NEAR(got[i].acc_mps2.x(), sample(i).acc_mps2.x(), 0.5e-3 + 1e-9) << i;
@@ -270,7 +272,7 @@ TEST(CanVm, CombinedCanFdFramesWithExtendedIds) {
             EXPECT_GT(got[i].stamp_s, got[i - 1].stamp_s) << i;
         }
     }
-    EXPECT_EQ(rt.reader().stats().rejects.total(), 0U);
+    EXPECT_EQ(rig.rt.reader().stats().rejects.total(), 0U);
 }
 
 TEST(CanVm, HeartbeatAtTheConfiguredRate) {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <iterator>
 #include <limits>
 #include <string>
 
@@ -14,74 +15,59 @@ namespace {
 // non-normalised filter output or a zero "no estimate" quaternion is far outside.
 constexpr double kUnitQuaternionTolerance = 1e-3;
 
-std::uint32_t field_type_size(std::uint8_t datatype) {
-    switch (static_cast<PointFieldType>(datatype)) {
-        case PointFieldType::kInt8:
-        case PointFieldType::kUint8:
-            return 1;
-        case PointFieldType::kInt16:
-        case PointFieldType::kUint16:
-            return 2;
-        case PointFieldType::kInt32:
-        case PointFieldType::kUint32:
-        case PointFieldType::kFloat32:
-            return 4;
-        case PointFieldType::kFloat64:
-            return 8;
+template <class T>
+double read_as(const std::uint8_t* p) {
+    T v;
+    std::memcpy(&v, p, sizeof(T));  // unaligned-safe; the fields of a point are packed
+    return static_cast<double>(v);
+}
+
+// The sensor_msgs/PointField datatypes, one row each, in the order of their values (1..8).
+struct FieldTypeInfo {
+    PointFieldType type;
+    const char* name;
+    std::uint32_t size;
+    double (*read)(const std::uint8_t*);
+};
+constexpr FieldTypeInfo kFieldTypes[] = {
+    {PointFieldType::kInt8, "int8", 1, &read_as<std::int8_t>},
+    {PointFieldType::kUint8, "uint8", 1, &read_as<std::uint8_t>},
+    {PointFieldType::kInt16, "int16", 2, &read_as<std::int16_t>},
+    {PointFieldType::kUint16, "uint16", 2, &read_as<std::uint16_t>},
+    {PointFieldType::kInt32, "int32", 4, &read_as<std::int32_t>},
+    {PointFieldType::kUint32, "uint32", 4, &read_as<std::uint32_t>},
+    {PointFieldType::kFloat32, "float32", 4, &read_as<float>},
+    {PointFieldType::kFloat64, "float64", 8, &read_as<double>},
+};
+
+constexpr bool rows_follow_the_values() {
+    for (std::size_t i = 0; i < std::size(kFieldTypes); ++i) {
+        if (static_cast<std::size_t>(kFieldTypes[i].type) != i + 1) return false;
     }
-    return 0;  // not a sensor_msgs/PointField datatype
+    return true;
+}
+static_assert(rows_follow_the_values(), "kFieldTypes row i must be datatype i + 1");
+
+// The row of a datatype; nullptr when it is not a sensor_msgs/PointField datatype.
+const FieldTypeInfo* field_type(std::uint8_t datatype) {
+    if (datatype == 0 || datatype > std::size(kFieldTypes)) return nullptr;
+    return &kFieldTypes[datatype - 1];
+}
+
+std::uint32_t field_type_size(std::uint8_t datatype) {
+    const FieldTypeInfo* t = field_type(datatype);
+    return t == nullptr ? 0 : t->size;
 }
 
 const char* field_type_name(std::uint8_t datatype) {
-    switch (static_cast<PointFieldType>(datatype)) {
-        case PointFieldType::kInt8:
-            return "int8";
-        case PointFieldType::kUint8:
-            return "uint8";
-        case PointFieldType::kInt16:
-            return "int16";
-        case PointFieldType::kUint16:
-            return "uint16";
-        case PointFieldType::kInt32:
-            return "int32";
-        case PointFieldType::kUint32:
-            return "uint32";
-        case PointFieldType::kFloat32:
-            return "float32";
-        case PointFieldType::kFloat64:
-            return "float64";
-    }
-    return "invalid";
-}
-
-template <class T>
-T load(const std::uint8_t* p) {
-    T v;
-    std::memcpy(&v, p, sizeof(T));  // unaligned-safe; the fields of a point are packed
-    return v;
+    const FieldTypeInfo* t = field_type(datatype);
+    return t == nullptr ? "invalid" : t->name;
 }
 
 // Reads one field value as double. The type was validated before the point loop.
 double read_value(const std::uint8_t* p, std::uint8_t datatype) {
-    switch (static_cast<PointFieldType>(datatype)) {
-        case PointFieldType::kInt8:
-            return load<std::int8_t>(p);
-        case PointFieldType::kUint8:
-            return load<std::uint8_t>(p);
-        case PointFieldType::kInt16:
-            return load<std::int16_t>(p);
-        case PointFieldType::kUint16:
-            return load<std::uint16_t>(p);
-        case PointFieldType::kInt32:
-            return load<std::int32_t>(p);
-        case PointFieldType::kUint32:
-            return load<std::uint32_t>(p);
-        case PointFieldType::kFloat32:
-            return load<float>(p);
-        case PointFieldType::kFloat64:
-            return load<double>(p);
-    }
-    return 0.0;
+    const FieldTypeInfo* t = field_type(datatype);
+    return t == nullptr ? 0.0 : t->read(p);
 }
 
 double unit_scale_s(TimeUnit unit) {
