@@ -245,8 +245,9 @@ class ReadAhead {
                     if (!item.livox) continue;
                 } else if (is_lidar) {
                     item.kind = PlayItem::Kind::kCloud;
-                    item.cloud = fill_buffer(
-                        &free_clouds_, [&](io::PointCloud2Msg* b) { return msg.to_pointcloud2(b); });
+                    item.cloud = fill_buffer(&free_clouds_, [&](io::PointCloud2Msg* b) {
+                        return msg.to_pointcloud2(b);
+                    });
                     if (!item.cloud) continue;
                     if (decode_end_ && io::decode_pointcloud2(*item.cloud, config_->preprocess,
                                                               lid_topic, &decoded, &diag, true)) {
@@ -404,6 +405,16 @@ struct PlayWriters {
     std::optional<io::DdsWriter<io::ImuMsg>> imu;
 };
 
+// Creates one writer into *slot: "" on success, else its error.
+template <class Msg>
+std::string open_writer(const io::DdsParticipant& participant, const std::string& topic,
+                        const io::DdsQos& qos, std::optional<io::DdsWriter<Msg>>* slot) {
+    auto writer = io::DdsWriter<Msg>::create(participant, topic, qos);
+    if (!writer) return writer.error();
+    slot->emplace(std::move(writer).value());
+    return {};
+}
+
 // "" when every writer the topics need exists, else the first error.
 std::string open_writers(const io::PlumbConfig& config, const PlayTopics& t, PlayWriters* w) {
     const io::DdsConfig& dds = config.dds;
@@ -415,27 +426,12 @@ std::string open_writers(const io::PlumbConfig& config, const PlayTopics& t, Pla
     w->participant.emplace(std::move(participant).value());
     std::string error;
     if (t.lid_info && t.livox) {
-        auto l = io::DdsWriter<io::LivoxCustomMsg>::create(*w->participant, w->topics.lidar,
-                                                           w->cloud_qos);
-        if (l)
-            w->livox.emplace(std::move(l).value());
-        else
-            error = l.error();
+        error = open_writer(*w->participant, w->topics.lidar, w->cloud_qos, &w->livox);
     } else if (t.lid_info) {
-        auto c = io::DdsWriter<io::PointCloud2Msg>::create(*w->participant, w->topics.lidar,
-                                                           w->cloud_qos);
-        if (c)
-            w->cloud.emplace(std::move(c).value());
-        else
-            error = c.error();
+        error = open_writer(*w->participant, w->topics.lidar, w->cloud_qos, &w->cloud);
     }
     if (t.imu_info && error.empty()) {
-        auto m =
-            io::DdsWriter<io::ImuMsg>::create(*w->participant, w->topics.imu, io::dds_imu_qos(dds));
-        if (m)
-            w->imu.emplace(std::move(m).value());
-        else
-            error = m.error();
+        error = open_writer(*w->participant, w->topics.imu, io::dds_imu_qos(dds), &w->imu);
     }
     return error;
 }

@@ -302,6 +302,32 @@ void print_wilcoxon(const WilcoxonResult& r) {
     std::printf("  %-22s %.4g (two-sided)\n", "p", r.p);
 }
 
+// True when r holds a result; else its error is printed.
+template <class Result>
+bool has_result(const Result& r) {
+    if (r) return true;
+    std::fprintf(stderr, "plumb stats: %s\n", r.error().c_str());
+    return false;
+}
+
+bool wants_json(const Args& args) { return args.flags.count("--json") != 0; }
+
+// A test's JSON answer opens with its name and each input file under its option's name.
+void begin_test_json(JsonWriter& w, const char* test, const Args& args,
+                     const std::vector<std::string>& files) {
+    w.begin_object().field("test", test);
+    for (const auto& f : files) w.field(f.substr(2), args.values.at(f));
+}
+
+// ... and closes with the rows left out and unpaired; printed, it is the command's answer (0).
+int end_test_json(JsonWriter& w, const PairedTable& t) {
+    write_excluded(w, t.excluded);
+    write_unpaired(w, t.unpaired);
+    w.end_object();
+    std::fputs(w.str().c_str(), stdout);
+    return 0;
+}
+
 int run_tost(int argc, char** argv) {
     Args args;
     if (int rc = parse_paired(argc, argv, {"--baseline", "--treatment", "--margin"},
@@ -313,18 +339,13 @@ int run_tost(int argc, char** argv) {
     TostOptions options;
     if (int rc = parse_margin(args, kTostUsage, &options.margin); rc != 0) return rc;
     PairedTable t;
-    if (!load_pairs(args, {"--baseline", "--treatment"}, ValueRule::kPositiveFinite, &t)) return 1;
+    const std::vector<std::string> files = {"--baseline", "--treatment"};
+    if (!load_pairs(args, files, ValueRule::kPositiveFinite, &t)) return 1;
     auto r = tost_log_ratio(t.columns[0], t.columns[1], options);
-    if (!r) {
-        std::fprintf(stderr, "plumb stats: %s\n", r.error().c_str());
-        return 1;
-    }
-    if (args.flags.count("--json") != 0) {
+    if (!has_result(r)) return 1;
+    if (wants_json(args)) {
         JsonWriter w(2);
-        w.begin_object()
-            .field("test", "tost")
-            .field("baseline", args.values.at("--baseline"))
-            .field("treatment", args.values.at("--treatment"));
+        begin_test_json(w, "tost", args, files);
         write_tost_fields(w, *r);
         w.key("pairs").begin_array();
         for (std::size_t i = 0; i < t.rows(); ++i) {
@@ -336,11 +357,7 @@ int run_tost(int argc, char** argv) {
                 .end_object();
         }
         w.end_array();
-        write_excluded(w, t.excluded);
-        write_unpaired(w, t.unpaired);
-        w.end_object();
-        std::fputs(w.str().c_str(), stdout);
-        return 0;
+        return end_test_json(w, t);
     }
     std::printf("plumb stats tost\n");
     std::printf("  baseline   %s\n", args.values.at("--baseline").c_str());
@@ -383,7 +400,8 @@ int run_wilcoxon(int argc, char** argv) {
     WilcoxonOptions options;
     if (int rc = parse_wilcoxon_options(args, kWilcoxonUsage, &options); rc != 0) return rc;
     PairedTable t;
-    if (!load_pairs(args, {"--a", "--b"}, ValueRule::kFinite, &t)) return 1;
+    const std::vector<std::string> files = {"--a", "--b"};
+    if (!load_pairs(args, files, ValueRule::kFinite, &t)) return 1;
     if (t.rows() < 2) {
         std::fprintf(stderr, "plumb stats: Wilcoxon needs at least 2 pairs, got %zu\n", t.rows());
         return 1;
@@ -391,23 +409,13 @@ int run_wilcoxon(int argc, char** argv) {
     std::vector<double> d(t.rows());
     for (std::size_t i = 0; i < t.rows(); ++i) d[i] = t.columns[1][i] - t.columns[0][i];
     auto r = wilcoxon_signed_rank(d, options);
-    if (!r) {
-        std::fprintf(stderr, "plumb stats: %s\n", r.error().c_str());
-        return 1;
-    }
-    if (args.flags.count("--json") != 0) {
+    if (!has_result(r)) return 1;
+    if (wants_json(args)) {
         JsonWriter w(2);
-        w.begin_object()
-            .field("test", "wilcoxon")
-            .field("a", args.values.at("--a"))
-            .field("b", args.values.at("--b"));
+        begin_test_json(w, "wilcoxon", args, files);
         write_wilcoxon_fields(w, *r);
         write_summary(w, "diff", r->d);
-        write_excluded(w, t.excluded);
-        write_unpaired(w, t.unpaired);
-        w.end_object();
-        std::fputs(w.str().c_str(), stdout);
-        return 0;
+        return end_test_json(w, t);
     }
     std::printf("plumb stats wilcoxon\n");
     std::printf("  a          %s\n", args.values.at("--a").c_str());
@@ -435,14 +443,10 @@ int run_interaction(int argc, char** argv) {
     if (!load_pairs(args, files, ValueRule::kFinite, &t)) return 1;
     auto r = factorial_interaction(t.sequences, t.columns[0], t.columns[1], t.columns[2],
                                    t.columns[3], options);
-    if (!r) {
-        std::fprintf(stderr, "plumb stats: %s\n", r.error().c_str());
-        return 1;
-    }
-    if (args.flags.count("--json") != 0) {
+    if (!has_result(r)) return 1;
+    if (wants_json(args)) {
         JsonWriter w(2);
-        w.begin_object().field("test", "interaction");
-        for (const auto& f : files) w.field(f.substr(2), args.values.at(f));
+        begin_test_json(w, "interaction", args, files);
         w.field("n_sequences", r->sequences.size());
         write_summary(w, "interaction", r->interaction_summary);
         write_summary(w, "delta_g", r->delta_g);
@@ -459,11 +463,7 @@ int run_interaction(int argc, char** argv) {
                 .end_object();
         }
         w.end_array();
-        write_excluded(w, t.excluded);
-        write_unpaired(w, t.unpaired);
-        w.end_object();
-        std::fputs(w.str().c_str(), stdout);
-        return 0;
+        return end_test_json(w, t);
     }
     std::printf("plumb stats interaction\n");
     for (const auto& f : files)
@@ -661,7 +661,7 @@ int run_dir(int argc, char** argv) {
         std::fprintf(stderr, "plumb stats: %s: %s\n", dir.c_str(), stats.error().c_str());
         return 1;
     }
-    if (args.flags.count("--json") != 0) {
+    if (wants_json(args)) {
         print_dir_json(dir, options, *scanned, *stats);
     } else {
         print_dir_table(dir, options, *scanned, *stats);
