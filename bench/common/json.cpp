@@ -1,9 +1,11 @@
 #include "plumb/bench/json.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <iterator>
 #include <stdexcept>
 
 namespace plumb::bench {
@@ -219,61 +221,51 @@ class Parser {
         }
     }
 
-    bool parse_object(JsonValue* v, int depth) {
-        v->type = JsonValue::Type::kObject;
-        ++pos_;  // '{'
+    // Steps over c when it is the next character.
+    bool consume(char c) {
+        if (pos_ >= text_.size() || text_[pos_] != c) return false;
+        ++pos_;
+        return true;
+    }
+
+    // Steps into an object or array (at its opening character); true when it closes at once.
+    bool open_container(JsonValue* v, JsonValue::Type type, char close) {
+        v->type = type;
+        ++pos_;
         skip_space();
-        if (pos_ < text_.size() && text_[pos_] == '}') {
-            ++pos_;
-            return true;
-        }
+        return consume(close);
+    }
+
+    bool parse_object(JsonValue* v, int depth) {
+        if (open_container(v, JsonValue::Type::kObject, '}')) return true;  // empty
         while (true) {
             skip_space();
             if (pos_ >= text_.size() || text_[pos_] != '"') return fail("expected a member name");
             std::string name;
             if (!parse_string(&name)) return false;
             skip_space();
-            if (pos_ >= text_.size() || text_[pos_] != ':') return fail("expected ':'");
-            ++pos_;
+            if (!consume(':')) return fail("expected ':'");
             skip_space();
             JsonValue member;
             if (!parse_value(&member, depth + 1)) return false;
             v->object.emplace_back(std::move(name), std::move(member));
             skip_space();
-            if (pos_ < text_.size() && text_[pos_] == ',') {
-                ++pos_;
-                continue;
-            }
-            if (pos_ < text_.size() && text_[pos_] == '}') {
-                ++pos_;
-                return true;
-            }
+            if (consume(',')) continue;
+            if (consume('}')) return true;
             return fail("expected ',' or '}'");
         }
     }
 
     bool parse_array(JsonValue* v, int depth) {
-        v->type = JsonValue::Type::kArray;
-        ++pos_;  // '['
-        skip_space();
-        if (pos_ < text_.size() && text_[pos_] == ']') {
-            ++pos_;
-            return true;
-        }
+        if (open_container(v, JsonValue::Type::kArray, ']')) return true;  // empty
         while (true) {
             skip_space();
             JsonValue element;
             if (!parse_value(&element, depth + 1)) return false;
             v->array.push_back(std::move(element));
             skip_space();
-            if (pos_ < text_.size() && text_[pos_] == ',') {
-                ++pos_;
-                continue;
-            }
-            if (pos_ < text_.size() && text_[pos_] == ']') {
-                ++pos_;
-                return true;
-            }
+            if (consume(',')) continue;
+            if (consume(']')) return true;
             return fail("expected ',' or ']'");
         }
     }
@@ -329,47 +321,32 @@ class Parser {
             }
             if (pos_ >= text_.size()) return fail("unterminated escape");
             const char e = text_[pos_++];
-            switch (e) {
-                case '"':
-                case '\\':
-                case '/':
-                    out->push_back(e);
-                    break;
-                case 'b':
-                    out->push_back('\b');
-                    break;
-                case 'f':
-                    out->push_back('\f');
-                    break;
-                case 'n':
-                    out->push_back('\n');
-                    break;
-                case 'r':
-                    out->push_back('\r');
-                    break;
-                case 't':
-                    out->push_back('\t');
-                    break;
-                case 'u': {
-                    unsigned cp = 0;
-                    if (!hex4(&cp)) return false;
-                    if (cp >= 0xD800 && cp <= 0xDBFF) {
-                        // A high surrogate must be followed by its low half.
-                        unsigned low = 0;
-                        if (text_.substr(pos_, 2) != "\\u") return fail("lone high surrogate");
-                        pos_ += 2;
-                        if (!hex4(&low)) return false;
-                        if (low < 0xDC00 || low > 0xDFFF) return fail("bad low surrogate");
-                        cp = 0x10000 + ((cp - 0xD800) << 10U) + (low - 0xDC00);
-                    } else if (cp >= 0xDC00 && cp <= 0xDFFF) {
-                        return fail("lone low surrogate");
-                    }
-                    append_utf8(cp, out);
-                    break;
-                }
-                default:
-                    return fail("unknown escape");
+            if (e != 'u') {
+                // The one-character escapes and what they stand for.
+                static constexpr std::pair<char, char> kEscapes[] = {
+                    {'"', '"'},  {'\\', '\\'}, {'/', '/'},  {'b', '\b'},
+                    {'f', '\f'}, {'n', '\n'},  {'r', '\r'}, {'t', '\t'},
+                };
+                const auto* it = std::find_if(std::begin(kEscapes), std::end(kEscapes),
+                                              [e](const auto& x) { return x.first == e; });
+                if (it == std::end(kEscapes)) return fail("unknown escape");
+                out->push_back(it->second);
+                continue;
             }
+            unsigned cp = 0;
+            if (!hex4(&cp)) return false;
+            if (cp >= 0xD800 && cp <= 0xDBFF) {
+                // A high surrogate must be followed by its low half.
+                unsigned low = 0;
+                if (text_.substr(pos_, 2) != "\\u") return fail("lone high surrogate");
+                pos_ += 2;
+                if (!hex4(&low)) return false;
+                if (low < 0xDC00 || low > 0xDFFF) return fail("bad low surrogate");
+                cp = 0x10000 + ((cp - 0xD800) << 10U) + (low - 0xDC00);
+            } else if (cp >= 0xDC00 && cp <= 0xDFFF) {
+                return fail("lone low surrogate");
+            }
+            append_utf8(cp, out);
         }
     }
 

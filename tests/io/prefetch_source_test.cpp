@@ -7,13 +7,15 @@
 #include <memory>
 #include <string>
 
+#include "support/io_test_source.hpp"
+
 namespace plumb::io {
 namespace {
 
 // Alternates IMU samples and scans whose sizes vary, numbered so order errors show.
-class CountingSource final : public Source {
+class CountingSource final : public test::TestSource {
   public:
-    explicit CountingSource(int events) : events_(events) {}
+    explicit CountingSource(int events) : TestSource("counting"), events_(events) {}
     bool next(SourceEvent* e) override {
         if (produced_ == events_) return false;
         const int i = produced_++;
@@ -30,13 +32,10 @@ class CountingSource final : public Source {
         if (i % 50 == 0) diag_.reject("test_reason", "/t", i, "every 50th");
         return true;
     }
-    const Diagnostics& diagnostics() const override { return diag_; }
-    std::string describe() const override { return "counting"; }
 
   private:
     int events_;
     int produced_ = 0;
-    Diagnostics diag_;
 };
 
 TEST(PrefetchSource, DeliversTheInnerEventsInOrder) {

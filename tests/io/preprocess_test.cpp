@@ -10,6 +10,8 @@
 #include <set>
 #include <tuple>
 
+#include "support/io_test_source.hpp"
+
 namespace plumb::io {
 namespace {
 
@@ -283,9 +285,9 @@ TEST(Preprocess, InPlaceRunIsAllowed) {
 }
 
 // Emits `scans` copies of the same random scan between IMU samples.
-class TwoScanSource final : public Source {
+class TwoScanSource final : public test::TestSource {
   public:
-    explicit TwoScanSource(int scans) : scans_(scans) {}
+    explicit TwoScanSource(int scans) : TestSource("two"), scans_(scans) {}
     bool next(SourceEvent* event) override {
         if (emitted_ >= 2 * scans_) return false;
         if (emitted_++ % 2 == 0) {
@@ -298,13 +300,10 @@ class TwoScanSource final : public Source {
         }
         return true;
     }
-    const Diagnostics& diagnostics() const override { return diag_; }
-    std::string describe() const override { return "two"; }
 
   private:
     int scans_;
     int emitted_ = 0;
-    Diagnostics diag_;
 };
 
 TEST(PreprocessSource, GivesThePreprocessorsOutputAndItsFacts) {
