@@ -16,6 +16,7 @@
 
 #include "plumb/io/decode.hpp"
 #include "plumb/io/encode.hpp"
+#include "plumb/io/modifiers.hpp"
 #include "support/messages.hpp"
 
 namespace plumb::io {
@@ -110,18 +111,6 @@ Drained drain(BagSource* source) {
     return d;
 }
 
-double event_stamp(const SourceEvent& e) {
-    switch (e.kind) {
-        case EventKind::kImu:
-            return e.imu.stamp_s;
-        case EventKind::kScan:
-            return e.scan.start_stamp_s;
-        case EventKind::kGroundTruth:
-            return e.ground_truth.stamp_s;
-    }
-    return 0.0;
-}
-
 bool has_message(const Diagnostics& d, const std::string& needle) {
     for (const auto& m : d.messages()) {
         if (m.find(needle) != std::string::npos) return true;
@@ -173,7 +162,7 @@ TEST(BagSource, DeliversEveryStreamInRecordOrder) {
         EXPECT_GT(e.imu.stamp_s, last_imu);
         last_imu = e.imu.stamp_s;
     }
-    EXPECT_NEAR(event_stamp(d.events.back()), t0 + 0.99, 1e-6);
+    EXPECT_NEAR(event_stamp_s(d.events.back()), t0 + 0.99, 1e-6);
 }
 
 TEST(BagSource, LivoxTopicIsDetectedFromTheDatatype) {

@@ -7,14 +7,12 @@
 #include "common/config_expect.hpp"
 #include "plumb/io/can_config_check.hpp"
 #include "plumb/io/config.hpp"
+#include "support/io_config_errors.hpp"
 
 namespace plumb::io {
 namespace {
 
-void expect_error(const std::string& yaml, const std::string& key, int line,
-                  const std::string& fragment) {
-    test::expect_config_error("can.yaml", yaml, key, line, fragment);
-}
+const test::ConfigErrorCheck expect_error("can.yaml");
 
 TEST(ConfigCan, DefaultsAreValid) {
     const CanConfig c;

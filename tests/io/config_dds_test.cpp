@@ -8,14 +8,12 @@
 #include "common/config_expect.hpp"
 #include "plumb/io/config.hpp"
 #include "plumb/io/dds_types.hpp"
+#include "support/io_config_errors.hpp"
 
 namespace plumb::io {
 namespace {
 
-void expect_error(const std::string& yaml, const std::string& key, int line,
-                  const std::string& fragment) {
-    test::expect_config_error("dds.yaml", yaml, key, line, fragment);
-}
+const test::ConfigErrorCheck expect_error("dds.yaml");
 
 const std::string kXml = std::string(PLUMB_SOURCE_DIR) + "/config/cyclonedds-loopback.xml";
 

@@ -6,14 +6,12 @@
 
 #include "common/config_expect.hpp"
 #include "plumb/io/config.hpp"
+#include "support/io_config_errors.hpp"
 
 namespace plumb::io {
 namespace {
 
-void expect_error(const std::string& yaml, const std::string& key, int line,
-                  const std::string& fragment) {
-    test::expect_config_error("svc.yaml", yaml, key, line, fragment);
-}
+const test::ConfigErrorCheck expect_error("svc.yaml");
 
 TEST(ConfigService, DefaultsWhenTheSectionIsAbsent) {
     const auto c = parse_config("common:\n  lid_topic: /points\n", "svc.yaml");

@@ -7,16 +7,14 @@
 #include <string>
 
 #include "common/config_expect.hpp"
+#include "support/io_config_errors.hpp"
 
 namespace plumb::io {
 namespace {
 
 using test::contains;
 
-void expect_error(const std::string& yaml, const std::string& key, int line,
-                  const std::string& fragment) {
-    test::expect_config_error("test.yaml", yaml, key, line, fragment);
-}
+const test::ConfigErrorCheck expect_error("test.yaml");
 
 // FAST-LIO2's own config files (its config/ folder), as its users would bring them.
 const std::string kFastLioDir = std::string(PLUMB_SOURCE_DIR) + "/tests/io/data/fastlio/";
