@@ -55,24 +55,36 @@ Eigen::Vector3f lidar_point_near_plane(const PlaneMap& pm, const NavState& x, do
     return (x.R_imu_lidar.transpose() * (p_imu - x.t_imu_lidar_m)).cast<float>();
 }
 
-TEST(PointToPlane, JacobianMatchesNumericalDifferentiation) {
+// The plane map, the pose and a matcher that has searched the map for one LiDAR point p.
+struct OnePointSearch {
+    // p is `offset_m` off the plane.
+    explicit OnePointSearch(double offset_m) : p(lidar_point_near_plane(pm, x, offset_m)) {
+        m.search(x, &p, 1, pm.map);
+    }
+    explicit OnePointSearch(const Eigen::Vector3f& point) : p(point) { m.search(x, &p, 1, pm.map); }
+
     const PlaneMap pm;
     const NavState x = pose();
-    const Eigen::Vector3f p = lidar_point_near_plane(pm, x, 0.03);
-    UpdateConfig cfg;
-    PointToPlane m(cfg, 1);
-    m.search(x, &p, 1, pm.map);
-    ASSERT_EQ(m.planes_found(), 1);
+    const Eigen::Vector3f p;
+    const UpdateConfig cfg;
+    PointToPlane m{cfg, 1};
+};
+
+TEST(PointToPlane, JacobianMatchesNumericalDifferentiation) {
+    OnePointSearch one(0.03);
+    ASSERT_EQ(one.m.planes_found(), 1);
     NormalEquations ne;
-    m.accumulate(x, true, &ne);
+    one.m.accumulate(one.x, true, &ne);
     ASSERT_EQ(ne.effective, 1);
     // One point: hth = h h^T / R and htz = -d h / R, so h = -htz R / d.
     const double d = std::sqrt(ne.sum_sq_residual_m2);
-    const double signed_d = pm.distance(
-        x.R_world_imu * (x.R_imu_lidar * p.cast<double>() + x.t_imu_lidar_m) + x.pos_world_m);
+    const double signed_d = one.pm.distance(
+        one.x.R_world_imu * (one.x.R_imu_lidar * one.p.cast<double>() + one.x.t_imu_lidar_m) +
+        one.x.pos_world_m);
     ASSERT_NEAR(std::abs(signed_d), d, 1e-3);
-    const Eigen::Matrix<double, 12, 1> h = -ne.htz * cfg.lidar_meas_cov_m2 / signed_d;
-    EXPECT_LT((h * h.transpose() / cfg.lidar_meas_cov_m2 - ne.hth).norm(), 1e-6 * ne.hth.norm());
+    const Eigen::Matrix<double, 12, 1> h = -ne.htz * one.cfg.lidar_meas_cov_m2 / signed_d;
+    EXPECT_LT((h * h.transpose() / one.cfg.lidar_meas_cov_m2 - ne.hth).norm(),
+              1e-6 * ne.hth.norm());
 
     // Numerical d(n . p_world)/d(dx) with the fitted plane, over the 12 measurement columns of
     // the 23D layout (p, theta, extR, extT are its leading blocks).
@@ -81,42 +93,32 @@ TEST(PointToPlane, JacobianMatchesNumericalDifferentiation) {
     for (int i = 0; i < 12; ++i) {
         Tangent<L> dx = Tangent<L>::Zero();
         dx(i) = kEps;
-        const NavState xp = boxplus<L>(x, dx);
+        const NavState xp = boxplus<L>(one.x, dx);
         const auto world = [&](const NavState& s) {
-            return s.R_world_imu * (s.R_imu_lidar * p.cast<double>() + s.t_imu_lidar_m) +
+            return s.R_world_imu * (s.R_imu_lidar * one.p.cast<double>() + s.t_imu_lidar_m) +
                    s.pos_world_m;
         };
-        const double numeric = (pm.distance(world(xp)) - pm.distance(world(x))) / kEps;
+        const double numeric = (one.pm.distance(world(xp)) - one.pm.distance(world(one.x))) / kEps;
         EXPECT_NEAR(h(i), numeric, 2e-4 * std::max(1.0, std::abs(numeric))) << "column " << i;
     }
 
     // Without online extrinsic estimation the extrinsic columns are exactly zero.
-    m.accumulate(x, false, &ne);
+    one.m.accumulate(one.x, false, &ne);
     EXPECT_EQ((ne.hth.block<6, 6>(6, 6).norm()), 0.0);
     EXPECT_EQ(ne.htz.segment<6>(6).norm(), 0.0);
 }
 
 TEST(PointToPlane, ScoreTestRejectsFarFromPlanePoints) {
-    const PlaneMap pm;
-    const NavState x = pose();
     // |d| = 0.5 m at a few metres range: s = 1 - 0.9 |d| / sqrt(|p|) < 0.9.
-    const Eigen::Vector3f p = lidar_point_near_plane(pm, x, 0.5);
-    UpdateConfig cfg;
-    PointToPlane m(cfg, 1);
-    m.search(x, &p, 1, pm.map);
+    OnePointSearch one(0.5);
     NormalEquations ne;
-    m.accumulate(x, false, &ne);
+    one.m.accumulate(one.x, false, &ne);
     EXPECT_EQ(ne.effective, 0);
 }
 
 TEST(PointToPlane, NoNeighboursMeansNoPlane) {
-    const PlaneMap pm;
-    const NavState x = pose();
-    const Eigen::Vector3f far(500.0F, 500.0F, 500.0F);
-    UpdateConfig cfg;
-    PointToPlane m(cfg, 1);
-    m.search(x, &far, 1, pm.map);
-    EXPECT_EQ(m.planes_found(), 0);
+    OnePointSearch one(Eigen::Vector3f(500.0F, 500.0F, 500.0F));
+    EXPECT_EQ(one.m.planes_found(), 0);
 }
 
 TEST(FitPlane, RecoversPlaneAndRejectsOutliersAndLines) {

@@ -83,6 +83,21 @@ TEST(CanCodec, ChecksumsSkipTheirOwnByte) {
     EXPECT_FALSE(parse_can_checksum("crc8", &k));
 }
 
+struct SplitFrames {
+    CanFrame a;  // accel
+    CanFrame g;  // gyro
+};
+
+// The two split-mode frames of sample s, stamped as if received at accel_ns and gyro_ns.
+SplitFrames split_frames(const ImuFrameMap& map, const core::ImuSample& s, std::uint8_t counter,
+                         std::int64_t accel_ns, std::int64_t gyro_ns) {
+    SplitFrames f;
+    encode_imu_frames(map, s, counter, &f.a, &f.g);
+    f.a.stamp_ns = accel_ns;
+    f.g.stamp_ns = gyro_ns;
+    return f;
+}
+
 TEST(CanCodec, SplitFramesRoundTripWithinHalfAnLsb) {
     const ImuFrameMap map = map_of(split_config());
     ImuFrameDecoder dec(map);
@@ -114,11 +129,7 @@ TEST(CanCodec, SplitFramesRoundTripWithinHalfAnLsb) {
 TEST(CanCodec, GyroBeforeAccelPairsToo) {
     const ImuFrameMap map = map_of(split_config());
     ImuFrameDecoder dec(map);
-    CanFrame a;
-    CanFrame g;
-    encode_imu_frames(map, sample(0, 1.0, 0.1), 0, &a, &g);
-    g.stamp_ns = kT0Ns;
-    a.stamp_ns = kT0Ns + 1000000;
+    const auto [a, g] = split_frames(map, sample(0, 1.0, 0.1), 0, kT0Ns + 1000000, kT0Ns);
     core::ImuSample out;
     EXPECT_EQ(dec.push(g, &out), ImuFrameDecoder::Result::kPending);
     EXPECT_EQ(dec.push(a, &out), ImuFrameDecoder::Result::kSample);
@@ -261,11 +272,8 @@ TEST(CanCodec, FramesTooFarApartOrUnpairedArePairMismatches) {
     core::ImuSample out;
     {
         ImuFrameDecoder dec(map);
-        CanFrame a;
-        CanFrame g;
-        encode_imu_frames(map, sample(0, 1, 0.1), 0, &a, &g);
-        a.stamp_ns = kT0Ns;
-        g.stamp_ns = kT0Ns + 2000001;  // 1 ns beyond max_pair_dt
+        // 1 ns beyond max_pair_dt.
+        const auto [a, g] = split_frames(map, sample(0, 1, 0.1), 0, kT0Ns, kT0Ns + 2000001);
         EXPECT_EQ(dec.push(a, &out), ImuFrameDecoder::Result::kPending);
         EXPECT_EQ(dec.push(g, &out), ImuFrameDecoder::Result::kPending);
         EXPECT_EQ(dec.rejects()[CanReject::kPairMismatch], 1U);
@@ -281,11 +289,7 @@ TEST(CanCodec, FramesTooFarApartOrUnpairedArePairMismatches) {
     {
         // Exactly max_pair_dt apart still pairs.
         ImuFrameDecoder dec(map);
-        CanFrame a;
-        CanFrame g;
-        encode_imu_frames(map, sample(0, 1, 0.1), 0, &a, &g);
-        a.stamp_ns = kT0Ns;
-        g.stamp_ns = kT0Ns + 2000000;
+        const auto [a, g] = split_frames(map, sample(0, 1, 0.1), 0, kT0Ns, kT0Ns + 2000000);
         dec.push(a, &out);
         EXPECT_EQ(dec.push(g, &out), ImuFrameDecoder::Result::kSample);
     }
