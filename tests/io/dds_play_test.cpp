@@ -30,51 +30,6 @@ namespace fs = std::filesystem;
 
 const std::string kPlumb = std::string(PLUMB_BINARY_DIR) + "/bench/plumb";
 
-// A directory of this process's own (ctest runs the cases in parallel processes).
-class PlayTest : public ::testing::Test {
-  protected:
-    void SetUp() override {
-        ASSERT_TRUE(fs::exists(kPlumb)) << kPlumb << " is not built (cmake --build ... --target "
-                                        << "plumb) and these tests run it";
-        dir_ = fs::temp_directory_path() / ("plumb_dds_play_" + std::to_string(::getpid()));
-        fs::remove_all(dir_);
-        fs::create_directories(dir_);
-    }
-    void TearDown() override { fs::remove_all(dir_); }
-
-    // Runs a command through the shell; its exit status.
-    static int run(const std::string& cmd) {
-        const int st = std::system(cmd.c_str());
-        return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-    }
-
-    std::string simulate(const std::string& lidar, double duration_s) {
-        const std::string bag = (dir_ / (lidar + ".bag")).string();
-        const std::string cmd = kPlumb + " sim --scene hall --motion handheld --lidar " + lidar +
-                                " --duration-s " + std::to_string(duration_s) + " --seed 1 --out " +
-                                bag + " > " + (dir_ / "sim.log").string();
-        EXPECT_EQ(run(cmd), 0) << cmd;
-        return bag;
-    }
-
-    // A config naming the bag's topics and the loopback XML.
-    std::string write_config(const std::string& lid_topic, const std::string& imu_topic) {
-        const std::string path = (dir_ / "play.yaml").string();
-        std::ofstream(path) << "common:\n  lid_topic: " << lid_topic
-                            << "\n  imu_topic: " << imu_topic
-                            << "\ndds:\n  config_xml: " << test::loopback_dds_xml() << "\n";
-        return path;
-    }
-
-    fs::path dir_;
-};
-
-DdsConfig loopback_config() {
-    DdsConfig cfg;
-    cfg.config_xml = test::loopback_dds_xml();
-    return cfg;
-}
-
 // Stamps in arrival order, and when each arrived on the steady clock (CLOCK_MONOTONIC, the
 // same in every process); thread-safe.
 class StampLog {
@@ -130,10 +85,76 @@ BagStamps read_bag(const std::string& path, const std::string& lid, const std::s
     return out;
 }
 
+// A reader that logs the header stamp of each message it takes.
+template <class Msg>
+Expected<DdsReader<Msg>> stamp_reader(const DdsParticipant& participant, const std::string& topic,
+                                      const DdsQos& qos, StampLog* log) {
+    return DdsReader<Msg>::create(participant, topic, qos,
+                                  [log](const Msg& m) { log->add(m.header.stamp_ns); });
+}
+
+// A directory of this process's own (ctest runs the cases in parallel processes).
+class PlayTest : public ::testing::Test {
+  protected:
+    void SetUp() override {
+        ASSERT_TRUE(fs::exists(kPlumb)) << kPlumb << " is not built (cmake --build ... --target "
+                                        << "plumb) and these tests run it";
+        dir_ = fs::temp_directory_path() / ("plumb_dds_play_" + std::to_string(::getpid()));
+        fs::remove_all(dir_);
+        fs::create_directories(dir_);
+    }
+    void TearDown() override { fs::remove_all(dir_); }
+
+    // Runs a command through the shell; its exit status.
+    static int run(const std::string& cmd) {
+        const int st = std::system(cmd.c_str());
+        return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    }
+
+    std::string simulate(const std::string& lidar, double duration_s) {
+        const std::string bag = (dir_ / (lidar + ".bag")).string();
+        const std::string cmd = kPlumb + " sim --scene hall --motion handheld --lidar " + lidar +
+                                " --duration-s " + std::to_string(duration_s) + " --seed 1 --out " +
+                                bag + " > " + (dir_ / "sim.log").string();
+        EXPECT_EQ(run(cmd), 0) << cmd;
+        return bag;
+    }
+
+    // A config naming the bag's topics and the loopback XML.
+    std::string write_config(const std::string& lid_topic, const std::string& imu_topic) {
+        const std::string path = (dir_ / "play.yaml").string();
+        std::ofstream(path) << "common:\n  lid_topic: " << lid_topic
+                            << "\n  imu_topic: " << imu_topic
+                            << "\ndds:\n  config_xml: " << test::loopback_dds_xml() << "\n";
+        return path;
+    }
+
+    // A simulated bag, a config naming its topics, and the stamps the bag holds.
+    struct Recording {
+        std::string bag;
+        std::string config_path;
+        BagStamps expected;
+    };
+    Recording record(const std::string& lidar, double duration_s, const std::string& lid_topic,
+                     const std::string& imu_topic) {
+        Recording r;
+        r.bag = simulate(lidar, duration_s);
+        r.config_path = write_config(lid_topic, imu_topic);
+        r.expected = read_bag(r.bag, lid_topic, imu_topic);
+        return r;
+    }
+
+    fs::path dir_;
+};
+
+DdsConfig loopback_config() {
+    DdsConfig cfg;
+    cfg.config_xml = test::loopback_dds_xml();
+    return cfg;
+}
+
 TEST_F(PlayTest, VelodyneBagArrivesCompleteInOrderAtTheBagsPace) {
-    const std::string bag = simulate("vlp16", 5.0);
-    const std::string config_path = write_config("/velodyne_points", "/imu/data");
-    const BagStamps expected = read_bag(bag, "/velodyne_points", "/imu/data");
+    const auto [bag, config_path, expected] = record("vlp16", 5.0, "/velodyne_points", "/imu/data");
     ASSERT_EQ(expected.lidar.size(), 50U);  // 10 Hz for 5 s
     ASSERT_GT(expected.imu.size(), 900U);   // 200 Hz
 
@@ -160,8 +181,7 @@ TEST_F(PlayTest, VelodyneBagArrivesCompleteInOrderAtTheBagsPace) {
         });
     ASSERT_TRUE(cloud_reader.ok()) << cloud_reader.error();
     auto imu_reader =
-        DdsReader<ImuMsg>::create(*participant, topics.imu, dds_imu_qos(config->dds),
-                                  [&](const ImuMsg& m) { imus.add(m.header.stamp_ns); });
+        stamp_reader<ImuMsg>(*participant, topics.imu, dds_imu_qos(config->dds), &imus);
     ASSERT_TRUE(imu_reader.ok()) << imu_reader.error();
 
     constexpr double kRate = 4.0;
@@ -194,9 +214,7 @@ TEST_F(PlayTest, VelodyneBagArrivesCompleteInOrderAtTheBagsPace) {
 }
 
 TEST_F(PlayTest, LivoxBagArrivesAsCustomMsgAsFastAsPossible) {
-    const std::string bag = simulate("avia", 1.5);
-    const std::string config_path = write_config("/livox/lidar", "/livox/imu");
-    const BagStamps expected = read_bag(bag, "/livox/lidar", "/livox/imu");
+    const auto [bag, config_path, expected] = record("avia", 1.5, "/livox/lidar", "/livox/imu");
     ASSERT_EQ(expected.lidar.size(), 15U);
 
     DdsConfig cfg = loopback_config();
@@ -213,9 +231,7 @@ TEST_F(PlayTest, LivoxBagArrivesAsCustomMsgAsFastAsPossible) {
             points += m.points.size();
         });
     ASSERT_TRUE(livox_reader.ok()) << livox_reader.error();
-    auto imu_reader =
-        DdsReader<ImuMsg>::create(*participant, "rt/livox/imu", dds_imu_qos(cfg),
-                                  [&](const ImuMsg& m) { imus.add(m.header.stamp_ns); });
+    auto imu_reader = stamp_reader<ImuMsg>(*participant, "rt/livox/imu", dds_imu_qos(cfg), &imus);
     ASSERT_TRUE(imu_reader.ok()) << imu_reader.error();
 
     const std::string cmd = kPlumb + " play " + bag + " --config " + config_path +
@@ -228,9 +244,7 @@ TEST_F(PlayTest, LivoxBagArrivesAsCustomMsgAsFastAsPossible) {
 }
 
 TEST_F(PlayTest, CloudsAtEndLeaveNoSoonerThanTheirLastPoint) {
-    const std::string bag = simulate("vlp16", 2.0);
-    const std::string config_path = write_config("/velodyne_points", "/imu/data");
-    const BagStamps expected = read_bag(bag, "/velodyne_points", "/imu/data");
+    const auto [bag, config_path, expected] = record("vlp16", 2.0, "/velodyne_points", "/imu/data");
     ASSERT_EQ(expected.lidar.size(), 20U);
     // Each sweep's last point, from the bag (the simulator records a cloud at its start).
     auto config = load_config(config_path);
@@ -256,13 +270,11 @@ TEST_F(PlayTest, CloudsAtEndLeaveNoSoonerThanTheirLastPoint) {
     ASSERT_TRUE(participant.ok()) << participant.error();
     StampLog clouds;
     StampLog imus;
-    auto cloud_reader = DdsReader<PointCloud2Msg>::create(
-        *participant, "rt/velodyne_points", dds_cloud_qos(config->dds),
-        [&](const PointCloud2Msg& m) { clouds.add(m.header.stamp_ns); });
+    auto cloud_reader = stamp_reader<PointCloud2Msg>(*participant, "rt/velodyne_points",
+                                                     dds_cloud_qos(config->dds), &clouds);
     ASSERT_TRUE(cloud_reader.ok()) << cloud_reader.error();
     auto imu_reader =
-        DdsReader<ImuMsg>::create(*participant, "rt/imu/data", dds_imu_qos(config->dds),
-                                  [&](const ImuMsg& m) { imus.add(m.header.stamp_ns); });
+        stamp_reader<ImuMsg>(*participant, "rt/imu/data", dds_imu_qos(config->dds), &imus);
     ASSERT_TRUE(imu_reader.ok()) << imu_reader.error();
 
     const std::string clock = (dir_ / "play.clock").string();
@@ -300,22 +312,17 @@ TEST_F(PlayTest, CloudsAtEndLeaveNoSoonerThanTheirLastPoint) {
 }
 
 TEST_F(PlayTest, LoopPlaysTheBagAgainUntilInterrupted) {
-    const std::string bag = simulate("vlp16", 1.0);
-    const std::string config_path = write_config("/velodyne_points", "/imu/data");
-    const BagStamps expected = read_bag(bag, "/velodyne_points", "/imu/data");
+    const auto [bag, config_path, expected] = record("vlp16", 1.0, "/velodyne_points", "/imu/data");
     ASSERT_EQ(expected.lidar.size(), 10U);
     DdsConfig cfg = loopback_config();
     auto participant = DdsParticipant::create(cfg);
     ASSERT_TRUE(participant.ok()) << participant.error();
     StampLog clouds;
-    auto cloud_reader = DdsReader<PointCloud2Msg>::create(
-        *participant, "rt/velodyne_points", dds_cloud_qos(cfg),
-        [&](const PointCloud2Msg& m) { clouds.add(m.header.stamp_ns); });
+    auto cloud_reader = stamp_reader<PointCloud2Msg>(*participant, "rt/velodyne_points",
+                                                     dds_cloud_qos(cfg), &clouds);
     ASSERT_TRUE(cloud_reader.ok()) << cloud_reader.error();
     StampLog imus;  // play waits for a reader on each topic
-    auto imu_reader =
-        DdsReader<ImuMsg>::create(*participant, "rt/imu/data", dds_imu_qos(cfg),
-                                  [&](const ImuMsg& m) { imus.add(m.header.stamp_ns); });
+    auto imu_reader = stamp_reader<ImuMsg>(*participant, "rt/imu/data", dds_imu_qos(cfg), &imus);
     ASSERT_TRUE(imu_reader.ok()) << imu_reader.error();
 
     // At 4x a pass takes 0.25 s; stop it (SIGINT, like Ctrl-C) after three passes or more.
