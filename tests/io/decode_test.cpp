@@ -97,6 +97,19 @@ T read_at(const PointCloud2Msg& m, std::size_t point, std::uint32_t offset) {
     return v;
 }
 
+// decode_pointcloud2 of msg under cfg succeeds with nothing rejected or counted.
+::testing::AssertionResult decodes_cleanly(const PointCloud2Msg& msg, const PreprocessConfig& cfg,
+                                           core::Scan* out) {
+    Diagnostics diag;
+    if (!decode_pointcloud2(msg, cfg, kTopic, out, &diag)) {
+        return ::testing::AssertionFailure() << "decode_pointcloud2 refused the cloud";
+    }
+    if (diag.total() != 0U) {
+        return ::testing::AssertionFailure() << diag.total() << " diagnostics, expected none";
+    }
+    return ::testing::AssertionSuccess();
+}
+
 TEST(EncodeDecode, VelodyneLayoutAndRoundTrip) {
     const core::Scan scan = make_scan();
     const PointCloud2Msg msg = encode_velodyne(scan, make_header());
@@ -117,10 +130,7 @@ TEST(EncodeDecode, VelodyneLayoutAndRoundTrip) {
     EXPECT_EQ(read_at<std::uint16_t>(msg, 37, 16), scan.points[37].ring);
 
     core::Scan out;
-    Diagnostics diag;
-    ASSERT_TRUE(decode_pointcloud2(msg, config_for(LidarType::kVelodyne, TimeUnit::kSecond), kTopic,
-                                   &out, &diag));
-    EXPECT_EQ(diag.total(), 0U);
+    ASSERT_TRUE(decodes_cleanly(msg, config_for(LidarType::kVelodyne, TimeUnit::kSecond), &out));
     EXPECT_DOUBLE_EQ(out.start_stamp_s, static_cast<double>(kStampNs) * 1e-9);
     EXPECT_TRUE(out.has_point_time);
     expect_same_points(scan, out, 0.0);
@@ -149,10 +159,7 @@ TEST(EncodeDecode, OusterLayoutAndRoundTrip) {
     EXPECT_NEAR(read_at<std::uint32_t>(msg, 100, 32), range_mm, 0.5);
 
     core::Scan out;
-    Diagnostics diag;
-    ASSERT_TRUE(decode_pointcloud2(msg, config_for(LidarType::kOuster, TimeUnit::kNanosecond),
-                                   kTopic, &out, &diag));
-    EXPECT_EQ(diag.total(), 0U);
+    ASSERT_TRUE(decodes_cleanly(msg, config_for(LidarType::kOuster, TimeUnit::kNanosecond), &out));
     expect_same_points(scan, out, 1e-9);
 }
 
@@ -167,10 +174,7 @@ TEST(EncodeDecode, HesaiAbsoluteTimesBecomeOffsets) {
                 static_cast<double>(kStampNs) * 1e-9 + scan.points[5].time_s, 1e-6);
 
     core::Scan out;
-    Diagnostics diag;
-    ASSERT_TRUE(decode_pointcloud2(msg, config_for(LidarType::kHesai, TimeUnit::kSecond), kTopic,
-                                   &out, &diag));
-    EXPECT_EQ(diag.total(), 0U);
+    ASSERT_TRUE(decodes_cleanly(msg, config_for(LidarType::kHesai, TimeUnit::kSecond), &out));
     // float64 at 1.7e9 s resolves 0.24 us; the offsets survive to that precision.
     expect_same_points(scan, out, 5e-7);
     EXPECT_NEAR(out.start_stamp_s, static_cast<double>(kStampNs) * 1e-9, 5e-7);
