@@ -452,19 +452,24 @@ std::string write_sample_bag(const std::string& name, BagCompression c) {
     return path;
 }
 
-TEST(BagBadFiles, MissingFileNamesThePath) {
-    auto reader = BagReader::open("/tmp/definitely-not-here.bag");
+// open(path) refuses the file, with an error holding every fragment.
+void expect_open_refused(const std::string& path, std::initializer_list<std::string> fragments) {
+    auto reader = BagReader::open(path);
     ASSERT_FALSE(reader.ok());
-    EXPECT_NE(reader.error().find("/tmp/definitely-not-here.bag"), std::string::npos);
-    EXPECT_NE(reader.error().find("missing"), std::string::npos) << reader.error();
+    for (const std::string& f : fragments) {
+        EXPECT_NE(reader.error().find(f), std::string::npos) << reader.error();
+    }
+}
+
+TEST(BagBadFiles, MissingFileNamesThePath) {
+    expect_open_refused("/tmp/definitely-not-here.bag",
+                        {"/tmp/definitely-not-here.bag", "missing"});
 }
 
 TEST(BagBadFiles, NotABag) {
     const std::string path = temp_path("not_a_bag.bag");
     spit(path, std::vector<char>(1000, 'x'), 1000);
-    auto reader = BagReader::open(path);
-    ASSERT_FALSE(reader.ok());
-    EXPECT_NE(reader.error().find("not a readable ROS1 bag"), std::string::npos) << reader.error();
+    expect_open_refused(path, {"not a readable ROS1 bag"});
 }
 
 // A bag cut in half has lost its index (written at close): open() fails with a clear message.
@@ -476,10 +481,7 @@ TEST(BagBadFiles, TruncatedBagFailsToOpenClearly) {
         ASSERT_GT(bytes.size(), 1000U);
         const std::string cut = temp_path("half.bag");
         spit(cut, bytes, bytes.size() / 2);
-        auto reader = BagReader::open(cut);
-        ASSERT_FALSE(reader.ok());
-        EXPECT_NE(reader.error().find(cut), std::string::npos) << reader.error();
-        EXPECT_NE(reader.error().find("truncated"), std::string::npos) << reader.error();
+        expect_open_refused(cut, {cut, "truncated"});
     }
 }
 
@@ -537,11 +539,7 @@ TEST(BagBadFiles, CorruptCompressedChunkIsReportedNotThrown) {
         const std::string bad = temp_path("bad_chunk.bag");
         spit(bad, bytes, bytes.size());
 
-        auto checked = BagReader::open(bad);
-        ASSERT_FALSE(checked.ok());
-        EXPECT_NE(checked.error().find(bad), std::string::npos) << checked.error();
-        EXPECT_NE(checked.error().find("does not decompress"), std::string::npos)
-            << checked.error();
+        expect_open_refused(bad, {bad, "does not decompress"});
 
         auto unchecked = BagReader::open(bad, /*verify_structure=*/false);
         ASSERT_TRUE(unchecked.ok()) << unchecked.error();
@@ -566,9 +564,7 @@ TEST(BagBadFiles, CorruptIndexIsRefusedAtOpen) {
     for (std::size_t i = at; i < at + 64; ++i) bytes[i] = static_cast<char>(0xA5 ^ (i * 31));
     const std::string bad = temp_path("bad_index.bag");
     spit(bad, bytes, bytes.size());
-    auto reader = BagReader::open(bad);
-    ASSERT_FALSE(reader.ok());
-    EXPECT_NE(reader.error().find("corrupt or truncated"), std::string::npos) << reader.error();
+    expect_open_refused(bad, {"corrupt or truncated"});
 }
 
 // --- python3-rosbag cross-check ---------------------------------------------------------------
