@@ -207,6 +207,16 @@ class ReadAhead {
         pool->pop_back();
         return b;
     }
+    // A pooled buffer that convert() fills from the message; when the message is unreadable it
+    // is counted, the buffer goes back to its pool and the result is null.
+    template <class T, class Convert>
+    std::unique_ptr<T> fill_buffer(std::vector<std::unique_ptr<T>>* pool, Convert convert) {
+        std::unique_ptr<T> b = take_buffer(pool);
+        if (convert(b.get())) return b;
+        ++unreadable_;
+        give_back(std::move(b), pool);
+        return nullptr;
+    }
     void finish() {
         const std::lock_guard<std::mutex> lock(mutex_);
         done_ = true;
@@ -230,20 +240,15 @@ class ReadAhead {
                 item.time_ns = msg.time_ns();
                 if (is_lidar && livox_) {
                     item.kind = PlayItem::Kind::kLivox;
-                    item.livox = take_buffer(&free_livox_);
-                    if (!msg.to_livox(item.livox.get())) {
-                        ++unreadable_;
-                        recycle(std::move(item.livox));
-                        continue;
-                    }
+                    item.livox = fill_buffer(
+                        &free_livox_, [&](io::LivoxCustomMsg* b) { return msg.to_livox(b); });
+                    if (!item.livox) continue;
                 } else if (is_lidar) {
                     item.kind = PlayItem::Kind::kCloud;
-                    item.cloud = take_buffer(&free_clouds_);
-                    if (!msg.to_pointcloud2(item.cloud.get())) {
-                        ++unreadable_;
-                        recycle(std::move(item.cloud));
-                        continue;
-                    }
+                    item.cloud = fill_buffer(&free_clouds_, [&](io::PointCloud2Msg* b) {
+                        return msg.to_pointcloud2(b);
+                    });
+                    if (!item.cloud) continue;
                     if (decode_end_ && io::decode_pointcloud2(*item.cloud, config_->preprocess,
                                                               lid_topic, &decoded, &diag, true)) {
                         item.end_stamp_s = decoded.end_stamp_s();
@@ -400,6 +405,16 @@ struct PlayWriters {
     std::optional<io::DdsWriter<io::ImuMsg>> imu;
 };
 
+// Creates one writer into *slot: "" on success, else its error.
+template <class Msg>
+std::string open_writer(const io::DdsParticipant& participant, const std::string& topic,
+                        const io::DdsQos& qos, std::optional<io::DdsWriter<Msg>>* slot) {
+    auto writer = io::DdsWriter<Msg>::create(participant, topic, qos);
+    if (!writer) return writer.error();
+    slot->emplace(std::move(writer).value());
+    return {};
+}
+
 // "" when every writer the topics need exists, else the first error.
 std::string open_writers(const io::PlumbConfig& config, const PlayTopics& t, PlayWriters* w) {
     const io::DdsConfig& dds = config.dds;
@@ -411,27 +426,12 @@ std::string open_writers(const io::PlumbConfig& config, const PlayTopics& t, Pla
     w->participant.emplace(std::move(participant).value());
     std::string error;
     if (t.lid_info && t.livox) {
-        auto l = io::DdsWriter<io::LivoxCustomMsg>::create(*w->participant, w->topics.lidar,
-                                                           w->cloud_qos);
-        if (l)
-            w->livox.emplace(std::move(l).value());
-        else
-            error = l.error();
+        error = open_writer(*w->participant, w->topics.lidar, w->cloud_qos, &w->livox);
     } else if (t.lid_info) {
-        auto c = io::DdsWriter<io::PointCloud2Msg>::create(*w->participant, w->topics.lidar,
-                                                           w->cloud_qos);
-        if (c)
-            w->cloud.emplace(std::move(c).value());
-        else
-            error = c.error();
+        error = open_writer(*w->participant, w->topics.lidar, w->cloud_qos, &w->cloud);
     }
     if (t.imu_info && error.empty()) {
-        auto m =
-            io::DdsWriter<io::ImuMsg>::create(*w->participant, w->topics.imu, io::dds_imu_qos(dds));
-        if (m)
-            w->imu.emplace(std::move(m).value());
-        else
-            error = m.error();
+        error = open_writer(*w->participant, w->topics.imu, io::dds_imu_qos(dds), &w->imu);
     }
     return error;
 }
