@@ -16,40 +16,28 @@ namespace {
 
 using io::steady_now_ns;
 
-spdlog::level::level_enum to_spdlog(LogLevel l) {
-    switch (l) {
-        case LogLevel::kTrace:
-            return spdlog::level::trace;
-        case LogLevel::kDebug:
-            return spdlog::level::debug;
-        case LogLevel::kInfo:
-            return spdlog::level::info;
-        case LogLevel::kWarn:
-            return spdlog::level::warn;
-        case LogLevel::kError:
-            return spdlog::level::err;
-        case LogLevel::kOff:
-            return spdlog::level::off;
-    }
-    return spdlog::level::info;
+// Per LogLevel, in enum order: spdlog's level and the sd-daemon(3) priority prefix (journald
+// strips it and sets the entry's priority).
+struct LevelMap {
+    LogLevel level;
+    spdlog::level::level_enum spdlog_level;
+    const char* syslog_prefix;
+};
+constexpr LevelMap kLevels[] = {
+    {LogLevel::kTrace, spdlog::level::trace, "<7>"}, {LogLevel::kDebug, spdlog::level::debug, "<7>"},
+    {LogLevel::kInfo, spdlog::level::info, "<6>"},   {LogLevel::kWarn, spdlog::level::warn, "<4>"},
+    {LogLevel::kError, spdlog::level::err, "<3>"},   {LogLevel::kOff, spdlog::level::off, "<3>"},
+};
+static_assert(sizeof(kLevels) / sizeof(kLevels[0]) == static_cast<std::size_t>(LogLevel::kOff) + 1);
+
+const LevelMap& level_map(LogLevel l) {
+    const auto i = static_cast<std::size_t>(l);
+    return i < sizeof(kLevels) / sizeof(kLevels[0]) ? kLevels[i] : kLevels[2];  // info
 }
 
-// sd-daemon(3) priority prefixes: journald strips them and sets the entry's priority.
-const char* syslog_prefix(LogLevel l) {
-    switch (l) {
-        case LogLevel::kTrace:
-        case LogLevel::kDebug:
-            return "<7>";
-        case LogLevel::kInfo:
-            return "<6>";
-        case LogLevel::kWarn:
-            return "<4>";
-        case LogLevel::kError:
-        case LogLevel::kOff:
-            return "<3>";
-    }
-    return "<6>";
-}
+spdlog::level::level_enum to_spdlog(LogLevel l) { return level_map(l).spdlog_level; }
+
+const char* syslog_prefix(LogLevel l) { return level_map(l).syslog_prefix; }
 
 }  // namespace
 

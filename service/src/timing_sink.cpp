@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "plumb/io/steady_clock.hpp"
+
 namespace plumb::service {
 
 io::Expected<std::unique_ptr<TimingSink>> TimingSink::open(const std::string& path) {
@@ -16,15 +18,9 @@ io::Expected<std::unique_ptr<TimingSink>> TimingSink::open(const std::string& pa
     return std::unique_ptr<TimingSink>(new TimingSink(f));
 }
 
-TimingSink::~TimingSink() {
-    if (file_ != nullptr) std::fclose(file_);
-}
-
 void TimingSink::publish(const OutputRecord& r, const PublishInfo& info) {
     if (r.heartbeat) return;
-    const std::int64_t sent = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                  std::chrono::steady_clock::now().time_since_epoch())
-                                  .count();
+    const std::int64_t sent = io::steady_now_ns();
     std::fprintf(file_, "%llu,%lld,%s,%.4f,%.4f,%zu,%lld,%lld,%lld,%lld,%lld,%lld,%lld,%lld\n",
                  static_cast<unsigned long long>(r.scan_index),
                  static_cast<long long>(std::llround(r.stamp_s * 1e9)),
@@ -34,11 +30,6 @@ void TimingSink::publish(const OutputRecord& r, const PublishInfo& info) {
                  static_cast<long long>(r.trigger_arrival_ns), static_cast<long long>(r.trigger_ns),
                  static_cast<long long>(r.done_ns), static_cast<long long>(info.publish_ns),
                  static_cast<long long>(sent));
-}
-
-void TimingSink::finish(const CountersSnapshot& counters) {
-    static_cast<void>(counters);
-    std::fflush(file_);
 }
 
 }  // namespace plumb::service

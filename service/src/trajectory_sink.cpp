@@ -18,10 +18,6 @@ io::Expected<std::unique_ptr<TrajectorySink>> TrajectorySink::open(const std::st
     return std::unique_ptr<TrajectorySink>(new TrajectorySink(f));
 }
 
-TrajectorySink::~TrajectorySink() {
-    if (file_ != nullptr) std::fclose(file_);
-}
-
 void TrajectorySink::publish(const OutputRecord& record, const PublishInfo& info) {
     static_cast<void>(info);
     if (record.heartbeat) return;  // no new pose
@@ -30,11 +26,6 @@ void TrajectorySink::publish(const OutputRecord& record, const PublishInfo& info
     pose.pos_m = record.pos_world_m;
     pose.q = record.q_world_imu;
     if (io::write_tum_line(file_, pose)) ++written_;
-}
-
-void TrajectorySink::finish(const CountersSnapshot& counters) {
-    static_cast<void>(counters);
-    std::fflush(file_);
 }
 
 }  // namespace plumb::service

@@ -7,11 +7,11 @@
 #include <string>
 
 #include "plumb/io/expected.hpp"
-#include "plumb/service/pipeline.hpp"
+#include "plumb/service/file_sink.hpp"
 
 namespace plumb::service {
 
-class TimingSink final : public OutputSink {
+class TimingSink final : public FileSink {
   public:
     // Columns, all times steady-clock ns except stamp_ns (scan end, sensor clock):
     //   scan_index, stamp_ns, status, core_ms, pre_ms, points_raw,
@@ -25,14 +25,10 @@ class TimingSink final : public OutputSink {
     //   publish_ns  publisher thread took the result
     //   sent_ns     the sinks before this one (DDS odometry, tf, health) returned
     static io::Expected<std::unique_ptr<TimingSink>> open(const std::string& path);
-    ~TimingSink() override;
-
     void publish(const OutputRecord& record, const PublishInfo& info) override;
-    void finish(const CountersSnapshot& counters) override;
 
   private:
-    explicit TimingSink(std::FILE* f) : file_(f) {}
-    std::FILE* file_;
+    explicit TimingSink(std::FILE* f) : FileSink(f) {}
 };
 
 }  // namespace plumb::service

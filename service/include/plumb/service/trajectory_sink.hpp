@@ -6,23 +6,19 @@
 #include <string>
 
 #include "plumb/io/expected.hpp"
-#include "plumb/service/pipeline.hpp"
+#include "plumb/service/file_sink.hpp"
 
 namespace plumb::service {
 
-class TrajectorySink final : public OutputSink {
+class TrajectorySink final : public FileSink {
   public:
     // Opens `path` for appending; writes replay's header line when the file is new or empty.
     static io::Expected<std::unique_ptr<TrajectorySink>> open(const std::string& path);
-    ~TrajectorySink() override;
-
     void publish(const OutputRecord& record, const PublishInfo& info) override;
-    void finish(const CountersSnapshot& counters) override;
     std::uint64_t written() const { return written_; }
 
   private:
-    explicit TrajectorySink(std::FILE* f) : file_(f) {}
-    std::FILE* file_;
+    explicit TrajectorySink(std::FILE* f) : FileSink(f) {}
     std::uint64_t written_ = 0;
 };
 
