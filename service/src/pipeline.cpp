@@ -27,7 +27,7 @@ constexpr std::size_t kCloudRingCapacity = 4;
 
 using io::percentile;
 
-std::int64_t now_ns() { return io::steady_now_ns(); }
+using io::steady_now_ns;
 
 std::uint64_t load(const std::atomic<std::uint64_t>& a) {
     return a.load(std::memory_order_relaxed);
@@ -151,7 +151,7 @@ std::vector<std::string> Pipeline::start() {
 
 bool Pipeline::push_imu(const core::ImuSample& imu) {
     counters_.imu_in.fetch_add(1, std::memory_order_relaxed);
-    const bool ok = imu_ring_.try_push(ImuRecord{imu, now_ns()});
+    const bool ok = imu_ring_.try_push(ImuRecord{imu, steady_now_ns()});
     if (!ok) {
         counters_.imu_ring_full.fetch_add(1, std::memory_order_relaxed);
         return false;
@@ -161,7 +161,7 @@ bool Pipeline::push_imu(const core::ImuSample& imu) {
 }
 
 bool Pipeline::push_scan(const core::Scan& raw) {
-    const std::int64_t arrival = now_ns();
+    const std::int64_t arrival = steady_now_ns();
     return push_scan_slot(raw.points.size(), max_raw_points_, [&](ScanRecord& slot) {
         const auto t0 = Clock::now();
         const io::PreprocessStats st = preprocessor_.run(raw, &slot.scan);
@@ -169,7 +169,7 @@ bool Pipeline::push_scan(const core::Scan& raw) {
         slot.facts.points_nonfinite = st.nonfinite;
         slot.facts.pre_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
         slot.facts.arrival_ns = arrival;
-        slot.facts.queued_ns = now_ns();
+        slot.facts.queued_ns = steady_now_ns();
     });
 }
 
@@ -250,7 +250,7 @@ void Pipeline::estimator_main() {
 }
 
 void Pipeline::on_event(const io::SourceEvent& event) {
-    builder_.set_trigger(now_ns(), event.arrival_ns);
+    builder_.set_trigger(steady_now_ns(), event.arrival_ns);
 }
 
 void Pipeline::on_imu(const core::ImuSample& imu, core::ImuStatus status) {
@@ -340,7 +340,7 @@ void Pipeline::publisher_main() {
             continue;
         }
         PublishInfo info;
-        const std::int64_t now = now_ns();
+        const std::int64_t now = steady_now_ns();
         info.publish_ns = now;
         // Computed after the previous record went out, off this record's latency path.
         info.latency = published_latency;
