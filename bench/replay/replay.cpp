@@ -161,6 +161,8 @@ class ReplayRecorder final : public service::DriverSink {
         progress_.update(events_, last_stamp_ - first_stamp_, wall_s());
     }
 
+    void start_clock() { wall0_ = Clock::now(); }
+
     // Summary fields of the whole stream, after the driver finished.
     void finish_summary() {
         summary_->wall_s = wall_s();
@@ -331,6 +333,7 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
     service::DriverOptions driver_options;
     driver_options.preprocess_inline = true;
     service::Driver driver(config, driver_options, &recorder);
+    recorder.start_clock();  // the run's wall time excludes building the estimator's buffers
     driver.run(source);
     std::fclose(traj);
     std::fclose(csv);
