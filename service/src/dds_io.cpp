@@ -115,15 +115,9 @@ void DdsInput::take_scan(Decode&& decode) {
     }
 }
 
-void DdsInput::refuse_imu() {
-    imu_refused_.fetch_add(1, std::memory_order_relaxed);
-    pipeline_->count_input_rejected(1, 0);
-}
+void DdsInput::refuse_imu() { pipeline_->count_input_rejected(1, 0); }
 
-void DdsInput::refuse_scan() {
-    cloud_refused_.fetch_add(1, std::memory_order_relaxed);
-    pipeline_->count_input_rejected(0, 1);
-}
+void DdsInput::refuse_scan() { pipeline_->count_input_rejected(0, 1); }
 
 void DdsInput::deliver_scan(const std::string& topic) {
     scan_.start_stamp_s += config_.common.time_offset_lidar_to_imu_s;
@@ -156,21 +150,6 @@ io::Diagnostics DdsInput::diagnostics() const {
     if (cloud_reader_) add(cloud_reader_->stats());
     if (livox_reader_) add(livox_reader_->stats());
     return d;
-}
-
-std::uint64_t DdsInput::rejected() const { return imu_rejected() + scans_rejected(); }
-
-std::uint64_t DdsInput::imu_rejected() const {
-    std::uint64_t n = imu_refused_.load(std::memory_order_relaxed);
-    if (imu_reader_) n += imu_reader_->stats().dropped;
-    return n;
-}
-
-std::uint64_t DdsInput::scans_rejected() const {
-    std::uint64_t n = cloud_refused_.load(std::memory_order_relaxed);
-    if (cloud_reader_) n += cloud_reader_->stats().dropped;
-    if (livox_reader_) n += livox_reader_->stats().dropped;
-    return n;
 }
 
 std::size_t DdsInput::matched_writers() const {

@@ -40,6 +40,12 @@ DriverOptions driver_options(const io::ServiceConfig& s) {
     return o;
 }
 
+// `v` sorted into `out`, within its reserved capacity.
+void sorted_into(const std::vector<double>& v, std::vector<double>* out) {
+    out->assign(v.begin(), v.end());
+    std::sort(out->begin(), out->end());
+}
+
 // The sum of a per-status count over every status but the good ones.
 template <class Status, std::size_t N>
 std::uint64_t sum_except(const std::array<std::atomic<std::uint64_t>, N>& by_status,
@@ -407,14 +413,14 @@ LatencyStats Pipeline::latency_locked(bool whole_run) const {
         st.p50_ms = percentile(v, 0.5);  // the owner's thread, at the end: may allocate
         st.p99_ms = percentile(v, 0.99);
     } else {
-        // The publisher computes these after every result: sorted in a reserved scratch copy.
-        scratch_ms_.assign(v.begin(), v.end());
-        st.p50_ms = io::percentile_sorting(scratch_ms_, 0.5);
-        st.p99_ms = io::percentile_sorting(scratch_ms_, 0.99);
+        // The publisher computes these after every result: one sort of a reserved scratch copy.
+        sorted_into(v, &scratch_ms_);
+        st.p50_ms = io::percentile_of_sorted(scratch_ms_, 0.5);
+        st.p99_ms = io::percentile_of_sorted(scratch_ms_, 0.99);
     }
-    scratch_ms_.assign(core_window_ms_.begin(), core_window_ms_.end());
-    st.core_p50_ms = io::percentile_sorting(scratch_ms_, 0.5);
-    st.core_p99_ms = io::percentile_sorting(scratch_ms_, 0.99);
+    sorted_into(core_window_ms_, &scratch_ms_);
+    st.core_p50_ms = io::percentile_of_sorted(scratch_ms_, 0.5);
+    st.core_p99_ms = io::percentile_of_sorted(scratch_ms_, 0.99);
     if (publish_ns_window_.size() >= 2) {
         const auto [lo, hi] =
             std::minmax_element(publish_ns_window_.begin(), publish_ns_window_.end());

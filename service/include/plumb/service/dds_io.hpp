@@ -29,13 +29,6 @@ class DdsInput {
     // Bad samples counted by the decoders, the ordering checks and the readers (malformed wire
     // samples), by reason key (a copy, thread-safe).
     io::Diagnostics diagnostics() const;
-    std::uint64_t rejected() const;  // imu_rejected() + scans_rejected()
-    // Health's imu_rejected (reader side): non-finite values, stamps not increasing, malformed
-    // wire samples. scans_rejected: clouds refused whole (layout, point_step, missing fields,
-    // wrong field type, over capacity, time not increasing). points_nonfinite: NaN / inf points
-    // removed from clouds that were delivered.
-    std::uint64_t imu_rejected() const;
-    std::uint64_t scans_rejected() const;
     std::size_t matched_writers() const;
     bool wait_for_writers(std::size_t n, double timeout_s) const;
     std::string describe() const;
@@ -49,6 +42,10 @@ class DdsInput {
     template <class Decode>
     void take_scan(Decode&& decode);
     void deliver_scan(const std::string& topic);
+    // Counts a refusal forward into the pipeline (Health's imu_rejected / scans_rejected): an
+    // IMU sample with non-finite values or a stamp not increasing; a cloud refused whole
+    // (layout, point_step, missing fields, wrong field type, over capacity, time not
+    // increasing). Malformed wire samples are counted by the readers (dropped_counter).
     void refuse_imu();
     void refuse_scan();
 
@@ -57,8 +54,6 @@ class DdsInput {
     io::DdsTopics topics_;
     mutable std::mutex diag_mutex_;
     io::Diagnostics diag_;
-    std::atomic<std::uint64_t> imu_refused_{0};    // by the decoder or the order check
-    std::atomic<std::uint64_t> cloud_refused_{0};  // by the decoder or the order check
     std::uint64_t nonfinite_counted_ = 0;  // of the decoders' count, already handed on
     double last_imu_stamp_s_ = -1.0;
     double last_scan_stamp_s_ = -1.0;
