@@ -79,7 +79,6 @@ class Progress {
     int last_decile_ = -1;
 };
 
-
 constexpr const char* kScansCsvHeader =
     "stamp_s,status,points_in,points_down,effective,iterations,converged,dim,gap_s,"
     "pre_ms,core_ms,match_ms,jacobian_ms,algebra_ms,map_points,vel_x_mps,vel_y_mps,vel_z_mps,"
@@ -124,9 +123,8 @@ class ReplayRecorder final : public service::DriverSink {
             diag_.count("cloud_nonfinite_points_preprocess", event.scan_prep.points_nonfinite);
         }
         if (q != core::ScanQueueStatus::kQueued) {
-            diag_.reject(
-                core::to_string(q), config_.common.lid_topic, event.scan.start_stamp_s,
-                std::to_string(event.scan.points.size()) + " points after preprocessing");
+            diag_.reject(core::to_string(q), config_.common.lid_topic, event.scan.start_stamp_s,
+                         std::to_string(event.scan.points.size()) + " points after preprocessing");
         }
     }
 
@@ -260,7 +258,7 @@ void summarize_estimator(const core::Estimator& est, ReplaySummary* s) {
             s->switch_stamp_s = e.stamp_s;
         }
     }
-    s->outcome = !est.initialized()          ? "not_initialized"
+    s->outcome = !est.initialized()        ? "not_initialized"
                  : s->scans_processed == 0 ? "no_scans"
                  : s->resets > 0           ? "R"
                                            : "ok";
@@ -307,7 +305,6 @@ std::string file_hash(const std::string& path) {
     std::snprintf(hex, sizeof(hex), "%016llx", static_cast<unsigned long long>(h));
     return hex;
 }
-
 
 io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig& config,
                                        const ReplayOptions& options) {

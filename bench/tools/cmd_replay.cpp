@@ -106,7 +106,6 @@ bool parse_switch(const std::string& spec, core::HealthConfig* h) {
     return true;
 }
 
-
 // What the command line asked for.
 struct ReplayArgs {
     ReplayOptions opt;
@@ -129,8 +128,8 @@ int parse_replay_args(int argc, char** argv, ReplayArgs* args) {
     io::ModifierSpec& mods = args->mods;
     // Options that store their value / set a switch, by name.
     const std::pair<const char*, std::string*> text_options[] = {
-        {"--config", &opt.config_path}, {"--out", &opt.out_dir},
-        {"--layout", &layout_override}, {"--gt", &opt.gt_path},
+        {"--config", &opt.config_path},    {"--out", &opt.out_dir},
+        {"--layout", &layout_override},    {"--gt", &opt.gt_path},
         {"--save-map", &opt.save_map_pcd}, {"--switch", &switch_spec}};
     const std::pair<const char*, bool*> switches[] = {{"--no-reset", &no_reset}};
     for (int i = 1; i < argc; ++i) {
@@ -217,8 +216,7 @@ int replay_config(const ReplayArgs& args, io::PlumbConfig* out) {
 }
 
 // The run's result table on stdout.
-void print_summary(const ReplaySummary& s, const ReplayOptions& opt,
-                   const io::PlumbConfig& cfg) {
+void print_summary(const ReplaySummary& s, const ReplayOptions& opt, const io::PlumbConfig& cfg) {
     std::printf("\n%-22s %s\n", "outcome", s.outcome.c_str());
     if (s.imu_g_units) {
         std::printf("%-22s accelerometer in g units detected: every sample scaled by %.4f\n", "imu",
@@ -325,6 +323,5 @@ int cmd_replay(int argc, char** argv) {
     // R and A are outcomes of a completed run, not failures of the tool.
     return s.outcome == "ok" || s.outcome == "R" || s.outcome == "A" ? 0 : 1;
 }
-
 
 }  // namespace plumb::bench

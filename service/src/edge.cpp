@@ -3,7 +3,7 @@
 namespace plumb::service {
 
 io::Expected<std::vector<std::unique_ptr<Edge>>> make_edges(const io::PlumbConfig& config,
-                                                             bool demo) {
+                                                            bool demo) {
     std::vector<std::unique_ptr<Edge>> edges;
     // DDS first: its outputs are the pose's first consumers, and the CAN heartbeat follows.
     for (auto* make : {&make_dds_edge, &make_can_edge}) {

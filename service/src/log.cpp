@@ -1,7 +1,5 @@
 #include "plumb/service/log.hpp"
 
-#include "plumb/io/steady_clock.hpp"
-
 #include <spdlog/sinks/basic_file_sink.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
@@ -9,6 +7,8 @@
 
 #include <chrono>
 #include <cstdio>
+
+#include "plumb/io/steady_clock.hpp"
 
 namespace plumb::service {
 
@@ -24,9 +24,12 @@ struct LevelMap {
     const char* syslog_prefix;
 };
 constexpr LevelMap kLevels[] = {
-    {LogLevel::kTrace, spdlog::level::trace, "<7>"}, {LogLevel::kDebug, spdlog::level::debug, "<7>"},
-    {LogLevel::kInfo, spdlog::level::info, "<6>"},   {LogLevel::kWarn, spdlog::level::warn, "<4>"},
-    {LogLevel::kError, spdlog::level::err, "<3>"},   {LogLevel::kOff, spdlog::level::off, "<3>"},
+    {LogLevel::kTrace, spdlog::level::trace, "<7>"},
+    {LogLevel::kDebug, spdlog::level::debug, "<7>"},
+    {LogLevel::kInfo, spdlog::level::info, "<6>"},
+    {LogLevel::kWarn, spdlog::level::warn, "<4>"},
+    {LogLevel::kError, spdlog::level::err, "<3>"},
+    {LogLevel::kOff, spdlog::level::off, "<3>"},
 };
 static_assert(sizeof(kLevels) / sizeof(kLevels[0]) == static_cast<std::size_t>(LogLevel::kOff) + 1);
 

@@ -72,8 +72,8 @@ CountersSnapshot snapshot(const PipelineCounters& c) {
     s.imu_in = load(c.imu_in);
     s.imu_ring_full = load(c.imu_ring_full);
     s.imu_processed = load(c.imu_processed);
-    s.imu_rejected = sum_except(c.imu_status, {core::ImuStatus::kAccepted,
-                                                core::ImuStatus::kUsedForInit});
+    s.imu_rejected =
+        sum_except(c.imu_status, {core::ImuStatus::kAccepted, core::ImuStatus::kUsedForInit});
     s.input_imu_rejected = load(c.input_imu_rejected);
     s.input_scans_rejected = load(c.input_scans_rejected);
     s.points_nonfinite = load(c.input_points_nonfinite);
@@ -142,7 +142,8 @@ std::vector<io::ModifierReport> Pipeline::modifier_reports() const {
 std::vector<std::string> Pipeline::start() {
     if (started_) return {};
     started_ = true;
-    if (!modifier_spec_.empty()) modifiers_ = std::make_unique<io::ModifierChain>(source_, modifier_spec_);
+    if (!modifier_spec_.empty())
+        modifiers_ = std::make_unique<io::ModifierChain>(source_, modifier_spec_);
     estimator_thread_ = std::thread([this] { estimator_main(); });
     publisher_thread_ = std::thread([this] { publisher_main(); });
     // The estimator thread sets its own scheduling first thing; wait for its verdict so the
@@ -265,8 +266,7 @@ void Pipeline::on_imu(const core::ImuSample& imu, core::ImuStatus status) {
 
 void Pipeline::on_initialized(const core::Estimator& est) {
     log_queue_.post(LogLevel::kInfo, "estimator initialised at t=%.3f s (%s, %dD)",
-                    est.init_report().stamp_s, core::layout_name(est.layout()).data(),
-                    est.dim());
+                    est.init_report().stamp_s, core::layout_name(est.layout()).data(), est.dim());
 }
 
 void Pipeline::on_result(const core::Estimator& est, const ScanOutcome& outcome) {

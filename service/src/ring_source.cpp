@@ -1,10 +1,10 @@
 #include "plumb/service/ring_source.hpp"
 
-#include "plumb/io/steady_clock.hpp"
-
 #include <algorithm>
 #include <chrono>
 #include <limits>
+
+#include "plumb/io/steady_clock.hpp"
 
 namespace plumb::service {
 
@@ -69,7 +69,7 @@ bool RingSource::next(io::SourceEvent* event) {
             const double waited_s = 1e-9 * static_cast<double>(now - scan_waiting_since_ns_);
             if (covered || closed || waited_s >= options_.sync_wait_s) {
                 event->kind = io::EventKind::kScan;
-                event->scan = scan->scan;  // into the reserved buffer: no allocation
+                event->scan = scan->scan;         // into the reserved buffer: no allocation
                 event->scan_preprocessed = true;  // the reader thread preprocessed it
                 event->scan_prep = scan->facts;
                 event->scan_prep.popped_ns = now;

@@ -24,9 +24,9 @@
 #include <thread>
 #include <vector>
 
-#include "plumb/io/sim/simulator.hpp"
 #include "plumb/io/config.hpp"
 #include "plumb/io/modifier_flags.hpp"
+#include "plumb/io/sim/simulator.hpp"
 #include "plumb/service/edge.hpp"
 #include "plumb/service/log.hpp"
 #include "plumb/service/pipeline.hpp"
@@ -41,30 +41,31 @@ using plumb::service::LogLevel;
 using Clock = std::chrono::steady_clock;
 
 void usage(std::FILE* out) {
-    std::fprintf(out,
-                 "usage: plumbd --config FILE           field mode: sensors in, pose out\n"
-                 "       plumbd --demo [options]        built-in simulator as the sensor\n"
-                 "\n"
-                 "  --config FILE       plumb YAML config (demo default: sim.yaml from the\n"
-                 "                      configuration folder, see below)\n"
-                 "  --demo              run the simulator (VLP-16 rig, urban, vehicle) in real\n"
-                 "                      time, published over DDS into the daemon's own readers\n"
-                 "  --duration-s D      demo length in seconds (default 60)\n"
-                 "  --seed N            demo simulator seed (default 1)\n"
-                 "  --help\n"
-                 "\n"
-                 "stream modifiers, between the input rings and the estimator (as in plumb replay;\n"
-                 "point modifiers see the preprocessed scan here):\n"
-                 "%s"
-                 "\n"
-                 "The demo's files (sim.yaml, cyclonedds-loopback.xml) are looked up in\n"
-                 "$PLUMB_CONFIG_DIR, then BINDIR/../etc/plumb (a build tree or a relocated\n"
-                 "install), then %s.\n"
-                 "\n"
-                 "Under systemd (Type=notify) it sends READY=1 when the config is valid and the\n"
-                 "buffers are allocated, WATCHDOG=1 while the estimator makes progress, and\n"
-                 "STOPPING=1 on SIGTERM/SIGINT before a clean shutdown.\n",
-                 plumb::io::kModifierFlagsHelp, PLUMB_INSTALL_CONFIG_DIR);
+    std::fprintf(
+        out,
+        "usage: plumbd --config FILE           field mode: sensors in, pose out\n"
+        "       plumbd --demo [options]        built-in simulator as the sensor\n"
+        "\n"
+        "  --config FILE       plumb YAML config (demo default: sim.yaml from the\n"
+        "                      configuration folder, see below)\n"
+        "  --demo              run the simulator (VLP-16 rig, urban, vehicle) in real\n"
+        "                      time, published over DDS into the daemon's own readers\n"
+        "  --duration-s D      demo length in seconds (default 60)\n"
+        "  --seed N            demo simulator seed (default 1)\n"
+        "  --help\n"
+        "\n"
+        "stream modifiers, between the input rings and the estimator (as in plumb replay;\n"
+        "point modifiers see the preprocessed scan here):\n"
+        "%s"
+        "\n"
+        "The demo's files (sim.yaml, cyclonedds-loopback.xml) are looked up in\n"
+        "$PLUMB_CONFIG_DIR, then BINDIR/../etc/plumb (a build tree or a relocated\n"
+        "install), then %s.\n"
+        "\n"
+        "Under systemd (Type=notify) it sends READY=1 when the config is valid and the\n"
+        "buffers are allocated, WATCHDOG=1 while the estimator makes progress, and\n"
+        "STOPPING=1 on SIGTERM/SIGINT before a clean shutdown.\n",
+        plumb::io::kModifierFlagsHelp, PLUMB_INSTALL_CONFIG_DIR);
 }
 
 double steady_s() { return std::chrono::duration<double>(Clock::now().time_since_epoch()).count(); }
@@ -179,16 +180,16 @@ std::string status_line(const plumb::service::Pipeline& p) {
     plumb::service::OutputRecord last;
     const bool have = p.last_output(&last);
     char buf[320];
-    std::snprintf(
-        buf, sizeof(buf),
-        "%5.1f Hz | latency p50 %5.1f ms p99 %5.1f ms | gap %5.2f s | health %s | "
-        "scans %llu (%llu corrected) | dropped %llu | rejected %llu",
-        l.rate_hz, l.p50_ms, l.p99_ms, have ? last.correction_gap_s : 0.0,
-        have ? plumb::core::to_string(last.health.level) : "WAIT",
-        static_cast<unsigned long long>(c.scans_processed),
-        static_cast<unsigned long long>(c.corrected), static_cast<unsigned long long>(c.drops()),
-        static_cast<unsigned long long>(c.imu_rejected + c.scan_queue_rejected +
-                                        c.input_imu_rejected + c.input_scans_rejected));
+    std::snprintf(buf, sizeof(buf),
+                  "%5.1f Hz | latency p50 %5.1f ms p99 %5.1f ms | gap %5.2f s | health %s | "
+                  "scans %llu (%llu corrected) | dropped %llu | rejected %llu",
+                  l.rate_hz, l.p50_ms, l.p99_ms, have ? last.correction_gap_s : 0.0,
+                  have ? plumb::core::to_string(last.health.level) : "WAIT",
+                  static_cast<unsigned long long>(c.scans_processed),
+                  static_cast<unsigned long long>(c.corrected),
+                  static_cast<unsigned long long>(c.drops()),
+                  static_cast<unsigned long long>(c.imu_rejected + c.scan_queue_rejected +
+                                                  c.input_imu_rejected + c.input_scans_rejected));
     return buf;
 }
 
@@ -356,8 +357,9 @@ void log_drops(Daemon& d, const plumb::service::CountersSnapshot& c,
     }
     if (c.scan_ring_full + c.scan_late + c.scan_oversized >
         last.scan_ring_full + last.scan_late + last.scan_oversized) {
-        d.log(LogLevel::kWarn, "scans dropped whole: ring full " + std::to_string(c.scan_ring_full) +
-                                   ", late " + std::to_string(c.scan_late) + ", oversized " +
+        d.log(LogLevel::kWarn, "scans dropped whole: ring full " +
+                                   std::to_string(c.scan_ring_full) + ", late " +
+                                   std::to_string(c.scan_late) + ", oversized " +
                                    std::to_string(c.scan_oversized) + " (totals)");
     }
 }
@@ -365,10 +367,9 @@ void log_drops(Daemon& d, const plumb::service::CountersSnapshot& c,
 // Signals, watchdog, status; returns when asked to stop or when the demo is over.
 void main_loop(Daemon& d, const sigset_t& stop_signals) {
     const bool tty = isatty(fileno(stdout)) != 0;
-    const double wd_period_s =
-        d.notifier.watchdog_usec() > 0
-            ? 1e-6 * static_cast<double>(d.notifier.watchdog_usec()) / 2.0
-            : 0.0;
+    const double wd_period_s = d.notifier.watchdog_usec() > 0
+                                   ? 1e-6 * static_cast<double>(d.notifier.watchdog_usec()) / 2.0
+                                   : 0.0;
     const double status_period_s = d.config.service.status_period_s;
     double tick_s = 0.25;
     if (wd_period_s > 0.0) tick_s = std::min(tick_s, wd_period_s);
@@ -478,8 +479,9 @@ int main(int argc, char** argv) {
     if (d.args.demo && d.args.config_path.empty()) {
         d.args.config_path = find_config_file("sim.yaml");
         if (d.args.config_path.empty()) {
-            std::fprintf(stderr, "plumbd: --demo: no sim.yaml found (set PLUMB_CONFIG_DIR or "
-                                 "give --config)\n");
+            std::fprintf(stderr,
+                         "plumbd: --demo: no sim.yaml found (set PLUMB_CONFIG_DIR or "
+                         "give --config)\n");
             return 2;
         }
     }

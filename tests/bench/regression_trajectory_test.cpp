@@ -15,14 +15,15 @@
 #include <string>
 #include <vector>
 
-#include "plumb/io/sim/simulator.hpp"
 #include "plumb/io/config.hpp"
+#include "plumb/io/sim/simulator.hpp"
 #include "plumb/service/driver.hpp"
 
 namespace plumb::bench {
 namespace {
 
-constexpr const char* kFile = PLUMB_SOURCE_DIR "/tests/data/regression/vehicle_urban_vlp16_10s_seed7.txt";
+constexpr const char* kFile =
+    PLUMB_SOURCE_DIR "/tests/data/regression/vehicle_urban_vlp16_10s_seed7.txt";
 constexpr double kTolerance = 1e-9;  // m, and unit-quaternion components
 
 struct PoseRow {
@@ -39,8 +40,8 @@ class Collect final : public service::DriverSink {
         PoseRow r;
         r.stamp_s = o.result.stamp_s;
         r.status = core::to_string(o.result.status);
-        const double v[7] = {x.pos_world_m.x(), x.pos_world_m.y(), x.pos_world_m.z(),
-                             q.x(), q.y(), q.z(), q.w()};
+        const double v[7] = {
+            x.pos_world_m.x(), x.pos_world_m.y(), x.pos_world_m.z(), q.x(), q.y(), q.z(), q.w()};
         std::copy(v, v + 7, r.v);
         rows.push_back(r);
     }

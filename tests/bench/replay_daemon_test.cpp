@@ -69,7 +69,8 @@ class RowSink final : public service::OutputSink {
 };
 
 std::vector<Row> run_daemon(const io::PlumbConfig& config, const Recording& rec,
-                            const io::ModifierSpec& mods, std::vector<io::ModifierReport>* reports) {
+                            const io::ModifierSpec& mods,
+                            std::vector<io::ModifierReport>* reports) {
     service::Pipeline p(config);
     p.set_modifiers(mods);
     RowSink sink;
@@ -118,8 +119,8 @@ void expect_same(const std::vector<Row>& daemon, const std::vector<Row>& replay)
 }
 
 std::string out_dir(const char* name) {
-    const auto d = std::filesystem::temp_directory_path() / ("plumb_replay_daemon_" +
-                                                             std::string(name));
+    const auto d =
+        std::filesystem::temp_directory_path() / ("plumb_replay_daemon_" + std::string(name));
     std::filesystem::remove_all(d);
     return d.string();
 }

@@ -64,10 +64,10 @@ std::string expect_live_equals_replay(const std::string& name, const std::string
             // dropped, so let the estimator fall 1.6 s behind before a scan is lost.
             << "    scan_ring_capacity: 16\n    late_scan_s: 5.0\n";
     }
-    EXPECT_EQ(run(plumb + " replay " + bag + " --config " + cfg + " --out " + dir +
-                  "/replay --no-timing --no-progress " + modifiers + " > " + dir +
-                  "/replay.log 2>&1"),
-              0);
+    EXPECT_EQ(
+        run(plumb + " replay " + bag + " --config " + cfg + " --out " + dir +
+            "/replay --no-timing --no-progress " + modifiers + " > " + dir + "/replay.log 2>&1"),
+        0);
 
     const std::string daemon_log = dir + "/plumbd.log";
     const pid_t pid = fork();

@@ -56,15 +56,16 @@ TEST(MergeHealth, LostImuIsAnErrorAndDropsAWarning) {
     EXPECT_EQ(w.bits, static_cast<std::uint32_t>(kHealthInputDropped));
     EXPECT_EQ(health_message(w, ok, d), "2 inputs or results dropped");
     // A monitor ERROR stays an ERROR with drops on top.
-    const PublishedHealth r = merge_health(record(core::HealthLevel::kError, core::kHealthReset), d);
+    const PublishedHealth r =
+        merge_health(record(core::HealthLevel::kError, core::kHealthReset), d);
     EXPECT_EQ(r.level, core::HealthLevel::kError);
     EXPECT_EQ(r.bits, core::kHealthReset | kHealthInputDropped);
 }
 
 TEST(MergeHealth, RejectionsOfEveryInputAddUp) {
     CountersSnapshot c;
-    c.imu_rejected = 1;         // the estimator's
-    c.input_imu_rejected = 4;   // the readers' (decoder, order, wire, CAN frames)
+    c.imu_rejected = 1;        // the estimator's
+    c.input_imu_rejected = 4;  // the readers' (decoder, order, wire, CAN frames)
     c.scan_queue_rejected = 2;
     c.input_scans_rejected = 5;
     const PublishedHealth h = merge_health(record(core::HealthLevel::kOk, 0), c);
@@ -81,8 +82,8 @@ class BothSinks final : public OutputSink {
         const io::HealthSample dds = make_health_sample(r, info, "imu_link", 0.0);
         const HeartbeatStatus can = heartbeat_status(r, info.counters);
         if (rows.size() < rows.capacity()) {
-            rows.push_back({static_cast<int>(dds.level), static_cast<int>(can.level), dds.imu_rejected,
-                            r.heartbeat, dds.status_bits});
+            rows.push_back({static_cast<int>(dds.level), static_cast<int>(can.level),
+                            dds.imu_rejected, r.heartbeat, dds.status_bits});
         }
     }
     struct Row {
@@ -108,8 +109,8 @@ std::vector<BothSinks::Row> run_with(Fault fault) {
     EXPECT_TRUE(p.start().empty());
     bool burst_done = false;
     for (const auto& e : rec.order) {
-        const double t = (e.is_scan ? rec.scans[e.index].start_stamp_s : rec.imu[e.index].stamp_s) -
-                         kEpoch;
+        const double t =
+            (e.is_scan ? rec.scans[e.index].start_stamp_s : rec.imu[e.index].stamp_s) - kEpoch;
         const bool in_fault = t >= 4.0 && t < 6.0;
         if (e.is_scan) {
             if (in_fault && fault == Fault::kLidarOutage) continue;
@@ -173,7 +174,8 @@ TEST(HealthAgreement, LidarOutage) {
     expect_agreement(rows, static_cast<int>(core::HealthLevel::kWarn));
     bool warned_heartbeat = false;
     for (const auto& r : rows) {
-        warned_heartbeat |= r.heartbeat && r.dds_level == static_cast<int>(core::HealthLevel::kWarn);
+        warned_heartbeat |=
+            r.heartbeat && r.dds_level == static_cast<int>(core::HealthLevel::kWarn);
     }
     EXPECT_TRUE(warned_heartbeat);  // the outage shows while it lasts
 }

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+
 #include "support/bench_files.hpp"
 
 namespace plumb::service {

@@ -17,21 +17,21 @@
 
 #include "common/counting_new.hpp"
 #include "core/synthetic_rig.hpp"
-#include "support/service_recording.hpp"
 #include "plumb/io/preprocess.hpp"
 #include "plumb/service/ring_source.hpp"
+#include "support/service_recording.hpp"
 
 namespace plumb::service {
 namespace {
 
 using core::testing::SyntheticRig;
+using plumb::test_support::g_allocations;
 using test_support::feed;
 using test_support::kEpoch;
 using test_support::make_recording;
 using test_support::Pose;
 using test_support::Recording;
 using test_support::rig_config;
-using plumb::test_support::g_allocations;
 using Clock = std::chrono::steady_clock;
 
 bool same(const Pose& a, const Pose& b) {
@@ -407,7 +407,8 @@ TEST(Pipeline, StopReturnsWithinABoundedTimeWhileInputFlows) {
 // Two rings and the RingSource over them; `sync_wait_s` the scan's longest wait for IMU.
 struct Rings {
     explicit Rings(double sync_wait_s, std::size_t imu_capacity)
-        : imu(imu_capacity), scans(4, [](ScanRecord& r) { r.scan.points.reserve(16); }),
+        : imu(imu_capacity),
+          scans(4, [](ScanRecord& r) { r.scan.points.reserve(16); }),
           src(&imu, &scans, &bell, &counters, options(sync_wait_s)) {}
     static RingSourceOptions options(double sync_wait_s) {
         RingSourceOptions o;

@@ -8,9 +8,9 @@
 
 namespace plumb::test {
 
-using AllLayouts = ::testing::Types<core::LayoutOnline, core::LayoutFixG, core::LayoutFixBa,
-                                    core::LayoutFixGBa, core::LayoutOnlineNoExt,
-                                    core::LayoutFixGNoExt, core::LayoutFixBaNoExt,
-                                    core::LayoutFixGBaNoExt>;
+using AllLayouts =
+    ::testing::Types<core::LayoutOnline, core::LayoutFixG, core::LayoutFixBa, core::LayoutFixGBa,
+                     core::LayoutOnlineNoExt, core::LayoutFixGNoExt, core::LayoutFixBaNoExt,
+                     core::LayoutFixGBaNoExt>;
 
 }  // namespace plumb::test

@@ -1,12 +1,13 @@
 // The DDS edge: Odometry, Health, tf (and the registered cloud) out through DdsOutput; LiDAR
 // and IMU in through DdsInput's readers; the demo publishes its simulated sensors on the same
 // topics, so it exercises the field path end to end. Compiled when plumb_io_dds exists.
+#include "plumb/io/dds.hpp"
+
 #include <cmath>
 #include <fstream>
 #include <map>
 #include <optional>
 
-#include "plumb/io/dds.hpp"
 #include "plumb/io/encode.hpp"
 #include "plumb/service/dds_io.hpp"
 #include "plumb/service/edge.hpp"
@@ -90,8 +91,8 @@ class DdsEdge final : public Edge {
 
 DemoWriter DdsEdge::demo_writer(const std::string& lidar_frame, double timeout_s) {
     const io::DdsTopics topics = io::resolve_dds_topics(config_);
-    auto imu = io::DdsWriter<io::ImuMsg>::create(participant_, topics.imu,
-                                                 io::dds_imu_qos(config_.dds));
+    auto imu =
+        io::DdsWriter<io::ImuMsg>::create(participant_, topics.imu, io::dds_imu_qos(config_.dds));
     auto cloud = io::DdsWriter<io::PointCloud2Msg>::create(participant_, topics.lidar,
                                                            io::dds_cloud_qos(config_.dds));
     if (!imu || !cloud) return {};
@@ -106,8 +107,8 @@ DemoWriter DdsEdge::demo_writer(const std::string& lidar_frame, double timeout_s
         }
         // The header carries the scan start, as a bag does.
         const auto start_ns = static_cast<std::int64_t>(std::llround(ev.scan.start_stamp_s * 1e9));
-        return static_cast<bool>(cloud_writer_->write(io::encode_velodyne(
-            ev.scan, io::Header{seq_scan++, start_ns, lidar_frame})));
+        return static_cast<bool>(cloud_writer_->write(
+            io::encode_velodyne(ev.scan, io::Header{seq_scan++, start_ns, lidar_frame})));
     };
 }
 

@@ -18,7 +18,7 @@ struct ManifestInputs {
     const core::Estimator* estimator = nullptr;  // after the run
     const io::PlumbConfig* config = nullptr;
     const ReplayOptions* options = nullptr;
-    std::string source;                         // the source's describe()
+    std::string source;  // the source's describe()
     const std::vector<std::string>* rejection_messages = nullptr;
     const EvalResult* eval = nullptr;  // read when summary->has_eval
     std::string gt_used;               // the ground truth scored against

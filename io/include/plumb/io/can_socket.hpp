@@ -84,9 +84,10 @@ class CanImuReader {
     CanImuReader& operator=(const CanImuReader&) = delete;
 
     // Reads until request_stop(), calling `sink` on this thread once per decoded sample, in
-    // arrival order, and `on_reject` (may be empty) with the frames each push made the decoder reject, so a
-    // consumer can count bad frames forward with its data. Transient read errors (interface
-    // down) are counted and retried; returns an error only when the socket itself breaks.
+    // arrival order, and `on_reject` (may be empty) with the frames each push made the decoder
+    // reject, so a consumer can count bad frames forward with its data. Transient read errors
+    // (interface down) are counted and retried; returns an error only when the socket itself
+    // breaks.
     Status run(const Sink& sink, const RejectSink& on_reject = {});
     // Any thread, async-signal-safe; a run() already stopped returns at once next time.
     void request_stop();

@@ -33,8 +33,8 @@ struct DriverCounters {
     std::atomic<std::uint64_t> imu_processed{0};
     std::atomic<std::uint64_t> scans_processed{0};
     std::atomic<std::uint64_t> corrected{0};
-    std::atomic<std::uint64_t> heartbeats{0};  // health-only outcomes between scans
-    std::array<std::atomic<std::uint64_t>, 5> imu_status{};         // by core::ImuStatus
+    std::atomic<std::uint64_t> heartbeats{0};                // health-only outcomes between scans
+    std::array<std::atomic<std::uint64_t>, 5> imu_status{};  // by core::ImuStatus
     std::array<std::atomic<std::uint64_t>, 6> scan_queue_status{};  // by core::ScanQueueStatus
     std::array<std::atomic<std::uint64_t>, 5> scan_status{};        // by core::ScanStatus
     std::atomic<std::uint64_t> points_nonfinite{0};  // removed by preprocessing, all scans
@@ -89,9 +89,7 @@ class DriverSink {
     // A ground-truth pose recorded with the input; never input to the estimator.
     virtual void on_ground_truth(const io::GroundTruthPose& pose) { static_cast<void>(pose); }
     // Once, after the event that finished the IMU initialisation.
-    virtual void on_initialized(const core::Estimator& estimator) {
-        static_cast<void>(estimator);
-    }
+    virtual void on_initialized(const core::Estimator& estimator) { static_cast<void>(estimator); }
     // Every processed scan. The estimator's state, map and last scan belong to this outcome.
     virtual void on_result(const core::Estimator& estimator, const ScanOutcome& outcome) = 0;
     virtual void on_heartbeat(const core::Estimator& estimator, const HeartbeatOutcome& beat) {

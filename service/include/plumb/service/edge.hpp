@@ -51,7 +51,7 @@ class Edge {
 // Every transport this build has, configured for `config` (demo: the demo's own loop).
 // An error names the transport and stops plumbd before READY.
 io::Expected<std::vector<std::unique_ptr<Edge>>> make_edges(const io::PlumbConfig& config,
-                                                             bool demo);
+                                                            bool demo);
 
 // Each transport's factory, defined by its own file when the build has it (edge_dds.cpp,
 // edge_can.cpp); make_edges calls those that exist.

@@ -1,7 +1,8 @@
 // The daemon's pipeline (DESIGN.md §5): reader threads push IMU samples and scans into SPSC
 // rings; the estimator thread reads them through a RingSource (an io::Source, like replay's
-// bag) and runs the one estimator driver (Driver, the loop `plumb replay` runs too); results go through a third ring to the
-// publisher thread, which hands them to the sinks (DDS writers, the TUM file, tests' fakes).
+// bag) and runs the one estimator driver (Driver, the loop `plumb replay` runs too); results go
+// through a third ring to the publisher thread, which hands them to the sinks (DDS writers, the TUM
+// file, tests' fakes).
 //
 // Overflow policy: an IMU sample that finds its ring full is refused and counted as an error
 // (the ring is sized for bursts, so this means the estimator stalled); a scan that finds its
@@ -76,7 +77,6 @@ class OutputSink {
     virtual void finish(const CountersSnapshot& counters) { static_cast<void>(counters); }
 };
 
-
 class Pipeline final : private DriverSink {
   public:
     explicit Pipeline(const io::PlumbConfig& config);
@@ -114,7 +114,9 @@ class Pipeline final : private DriverSink {
     void count_input_rejected(std::uint64_t imu, std::uint64_t scans) noexcept;
     void count_points_nonfinite(std::uint64_t n) noexcept;
     // For an input that counts into the pipeline directly (a DDS reader's malformed samples).
-    std::atomic<std::uint64_t>* input_imu_rejected_counter() { return &counters_.input_imu_rejected; }
+    std::atomic<std::uint64_t>* input_imu_rejected_counter() {
+        return &counters_.input_imu_rejected;
+    }
     std::atomic<std::uint64_t>* input_scans_rejected_counter() {
         return &counters_.input_scans_rejected;
     }
@@ -192,9 +194,9 @@ class Pipeline final : private DriverSink {
     bool started_ = false;
     bool stopped_ = false;
 
-    mutable std::mutex stats_mutex_;         // publisher writes, owner reads
-    std::vector<double> latency_window_ms_;  // ring of the last kWindow
-    std::vector<double> core_window_ms_;     // same slots: the results' core times
+    mutable std::mutex stats_mutex_;          // publisher writes, owner reads
+    std::vector<double> latency_window_ms_;   // ring of the last kWindow
+    std::vector<double> core_window_ms_;      // same slots: the results' core times
     mutable std::vector<double> scratch_ms_;  // sorted copies for the window's percentiles
     std::size_t latency_next_ = 0;
     std::vector<double> latency_all_ms_;  // whole run, up to kAllCapacity
