@@ -76,6 +76,9 @@ set(PLUMB_UNIT_DIR lib/systemd/system)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/plumbd.service DESTINATION ${PLUMB_UNIT_DIR})
 install(FILES ${PROJECT_SOURCE_DIR}/systemd/plumbd-realtime.conf
   DESTINATION ${CMAKE_INSTALL_DATADIR}/plumb/systemd)
+# The `plumb` system user the unit runs as, for systemd-sysusers (PREFIX/lib/sysusers.d).
+install(FILES ${PROJECT_SOURCE_DIR}/systemd/plumb.sysusers DESTINATION lib/sysusers.d
+  RENAME plumb.conf)
 if(PLUMB_INSTALL_REALTIME_DROPIN)
   install(FILES ${PROJECT_SOURCE_DIR}/systemd/plumbd-realtime.conf
     DESTINATION ${PLUMB_UNIT_DIR}/plumbd.service.d RENAME realtime.conf)

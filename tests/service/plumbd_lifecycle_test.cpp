@@ -1,7 +1,9 @@
 // plumbd's process life: SIGINT stops it as cleanly as SIGTERM; service.mlockall locks its
 // memory (VmLck in /proc/PID/status, as root); the unit with the real-time drop-in passes
-// `systemd-analyze verify`; `cmake --install` puts binaries, configs, the Cyclone XML, the unit
-// and the drop-in in place.
+// `systemd-analyze verify`; the unit's `systemd-analyze security` exposure stays at 2.0 or
+// lower with and without the drop-in, and it runs as the dedicated `plumb` user; `cmake
+// --install` puts binaries, configs, the Cyclone XML, the unit, the drop-in and the sysusers.d
+// entry in place.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -117,6 +119,48 @@ TEST(PlumbdLifecycle, UnitWithRealtimeDropInVerifies) {
     EXPECT_NE(dropin.find("service.mlockall: true"), std::string::npos);
 }
 
+// The exposure level `systemd-analyze security --offline` gives the unit in DIR ("→ Overall
+// exposure level for plumbd.service: 1.2 OK"), or -1 when it prints none.
+double exposure_level(const ScratchDir& dir, std::string* text) {
+    const std::string out = dir / "security.log";
+    plumb::test::run_shell("systemd-analyze security --offline=yes " + dir / "plumbd.service" +
+                           " > " + out + " 2>&1");
+    *text = plumb::test::read_text(out);
+    std::smatch m;
+    if (!std::regex_search(*text, m, std::regex(R"(Overall exposure level for \S+: ([0-9.]+))"))) {
+        return -1.0;
+    }
+    return std::stod(m[1]);
+}
+
+TEST(PlumbdLifecycle, UnitExposureAtMostTwoAndNeverRoot) {
+    if (plumb::test::run_shell("command -v systemd-analyze > /dev/null") != 0) {
+        GTEST_SKIP() << "systemd-analyze not installed";
+    }
+    ScratchDir dir("plumbd_security");
+    const std::string src = PLUMB_SOURCE_DIR;
+    const std::string unit = plumb::test::read_text(src + "/systemd/plumbd.service");
+    std::ofstream(dir / "plumbd.service") << unit;
+    std::string text;
+    const double base = exposure_level(dir, &text);
+    ASSERT_GT(base, 0.0) << text;
+    EXPECT_LE(base, 2.0) << text;
+    // The real-time drop-in lifts RestrictRealtime, PrivateUsers and the scheduling syscalls
+    // and adds CAP_SYS_NICE: still "OK" (2.0 or lower).
+    fs::create_directories(dir / "plumbd.service.d");
+    fs::copy_file(src + "/systemd/plumbd-realtime.conf", dir / "plumbd.service.d/realtime.conf");
+    const double realtime = exposure_level(dir, &text);
+    ASSERT_GT(realtime, 0.0) << text;
+    EXPECT_LE(realtime, 2.0) << text;
+    EXPECT_GT(realtime, base) << "the drop-in must be part of the analysis\n" << text;
+    // A dedicated system user, never root, never a user made up at start.
+    EXPECT_NE(unit.find("\nUser=plumb\n"), std::string::npos);
+    EXPECT_EQ(unit.find("DynamicUser="), std::string::npos);
+    EXPECT_EQ(unit.find("User=root"), std::string::npos);
+    const std::string sysusers = plumb::test::read_text(src + "/systemd/plumb.sysusers");
+    EXPECT_NE(sysusers.find("\nu plumb "), std::string::npos) << sysusers;
+}
+
 TEST(PlumbdLifecycle, CmakeInstallPutsEverythingInPlace) {
     if (!have_binaries()) GTEST_SKIP() << "plumbd and plumb not built";
     const std::string bin = PLUMB_BINARY_DIR;
@@ -133,9 +177,12 @@ TEST(PlumbdLifecycle, CmakeInstallPutsEverythingInPlace) {
     const std::string p = root + prefix;
     // GNUInstallDirs: configuration under /etc for prefix /usr, PREFIX/etc otherwise.
     const std::string etc = prefix == "/usr" ? "/etc" : prefix + "/etc";
-    std::set<std::string> want = {
-        p + "/bin/plumbd", p + "/bin/plumb", root + etc + "/plumb/cyclonedds-loopback.xml",
-        p + "/lib/systemd/system/plumbd.service", p + "/share/plumb/systemd/plumbd-realtime.conf"};
+    std::set<std::string> want = {p + "/bin/plumbd",
+                                  p + "/bin/plumb",
+                                  root + etc + "/plumb/cyclonedds-loopback.xml",
+                                  p + "/lib/systemd/system/plumbd.service",
+                                  p + "/share/plumb/systemd/plumbd-realtime.conf",
+                                  p + "/lib/sysusers.d/plumb.conf"};
     std::size_t configs = 0;
     for (const auto& e : fs::directory_iterator(std::string(PLUMB_SOURCE_DIR) + "/config")) {
         if (e.path().extension() == ".yaml") {
