@@ -870,5 +870,45 @@ TEST(BagCrossCheck, PythonRosbagAgreesOnTheFixture) {
     EXPECT_EQ(py["last"]["time_ns"].num(), static_cast<double>(last.time_ns()));
 }
 
+// A serialized PointCloud2 whose field count or data length claims more than the message holds
+// is refused before anything is allocated for it (roscpp would resize first: 2^32 fields of
+// strings, or 4 GB of data). Found by tests/fuzz/pointcloud2_fuzz.
+TEST(BagMessageTest, LyingPointCloud2LengthsAreRefusedUpFront) {
+    const auto u32 = [](std::vector<std::uint8_t>* b, std::uint32_t v) {
+        for (int i = 0; i < 4; ++i) b->push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+    };
+    // seq, stamp, frame_id "", height 1, width 1, then the field count.
+    std::vector<std::uint8_t> head;
+    for (std::uint32_t v : {0U, 5U, 0U, 0U, 1U, 1U}) u32(&head, v);
+    std::vector<std::uint8_t> fields_lie = head;
+    u32(&fields_lie, 0xFFFFFFF0U);
+    fields_lie.resize(fields_lie.size() + 64, 0);
+    const std::string md5 = ros1_md5sum(kPointCloud2Type);
+    ASSERT_FALSE(md5.empty());
+    PointCloud2Msg cloud;
+    EXPECT_FALSE(
+        BagMessage::from_raw("/p", kPointCloud2Type, md5, 1, fields_lie).to_pointcloud2(&cloud));
+    // No fields, is_bigendian, point_step, row_step, then a data length of 4 GB with 3 bytes.
+    std::vector<std::uint8_t> data_lie = head;
+    u32(&data_lie, 0);
+    data_lie.push_back(0);
+    u32(&data_lie, 1);
+    u32(&data_lie, 1);
+    u32(&data_lie, 0xFFFFFFFFU);
+    data_lie.insert(data_lie.end(), {1, 2, 3});
+    EXPECT_FALSE(
+        BagMessage::from_raw("/p", kPointCloud2Type, md5, 1, data_lie).to_pointcloud2(&cloud));
+    // The same message with its true length of 3 decodes.
+    std::vector<std::uint8_t> honest(data_lie.begin(), data_lie.end() - 7);
+    u32(&honest, 3);
+    honest.insert(honest.end(), {1, 2, 3, 1});
+    ASSERT_TRUE(
+        BagMessage::from_raw("/p", kPointCloud2Type, md5, 1, honest).to_pointcloud2(&cloud));
+    EXPECT_EQ(cloud.data, (std::vector<std::uint8_t>{1, 2, 3}));
+    EXPECT_TRUE(cloud.is_dense);
+    // Nothing at all is not a message.
+    EXPECT_FALSE(BagMessage::from_raw("/p", kPointCloud2Type, md5, 1, {}).to_pointcloud2(&cloud));
+}
+
 }  // namespace
 }  // namespace plumb::io

@@ -186,5 +186,61 @@ TEST_F(WireTest, TfMessageIsRos2Cdr) {
     EXPECT_EQ(serialize(t), e.done());
 }
 
+// DdsDeserializer reads the hand-built ROS 2 bytes back into the plain types, refuses CDR that
+// is cut short or lies about a length (Cyclone's validation), and applies the reader's limits.
+class DeserializerTest : public WireTest {};
+
+TEST_F(DeserializerTest, ReadsRos2CdrAndRefusesDamage) {
+    auto imu_reader = DdsDeserializer<ImuMsg>::create(*participant_);
+    ASSERT_TRUE(imu_reader.ok()) << imu_reader.error();
+    Cdr e;
+    e.header(1700000000, 123456789, "imu");
+    e.f64(0.1).f64(0.2).f64(0.3).f64(0.9);
+    const double cov[9] = {1, 2, 3, 4, 5, 6, 7, 8, 9};
+    e.f64s(cov, 9).f64(1).f64(2).f64(3).f64s(cov, 9).f64(4).f64(5).f64(6).f64s(cov, 9);
+    const std::vector<std::uint8_t> bytes = e.done();
+    auto imu = imu_reader->decode(bytes.data(), bytes.size());
+    ASSERT_TRUE(imu.ok()) << imu.error();
+    EXPECT_EQ(imu->header.stamp_ns, 1700000000LL * 1000000000LL + 123456789);
+    EXPECT_EQ(imu->header.frame_id, "imu");
+    EXPECT_EQ(imu->angular_velocity_radps, Eigen::Vector3d(1, 2, 3));
+    EXPECT_EQ(imu->linear_acceleration_mps2, Eigen::Vector3d(4, 5, 6));
+    EXPECT_EQ(imu->linear_acceleration_covariance[8], 9.0);
+    // Cut inside the last covariance: not a whole sample.
+    auto cut = imu_reader->decode(bytes.data(), bytes.size() - 16);
+    ASSERT_FALSE(cut.ok());
+    EXPECT_NE(cut.error().find("Cyclone refused"), std::string::npos) << cut.error();
+    // The same decoder keeps working after a refusal.
+    EXPECT_TRUE(imu_reader->decode(bytes.data(), bytes.size()).ok());
+
+    auto cloud_reader = DdsDeserializer<PointCloud2Msg>::create(*participant_);
+    ASSERT_TRUE(cloud_reader.ok()) << cloud_reader.error();
+    Cdr c;
+    c.header(5, 7, "velodyne").u32(1).u32(2).u32(1).str("x").u32(0).u8(7).u32(1);
+    c.boolean(false).u32(4).u32(8).u32(8);
+    for (std::uint8_t b = 1; b <= 8; ++b) c.u8(b);
+    c.boolean(true);
+    const std::vector<std::uint8_t> cloud_bytes = c.done();
+    auto cloud = cloud_reader->decode(cloud_bytes.data(), cloud_bytes.size());
+    ASSERT_TRUE(cloud.ok()) << cloud.error();
+    EXPECT_EQ(cloud->width, 2U);
+    ASSERT_EQ(cloud->fields.size(), 1U);
+    EXPECT_EQ(cloud->fields[0].name, "x");
+    EXPECT_EQ(cloud->data.size(), 8U);
+    EXPECT_EQ(cloud->data[7], 8);
+    // A data length that claims more bytes than the sample has.
+    std::vector<std::uint8_t> lying = cloud_bytes;
+    const std::size_t data_len_at = cloud_bytes.size() - 4 - 8 - 4;  // before data, is_dense, pad
+    ASSERT_EQ(lying[data_len_at], 8);
+    lying[data_len_at] = 200;
+    EXPECT_FALSE(cloud_reader->decode(lying.data(), lying.size()).ok());
+    // The reader's capacity limit applies: two points with room for one.
+    DdsReaderLimits limits;
+    limits.max_points = 1;
+    auto over = cloud_reader->decode(cloud_bytes.data(), cloud_bytes.size(), limits);
+    ASSERT_FALSE(over.ok());
+    EXPECT_NE(over.error().find("cloud_over_capacity"), std::string::npos) << over.error();
+}
+
 }  // namespace
 }  // namespace plumb::io

@@ -6,9 +6,11 @@
 #include <sensor_msgs/PointCloud2.h>
 #include <std_msgs/String.h>
 
+#include <cstring>
 #include <exception>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "livox_msg.hpp"
@@ -23,6 +25,9 @@ using bag_detail::from_ros;
 // Deserializes the whole buffer; false if it is short, too long or a length field lies.
 template <class T>
 bool deserialize_exact(const std::vector<std::uint8_t>& raw, T* out) {
+    // No message type plumb reads is empty, and an IStream over no buffer does pointer
+    // arithmetic on null (undefined behaviour, found by the fuzz targets).
+    if (raw.empty()) return false;
     try {
         // IStream only reads, but its constructor takes a non-const pointer.
         ros::serialization::IStream s(const_cast<std::uint8_t*>(raw.data()),
@@ -32,6 +37,50 @@ bool deserialize_exact(const std::vector<std::uint8_t>& raw, T* out) {
     } catch (const std::exception&) {
         return false;
     }
+}
+
+// roscpp's vector deserializer resizes to the claimed length before checking that the bytes are
+// there, so a PointCloud2 claiming 2^32 fields or a 4 GB data block would allocate (and zero)
+// that much before failing (found by tests/fuzz/pointcloud2_fuzz). This walks the message's
+// wire layout first and refuses any length that the remaining bytes cannot hold.
+class LengthWalk {
+  public:
+    explicit LengthWalk(const std::vector<std::uint8_t>& raw) : raw_(raw) {}
+    bool skip(std::uint64_t n) {
+        if (n > raw_.size() - at_) return false;
+        at_ += static_cast<std::size_t>(n);
+        return true;
+    }
+    bool u32(std::uint32_t* v) {
+        if (raw_.size() - at_ < 4) return false;
+        std::memcpy(v, raw_.data() + at_, 4);
+        at_ += 4;
+        return true;
+    }
+    // A uint32 count of elements of at least `min_bytes` each; false when they cannot fit.
+    bool count(std::uint64_t min_bytes, std::uint32_t* n) {
+        return u32(n) && static_cast<std::uint64_t>(*n) * min_bytes <= raw_.size() - at_;
+    }
+    bool string() {
+        std::uint32_t n = 0;
+        return u32(&n) && skip(n);
+    }
+
+  private:
+    const std::vector<std::uint8_t>& raw_;
+    std::size_t at_ = 0;
+};
+
+bool pointcloud2_lengths_fit(const std::vector<std::uint8_t>& raw) {
+    LengthWalk w(raw);
+    std::uint32_t n = 0;
+    if (!w.skip(12) || !w.string() || !w.skip(8)) return false;  // seq, stamp, frame; h, w
+    if (!w.count(4 + 4 + 1 + 4, &n)) return false;  // fields: name length, offset, type, count
+    for (std::uint32_t i = 0; i < n; ++i) {
+        if (!w.string() || !w.skip(9)) return false;
+    }
+    if (!w.skip(9)) return false;                     // is_bigendian, point_step, row_step
+    return w.count(1, &n) && w.skip(n) && w.skip(1);  // data, is_dense
 }
 
 template <class RosT>
@@ -49,8 +98,37 @@ std::optional<RosT> read_ros(const BagMessage& m, const char* datatype) {
 
 }  // namespace
 
+std::string ros1_md5sum(const std::string& datatype) {
+    namespace mt = ros::message_traits;
+    if (datatype == kPointCloud2Type) return mt::MD5Sum<sensor_msgs::PointCloud2>::value();
+    if (datatype == kImuType) return mt::MD5Sum<sensor_msgs::Imu>::value();
+    if (datatype == mt::DataType<geometry_msgs::PoseStamped>::value()) {
+        return mt::MD5Sum<geometry_msgs::PoseStamped>::value();
+    }
+    if (datatype == mt::DataType<nav_msgs::Odometry>::value()) {
+        return mt::MD5Sum<nav_msgs::Odometry>::value();
+    }
+    if (datatype == mt::DataType<std_msgs::String>::value()) {
+        return mt::MD5Sum<std_msgs::String>::value();
+    }
+    if (datatype == kLivoxCustomType || datatype == kLivoxCustomType2) return kLivoxCustomMd5;
+    return "";
+}
+
+BagMessage BagMessage::from_raw(std::string topic, std::string datatype, std::string md5sum,
+                                std::int64_t time_ns, std::vector<std::uint8_t> raw) {
+    BagMessage m;
+    m.topic_ = std::move(topic);
+    m.datatype_ = std::move(datatype);
+    m.md5sum_ = std::move(md5sum);
+    m.time_ns_ = time_ns;
+    m.raw_ = std::move(raw);
+    return m;
+}
+
 bool BagMessage::to_pointcloud2(PointCloud2Msg* out) const {
     if (!is_type<sensor_msgs::PointCloud2>(*this, kPointCloud2Type)) return false;
+    if (!pointcloud2_lengths_fit(raw_)) return false;
     sensor_msgs::PointCloud2 ros_msg;
     if (!deserialize_exact(raw_, &ros_msg)) return false;
     from_ros(&ros_msg, out);

@@ -1,5 +1,4 @@
 // The structure check of a ROS1 bag v2.0 file: record framing, chunks and their index.
-#include <ros/header.h>
 #include <rosbag/chunked_file.h>
 #include <rosbag/constants.h>
 
@@ -28,12 +27,27 @@ struct RecordHeader {
     std::uint8_t op = 0;
 };
 
-bool parse_record_header(std::uint8_t* data, std::uint32_t len, RecordHeader* out) {
-    ros::Header header;
-    std::string error;
-    if (!header.parse(data, len, error)) return false;
+// A record header is a sequence of fields, each a uint32 length then `name=value`. Parsed here
+// with every length checked against the header's end: cpp_common's ros::Header::parse reads a
+// field's bytes before checking that they fit (found by tests/fuzz/bag_fuzz), so a file whose
+// headers pass this check is also safe for librosbag-storage to parse.
+bool parse_record_header(const std::uint8_t* data, std::uint32_t len, RecordHeader* out) {
     out->fields.clear();
-    for (const auto& [name, value] : *header.getValues()) out->fields[name] = value;
+    std::uint32_t at = 0;
+    while (at < len) {
+        if (len - at < 4) return false;
+        std::uint32_t field_len = 0;
+        std::memcpy(&field_len, data + at, 4);
+        at += 4;
+        if (field_len > len - at) return false;
+        const char* field = reinterpret_cast<const char*>(data + at);
+        const void* eq = std::memchr(field, '=', field_len);
+        if (eq == nullptr) return false;
+        const std::size_t name_len = static_cast<std::size_t>(static_cast<const char*>(eq) - field);
+        out->fields[std::string(field, name_len)] =
+            std::string(field + name_len + 1, field_len - name_len - 1);
+        at += field_len;
+    }
     const auto op = out->fields.find("op");
     if (op == out->fields.end() || op->second.size() != 1) return false;
     out->op = static_cast<std::uint8_t>(op->second[0]);

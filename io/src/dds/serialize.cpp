@@ -1,9 +1,13 @@
 // dds_serialize: a message's bytes exactly as a writer puts them on the wire, for wire tests
-// and tools.
+// and tools; DdsDeserializer: bytes back through Cyclone's deserialiser and the reader's
+// conversion.
 #include <dds/ddsi/ddsi_serdata.h>
+#include <dds/ddsi/ddsi_sertype.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cstring>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -16,6 +20,7 @@ namespace plumb::io {
 using dds_detail::dds_error;
 using dds_detail::make_qos;
 using dds_detail::make_topic;
+using dds_detail::Rejection;
 using dds_detail::Wire;
 
 template <class Msg>
@@ -77,5 +82,115 @@ template Expected<std::vector<std::uint8_t>> dds_serialize(const DdsParticipant&
                                                            const TransformSample&);
 template Expected<std::vector<std::uint8_t>> dds_serialize(const DdsParticipant&,
                                                            const RegisteredCloudSample&);
+
+template <class Msg>
+struct DdsDeserializer<Msg>::Impl {
+    using W = Wire<Msg>;
+    std::shared_ptr<DdsParticipant::Impl> participant;  // keeps the domain alive
+    dds_entity_t topic = 0;
+    ddsi_sertype* type = nullptr;  // the topic's serialised type, one reference held
+    // The wire sample Cyclone fills; mutable because decode() is logically const.
+    mutable typename W::Type wire{};
+
+    Impl() = default;
+    Impl(const Impl&) = delete;
+    Impl& operator=(const Impl&) = delete;
+    ~Impl() {
+        if (type != nullptr) ddsi_sertype_unref(type);
+        if (topic > 0) dds_delete(topic);
+    }
+};
+
+template <class Msg>
+Expected<DdsDeserializer<Msg>> DdsDeserializer<Msg>::create(const DdsParticipant& participant) {
+    using W = Wire<Msg>;
+    if (!participant.impl()) return Error{"DdsDeserializer on a moved-from participant"};
+    static std::atomic<std::uint64_t> counter{0};
+    const std::string name = "plumb_deserialize_" + std::to_string(::getpid()) + "_" +
+                             std::to_string(counter.fetch_add(1));
+    auto impl = std::make_unique<Impl>();
+    impl->participant = participant.impl();
+    const dds_entity_t pp = participant.impl()->handle;
+    auto t = make_topic(pp, W::desc(), name);
+    if (!t) return Error{t.error()};
+    impl->topic = *t;
+    // The sertype is reached through a serialised sample: write a default message to a local
+    // reader and keep the type of what comes back.
+    const DdsQos qos{true, false, 1};
+    dds_qos_t* wq = make_qos(qos, true);
+    dds_qos_t* rq = make_qos(qos, false);
+    const dds_entity_t rd = dds_create_reader(pp, impl->topic, rq, nullptr);
+    const dds_entity_t wr = dds_create_writer(pp, impl->topic, wq, nullptr);
+    dds_delete_qos(wq);
+    dds_delete_qos(rq);
+    typename W::Type w{};
+    typename W::Scratch scratch;
+    const Msg blank{};
+    const Status converted = W::to_wire(blank, &w, &scratch);
+    std::string failure;
+    if (rd < 0 || wr < 0) {
+        failure = dds_error("deserialiser: creating the endpoints", rd < 0 ? rd : wr);
+    } else if (!converted) {
+        failure = converted.error();
+    } else if (const dds_return_t rc = dds_write(wr, &w); rc < 0) {
+        failure = dds_error("deserialiser: writing", rc);
+    } else {
+        ddsi_serdata* sd = nullptr;
+        dds_sample_info_t info;
+        if (dds_takecdr(rd, &sd, 1, &info, DDS_ANY_STATE) == 1 && sd != nullptr) {
+            impl->type = ddsi_sertype_ref(sd->type);
+            ddsi_serdata_unref(sd);
+        } else {
+            failure = "deserialiser: no sample came back";
+        }
+    }
+    if (wr > 0) dds_delete(wr);
+    if (rd > 0) dds_delete(rd);
+    if (!failure.empty()) return Error{failure};
+    return DdsDeserializer(std::move(impl));
+}
+
+template <class Msg>
+Expected<Msg> DdsDeserializer<Msg>::decode(const std::uint8_t* data, std::size_t size,
+                                           const DdsReaderLimits& limits) const {
+    using W = Wire<Msg>;
+    if (!impl_) return Error{"decode on a moved-from DdsDeserializer"};
+    ddsrt_iovec_t iov;
+    iov.iov_base = const_cast<std::uint8_t*>(data);  // NOLINT: Cyclone only reads it
+    iov.iov_len = static_cast<ddsrt_iov_len_t>(size);
+    ddsi_serdata* sd = ddsi_serdata_from_ser_iov(impl_->type, SDK_DATA, 1, &iov, size);
+    if (sd == nullptr) return Error{"Cyclone refused the bytes: not valid CDR for the type"};
+    const bool read = ddsi_serdata_to_sample(sd, &impl_->wire, nullptr, nullptr);
+    ddsi_serdata_unref(sd);
+    Expected<Msg> result = Error{"Cyclone could not turn the bytes into a sample"};
+    if (read) {
+        Msg out{};
+        Rejection r;
+        if (W::from_wire(impl_->wire, limits, &out, &r)) {
+            result = std::move(out);
+        } else {
+            result =
+                Error{std::string(r.reason != nullptr ? r.reason : "refused") + ": " + r.detail};
+        }
+    }
+    dds_sample_free(&impl_->wire, W::desc(), DDS_FREE_CONTENTS);
+    std::memset(static_cast<void*>(&impl_->wire), 0, sizeof(impl_->wire));
+    return result;
+}
+
+template <class Msg>
+DdsDeserializer<Msg>::DdsDeserializer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+template <class Msg>
+DdsDeserializer<Msg>::DdsDeserializer(DdsDeserializer&&) noexcept = default;
+template <class Msg>
+DdsDeserializer<Msg>& DdsDeserializer<Msg>::operator=(DdsDeserializer&&) noexcept = default;
+template <class Msg>
+DdsDeserializer<Msg>::~DdsDeserializer() = default;
+
+template class DdsDeserializer<PointCloud2Msg>;
+template class DdsDeserializer<LivoxCustomMsg>;
+template class DdsDeserializer<ImuMsg>;
+template class DdsDeserializer<OdometryMsg>;
+template class DdsDeserializer<HealthSample>;
 
 }  // namespace plumb::io

@@ -36,11 +36,20 @@ inline constexpr const char* kLivoxCustomType = "livox_ros_driver/CustomMsg";
 inline constexpr const char* kLivoxCustomType2 = "livox_ros_driver2/CustomMsg";
 inline constexpr const char* kLivoxCustomMd5 = "e4d6829bdfe657cb6c21a746c86b21a6";
 
+// The ROS1 MD5 sum of a message type plumb reads (the kind a bag's connection carries), or ""
+// for a type it does not know.
+std::string ros1_md5sum(const std::string& datatype);
+
 // One message read from a bag: its connection data, record time and serialized bytes. The typed
 // accessors deserialize on demand and refuse (nullopt / false) when the datatype or MD5 does not
 // match or the bytes do not parse, so a corrupt message never throws past this class.
 class BagMessage {
   public:
+    // A message from its parts, as a cursor fills it: for decoders of serialized ROS1 bytes
+    // that did not come from a bag file (fuzzing, tools).
+    static BagMessage from_raw(std::string topic, std::string datatype, std::string md5sum,
+                               std::int64_t time_ns, std::vector<std::uint8_t> raw);
+
     const std::string& topic() const { return topic_; }
     const std::string& datatype() const { return datatype_; }
     const std::string& md5sum() const { return md5sum_; }

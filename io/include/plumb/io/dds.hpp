@@ -167,6 +167,37 @@ template <class Msg>
 Expected<std::vector<std::uint8_t>> dds_serialize(const DdsParticipant& participant,
                                                   const Msg& msg);
 
+// The reverse of dds_serialize: wire bytes (the encapsulation header, then CDR) through
+// Cyclone's own deserialiser for Msg's IDL type, which validates the CDR first, then the same
+// conversion and limits a DdsReader<Msg> applies. For fuzzing and tools: the per-sample path
+// without a network. Msg is PointCloud2Msg, LivoxCustomMsg, ImuMsg, OdometryMsg or HealthSample.
+template <class Msg>
+class DdsDeserializer {
+  public:
+    static Expected<DdsDeserializer> create(const DdsParticipant& participant);
+
+    DdsDeserializer(DdsDeserializer&&) noexcept;
+    DdsDeserializer& operator=(DdsDeserializer&&) noexcept;
+    ~DdsDeserializer();
+
+    // An error saying who refused the bytes: Cyclone (not valid CDR for the type) or the
+    // reader's conversion (its rejection key and detail).
+    Expected<Msg> decode(const std::uint8_t* data, std::size_t size,
+                         const DdsReaderLimits& limits = {}) const;
+
+    struct Impl;
+
+  private:
+    explicit DdsDeserializer(std::unique_ptr<Impl> impl);
+    std::unique_ptr<Impl> impl_;
+};
+
+extern template class DdsDeserializer<PointCloud2Msg>;
+extern template class DdsDeserializer<LivoxCustomMsg>;
+extern template class DdsDeserializer<ImuMsg>;
+extern template class DdsDeserializer<OdometryMsg>;
+extern template class DdsDeserializer<HealthSample>;
+
 extern template class DdsReader<PointCloud2Msg>;
 extern template class DdsReader<LivoxCustomMsg>;
 extern template class DdsReader<ImuMsg>;
