@@ -15,6 +15,9 @@ option(PLUMB_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PLUMB_BUILD_BENCH "Build bench/: the plumb CLI, study tools and benchmarks" ON)
 option(PLUMB_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(PLUMB_WERROR "Treat warnings as errors" OFF)
+# libFuzzer targets (tests/fuzz): needs clang; instruments the whole build with coverage, ASan
+# and UBSan, so use a build folder of its own (scripts/fuzz.sh build).
+option(PLUMB_BUILD_FUZZ "Build the libFuzzer targets (clang)" OFF)
 set(PLUMB_SANITIZE "" CACHE STRING "Sanitizers: '' | address (ASan+UBSan) | thread (TSan)")
 
 find_program(CCACHE_PROGRAM ccache)
@@ -26,7 +29,9 @@ endif()
 # Warnings live on an interface target so the project never forces flags on its users.
 add_library(plumb_warnings INTERFACE)
 target_compile_options(plumb_warnings INTERFACE
-  $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic -Wshadow=local -Wnon-virtual-dtor>
+  $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic>
+  $<$<AND:$<COMPILE_LANGUAGE:CXX>,$<CXX_COMPILER_ID:GNU>>:-Wshadow=local>  # GCC's spelling
+  $<$<COMPILE_LANGUAGE:CXX>:-Wnon-virtual-dtor>
   $<$<BOOL:${PLUMB_WERROR}>:-Werror>)
 
 if(PLUMB_SANITIZE STREQUAL "address")
@@ -37,6 +42,11 @@ elseif(PLUMB_SANITIZE STREQUAL "thread")
   add_link_options(-fsanitize=thread)
 elseif(NOT PLUMB_SANITIZE STREQUAL "")
   message(FATAL_ERROR "PLUMB_SANITIZE must be '', 'address' or 'thread'")
+endif()
+if(PLUMB_BUILD_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+    -fno-sanitize-recover=undefined -g)
+  add_link_options(-fsanitize=address,undefined)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -52,4 +62,8 @@ endif()
 if(PLUMB_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(PLUMB_BUILD_FUZZ)
+  enable_testing()
+  add_subdirectory(tests/fuzz ${CMAKE_BINARY_DIR}/fuzz)
 endif()

@@ -23,6 +23,8 @@ packages=(
   python3-rosbag python3-numpy python3-scipy python3-matplotlib
   # network namespaces for DDS tests
   iproute2 util-linux
+  # fuzzing (tests/fuzz): clang's libFuzzer with ASan and UBSan
+  clang
   # SocketCAN VM test (tests/can_vm): qemu boots Debian's kernel from an initramfs
   qemu-system-x86 cpio xz-utils
 )

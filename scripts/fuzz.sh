@@ -1,0 +1,77 @@
+#!/usr/bin/env bash
+# libFuzzer targets (tests/fuzz): build them, regenerate the seed corpus, run a campaign.
+#   scripts/fuzz.sh build              configure and build build-fuzz/ (clang, ASan, UBSan)
+#   scripts/fuzz.sh ci                 build, then ctest: each target replays its committed
+#                                      seeds and fuzzes for PLUMB_FUZZ_TEST_SECONDS (10 s)
+#   scripts/fuzz.sh corpus             rewrite tests/fuzz/corpus/ with make_corpus
+#   scripts/fuzz.sh run SECONDS [T..]  fuzz each target (all by default) for SECONDS, as many
+#                                      at once as there are CPUs, keeping each target's corpus
+#                                      in build-fuzz/campaign/T between runs; prints a table
+#                                      of executions, coverage (edges), features and crashes
+# PLUMB_FUZZ_BUILD overrides the build folder.
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build="${PLUMB_FUZZ_BUILD:-$here/build-fuzz}"
+targets_all=(pointcloud2 livox imu can bag config dds trajectory estimator)
+
+configure_and_build() {
+  # -O1: what libFuzzer recommends, and Eigen-heavy files compile in a fraction of -O2 time.
+  cmake -S "$here" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g" \
+    -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ -DPLUMB_BUILD_FUZZ=ON \
+    -DPLUMB_BUILD_TESTS=OFF -DPLUMB_BUILD_BENCH=OFF -DPLUMB_BUILD_BENCHMARKS=OFF \
+    -DPython3_EXECUTABLE=/usr/bin/python3 > /dev/null
+  # Only the fuzz targets and what they link: not plumbd or the tools.
+  cmake --build "$build" --parallel "$(nproc)" --target plumb_fuzz
+}
+
+case "${1:-}" in
+  build) configure_and_build ;;
+  ci)
+    configure_and_build
+    ctest --test-dir "$build" --output-on-failure -j "$(nproc)" -L fuzz
+    ;;
+  corpus)
+    configure_and_build
+    rm -rf "$here/tests/fuzz/corpus"
+    "$build/fuzz/make_corpus" "$here/tests/fuzz/corpus"
+    ;;
+  run)
+    seconds="${2:?usage: scripts/fuzz.sh run SECONDS [TARGET...]}"
+    shift 2
+    targets=("$@")
+    [ ${#targets[@]} -gt 0 ] || targets=("${targets_all[@]}")
+    configure_and_build
+    mkdir -p "$build/campaign"
+    run_one() {
+      local t="$1" dir="$build/campaign/$1"
+      mkdir -p "$dir/corpus" "$dir/artifacts"
+      (cd "$dir" && "$build/fuzz/${t}_fuzz" -max_total_time="$seconds" -timeout=20 \
+        -rss_limit_mb=2560 -max_len=262144 -print_final_stats=1 \
+        -artifact_prefix="$dir/artifacts/" "$dir/corpus" "$here/tests/fuzz/corpus/$t" \
+        > "$dir/last.log" 2>&1) || true
+    }
+    running=0
+    for t in "${targets[@]}"; do
+      run_one "$t" &
+      running=$((running + 1))
+      if [ "$running" -ge "$(nproc)" ]; then wait -n; running=$((running - 1)); fi
+    done
+    wait
+    printf "%-12s %12s %8s %8s %8s %7s\n" target execs exec/s edges features crashes
+    for t in "${targets[@]}"; do
+      dir="$build/campaign/$t"
+      execs=$(grep -m1 '^stat::number_of_executed_units' "$dir/last.log" | awk '{print $2}')
+      rate=$(grep -m1 '^stat::average_exec_per_sec' "$dir/last.log" | awk '{print $2}')
+      cov=$(grep -oE 'cov: [0-9]+' "$dir/last.log" | tail -1 | awk '{print $2}')
+      ft=$(grep -oE 'ft: [0-9]+' "$dir/last.log" | tail -1 | awk '{print $2}')
+      crashes=$(find "$dir/artifacts" -type f | wc -l)
+      printf "%-12s %12s %8s %8s %8s %7s\n" "$t" "${execs:-?}" "${rate:-?}" "${cov:-?}" \
+        "${ft:-?}" "$crashes"
+    done
+    ;;
+  *)
+    sed -n 2,12p "${BASH_SOURCE[0]}"
+    exit 2
+    ;;
+esac
