@@ -242,6 +242,16 @@ class ReplayRecorder final : public service::DriverSink {
     double last_stamp_ = 0.0;
 };
 
+}  // namespace
+
+double init_tilt_deg(const core::InitReport& init) {
+    const double norm = init.mean_acc_mps2.norm();
+    if (!(norm > 0.0)) return 0.0;
+    return std::acos(std::clamp(init.mean_acc_mps2.z() / norm, -1.0, 1.0)) * 180.0 / M_PI;
+}
+
+namespace {
+
 // Outcome and estimator facts of the finished run.
 void summarize_estimator(const core::Estimator& est, ReplaySummary* s) {
     const core::InitReport& init = est.init_report();
@@ -249,6 +259,14 @@ void summarize_estimator(const core::Estimator& est, ReplaySummary* s) {
     s->acc_scale = init.acc_scale;
     s->init_gave_up = init.state == core::InitState::kReadyGaveUp;
     s->init_moving_windows = init.moving_windows;
+    s->init_ready = init.state != core::InitState::kCollecting;
+    s->init_samples = init.samples;
+    s->init_acc_norm_mps2 = init.mean_acc_mps2.norm();
+    s->init_tilt_deg = init_tilt_deg(init);
+    for (int i = 0; i < 3; ++i) {
+        s->init_mean_acc_mps2[i] = init.mean_acc_mps2[i];
+        s->init_mean_gyr_radps[i] = init.mean_gyr_radps[i];
+    }
     s->longest_gap_s = est.corrections().longest_gap_s;
     s->resets = est.resets();
     s->switch_events = est.switch_events().total();
@@ -339,6 +357,11 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
     io::Diagnostics& diag = recorder.diagnostics();
     diag.merge(source.diagnostics());
     summary.rejections = diag.counts();
+    for (const std::string& line : diag.messages()) {
+        const std::size_t colon = line.find(": ");
+        if (colon != std::string::npos)
+            summary.rejection_first_message.emplace(line.substr(0, colon), line);
+    }
     const core::Estimator& estimator = driver.estimator();
     summarize_estimator(estimator, &summary);
 

@@ -76,6 +76,14 @@ void write_init(JsonWriter* j, const ManifestInputs& in) {
     j->field("acc_scale", init.acc_scale);
     j->field("moving_windows", init.moving_windows);
     j->field("gave_up", init.state == core::InitState::kReadyGaveUp);
+    j->field("ready", init.state != core::InitState::kCollecting);
+    j->field("samples", init.samples);
+    write_vec(j, "mean_acc_mps2", init.mean_acc_mps2);
+    j->field("acc_norm_mps2", init.mean_acc_mps2.norm());
+    j->field("tilt_deg", init_tilt_deg(init));
+    write_vec(j, "mean_gyr_radps", init.mean_gyr_radps);
+    j->field("acc_std_mps2", init.acc_std_mps2);
+    j->field("gyr_std_radps", init.gyr_std_radps);
     // Initial gravity direction in the IMU frame, for the paired-run audit (within 0.1 deg).
     const Eigen::Vector3d g0_imu =
         -init.mean_acc_mps2.normalized() * in.config->estimator.init.gravity_magnitude_mps2;

@@ -232,6 +232,15 @@ void print_summary(const ReplaySummary& s, const ReplayOptions& opt, const io::P
         std::printf("%-22s waited %d moving windows for a static one\n", "init",
                     s.init_moving_windows);
     }
+    if (s.init_ready) {
+        std::printf(
+            "%-22s %d samples: |a| %.4f m/s^2, tilt %.3f deg, mean gyro (bias) "
+            "(%.7f, %.7f, %.7f) rad/s\n",
+            "init (IMU)", s.init_samples, s.init_acc_norm_mps2, s.init_tilt_deg,
+            s.init_mean_gyr_radps[0], s.init_mean_gyr_radps[1], s.init_mean_gyr_radps[2]);
+    } else {
+        std::printf("%-22s no static window completed\n", "init (IMU)");
+    }
     std::printf("%-22s %llu imu, %llu scans\n", "events",
                 static_cast<unsigned long long>(s.imu_events),
                 static_cast<unsigned long long>(s.scan_events));
@@ -240,6 +249,10 @@ void print_summary(const ReplaySummary& s, const ReplayOptions& opt, const io::P
                 static_cast<unsigned long long>(s.corrected));
     for (const auto& [k, v] : s.rejections) {
         std::printf("%-22s %s: %llu\n", "rejected", k.c_str(), static_cast<unsigned long long>(v));
+        const auto first = s.rejection_first_message.find(k);
+        if (first != s.rejection_first_message.end()) {
+            std::printf("%-22s   first: %s\n", "", first->second.c_str());
+        }
     }
     std::printf("%-22s %.1f s sensor in %.2f s wall (x%.1f real time)\n", "throughput",
                 s.sensor_duration_s, s.wall_s, s.realtime_factor);

@@ -42,6 +42,13 @@ std::string seconds(double s) {
     return buf;
 }
 
+// What to do about header stamps that do not increase, for the rejection message.
+std::string stamp_hint(std::int64_t header_stamp_ns, const char* key) {
+    return std::string(header_stamp_ns == 0 ? "; the header stamps are zero" : "") +
+           "; if this driver's header stamps are not usable, set " + key +
+           ": record_time to use the bag's record time instead";
+}
+
 }  // namespace
 
 Expected<std::unique_ptr<BagSource>> BagSource::open(const std::string& path,
@@ -97,11 +104,33 @@ Expected<std::unique_ptr<BagSource>> BagSource::open(const std::string& path,
     source->describe_ = "bag " + path + ": lidar " + lid + " (" + lid_info->datatype + ", " +
                         std::to_string(lid_info->count) + "), imu " + imu + " (" +
                         std::to_string(imu_info->count) + "), ground truth " + gt_text;
+    if (cfg.common.lid_stamp_source() == StampSource::kRecordTime) {
+        source->describe_ += "; lidar stamps: bag record time";
+    }
+    if (cfg.common.imu_stamp_source() == StampSource::kRecordTime) {
+        source->describe_ += "; imu stamps: bag record time";
+    }
+    if (!source->lidar_is_livox_) source->peek_point_time();
     return source;
 }
 
 BagSource::BagSource(BagReader reader, const PlumbConfig& cfg)
     : reader_(std::move(reader)), cfg_(cfg) {}
+
+// The first cloud's per-point time layout, said once in describe() (which replay and plumbd
+// print before the run) so that a user sees what was chosen without reading every scan.
+void BagSource::peek_point_time() {
+    PointCloud2Msg first;
+    bool found = false;
+    const Status st = reader_.visit({cfg_.common.lid_topic}, [&](const BagMessage& m) {
+        found = m.to_pointcloud2(&first);
+        return false;  // the first message only
+    });
+    if (!st || !found) return;
+    layout_ = detect_point_time(first, cfg_.preprocess);
+    have_layout_ = true;
+    describe_ += "; " + describe_point_time(layout_, cfg_.preprocess);
+}
 
 std::string BagSource::describe() const { return describe_; }
 
@@ -139,12 +168,16 @@ bool BagSource::handle_imu(const BagMessage& m, SourceEvent* event) {
     }
     core::ImuSample sample;
     if (!decode_imu(*msg, m.topic(), &sample, &diag_)) return false;
+    const bool record_time = cfg_.common.imu_stamp_source() == StampSource::kRecordTime;
+    if (record_time) sample.stamp_s = m.time_s();
     if (last_imu_stamp_s_ >= 0.0 && sample.stamp_s <= last_imu_stamp_s_) {
         diag_.reject(kImuTimeNotIncreasing, m.topic(), sample.stamp_s,
-                     sample.stamp_s == last_imu_stamp_s_
-                         ? std::string("duplicate stamp")
-                         : "stamp goes back by " + seconds(last_imu_stamp_s_ - sample.stamp_s) +
-                               " s (previous " + seconds(last_imu_stamp_s_) + " s)");
+                     (sample.stamp_s == last_imu_stamp_s_
+                          ? std::string("duplicate stamp")
+                          : "stamp goes back by " + seconds(last_imu_stamp_s_ - sample.stamp_s) +
+                                " s (previous " + seconds(last_imu_stamp_s_) + " s)") +
+                         (record_time ? std::string()
+                                      : stamp_hint(msg->header.stamp_ns, "common.imu_stamp")));
         return false;
     }
     last_imu_stamp_s_ = sample.stamp_s;
@@ -162,6 +195,8 @@ bool BagSource::handle_imu(const BagMessage& m, SourceEvent* event) {
 
 bool BagSource::handle_lidar(const BagMessage& m, SourceEvent* event) {
     bool ok = false;
+    const bool record_time = cfg_.common.lid_stamp_source() == StampSource::kRecordTime;
+    std::int64_t header_stamp_ns = 0;
     if (lidar_is_livox_) {
         if (!m.to_livox(&livox_)) {
             diag_.reject(kMessageUndecodable, m.topic(), m.time_s(),
@@ -169,6 +204,8 @@ bool BagSource::handle_lidar(const BagMessage& m, SourceEvent* event) {
                              std::to_string(m.raw().size()) + " bytes)");
             return false;
         }
+        header_stamp_ns = livox_.header.stamp_ns;
+        if (record_time) livox_.header.stamp_ns = m.time_ns();
         ok = decode_livox(livox_, m.topic(), &event->scan, &diag_);
     } else {
         if (!m.to_pointcloud2(&cloud_)) {
@@ -177,24 +214,70 @@ bool BagSource::handle_lidar(const BagMessage& m, SourceEvent* event) {
                              std::to_string(m.raw().size()) + " bytes)");
             return false;
         }
+        header_stamp_ns = cloud_.header.stamp_ns;
+        if (record_time) cloud_.header.stamp_ns = m.time_ns();
+        PointTimeLayout layout;
         ok = decode_pointcloud2(cloud_, cfg_.preprocess, m.topic(), &event->scan, &diag_,
-                                cfg_.estimator.deskew_yaw_fallback);
+                                cfg_.estimator.deskew_yaw_fallback, &layout);
+        if (have_layout_ && layout != layout_) diag_.count(kCloudTimeLayoutChanged);
+        if (layout != layout_) layout_ = std::move(layout);
+        have_layout_ = true;
     }
     if (!ok) return false;
     event->scan.start_stamp_s += cfg_.common.time_offset_lidar_to_imu_s;
     const double stamp_s = event->scan.start_stamp_s;
     if (last_scan_stamp_s_ >= 0.0 && stamp_s <= last_scan_stamp_s_) {
-        diag_.reject(kLidarTimeNotIncreasing, m.topic(), stamp_s,
-                     stamp_s == last_scan_stamp_s_
-                         ? std::string("duplicate scan start stamp")
-                         : "scan start goes back by " + seconds(last_scan_stamp_s_ - stamp_s) +
-                               " s (previous " + seconds(last_scan_stamp_s_) + " s)");
+        diag_.reject(
+            kLidarTimeNotIncreasing, m.topic(), stamp_s,
+            (stamp_s == last_scan_stamp_s_
+                 ? std::string("duplicate scan start stamp")
+                 : "scan start goes back by " + seconds(last_scan_stamp_s_ - stamp_s) +
+                       " s (previous " + seconds(last_scan_stamp_s_) + " s)") +
+                (record_time ? std::string() : stamp_hint(header_stamp_ns, "common.lid_stamp")));
         return false;
     }
     last_scan_stamp_s_ = stamp_s;
+    if (imu_count_ > 0 &&
+        !clock_offset_ok(
+            event->scan, m.topic(),
+            record_time ? std::string() : stamp_hint(header_stamp_ns, "common.lid_stamp"))) {
+        return false;
+    }
     event->kind = EventKind::kScan;
     ++scan_count_;
     return true;
+}
+
+// A scan whose time span lies more than one scan period before or after the newest IMU sample
+// cannot be on the IMU's clock: in record order the two streams arrive together, so the
+// estimator would wait for IMU that never comes, or find the scan older than its whole buffer,
+// and never initialise. Refused, with the offset seen and what to set.
+bool BagSource::clock_offset_ok(const core::Scan& scan, const std::string& topic,
+                                const std::string& stamp_hint_text) {
+    const double period_s = 1.0 / cfg_.preprocess.scan_rate_hz;
+    const double start_s = scan.start_stamp_s;
+    const double end_s = start_s + scan.duration_s;
+    double offset_s = 0.0;  // LiDAR minus IMU
+    if (start_s - last_imu_stamp_s_ > period_s) {
+        offset_s = start_s - last_imu_stamp_s_;
+    } else if (last_imu_stamp_s_ - end_s > period_s) {
+        offset_s = end_s - last_imu_stamp_s_;
+    } else {
+        return true;
+    }
+    const double suggested_s = cfg_.common.time_offset_lidar_to_imu_s - offset_s;
+    diag_.reject(kLidarImuClockOffset, topic, start_s,
+                 "the LiDAR clock is " + seconds(std::abs(offset_s)) + " s " +
+                     (offset_s > 0.0 ? "ahead of" : "behind") + " the IMU clock (scan " +
+                     seconds(start_s) + ".." + seconds(end_s) + " s, newest IMU sample " +
+                     seconds(last_imu_stamp_s_) + " s), more than one scan period (" +
+                     seconds(period_s) +
+                     " s); set common.time_offset_lidar_to_imu: " + seconds(suggested_s) +
+                     " (now " + seconds(cfg_.common.time_offset_lidar_to_imu_s) +
+                     "), or common.lid_stamp / common.imu_stamp: record_time where a sensor's "
+                     "header stamps are on its own clock" +
+                     stamp_hint_text);
+    return false;
 }
 
 bool BagSource::handle_ground_truth(const BagMessage& m, SourceEvent* event) {

@@ -93,9 +93,19 @@ void append_fastlio_rows(std::vector<KeySpec>* rows) {
             {"common.time_sync_en", Kind::kFalseOnly, kAnyValue, std::monostate{}, Role::kUnused,
              "plumb does not support FAST-LIO2's software time sync; synchronise the clocks (PTP, "
              "hardware trigger) or set common.time_offset_lidar_to_imu"},
-            {"common.time_offset_lidar_to_imu", Kind::kDouble, closed(-10, 10),
+            {"common.time_offset_lidar_to_imu", Kind::kDouble, closed(-1e7, 1e7),
              PLUMB_FIELD(common.time_offset_lidar_to_imu_s), Role::kCanonical,
-             "s, added to LiDAR stamps"},
+             "s, added to LiDAR stamps (sensor clocks can be days apart: up to 1e7 s)"},
+            {"common.lid_stamp", Kind::kChoice, kAnyValue, PLUMB_FIELD(common.lid_stamp),
+             Role::kCanonical,
+             "where a recorded scan's stamp comes from: header, or record_time (the bag's record "
+             "time, for drivers that leave header stamps zero or not increasing)",
+             "header|record_time"},
+            {"common.imu_stamp", Kind::kChoice, kAnyValue, PLUMB_FIELD(common.imu_stamp),
+             Role::kCanonical,
+             "where a recorded IMU sample's stamp comes from: header, or record_time (the bag's "
+             "record time)",
+             "header|record_time"},
 
             {"mapping.point_filter_num", Kind::kInt, closed(1, 1000),
              PLUMB_FIELD(preprocess.point_filter_num), Role::kAlias,
@@ -147,10 +157,23 @@ void append_fastlio_rows(std::vector<KeySpec>* rows) {
             {"preprocess.blind", Kind::kDouble, closed(0, 100), PLUMB_FIELD(preprocess.blind_m),
              Role::kCanonical, "m, closer points are dropped"},
             {"preprocess.time_field", Kind::kString, kAnyValue, PLUMB_FIELD(preprocess.time_field),
-             Role::kCanonical, "per-point time field name, empty for the type's default"},
+             Role::kCanonical,
+             "per-point time field name; empty: the type's default, or when the cloud lacks it "
+             "the first of time, t, offset_time, timestamp, time_sec+time_nsec (unit from its "
+             "type)"},
             {"preprocess.time_absolute", Kind::kBool, kAnyValue,
              PLUMB_FIELD(preprocess.time_absolute), Role::kCanonical,
              "per-point time is absolute rather than an offset from the scan start"},
+            {"preprocess.time_field_nsec", Kind::kString, kAnyValue,
+             PLUMB_FIELD(preprocess.time_field_nsec), Role::kCanonical,
+             "nanosecond field of a split absolute time (time_field holds the seconds), e.g. "
+             "time_nsec; empty: found by name when time_field ends in _sec"},
+            {"preprocess.scan_stamp", Kind::kChoice, kAnyValue, PLUMB_FIELD(preprocess.scan_stamp),
+             Role::kCanonical,
+             "how the header stamp relates to the points: auto (per-point times from the header "
+             "stamp), first_point, last_point, absolute (scan starts at the earliest absolute "
+             "point time, header not used)",
+             "auto|first_point|last_point|absolute"},
             {"preprocess.point_filter_num", Kind::kInt, closed(1, 1000),
              PLUMB_FIELD(preprocess.point_filter_num), Role::kCanonical, "keep every n-th point"},
             {"preprocess.filter_size_surf", Kind::kDouble, closed(0, 100),
@@ -741,6 +764,12 @@ bool check_cross(const PlumbConfig& c, const std::map<std::string, KeyLocation>&
             "expected 0 (no downsampling) or a leaf >= " + format_number(kMinLeafM) + " m, got " +
                 format_number(pre.filter_size_surf_m),
             err);
+    }
+    if (!pre.time_field_nsec.empty() && pre.time_field.empty()) {
+        return cc.fail({"preprocess.time_field_nsec", "preprocess.time_field"},
+                       "a split time needs preprocess.time_field too (the seconds field, e.g. "
+                       "time_sec)",
+                       err);
     }
     const core::EstimatorConfig& est = c.estimator;
     if (!est.proxy.enabled && (est.proxy.null_gravity || est.proxy.null_bias_acc)) {

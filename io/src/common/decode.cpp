@@ -164,7 +164,177 @@ bool finish_times(double min_offset_s, double max_offset_s, double limit_s,
     return true;
 }
 
+// The scan's start and the points' times for the non-auto stamp conventions: every time is
+// moved so that the earliest point is at 0, and the start is `start_s`.
+bool finish_times_shifted(double min_rel_s, double max_rel_s, double limit_s, double start_s,
+                          const std::string& topic, double stamp_s, const std::string& unit_hint,
+                          core::Scan* out, Diagnostics* diag) {
+    if (max_rel_s - min_rel_s > limit_s) {
+        diag->reject(kCloudTimeOutOfRange, topic, stamp_s,
+                     "per-point times span " + std::to_string(max_rel_s - min_rel_s) +
+                         " s, more than " + std::to_string(limit_s) + " s for one sweep" +
+                         unit_hint);
+        return false;
+    }
+    const float shift = static_cast<float>(min_rel_s);
+    for (auto& p : out->points) p.time_s = std::max(0.0F, p.time_s - shift);
+    out->start_stamp_s = start_s;
+    out->duration_s = std::max(0.0, max_rel_s - min_rel_s);
+    return true;
+}
+
+const PointField* find_field(const PointCloud2Msg& msg, const std::string& name) {
+    const auto it = std::find_if(msg.fields.begin(), msg.fields.end(),
+                                 [&](const PointField& f) { return f.name == name; });
+    return it == msg.fields.end() ? nullptr : &*it;
+}
+
+bool is_integer_32(std::uint8_t datatype) {
+    return datatype == static_cast<std::uint8_t>(PointFieldType::kInt32) ||
+           datatype == static_cast<std::uint8_t>(PointFieldType::kUint32);
+}
+
+bool is_integer_type(std::uint8_t datatype) {
+    return datatype >= static_cast<std::uint8_t>(PointFieldType::kInt8) &&
+           datatype <= static_cast<std::uint8_t>(PointFieldType::kUint32);
+}
+
+bool ends_with(const std::string& s, const char* suffix) {
+    const std::size_t n = std::strlen(suffix);
+    return s.size() >= n && s.compare(s.size() - n, n, suffix) == 0;
+}
+
+// The value of `f` in the first point, when the message holds one (detection runs before the
+// size checks); NaN otherwise.
+double first_point_value(const PointCloud2Msg& msg, const PointField& f) {
+    const std::uint32_t size = field_type_size(f.datatype);
+    if (size == 0 || static_cast<std::uint64_t>(f.offset) + size > msg.point_step ||
+        msg.data.size() < static_cast<std::size_t>(f.offset) + size) {
+        return std::numeric_limits<double>::quiet_NaN();
+    }
+    return read_value(msg.data.data() + f.offset, f.datatype);
+}
+
+// Absolute float seconds are epoch-like; no sweep's offset comes near this.
+constexpr double kAbsoluteTimeThresholdS = 1e6;
+
+const char* unit_name(TimeUnit unit) {
+    switch (unit) {
+        case TimeUnit::kSecond:
+            return "s";
+        case TimeUnit::kMillisecond:
+            return "ms";
+        case TimeUnit::kMicrosecond:
+            return "us";
+        case TimeUnit::kNanosecond:
+            return "ns";
+    }
+    return "s";
+}
+
+const char* scan_stamp_name(ScanStamp s) {
+    switch (s) {
+        case ScanStamp::kAuto:
+            return "auto";
+        case ScanStamp::kFirstPoint:
+            return "first_point";
+        case ScanStamp::kLastPoint:
+            return "last_point";
+        case ScanStamp::kAbsolute:
+            return "absolute";
+    }
+    return "auto";
+}
+
 }  // namespace
+
+PointTimeLayout detect_point_time(const PointCloud2Msg& msg, const PreprocessConfig& cfg) {
+    PointTimeLayout l;
+    l.scan_stamp = cfg.scan_stamp_convention();
+    const std::string name =
+        cfg.time_field.empty() ? default_time_field(cfg.lidar_type) : cfg.time_field;
+    if (const PointField* f = find_field(msg, name)) {
+        l.field = name;
+        l.datatype = f->datatype;
+        l.unit = cfg.timestamp_unit;
+        std::string nsec = cfg.time_field_nsec;
+        if (nsec.empty() && ends_with(name, "_sec")) {
+            const std::string candidate = name.substr(0, name.size() - 4) + "_nsec";
+            if (find_field(msg, candidate) != nullptr) nsec = candidate;
+        }
+        if (!nsec.empty()) {
+            l.nsec_field = nsec;
+            l.encoding = find_field(msg, nsec) != nullptr ? PointTimeEncoding::kSplit
+                                                          : PointTimeEncoding::kNone;
+            return l;
+        }
+        l.encoding = cfg.time_absolute || cfg.lidar_type == LidarType::kHesai
+                         ? PointTimeEncoding::kAbsolute
+                         : PointTimeEncoding::kOffset;
+        return l;
+    }
+    if (cfg.time_field.empty()) {
+        // The type's default field is absent: the names drivers use, unit from the type.
+        for (const char* candidate : {"time", "t", "offset_time", "timestamp"}) {
+            const PointField* f = find_field(msg, candidate);
+            if (f == nullptr) continue;
+            if (is_float_type(f->datatype)) {
+                l.unit = TimeUnit::kSecond;
+                l.encoding = std::abs(first_point_value(msg, *f)) > kAbsoluteTimeThresholdS
+                                 ? PointTimeEncoding::kAbsolute
+                                 : PointTimeEncoding::kOffset;
+            } else if (is_integer_32(f->datatype)) {
+                l.unit = TimeUnit::kNanosecond;
+                l.encoding = PointTimeEncoding::kOffset;
+            } else {
+                continue;  // 8/16-bit integers cannot hold a sweep's time in any unit we know
+            }
+            l.field = candidate;
+            l.datatype = f->datatype;
+            l.detected = true;
+            return l;
+        }
+        const PointField* sec = find_field(msg, "time_sec");
+        const PointField* nsec = find_field(msg, "time_nsec");
+        if (sec != nullptr && nsec != nullptr && is_integer_type(sec->datatype) &&
+            is_integer_type(nsec->datatype)) {
+            l.encoding = PointTimeEncoding::kSplit;
+            l.field = "time_sec";
+            l.nsec_field = "time_nsec";
+            l.datatype = sec->datatype;
+            l.detected = true;
+            return l;
+        }
+    }
+    l.field = name;  // for the message: the field that was looked for
+    return l;
+}
+
+std::string describe_point_time(const PointTimeLayout& l, const PreprocessConfig& cfg) {
+    const std::string looked_for =
+        cfg.time_field.empty() ? default_time_field(cfg.lidar_type) : cfg.time_field;
+    std::string text = "per-point time: ";
+    switch (l.encoding) {
+        case PointTimeEncoding::kNone:
+            text += "none (no field '" + l.field + "'" +
+                    (l.nsec_field.empty() ? std::string() : " + '" + l.nsec_field + "'") + ")";
+            break;
+        case PointTimeEncoding::kOffset:
+        case PointTimeEncoding::kAbsolute:
+            text += l.field + " (" + field_type_name(l.datatype) + ", " + unit_name(l.unit) +
+                    (l.encoding == PointTimeEncoding::kOffset ? ", offset from the header stamp)"
+                                                              : ", absolute)");
+            break;
+        case PointTimeEncoding::kSplit:
+            text += l.field + " (" + field_type_name(l.datatype) + ", s) + " + l.nsec_field +
+                    " (ns), absolute";
+            break;
+    }
+    if (l.detected) text += ", detected (the cloud has no field '" + looked_for + "')";
+    text += "; scan stamp: ";
+    text += scan_stamp_name(l.scan_stamp);
+    return text;
+}
 
 std::string default_time_field(LidarType type) {
     switch (type) {
@@ -187,7 +357,7 @@ double max_scan_duration_s(const PreprocessConfig& cfg) {
 
 bool decode_pointcloud2(const PointCloud2Msg& msg, const PreprocessConfig& cfg,
                         const std::string& topic, core::Scan* out, Diagnostics* diag,
-                        bool allow_missing_time) {
+                        bool allow_missing_time, PointTimeLayout* layout) {
     const double stamp_s = msg.header.stamp_s();
     out->points.clear();
     out->start_stamp_s = stamp_s;
@@ -222,12 +392,17 @@ bool decode_pointcloud2(const PointCloud2Msg& msg, const PreprocessConfig& cfg,
         return false;
     }
 
-    const std::string time_name =
-        cfg.time_field.empty() ? default_time_field(cfg.lidar_type) : cfg.time_field;
-    FieldAccess fx, fy, fz, fi, fr, ft;
+    PointTimeLayout local_layout;
+    PointTimeLayout& lay = layout != nullptr ? *layout : local_layout;
+    lay = detect_point_time(msg, cfg);
+    const bool has_time = lay.encoding != PointTimeEncoding::kNone;
+    FieldAccess fx, fy, fz, fi, fr, ft, fn;
     if (!locate(msg, "x", topic, diag, &fx) || !locate(msg, "y", topic, diag, &fy) ||
         !locate(msg, "z", topic, diag, &fz) || !locate(msg, "intensity", topic, diag, &fi) ||
-        !locate(msg, "ring", topic, diag, &fr) || !locate(msg, time_name, topic, diag, &ft)) {
+        !locate(msg, "ring", topic, diag, &fr) ||
+        (has_time && !locate(msg, lay.field, topic, diag, &ft)) ||
+        (lay.encoding == PointTimeEncoding::kSplit &&
+         !locate(msg, lay.nsec_field, topic, diag, &fn))) {
         return false;
     }
     if (!fx.present || !fy.present || !fz.present) {
@@ -240,21 +415,52 @@ bool decode_pointcloud2(const PointCloud2Msg& msg, const PreprocessConfig& cfg,
                      "x, y, z must be float32 or float64; fields are: " + list_fields(msg));
         return false;
     }
-    if (!ft.present) {
+    const ScanStamp convention = lay.scan_stamp;
+    if (!has_time) {
         if (!allow_missing_time) {
+            const std::string wanted = lay.nsec_field.empty()
+                                           ? "'" + lay.field + "'"
+                                           : "'" + lay.field + "' + '" + lay.nsec_field + "'";
             diag->reject(kCloudMissingTimeField, topic, stamp_s,
-                         "no per-point time field '" + time_name +
-                             "' (fields: " + list_fields(msg) +
+                         "no per-point time field " + wanted + " (fields: " + list_fields(msg) +
                              "); set preprocess.time_field, or estimator.deskew_yaw_fallback "
                              "to accept scans without deskew");
             return false;
         }
         diag->count(kCloudNoPointTime);
         out->has_point_time = false;
+    } else if (convention == ScanStamp::kAbsolute && lay.encoding == PointTimeEncoding::kOffset) {
+        diag->reject(kCloudTimeLayoutMismatch, topic, stamp_s,
+                     "preprocess.scan_stamp is absolute but the per-point time '" + lay.field +
+                         "' is an offset; use auto, first_point or last_point, or set "
+                         "preprocess.time_absolute if it is an absolute time");
+        return false;
     }
 
-    const bool absolute = cfg.time_absolute || cfg.lidar_type == LidarType::kHesai;
-    const double scale_s = unit_scale_s(cfg.timestamp_unit);
+    // Point times are taken relative to a reference: the header stamp, or for the absolute
+    // convention the first point's own time (the header may be zero), so that float offsets
+    // keep their precision. Split pairs are subtracted in integers first.
+    const double scale_s = unit_scale_s(lay.unit);
+    std::int64_t ref_ns = msg.header.stamp_ns;
+    double ref_s = stamp_s;
+    if (has_time && convention == ScanStamp::kAbsolute) {
+        const std::uint8_t* p0 = msg.data.data();
+        if (lay.encoding == PointTimeEncoding::kSplit) {
+            const double sec = read_value(p0 + ft.offset, ft.datatype);
+            const double nsec = read_value(p0 + fn.offset, fn.datatype);
+            if (std::isfinite(sec) && std::isfinite(nsec)) {
+                ref_ns =
+                    static_cast<std::int64_t>(sec) * 1000000000LL + static_cast<std::int64_t>(nsec);
+            }
+            ref_s = static_cast<double>(ref_ns) * 1e-9;
+        } else {
+            const double t0 = read_value(p0 + ft.offset, ft.datatype) * scale_s;
+            if (std::isfinite(t0)) ref_s = t0;
+        }
+    }
+    const double ref_sec = std::floor(static_cast<double>(ref_ns) * 1e-9);
+    const double ref_nsec =
+        static_cast<double>(ref_ns - static_cast<std::int64_t>(ref_sec) * 1000000000LL);
     double min_offset_s = std::numeric_limits<double>::infinity();
     double max_offset_s = -std::numeric_limits<double>::infinity();
     std::uint64_t nonfinite = 0;
@@ -267,9 +473,19 @@ bool decode_pointcloud2(const PointCloud2Msg& msg, const PreprocessConfig& cfg,
             const double y = read_value(p + fy.offset, fy.datatype);
             const double z = read_value(p + fz.offset, fz.datatype);
             double offset_s = 0.0;
-            if (ft.present) {
-                const double t = read_value(p + ft.offset, ft.datatype) * scale_s;
-                offset_s = absolute ? t - stamp_s : t;
+            switch (lay.encoding) {
+                case PointTimeEncoding::kNone:
+                    break;
+                case PointTimeEncoding::kOffset:
+                    offset_s = read_value(p + ft.offset, ft.datatype) * scale_s;
+                    break;
+                case PointTimeEncoding::kAbsolute:
+                    offset_s = read_value(p + ft.offset, ft.datatype) * scale_s - ref_s;
+                    break;
+                case PointTimeEncoding::kSplit:
+                    offset_s = (read_value(p + ft.offset, ft.datatype) - ref_sec) +
+                               (read_value(p + fn.offset, fn.datatype) - ref_nsec) * 1e-9;
+                    break;
             }
             if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z) ||
                 !std::isfinite(offset_s)) {
@@ -297,11 +513,24 @@ bool decode_pointcloud2(const PointCloud2Msg& msg, const PreprocessConfig& cfg,
         })) {
         return false;
     }
-    const std::string hint = ", check preprocess.timestamp_unit (" +
-                             std::to_string(static_cast<int>(cfg.timestamp_unit)) +
-                             ") and time_absolute for field '" + time_name + "'";
-    return finish_times(min_offset_s, max_offset_s, max_scan_duration_s(cfg), topic, stamp_s, hint,
-                        out, diag);
+    const std::string hint = ", check " + describe_point_time(lay, cfg) +
+                             " (preprocess.timestamp_unit, time_absolute, scan_stamp)";
+    const double limit_s = max_scan_duration_s(cfg);
+    switch (has_time ? convention : ScanStamp::kAuto) {
+        case ScanStamp::kAuto:
+            break;
+        case ScanStamp::kFirstPoint:
+            return finish_times_shifted(min_offset_s, max_offset_s, limit_s, stamp_s, topic,
+                                        stamp_s, hint, out, diag);
+        case ScanStamp::kLastPoint:
+            return finish_times_shifted(min_offset_s, max_offset_s, limit_s,
+                                        stamp_s - (max_offset_s - min_offset_s), topic, stamp_s,
+                                        hint, out, diag);
+        case ScanStamp::kAbsolute:
+            return finish_times_shifted(min_offset_s, max_offset_s, limit_s, ref_s + min_offset_s,
+                                        topic, stamp_s, hint, out, diag);
+    }
+    return finish_times(min_offset_s, max_offset_s, limit_s, topic, stamp_s, hint, out, diag);
 }
 
 bool decode_livox(const LivoxCustomMsg& msg, const std::string& topic, core::Scan* out,

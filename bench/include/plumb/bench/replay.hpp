@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "plumb/core/initializer.hpp"
 #include "plumb/io/config.hpp"
 #include "plumb/io/expected.hpp"
 #include "plumb/io/modifiers.hpp"
@@ -50,6 +51,17 @@ struct ReplaySummary {
     double acc_scale = 1.0;     // factor applied to every accelerometer sample
     bool init_gave_up = false;  // never static: initialised anyway after init.give_up_s
     int init_moving_windows = 0;
+    // The static-initialisation result, from the IMU alone (reported whether or not any scan
+    // was processed): samples in the window, mean specific force and its norm, the tilt of the
+    // mean specific force from the IMU z axis, and the mean gyro (the initial gyro bias).
+    bool init_ready = false;
+    int init_samples = 0;
+    double init_acc_norm_mps2 = 0.0;
+    double init_tilt_deg = 0.0;
+    double init_mean_acc_mps2[3] = {0.0, 0.0, 0.0};
+    double init_mean_gyr_radps[3] = {0.0, 0.0, 0.0};
+    // The first kept message of each rejection reason ("reason: topic @ t=... s: detail").
+    std::map<std::string, std::string> rejection_first_message;
     bool has_eval = false;
     double ate_rmse_m = 0.0;
     double rmse_z_m = 0.0;
@@ -61,6 +73,10 @@ struct ReplaySummary {
     std::uint64_t switch_events = 0;
     bool arc_warning = false;  // est/gt path length ratio outside [0.6, 1.6]
 };
+
+// Angle in degrees between the initialiser's mean specific force and the IMU z axis (the
+// platform's tilt when z points up at rest).
+double init_tilt_deg(const core::InitReport& init);
 
 // The arc check of DESIGN.md §3: estimated / reference path length within [0.6, 1.6].
 bool arc_ratio_ok(double est_path_length_m, double gt_path_length_m);

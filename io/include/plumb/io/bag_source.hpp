@@ -8,6 +8,7 @@
 
 #include "plumb/io/bag.hpp"
 #include "plumb/io/config.hpp"
+#include "plumb/io/decode.hpp"
 #include "plumb/io/expected.hpp"
 #include "plumb/io/source.hpp"
 
@@ -20,6 +21,8 @@ inline constexpr const char* kBagTruncated = "bag_truncated";
 inline constexpr const char* kMessageUndecodable = "message_undecodable";
 inline constexpr const char* kGtTopicMissing = "gt_topic_missing";
 inline constexpr const char* kGtNonfinite = "gt_nonfinite";
+inline constexpr const char* kLidarImuClockOffset = "lidar_imu_clock_offset";
+inline constexpr const char* kCloudTimeLayoutChanged = "cloud_time_layout_changed";  // counted
 
 class BagSource : public Source {
   public:
@@ -32,13 +35,20 @@ class BagSource : public Source {
                                                      const PlumbConfig& cfg);
 
     // Skips and counts, with topic and stamp: undecodable messages, IMU stamps that do not
-    // increase (duplicates or going back), LiDAR scan starts that do not increase, and the
-    // decoders' rejections. A read failure part-way through ends the stream with kBagTruncated.
+    // increase (duplicates or going back), LiDAR scan starts that do not increase (the first
+    // message says which option takes the bag's record time instead), scans more than one scan
+    // period away from the newest IMU sample (kLidarImuClockOffset: the two clocks disagree; the
+    // message names the offset seen and the option to set), and the decoders' rejections. A read
+    // failure part-way through ends the stream with kBagTruncated. Stamps come from the headers,
+    // or from the record time for a topic whose common.lid_stamp / common.imu_stamp says so.
     bool next(SourceEvent* event) override;
     const Diagnostics& diagnostics() const override { return diag_; }
     std::string describe() const override;
 
     bool lidar_is_livox() const { return lidar_is_livox_; }
+    // The per-point time layout of the last decoded PointCloud2 (the first cloud's right after
+    // open, which describe() also names).
+    const PointTimeLayout& point_time_layout() const { return layout_; }
     // Events delivered so far, per kind.
     std::uint64_t imu_count() const { return imu_count_; }
     std::uint64_t scan_count() const { return scan_count_; }
@@ -51,6 +61,9 @@ class BagSource : public Source {
     bool handle_imu(const BagMessage& m, SourceEvent* event);
     bool handle_lidar(const BagMessage& m, SourceEvent* event);
     bool handle_ground_truth(const BagMessage& m, SourceEvent* event);
+    bool clock_offset_ok(const core::Scan& scan, const std::string& topic,
+                         const std::string& stamp_hint_text);
+    void peek_point_time();
 
     BagReader reader_;
     PlumbConfig cfg_;
@@ -64,6 +77,8 @@ class BagSource : public Source {
     bool ended_ = false;
     double last_imu_stamp_s_ = -1.0;
     double last_scan_stamp_s_ = -1.0;
+    PointTimeLayout layout_;
+    bool have_layout_ = false;
     std::uint64_t imu_count_ = 0;
     std::uint64_t scan_count_ = 0;
     std::uint64_t gt_count_ = 0;

@@ -23,11 +23,34 @@ enum class LidarType : int { kLivox = 1, kVelodyne = 2, kOuster = 3, kHesai = 4,
 // FAST-LIO2's preprocess.timestamp_unit numbering: 0 s, 1 ms, 2 us, 3 ns.
 enum class TimeUnit : int { kSecond = 0, kMillisecond = 1, kMicrosecond = 2, kNanosecond = 3 };
 
+// Where a recorded message's stamp comes from: its header (the sensor's clock, the default), or
+// the bag's record time (the recording host's clock at arrival), for drivers that leave header
+// stamps zero or not increasing. Live DDS input always uses the header.
+enum class StampSource : int { kHeader = 0, kRecordTime = 1 };
+
 struct CommonConfig {
     std::string lid_topic = "/velodyne_points";  // LiDAR topic (bag) or DDS topic suffix
     std::string imu_topic = "/imu/data";
     std::string gt_topic;                     // optional ground truth (PoseStamped/Odometry)
     double time_offset_lidar_to_imu_s = 0.0;  // added to LiDAR stamps
+    std::string lid_stamp = "header";         // "header" | "record_time" (StampSource)
+    std::string imu_stamp = "header";         // "header" | "record_time" (StampSource)
+
+    StampSource lid_stamp_source() const { return parse_stamp_source(lid_stamp); }
+    StampSource imu_stamp_source() const { return parse_stamp_source(imu_stamp); }
+    static StampSource parse_stamp_source(const std::string& name) {
+        return name == "record_time" ? StampSource::kRecordTime : StampSource::kHeader;
+    }
+};
+
+// How a PointCloud2's header stamp relates to its points (preprocess.scan_stamp).
+enum class ScanStamp : int {
+    kAuto = 0,        // per-point times are relative to the header stamp; a negative one moves
+                      // the scan start back (drivers that stamp the end with negative offsets)
+    kFirstPoint = 1,  // the header stamp is the time of the earliest point
+    kLastPoint = 2,   // the header stamp is the time of the latest point (Luminar)
+    kAbsolute = 3,    // per-point times are absolute; the scan starts at the earliest point and
+                      // the header stamp is not used (zero or meaningless header stamps)
 };
 
 struct PreprocessConfig {
@@ -37,6 +60,15 @@ struct PreprocessConfig {
     TimeUnit timestamp_unit = TimeUnit::kSecond;  // unit of the per-point time field
     std::string time_field;                       // empty: the type's default (time, t, timestamp)
     bool time_absolute = false;       // per-point time is absolute (Hesai) rather than an offset
+    std::string time_field_nsec;      // nanosecond field of a split pair (time_field = seconds)
+    std::string scan_stamp = "auto";  // auto | first_point | last_point | absolute (ScanStamp)
+
+    ScanStamp scan_stamp_convention() const {
+        if (scan_stamp == "first_point") return ScanStamp::kFirstPoint;
+        if (scan_stamp == "last_point") return ScanStamp::kLastPoint;
+        if (scan_stamp == "absolute") return ScanStamp::kAbsolute;
+        return ScanStamp::kAuto;
+    }
     double blind_m = 0.5;             // points closer than this are dropped
     int point_filter_num = 2;         // keep every n-th point (FAST-LIO2)
     double filter_size_surf_m = 0.5;  // input VoxelGrid leaf
