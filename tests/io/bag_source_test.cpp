@@ -58,6 +58,15 @@ ImuMsg imu_at(std::int64_t stamp_ns, double gz = 0.1) {
     return encode_imu(s, header_at(stamp_ns, "imu"));
 }
 
+// An Ouster cloud whose time field is renamed to a name no driver uses: a cloud without time.
+PointCloud2Msg without_time(const core::Scan& scan, const Header& header) {
+    PointCloud2Msg msg = encode_ouster(scan, header);
+    for (auto& f : msg.fields) {
+        if (f.name == "t") f.name = "tick";
+    }
+    return msg;
+}
+
 PlumbConfig velodyne_config() {
     PlumbConfig cfg;
     cfg.common.lid_topic = "/velodyne_points";
@@ -289,9 +298,9 @@ TEST(BagSource, BadCloudsAreSkippedAndCounted) {
             ASSERT_TRUE(w->write("/imu/data", imu_at(kT0 + i * 10 * kMs)).ok());
         ASSERT_TRUE(
             w->write("/velodyne_points", encode_velodyne(sweep(0), header_at(kT0 + 1))).ok());
-        // No "time" field (an Ouster cloud read with a Velodyne config).
+        // No time field under any name a driver uses (an Ouster `t` would be detected).
         ASSERT_TRUE(
-            w->write("/velodyne_points", encode_ouster(sweep(1), header_at(kT0 + 100 * kMs))).ok());
+            w->write("/velodyne_points", without_time(sweep(1), header_at(kT0 + 100 * kMs))).ok());
         // Three NaN points.
         core::Scan nan_scan = sweep(2);
         for (int i : {3, 30, 60}) nan_scan.points[i].x_m = std::numeric_limits<float>::quiet_NaN();
@@ -337,7 +346,7 @@ TEST(BagSource, DeskewFallbackDeliversCloudsWithoutTime) {
         auto w = BagWriter::open(path);
         ASSERT_TRUE(w.ok());
         ASSERT_TRUE(w->write("/imu/data", imu_at(kT0)).ok());
-        ASSERT_TRUE(w->write("/velodyne_points", encode_ouster(sweep(0), header_at(kT0 + 1))).ok());
+        ASSERT_TRUE(w->write("/velodyne_points", without_time(sweep(0), header_at(kT0 + 1))).ok());
     }
     PlumbConfig cfg = velodyne_config();
     cfg.estimator.deskew_yaw_fallback = true;

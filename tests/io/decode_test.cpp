@@ -284,8 +284,10 @@ TEST(Decode, NegativeOffsetsMoveTheStartBack) {
 
 TEST(Decode, MissingTimeFieldIsRejectedUnlessAllowed) {
     const PointCloud2Msg msg = encode_velodyne(make_scan(), make_header());
-    // An Ouster config looks for "t", which a Velodyne cloud does not have.
-    const PreprocessConfig cfg = config_for(LidarType::kOuster, TimeUnit::kNanosecond);
+    // An Ouster config named "t", which a Velodyne cloud does not have (a named field is never
+    // replaced by detection; point_time_test covers the detection when none is named).
+    PreprocessConfig cfg = config_for(LidarType::kOuster, TimeUnit::kNanosecond);
+    cfg.time_field = "t";
     core::Scan out;
     Diagnostics diag;
     EXPECT_FALSE(decode_pointcloud2(msg, cfg, kTopic, &out, &diag));

@@ -120,9 +120,12 @@ BagSource::BagSource(BagReader reader, const PlumbConfig& cfg)
 // The first cloud's per-point time layout, said once in describe() (which replay and plumbd
 // print before the run) so that a user sees what was chosen without reading every scan.
 void BagSource::peek_point_time() {
+    // A reader of its own: the stream's reader must not have read (and cached) any chunk yet.
+    auto reader = BagReader::open(reader_.path());
+    if (!reader) return;
     PointCloud2Msg first;
     bool found = false;
-    const Status st = reader_.visit({cfg_.common.lid_topic}, [&](const BagMessage& m) {
+    const Status st = reader->visit({cfg_.common.lid_topic}, [&](const BagMessage& m) {
         found = m.to_pointcloud2(&first);
         return false;  // the first message only
     });
@@ -237,7 +240,7 @@ bool BagSource::handle_lidar(const BagMessage& m, SourceEvent* event) {
         return false;
     }
     last_scan_stamp_s_ = stamp_s;
-    if (imu_count_ > 0 &&
+    if (imu_count_ > 0 && !clocks_agree_ &&
         !clock_offset_ok(
             event->scan, m.topic(),
             record_time ? std::string() : stamp_hint(header_stamp_ns, "common.lid_stamp"))) {
@@ -251,7 +254,9 @@ bool BagSource::handle_lidar(const BagMessage& m, SourceEvent* event) {
 // A scan whose time span lies more than one scan period before or after the newest IMU sample
 // cannot be on the IMU's clock: in record order the two streams arrive together, so the
 // estimator would wait for IMU that never comes, or find the scan older than its whole buffer,
-// and never initialise. Refused, with the offset seen and what to set.
+// and never initialise. Refused, with the offset seen and what to set. A clock offset is there
+// from the start, so the check runs until the first scan that agrees with the IMU: a later IMU
+// outage is the estimator's to handle (extrapolation, correction gap), not a clock problem.
 bool BagSource::clock_offset_ok(const core::Scan& scan, const std::string& topic,
                                 const std::string& stamp_hint_text) {
     const double period_s = 1.0 / cfg_.preprocess.scan_rate_hz;
@@ -263,6 +268,7 @@ bool BagSource::clock_offset_ok(const core::Scan& scan, const std::string& topic
     } else if (last_imu_stamp_s_ - end_s > period_s) {
         offset_s = end_s - last_imu_stamp_s_;
     } else {
+        clocks_agree_ = true;
         return true;
     }
     const double suggested_s = cfg_.common.time_offset_lidar_to_imu_s - offset_s;

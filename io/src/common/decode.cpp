@@ -516,6 +516,18 @@ bool decode_pointcloud2(const PointCloud2Msg& msg, const PreprocessConfig& cfg,
     const std::string hint = ", check " + describe_point_time(lay, cfg) +
                              " (preprocess.timestamp_unit, time_absolute, scan_stamp)";
     const double limit_s = max_scan_duration_s(cfg);
+    const bool absolute_times =
+        lay.encoding == PointTimeEncoding::kAbsolute || lay.encoding == PointTimeEncoding::kSplit;
+    if (absolute_times && convention == ScanStamp::kAuto &&
+        std::max(std::abs(min_offset_s), std::abs(max_offset_s)) > limit_s) {
+        // Absolute point times far from the header: a zero or foreign-clock header stamp.
+        diag->reject(kCloudTimeOutOfRange, topic, stamp_s,
+                     "absolute per-point times are " + std::to_string(min_offset_s) +
+                         " s from the header stamp, more than " + std::to_string(limit_s) +
+                         " s for one sweep; set preprocess.scan_stamp: absolute to start the "
+                         "scan at its earliest point and not use the header stamp");
+        return false;
+    }
     switch (has_time ? convention : ScanStamp::kAuto) {
         case ScanStamp::kAuto:
             break;

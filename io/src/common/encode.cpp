@@ -121,6 +121,29 @@ PointCloud2Msg encode_hesai(const core::Scan& scan, const Header& header) {
     return msg;
 }
 
+PointCloud2Msg encode_luminar(const core::Scan& scan, const Header& header) {
+    PointCloud2Msg msg = make_cloud(scan, header, 16,
+                                    {make_field("time_sec", 20, PointFieldType::kUint32),
+                                     make_field("time_nsec", 24, PointFieldType::kUint32),
+                                     make_field("laser_id", 28, PointFieldType::kUint16)},
+                                    32);
+    // Absolute point times in integer ns, split; the header is stamped at the latest point.
+    std::int64_t last_ns = header.stamp_ns;
+    std::uint8_t* p = msg.data.data();
+    for (const auto& pt : scan.points) {
+        const std::int64_t t_ns =
+            header.stamp_ns + static_cast<std::int64_t>(std::llround(pt.time_s * 1e9));
+        last_ns = std::max(last_ns, t_ns);
+        store_xyzi(p, pt, 16);
+        store(p + 20, static_cast<std::uint32_t>(t_ns / 1000000000LL));
+        store(p + 24, static_cast<std::uint32_t>(t_ns % 1000000000LL));
+        store(p + 28, pt.ring);
+        p += msg.point_step;
+    }
+    msg.header.stamp_ns = last_ns;
+    return msg;
+}
+
 LivoxCustomMsg encode_livox(const core::Scan& scan, const Header& header) {
     LivoxCustomMsg msg;
     msg.header = header;

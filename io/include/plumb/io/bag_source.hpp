@@ -37,10 +37,11 @@ class BagSource : public Source {
     // Skips and counts, with topic and stamp: undecodable messages, IMU stamps that do not
     // increase (duplicates or going back), LiDAR scan starts that do not increase (the first
     // message says which option takes the bag's record time instead), scans more than one scan
-    // period away from the newest IMU sample (kLidarImuClockOffset: the two clocks disagree; the
-    // message names the offset seen and the option to set), and the decoders' rejections. A read
-    // failure part-way through ends the stream with kBagTruncated. Stamps come from the headers,
-    // or from the record time for a topic whose common.lid_stamp / common.imu_stamp says so.
+    // period away from the newest IMU sample until one is not (kLidarImuClockOffset: the two
+    // clocks disagree; the message names the offset seen and the option to set), and the decoders'
+    // rejections. A read failure part-way through ends the stream with kBagTruncated. Stamps come
+    // from the headers, or from the record time for a topic whose common.lid_stamp /
+    // common.imu_stamp says so.
     bool next(SourceEvent* event) override;
     const Diagnostics& diagnostics() const override { return diag_; }
     std::string describe() const override;
@@ -79,6 +80,7 @@ class BagSource : public Source {
     double last_scan_stamp_s_ = -1.0;
     PointTimeLayout layout_;
     bool have_layout_ = false;
+    bool clocks_agree_ = false;  // a scan was within one scan period of the newest IMU sample
     std::uint64_t imu_count_ = 0;
     std::uint64_t scan_count_ = 0;
     std::uint64_t gt_count_ = 0;

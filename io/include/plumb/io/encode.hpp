@@ -12,6 +12,10 @@
 // - Hesai (HesaiLidar ROS1 PPoint, 16-byte aligned PCL struct): x 0, y 4, z 8 float32 (+4 pad),
 //   intensity 16 float32 (+4 pad), timestamp 24 float64 (absolute s), ring 32 uint16;
 //   point_step 48.
+// - Luminar (as its ROS1 driver writes it): x 0, y 4, z 8 float32 (+4 pad), intensity 16
+//   float32, time_sec 20 uint32, time_nsec 24 uint32 (absolute time of the point, split),
+//   laser_id 28 uint16 (= ring) (+2 pad); point_step 32. The point times are the given header
+//   stamp plus time_s; the header is then stamped at the LATEST point, as the driver does.
 // - Livox CustomMsg: timebase = header stamp, offset_time ns from it, x y z, reflectivity =
 //   intensity clamped to [0, 255], tag 0x10 (normal return, as FAST-LIO2 accepts), line = ring.
 #pragma once
@@ -24,6 +28,7 @@ namespace plumb::io {
 PointCloud2Msg encode_velodyne(const core::Scan& scan, const Header& header);
 PointCloud2Msg encode_ouster(const core::Scan& scan, const Header& header);
 PointCloud2Msg encode_hesai(const core::Scan& scan, const Header& header);
+PointCloud2Msg encode_luminar(const core::Scan& scan, const Header& header);
 LivoxCustomMsg encode_livox(const core::Scan& scan, const Header& header);
 // Orientation is marked as not provided (orientation_covariance[0] = -1, REP 145); covariances
 // otherwise zero ("unknown").
