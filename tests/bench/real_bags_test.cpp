@@ -49,7 +49,7 @@ TEST_F(RealRadarBag, StaticInitialisationFromTheImuAlone) {
     ASSERT_TRUE(config.ok()) << config.error();
     auto source = io::BagSource::open(kBag, *config);
     ASSERT_TRUE(source.ok()) << source.error();
-    test::TempDir dir("real_radar_init");
+    plumb::test::TempDir dir("real_radar_init");
     ReplayOptions opt;
     opt.input_path = kBag;
     opt.out_dir = dir / "run";
@@ -89,7 +89,7 @@ TEST_F(RealRadarBag, StaticInitialisationFromTheImuAlone) {
 
 // `plumb replay` with --set options added one at a time, as the previous refusal says.
 TEST_F(RealRadarBag, ReplayAsANewUserGetsPastTheStampProblems) {
-    test::TempDir dir("real_radar_cli");
+    plumb::test::TempDir dir("real_radar_cli");
     auto replay = [&](const std::string& run, const std::vector<std::string>& extra) {
         std::vector<std::string> args = {"replay", kBag,      "--config",      kConfig,
                                          "--out",  dir / run, "--no-progress", "--no-timing"};
