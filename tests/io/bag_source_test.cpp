@@ -420,3 +420,125 @@ TEST(BagSource, DamageFoundWhileReadingEndsTheStreamCounted) {
 
 }  // namespace
 }  // namespace plumb::io
+
+namespace plumb::io {
+namespace {
+
+// 1 s at 100 Hz IMU and 10 Hz scans, recorded at the true times; the header stamps are the true
+// times plus `imu_header_offset_ns` (IMU) and either zero or the true times (scans).
+std::string write_clock_bag(const std::string& name, std::int64_t imu_header_offset_ns,
+                            bool zero_scan_stamps) {
+    const std::string path = temp_path(name);
+    auto w = BagWriter::open(path);
+    EXPECT_TRUE(w.ok()) << w.error();
+    for (int i = 0; i < 100; ++i) {
+        const std::int64_t t = kT0 + i * 10 * kMs;
+        EXPECT_TRUE(w->write("/imu/data", imu_at(t + imu_header_offset_ns), t + 1).ok());
+    }
+    for (int k = 0; k < 10; ++k) {
+        const std::int64_t start = kT0 + k * 100 * kMs;
+        const std::int64_t record = start + 100 * kMs;  // arrives at the sweep's end
+        EXPECT_TRUE(w->write("/velodyne_points",
+                             encode_velodyne(sweep(k), header_at(zero_scan_stamps ? 0 : start)),
+                             record)
+                        .ok());
+    }
+    EXPECT_TRUE(w->close().ok());
+    return path;
+}
+
+TEST(BagSource, ZeroScanStampsNameTheRecordTimeOption) {
+    const std::string path = write_clock_bag("zero_stamps.bag", 0, true);
+    PlumbConfig cfg = velodyne_config();
+    {
+        auto source = BagSource::open(path, cfg);
+        ASSERT_TRUE(source.ok()) << source.error();
+        const Drained d = drain(source->get());
+        EXPECT_EQ(d.scans, 0);
+        const Diagnostics& diag = (*source)->diagnostics();
+        // The first zero stamp is far from the IMU clock, the others repeat it.
+        EXPECT_EQ(diag.count_of(kLidarImuClockOffset), 1U);
+        EXPECT_EQ(diag.count_of(kLidarTimeNotIncreasing), 9U);
+        EXPECT_TRUE(has_message(diag,
+                                "duplicate scan start stamp; the header stamps are zero; if this "
+                                "driver's header stamps are not usable, set common.lid_stamp: "
+                                "record_time"));
+    }
+    cfg.common.lid_stamp = "record_time";
+    auto source = BagSource::open(path, cfg);
+    ASSERT_TRUE(source.ok()) << source.error();
+    EXPECT_NE((*source)->describe().find("lidar stamps: bag record time"), std::string::npos);
+    const Drained d = drain(source->get());
+    EXPECT_EQ(d.scans, 10);
+    EXPECT_EQ((*source)->diagnostics().total(), 0U);
+    int k = 0;
+    for (const auto& e : d.events) {
+        if (e.kind != EventKind::kScan) continue;
+        // The record time stands in for the header stamp: the sweep's end here.
+        EXPECT_NEAR(e.scan.start_stamp_s, (kT0 + k * 100 * kMs + 100 * kMs) * 1e-9, 1e-6);
+        ++k;
+    }
+}
+
+TEST(BagSource, GrossClockOffsetIsRefusedNamingTheOffset) {
+    // IMU headers on a sensor clock 1000.25 s behind the LiDAR's.
+    const std::int64_t offset_ns = -1000250 * kMs;
+    const std::string path = write_clock_bag("clock_offset.bag", offset_ns, false);
+    PlumbConfig cfg = velodyne_config();
+    {
+        auto source = BagSource::open(path, cfg);
+        ASSERT_TRUE(source.ok()) << source.error();
+        const Drained d = drain(source->get());
+        EXPECT_EQ(d.imu, 100);
+        EXPECT_EQ(d.scans, 0);
+        const Diagnostics& diag = (*source)->diagnostics();
+        EXPECT_EQ(diag.count_of(kLidarImuClockOffset), 10U);
+        // The estimate (a scan's end against the newest IMU sample at its arrival) is within one
+        // IMU period of the true 1000.25 s.
+        EXPECT_TRUE(has_message(diag, "the LiDAR clock is 1000.25"));
+        EXPECT_TRUE(has_message(diag, "s ahead of the IMU clock"));
+        EXPECT_TRUE(has_message(diag, "set common.time_offset_lidar_to_imu: -1000.25"));
+    }
+    // Either remedy the message names gets every scan through.
+    PlumbConfig with_offset = cfg;
+    with_offset.common.time_offset_lidar_to_imu_s = -1000.25;
+    PlumbConfig with_record = cfg;
+    with_record.common.imu_stamp = "record_time";
+    for (const PlumbConfig* c : {&with_offset, &with_record}) {
+        auto source = BagSource::open(path, *c);
+        ASSERT_TRUE(source.ok()) << source.error();
+        const Drained d = drain(source->get());
+        EXPECT_EQ(d.scans, 10);
+        EXPECT_EQ(d.imu, 100);
+        EXPECT_EQ((*source)->diagnostics().total(), 0U);
+    }
+    // Within one scan period the clocks count as agreeing (latency, sync error).
+    const std::string near = write_clock_bag("clock_near.bag", -60 * kMs, false);
+    auto source = BagSource::open(near, cfg);
+    ASSERT_TRUE(source.ok()) << source.error();
+    EXPECT_EQ(drain(source->get()).scans, 10);
+}
+
+TEST(BagSource, DescribeNamesTheDetectedPointTimeLayout) {
+    const std::string path = temp_path("luminar_layout.bag");
+    {
+        auto w = BagWriter::open(path);
+        ASSERT_TRUE(w.ok());
+        ASSERT_TRUE(w->write("/imu/data", imu_at(kT0)).ok());
+        ASSERT_TRUE(
+            w->write("/velodyne_points", encode_luminar(sweep(0), header_at(kT0 + 1))).ok());
+    }
+    auto source = BagSource::open(path, velodyne_config());
+    ASSERT_TRUE(source.ok()) << source.error();
+    EXPECT_NE((*source)->describe().find("per-point time: time_sec (uint32, s) + time_nsec (ns), "
+                                         "absolute, detected (the cloud has no field 'time')"),
+              std::string::npos)
+        << (*source)->describe();
+    EXPECT_EQ((*source)->point_time_layout().encoding, PointTimeEncoding::kSplit);
+    const Drained d = drain(source->get());
+    ASSERT_EQ(d.scans, 1);
+    EXPECT_NEAR(d.events.back().scan.duration_s, 0.099, 1e-6);
+}
+
+}  // namespace
+}  // namespace plumb::io

@@ -241,9 +241,10 @@ bool BagSource::handle_lidar(const BagMessage& m, SourceEvent* event) {
     }
     last_scan_stamp_s_ = stamp_s;
     if (imu_count_ > 0 && !clocks_agree_ &&
-        !clock_offset_ok(
-            event->scan, m.topic(),
-            record_time ? std::string() : stamp_hint(header_stamp_ns, "common.lid_stamp"))) {
+        !clock_offset_ok(event->scan, m.topic(),
+                         record_time || header_stamp_ns != 0
+                             ? std::string()
+                             : stamp_hint(header_stamp_ns, "common.lid_stamp"))) {
         return false;
     }
     event->kind = EventKind::kScan;
@@ -263,9 +264,9 @@ bool BagSource::clock_offset_ok(const core::Scan& scan, const std::string& topic
     const double start_s = scan.start_stamp_s;
     const double end_s = start_s + scan.duration_s;
     double offset_s = 0.0;  // LiDAR minus IMU
-    if (start_s - last_imu_stamp_s_ > period_s) {
-        offset_s = start_s - last_imu_stamp_s_;
-    } else if (last_imu_stamp_s_ - end_s > period_s) {
+    // A scan arrives after its end, with the IMU samples up to about then: the end against the
+    // newest IMU stamp estimates the offset.
+    if (start_s - last_imu_stamp_s_ > period_s || last_imu_stamp_s_ - end_s > period_s) {
         offset_s = end_s - last_imu_stamp_s_;
     } else {
         clocks_agree_ = true;
