@@ -5,6 +5,11 @@
 common:
     time_sync_en: false                # plumb has no software time sync; synchronise the clocks (PTP, trigger)
     time_offset_lidar_to_imu: 0.0      # s, added to LiDAR stamps; 0 for sensors on one clock
+    lid_stamp: header                  # scan stamps from the header; record_time: the bag's record time (zero/stuck header stamps)
+    imu_stamp: header                  # IMU stamps from the header; record_time: the bag's record time
+
+preprocess:
+    scan_stamp: auto                   # per-point times from the header stamp; first_point / last_point / absolute for other drivers
 
 mapping:
     filter_size_map: 0.5               # m; on-map downsampling, FAST-LIO2's launch value
