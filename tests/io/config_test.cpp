@@ -479,3 +479,43 @@ TEST(Config, KeyListingCoversTheSchema) {
 
 }  // namespace
 }  // namespace plumb::io
+
+namespace plumb::io {
+namespace {
+
+// The keys that read real recordings: per-point time layout, scan stamp and stamp sources.
+TEST(Config, RealRecordingKeysAreValidated) {
+    const PlumbConfig c = parse_ok(
+        "common:\n  lid_stamp: record_time\n  imu_stamp: header\n"
+        "  time_offset_lidar_to_imu: -338524.908\n"
+        "preprocess:\n  time_field: time_sec\n  time_field_nsec: time_nsec\n"
+        "  scan_stamp: last_point\n");
+    EXPECT_EQ(c.common.lid_stamp_source(), StampSource::kRecordTime);
+    EXPECT_EQ(c.common.imu_stamp_source(), StampSource::kHeader);
+    EXPECT_EQ(c.common.time_offset_lidar_to_imu_s, -338524.908);
+    EXPECT_EQ(c.preprocess.time_field_nsec, "time_nsec");
+    EXPECT_EQ(c.preprocess.scan_stamp_convention(), ScanStamp::kLastPoint);
+    // Defaults: header stamps, auto.
+    const PlumbConfig d = parse_ok("");
+    EXPECT_EQ(d.common.lid_stamp_source(), StampSource::kHeader);
+    EXPECT_EQ(d.common.imu_stamp_source(), StampSource::kHeader);
+    EXPECT_EQ(d.preprocess.scan_stamp_convention(), ScanStamp::kAuto);
+
+    expect_error("common:\n  lid_stamp: bag\n", "common.lid_stamp", 2,
+                 "expected one of header,record_time, got 'bag'");
+    expect_error("preprocess:\n  scan_stamp: end\n", "preprocess.scan_stamp", 2,
+                 "expected one of auto,first_point,last_point,absolute");
+    expect_error("preprocess:\n  time_field_nsec: time_nsec\n", "preprocess.time_field_nsec", 2,
+                 "needs preprocess.time_field too");
+    expect_error("common:\n  time_offset_lidar_to_imu: 2e7\n", "common.time_offset_lidar_to_imu", 2,
+                 "[-1e+07, 1e+07]");
+    // They round-trip through dump_config.
+    const auto back = parse_config(dump_config(c), "dump");
+    ASSERT_TRUE(back.ok()) << back.error();
+    EXPECT_EQ(back->common.lid_stamp, "record_time");
+    EXPECT_EQ(back->preprocess.scan_stamp, "last_point");
+    EXPECT_EQ(back->preprocess.time_field_nsec, "time_nsec");
+}
+
+}  // namespace
+}  // namespace plumb::io
