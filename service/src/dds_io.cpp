@@ -87,9 +87,24 @@ void DdsInput::on_imu(const io::ImuMsg& msg) {
 
 void DdsInput::on_cloud(const io::PointCloud2Msg& msg) {
     take_scan([&] {
-        return io::decode_pointcloud2(msg, config_.preprocess, topics_.lidar, &scan_, &diag_,
-                                      config_.estimator.deskew_yaw_fallback);
+        io::PointTimeLayout layout;
+        const bool ok =
+            io::decode_pointcloud2(msg, config_.preprocess, topics_.lidar, &scan_, &diag_,
+                                   config_.estimator.deskew_yaw_fallback, &layout);
+        if (layout_version_ == 0 || layout != layout_) {
+            layout_ = std::move(layout);
+            ++layout_version_;
+        }
+        return ok;
     });
+}
+
+std::string DdsInput::point_time_note(std::uint64_t* seen) const {
+    std::lock_guard<std::mutex> lock(diag_mutex_);
+    if (layout_version_ == *seen) return {};
+    *seen = layout_version_;
+    return "input: lidar " + topics_.lidar + ": " +
+           io::describe_point_time(layout_, config_.preprocess);
 }
 
 void DdsInput::on_livox(const io::LivoxCustomMsg& msg) {

@@ -12,6 +12,7 @@
 
 #include "plumb/io/config.hpp"
 #include "plumb/io/dds.hpp"
+#include "plumb/io/decode.hpp"
 #include "plumb/io/diagnostics.hpp"
 #include "plumb/io/expected.hpp"
 #include "plumb/service/pipeline.hpp"
@@ -29,6 +30,10 @@ class DdsInput {
     // Bad samples counted by the decoders, the ordering checks and the readers (malformed wire
     // samples), by reason key (a copy, thread-safe).
     io::Diagnostics diagnostics() const;
+    // The per-point time layout of the clouds (decode.hpp), as one log line, when it was found
+    // or changed since the version `*seen` names (which is then updated); empty otherwise. The
+    // edge polls it and logs the line once.
+    std::string point_time_note(std::uint64_t* seen) const;
     std::size_t matched_writers() const;
     bool wait_for_writers(std::size_t n, double timeout_s) const;
     std::string describe() const;
@@ -57,7 +62,9 @@ class DdsInput {
     std::uint64_t nonfinite_counted_ = 0;  // of the decoders' count, already handed on
     double last_imu_stamp_s_ = -1.0;
     double last_scan_stamp_s_ = -1.0;
-    core::Scan scan_;  // decode buffer, reserved once (cloud callback thread)
+    io::PointTimeLayout layout_;        // of the last decoded cloud (under diag_mutex_)
+    std::uint64_t layout_version_ = 0;  // bumped when layout_ changes
+    core::Scan scan_;                   // decode buffer, reserved once (cloud callback thread)
     std::optional<io::DdsReader<io::ImuMsg>> imu_reader_;
     std::optional<io::DdsReader<io::PointCloud2Msg>> cloud_reader_;
     std::optional<io::DdsReader<io::LivoxCustomMsg>> livox_reader_;
