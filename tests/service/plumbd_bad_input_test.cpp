@@ -214,6 +214,12 @@ TEST(PlumbdBadInput, EachBadSampleIsCountedInHealthAndPosesContinue) {
     EXPECT_NE(log.find("input: cloud_nonfinite_points +" + std::to_string(tmpl.width)),
               std::string::npos)
         << log;
+    // The per-point time layout is logged (once per change; the cloud without a time field
+    // comes and goes between two polls, so it need not appear).
+    EXPECT_NE(log.find("input: lidar rt/velodyne_points: per-point time: time (float32, s, offset "
+                       "from the header stamp); scan stamp: auto"),
+              std::string::npos)
+        << log;
 }
 
 }  // namespace

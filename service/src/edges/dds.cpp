@@ -66,8 +66,12 @@ class DdsEdge final : public Edge {
     // callbacks only count it.
     void poll(Logger& logger) override {
         if (!input_) return;
-        const std::string layout = input_->point_time_note(&layout_seen_);
-        if (!layout.empty()) logger.log(LogLevel::kInfo, layout);
+        // Once per layout: a change and its return between two polls is not a change.
+        std::string layout = input_->point_time_note(&layout_seen_);
+        if (!layout.empty() && layout != layout_logged_) {
+            logger.log(LogLevel::kInfo, layout);
+            layout_logged_ = std::move(layout);
+        }
         const io::Diagnostics diag = input_->diagnostics();
         for (const auto& [reason, n] : diag.counts()) {
             std::uint64_t& seen = logged_[reason];
@@ -89,7 +93,8 @@ class DdsEdge final : public Edge {
     std::optional<io::DdsWriter<io::ImuMsg>> imu_writer_;
     std::optional<io::DdsWriter<io::PointCloud2Msg>> cloud_writer_;
     std::map<std::string, std::uint64_t> logged_;
-    std::uint64_t layout_seen_ = 0;  // version of the point-time layout already logged
+    std::uint64_t layout_seen_ = 0;  // version of the point-time layout already looked at
+    std::string layout_logged_;      // the last point-time layout line logged
 };
 
 DemoWriter DdsEdge::demo_writer(const std::string& lidar_frame, double timeout_s) {
