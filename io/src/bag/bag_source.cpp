@@ -117,8 +117,8 @@ Expected<std::unique_ptr<BagSource>> BagSource::open(const std::string& path,
 BagSource::BagSource(BagReader reader, const PlumbConfig& cfg)
     : reader_(std::move(reader)), cfg_(cfg) {}
 
-// The first cloud's per-point time layout, said once in describe() (which replay and plumbd
-// print before the run) so that a user sees what was chosen without reading every scan.
+// The first cloud's per-point time layout, said once in describe() (which plumb replay
+// prints before the run) so that a user sees what was chosen without reading every scan.
 void BagSource::peek_point_time() {
     // A reader of its own: the stream's reader must not have read (and cached) any chunk yet.
     auto reader = BagReader::open(reader_.path());

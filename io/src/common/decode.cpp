@@ -458,9 +458,12 @@ bool decode_pointcloud2(const PointCloud2Msg& msg, const PreprocessConfig& cfg,
             if (std::isfinite(t0)) ref_s = t0;
         }
     }
-    const double ref_sec = std::floor(static_cast<double>(ref_ns) * 1e-9);
-    const double ref_nsec =
-        static_cast<double>(ref_ns - static_cast<std::int64_t>(ref_sec) * 1000000000LL);
+    // The reference split like the fields, in integers (floor division): sec * 1e9 + nsec is
+    // exactly ref_ns, so a point's split time minus it loses nothing to epoch magnitudes.
+    std::int64_t ref_sec_i = ref_ns / 1000000000LL;
+    if (ref_ns % 1000000000LL < 0) --ref_sec_i;
+    const double ref_sec = static_cast<double>(ref_sec_i);
+    const double ref_nsec = static_cast<double>(ref_ns - ref_sec_i * 1000000000LL);
     double min_offset_s = std::numeric_limits<double>::infinity();
     double max_offset_s = -std::numeric_limits<double>::infinity();
     std::uint64_t nonfinite = 0;
