@@ -181,6 +181,28 @@ TEST(PointTime, HesaiAbsoluteFloat64SecondsAreDetectedByValue) {
     expect_sweep_times(out, kStampS, 1e-6);
 }
 
+TEST(PointTime, AbsoluteFloat64NanosecondsAreToldApartByMagnitude) {
+    // Epoch nanoseconds in a float64 `timestamp` (float64 resolves them to ~256 ns).
+    const PointCloud2Msg msg =
+        cloud_with_time("timestamp", PointFieldType::kFloat64, kStampNs, [](std::size_t i) {
+            return static_cast<double>(kStampNs) + std::round(point_time_s(i) * 1e9);
+        });
+    core::Scan out;
+    Diagnostics diag;
+    PointTimeLayout layout;
+    ASSERT_TRUE(decode_pointcloud2(msg, velodyne(), kTopic, &out, &diag, false, &layout));
+    EXPECT_EQ(layout.encoding, PointTimeEncoding::kAbsolute);
+    EXPECT_EQ(layout.unit, TimeUnit::kNanosecond);
+    expect_sweep_times(out, kStampS, 1e-6);
+    // The same times in epoch milliseconds.
+    const PointCloud2Msg ms =
+        cloud_with_time("timestamp", PointFieldType::kFloat64, kStampNs,
+                        [](std::size_t i) { return (kStampS + point_time_s(i)) * 1e3; });
+    ASSERT_TRUE(decode_pointcloud2(ms, velodyne(), kTopic, &out, &diag, false, &layout));
+    EXPECT_EQ(layout.unit, TimeUnit::kMillisecond);
+    expect_sweep_times(out, kStampS, 1e-6);
+}
+
 TEST(PointTime, ANamedFieldIsNeverReplacedByDetection) {
     // The user named the field: a cloud without it is refused, not decoded from another field.
     const PointCloud2Msg msg = encode_ouster(sweep(), header_at(kStampNs));

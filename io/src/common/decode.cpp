@@ -218,6 +218,16 @@ double first_point_value(const PointCloud2Msg& msg, const PointField& f) {
 // Absolute float seconds are epoch-like; no sweep's offset comes near this.
 constexpr double kAbsoluteTimeThresholdS = 1e6;
 
+// The unit of an absolute float time by its magnitude: epoch time (after 1973) is above 1e8 s,
+// 1e11 ms, 1e14 us, 1e17 ns, and each is below the next unit's floor for centuries.
+TimeUnit absolute_unit(double value) {
+    const double v = std::abs(value);
+    if (v > 1e17) return TimeUnit::kNanosecond;
+    if (v > 1e14) return TimeUnit::kMicrosecond;
+    if (v > 1e11) return TimeUnit::kMillisecond;
+    return TimeUnit::kSecond;
+}
+
 const char* unit_name(TimeUnit unit) {
     switch (unit) {
         case TimeUnit::kSecond:
@@ -279,10 +289,10 @@ PointTimeLayout detect_point_time(const PointCloud2Msg& msg, const PreprocessCon
             const PointField* f = find_field(msg, candidate);
             if (f == nullptr) continue;
             if (is_float_type(f->datatype)) {
-                l.unit = TimeUnit::kSecond;
-                l.encoding = std::abs(first_point_value(msg, *f)) > kAbsoluteTimeThresholdS
-                                 ? PointTimeEncoding::kAbsolute
-                                 : PointTimeEncoding::kOffset;
+                const double v0 = first_point_value(msg, *f);
+                const bool absolute = std::abs(v0) > kAbsoluteTimeThresholdS;
+                l.unit = absolute ? absolute_unit(v0) : TimeUnit::kSecond;
+                l.encoding = absolute ? PointTimeEncoding::kAbsolute : PointTimeEncoding::kOffset;
             } else if (is_integer_32(f->datatype)) {
                 l.unit = TimeUnit::kNanosecond;
                 l.encoding = PointTimeEncoding::kOffset;

@@ -65,8 +65,9 @@ struct PointTimeLayout {
 //   has the matching `_nsec` field);
 // - otherwise, only when preprocess.time_field is empty, the first of `time`, `t`,
 //   `offset_time`, `timestamp`, `time_sec`+`time_nsec` the cloud has, with the unit its type
-//   implies: float fields in seconds (absolute when the first point's value exceeds 1e6 s: no
-//   sweep lasts 11 days), 32-bit integer fields in nanoseconds (Ouster t, Livox offset_time);
+//   implies: float fields are offsets in seconds, or absolute when the first point's value
+//   exceeds 1e6 (no sweep lasts 11 days), then in epoch s, ms, us or ns by magnitude; 32-bit
+//   integer fields are offsets in nanoseconds (Ouster t, Livox offset_time);
 // - otherwise kNone.
 PointTimeLayout detect_point_time(const PointCloud2Msg& msg, const PreprocessConfig& cfg);
 
