@@ -49,6 +49,7 @@ case "${1:-}" in
       (cd "$dir" && "$build/fuzz/${t}_fuzz" -max_total_time="$seconds" -timeout=20 \
         -rss_limit_mb=2560 -max_len=262144 -print_final_stats=1 \
         -artifact_prefix="$dir/artifacts/" "$dir/corpus" "$here/tests/fuzz/corpus/$t" \
+        $( [ -d "$here/tests/fuzz/regressions/$t" ] && echo "$here/tests/fuzz/regressions/$t" ) \
         > "$dir/last.log" 2>&1) || true
     }
     running=0

@@ -1,7 +1,8 @@
 # libFuzzer targets (PLUMB_BUILD_FUZZ=ON, clang only), one per input surface. The whole build
 # is instrumented for coverage (fuzzer-no-link) with ASan and UBSan (top-level CMakeLists.txt);
 # each target links libFuzzer's main. `ctest` here replays each target's committed seed corpus
-# (tests/fuzz/corpus/TARGET) and then fuzzes it for PLUMB_FUZZ_TEST_SECONDS; scripts/fuzz.sh
+# (tests/fuzz/corpus/TARGET) and the inputs of the crashes found (tests/fuzz/regressions/TARGET),
+# then fuzzes from them for PLUMB_FUZZ_TEST_SECONDS; scripts/fuzz.sh
 # runs long campaigns. The corpus generator make_corpus writes the seeds from our own encoders.
 if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   message(FATAL_ERROR "PLUMB_BUILD_FUZZ needs clang (libFuzzer): configure with "
@@ -31,7 +32,8 @@ foreach(t ${PLUMB_FUZZ_TARGETS})
   add_dependencies(plumb_fuzz ${t}_fuzz)
   add_test(NAME fuzz_${t}
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_target.sh $<TARGET_FILE:${t}_fuzz>
-            ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t} ${PLUMB_FUZZ_TEST_SECONDS})
+            ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t} ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${t}
+            ${PLUMB_FUZZ_TEST_SECONDS})
   set_tests_properties(fuzz_${t} PROPERTIES LABELS fuzz TIMEOUT 600)
 endforeach()
 

@@ -106,12 +106,12 @@ int main(int argc, char** argv) {
     const io::Header h{0, 100'000'000'000, "lidar"};
     const core::Scan scan = small_scan(48);
     const io::PointCloud2Msg clouds[] = {io::encode_velodyne(scan, h), io::encode_ouster(scan, h),
-                                         io::encode_hesai(scan, h)};
+                                         io::encode_hesai(scan, h), io::encode_luminar(scan, h)};
     const fs::path bag_path = tmp / "messages.bag";
     {
         auto w = io::BagWriter::open(bag_path.string());
         if (!w) return 1;
-        for (const auto& c : clouds) (void)w->write("/points", c);
+        for (const auto& c : clouds) (void)w->write("/points", c);  // 4 clouds
         (void)w->write("/livox/lidar", io::encode_livox(scan, h));
         for (int i = 0; i < 3; ++i) {
             (void)w->write("/imu",
@@ -121,24 +121,29 @@ int main(int argc, char** argv) {
         (void)w->close();
     }
     const auto raw = ros1_bytes(bag_path);
-    if (raw.size() != 7) {
-        std::fprintf(stderr, "make_corpus: expected 7 messages back, got %zu\n", raw.size());
+    if (raw.size() != 8) {
+        std::fprintf(stderr, "make_corpus: expected 8 messages back, got %zu\n", raw.size());
         return 1;
     }
     // Selector bytes: Velodyne s, Ouster ns (unit 3), Hesai absolute, generic, with the
     // preprocessing bit on some.
+    // The second byte: scan stamp auto, auto, auto, and for Luminar last_point with the split
+    // pair named.
     const std::uint8_t sel[] = {0x00, 0x31, 0x8A, 0x03};
-    for (int k = 0; k < 3; ++k) {
+    const std::uint8_t sel2[] = {0x00, 0x00, 0x00, 0x06};
+    for (int k = 0; k < 4; ++k) {
         for (int j = 0; j < 2; ++j) {
             const std::uint8_t s = j == 0 ? sel[k] : static_cast<std::uint8_t>(sel[k] | 0x80U);
             seed("pointcloud2", "cloud" + std::to_string(k) + "_" + std::to_string(j),
-                 ByteWriter().put(s).raw(raw[static_cast<std::size_t>(k)]).bytes());
+                 ByteWriter().put(s).put(sel2[k]).raw(raw[static_cast<std::size_t>(k)]).bytes());
         }
     }
     seed("pointcloud2", "generic_missing_time",
-         ByteWriter().put(std::uint8_t{0x43}).raw(raw[0]).bytes());
-    seed("livox", "livox", raw[3]);
-    for (int i = 0; i < 3; ++i) seed("imu", "imu" + std::to_string(i), raw[4U + i]);
+         ByteWriter().put(std::uint8_t{0x43}).put(std::uint8_t{0}).raw(raw[0]).bytes());
+    seed("pointcloud2", "luminar_auto",
+         ByteWriter().put(std::uint8_t{0x03}).put(std::uint8_t{0}).raw(raw[3]).bytes());
+    seed("livox", "livox", raw[4]);
+    for (int i = 0; i < 3; ++i) seed("imu", "imu" + std::to_string(i), raw[5U + i]);
 
     // Bags: ours (uncompressed, bz2, lz4) and the small recorded fixtures.
     seed("bag", "ours_none", text_bytes(read_file(bag_path)));

@@ -1,5 +1,6 @@
 // PointCloud2 decoding, every LiDAR type: one selector byte (type, time unit, absolute time,
-// missing-time fallback, preprocessing), then a serialized ROS1 sensor_msgs/PointCloud2 (the
+// missing-time fallback, preprocessing), one for the scan stamp convention and a named split
+// time pair, then a serialized ROS1 sensor_msgs/PointCloud2 (the
 // bytes a bag carries). The ROS1 deserializer, decode_pointcloud2 and the preprocessor must
 // refuse or count anything malformed; the decoded scan must hold only finite points with
 // non-negative times.
@@ -26,6 +27,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     cfg.timestamp_unit = static_cast<io::TimeUnit>((sel >> 4) & 3U);
     const bool allow_missing_time = (sel & 64U) != 0;
     const bool preprocess = (sel & 128U) != 0;
+    // Second selector: the scan stamp convention, and a split sec/nsec time pair named.
+    const std::uint8_t sel2 = in.u8();
+    static const char* const kStamps[] = {"auto", "first_point", "last_point", "absolute"};
+    cfg.scan_stamp = kStamps[sel2 & 3U];
+    if ((sel2 & 4U) != 0) {
+        cfg.time_field = "time_sec";
+        cfg.time_field_nsec = "time_nsec";
+    }
 
     const io::BagMessage msg = io::BagMessage::from_raw(
         "/points", io::kPointCloud2Type, io::ros1_md5sum(io::kPointCloud2Type), 1, in.rest());
@@ -33,7 +42,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (!msg.to_pointcloud2(&cloud)) return 0;  // refused by the ROS1 deserializer
     core::Scan scan;
     io::Diagnostics diag;
-    if (!io::decode_pointcloud2(cloud, cfg, "/points", &scan, &diag, allow_missing_time)) {
+    io::PointTimeLayout layout;
+    if (!io::decode_pointcloud2(cloud, cfg, "/points", &scan, &diag, allow_missing_time, &layout)) {
         return 0;
     }
     for (const core::LidarPoint& p : scan.points) {

@@ -11,6 +11,18 @@
 namespace plumb::io {
 namespace {
 
+// A LidarPoint holds float32: a finite double beyond float's range is as unusable as a NaN
+// (and converting it is undefined behaviour; found by tests/fuzz/pointcloud2_fuzz).
+bool fits_float(double v) {
+    return std::isfinite(v) && std::abs(v) <= std::numeric_limits<float>::max();
+}
+// Intensity as float: NaN stays NaN (preprocessing counts it), the rest saturates.
+float saturate_float(double v) {
+    if (std::isnan(v)) return std::numeric_limits<float>::quiet_NaN();
+    constexpr double kMax = std::numeric_limits<float>::max();
+    return static_cast<float>(std::clamp(v, -kMax, kMax));
+}
+
 // |q| within 1 +- this counts as a unit quaternion: float32 drivers round to ~1e-7, a
 // non-normalised filter output or a zero "no estimate" quaternion is far outside.
 constexpr double kUnitQuaternionTolerance = 1e-3;
@@ -500,8 +512,7 @@ bool decode_pointcloud2(const PointCloud2Msg& msg, const PreprocessConfig& cfg,
                                (read_value(p + fn.offset, fn.datatype) - ref_nsec) * 1e-9;
                     break;
             }
-            if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z) ||
-                !std::isfinite(offset_s)) {
+            if (!fits_float(x) || !fits_float(y) || !fits_float(z) || !fits_float(offset_s)) {
                 ++nonfinite;
                 continue;
             }
@@ -509,11 +520,12 @@ bool decode_pointcloud2(const PointCloud2Msg& msg, const PreprocessConfig& cfg,
             pt.x_m = static_cast<float>(x);
             pt.y_m = static_cast<float>(y);
             pt.z_m = static_cast<float>(z);
-            if (fi.present)
-                pt.intensity = static_cast<float>(read_value(p + fi.offset, fi.datatype));
+            if (fi.present) pt.intensity = saturate_float(read_value(p + fi.offset, fi.datatype));
             if (fr.present) {
                 const double ring = read_value(p + fr.offset, fr.datatype);
-                pt.ring = static_cast<std::uint16_t>(std::clamp(ring, 0.0, 65535.0));
+                // A NaN ring is ring 0 (clamp passes NaN through, and NaN has no uint16 value).
+                pt.ring = static_cast<std::uint16_t>(
+                    std::isnan(ring) ? 0.0 : std::clamp(ring, 0.0, 65535.0));
             }
             pt.time_s = static_cast<float>(offset_s);
             min_offset_s = std::min(min_offset_s, offset_s);
