@@ -11,6 +11,7 @@
 #include <fstream>
 #include <thread>
 
+#include "plumb/bench/csv.hpp"
 #include "plumb/bench/eval.hpp"
 #include "plumb/bench/replay_manifest.hpp"
 #include "plumb/core/estimator.hpp"
@@ -370,7 +371,12 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
     m.rejection_messages = &diag.messages();
     m.eval = &eval;
     m.gt_used = gt_used;
-    std::ofstream(options.out_dir + "/manifest.json") << manifest_json(m) << "\n";
+    // Atomic: a campaign resumes by the manifest's presence, so a run killed while writing it
+    // must leave none rather than a torn one.
+    const std::string manifest_path = options.out_dir + "/manifest.json";
+    if (!write_text_atomic(manifest_path, manifest_json(m) + "\n")) {
+        return io::Error{"cannot write " + manifest_path};
+    }
     recorder.final_progress();
     return summary;
 }

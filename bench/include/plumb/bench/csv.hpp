@@ -22,6 +22,10 @@ bool read_csv_table(const std::string& path, CsvTable* t);
 
 // The whole file at `path` into *out; false when it cannot be opened.
 bool read_text(const std::string& path, std::string* out);
+// Writes `text` to PATH.tmp.<pid>, flushes it to disk and renames it over `path`, so a reader
+// (or a resume after a kill) sees the old file or the whole new one, never a torn one. False,
+// with nothing left behind, when any step fails.
+bool write_text_atomic(const std::string& path, const std::string& text);
 // The number at the start of `s`, NaN when there is none (an empty or "nan" cell).
 double to_double(const std::string& s);
 
