@@ -52,7 +52,8 @@ add_library(plumb_bench_study STATIC
   study/report_runtime.cpp
   study/report_traces.cpp
   study/run.cpp
-  study/runtime_audit.cpp)
+  study/runtime_audit.cpp
+  study/slurm.cpp)
 target_include_directories(plumb_bench_study PUBLIC ${PLUMB_BENCH_INCLUDE})
 target_link_libraries(plumb_bench_study PUBLIC plumb_bench_stats plumb_bench_eval
   plumb_bench_common plumb_io plumb_core PRIVATE yaml-cpp plumb_warnings)

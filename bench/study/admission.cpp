@@ -184,7 +184,14 @@ void read_runs(AdmissionWork& w) {
         RunFacts& f = facts[i];
         if (!read_text(dir + "/manifest.json", &text)) {
             run.outcome = row.status == "failed" ? "failed" : "missing";
-            add_reason(&run, "no manifest (job " + row.status + ")");
+            std::string why;  // the first error line the runner or the Slurm task recorded
+            if (read_text(dir + "/job.json", &text)) {
+                if (auto job = parse_json(text); job && job->is_object()) {
+                    why = str_of(job->find("first_error"));
+                }
+            }
+            add_reason(&run,
+                       "no manifest (job " + row.status + (why.empty() ? "" : ": " + why) + ")");
             ++adm.missing;
             adm.runs.push_back(run);
             continue;

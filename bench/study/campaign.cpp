@@ -398,24 +398,6 @@ io::Expected<std::vector<StudySequence>> read_suite(const std::string& dir) {
     return out;
 }
 
-std::string shell_quote(const std::string& s) {
-    bool plain = !s.empty();
-    for (const char c : s) {
-        plain = plain && (std::isalnum(static_cast<unsigned char>(c)) ||
-                          std::string("/._-=@%+:,").find(c) != std::string::npos);
-    }
-    if (plain) return s;
-    std::string out = "'";
-    for (const char c : s) {
-        if (c == '\'') {
-            out += "'\\''";
-        } else {
-            out += c;
-        }
-    }
-    return out + "'";
-}
-
 }  // namespace
 
 io::Expected<Campaign> parse_campaign(const std::string& yaml_text, const std::string& origin,
@@ -526,49 +508,28 @@ io::Expected<std::vector<StudyJob>> expand_campaign(const Campaign& campaign) {
     return jobs;
 }
 
+std::string shell_quote(const std::string& s) {
+    bool plain = !s.empty();
+    for (const char c : s) {
+        plain = plain && (std::isalnum(static_cast<unsigned char>(c)) ||
+                          std::string("/._-=@%+:,").find(c) != std::string::npos);
+    }
+    if (plain) return s;
+    std::string out = "'";
+    for (const char c : s) {
+        if (c == '\'') {
+            out += "'\\''";
+        } else {
+            out += c;
+        }
+    }
+    return out + "'";
+}
+
 std::string job_command_line(const std::string& binary, const StudyJob& job) {
     std::string s = shell_quote(binary);
     for (const auto& a : job.args) s += " " + shell_quote(a);
     return s;
-}
-
-std::string slurm_script(const Campaign& campaign, const std::vector<StudyJob>& jobs,
-                         const std::string& binary) {
-    const bool serial = campaign.mode == StudyMode::kSerial;
-    const std::string out = fs::absolute(campaign.output).lexically_normal().string();
-    std::ostringstream s;
-    s << "#!/bin/bash\n"
-      << "# plumb study " << campaign.name << ": " << jobs.size()
-      << " jobs, one array task each (written by plumb study --slurm from " << campaign.path
-      << ").\n"
-      << "# Submit from the directory the campaign was expanded in (relative paths): sbatch "
-         "THIS.sh\n"
-      << "#SBATCH --job-name=plumb-" << campaign.name << "\n"
-      << "#SBATCH --array=0-" << (jobs.empty() ? 0 : jobs.size() - 1)
-      << (serial ? "%1" : "%" + std::to_string(campaign.workers)) << "\n"
-      << "#SBATCH --cpus-per-task=" << (serial ? 2 : 1) << "\n"
-      << "#SBATCH --output=" << shell_quote(out) << "/slurm-%A_%a.log\n";
-    if (serial) {
-        s << "# Timing campaign: a whole node per task, one task at a time, so runs never "
-             "overlap.\n"
-          << "#SBATCH --exclusive\n";
-    }
-    s << "set -euo pipefail\n"
-      << "mkdir -p " << shell_quote(out) << "\n"
-      << "JOBS=(\n";
-    for (const auto& j : jobs) s << "  " << shell_quote(j.id) << "\n";
-    s << ")\n"
-      << "ID=${JOBS[$SLURM_ARRAY_TASK_ID]}\n"
-      << "# Resume: a job whose manifest exists is done.\n"
-      << "if [ -f \"" << out << "/$ID/manifest.json\" ]; then echo \"$ID: done\"; exit 0; fi\n"
-      << "mkdir -p \"" << out << "/$ID\"\n"
-      << "case $SLURM_ARRAY_TASK_ID in\n";
-    for (const auto& j : jobs) {
-        s << "  " << j.index << ") exec " << job_command_line(binary, j) << " > \"" << out
-          << "/$ID/replay.log\" 2>&1 ;;\n";
-    }
-    s << "esac\n";
-    return s.str();
 }
 
 }  // namespace plumb::bench

@@ -7,9 +7,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
@@ -17,6 +19,8 @@
 #include <map>
 #include <sstream>
 
+#include "job_process.hpp"
+#include "plumb/bench/csv.hpp"
 #include "plumb/bench/json.hpp"
 
 namespace plumb::bench {
@@ -30,6 +34,14 @@ double clock_s(clockid_t id) {
     return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
+std::string csv_cell(const std::string& s) {
+    return s.find_first_of(",\"\n") == std::string::npos ? s : "\"" + s + "\"";
+}
+
+}  // namespace
+
+namespace detail {
+
 // CLOCK_BOOTTIME counts suspended time, CLOCK_MONOTONIC does not: their difference grows
 // exactly by the time the host slept.
 double suspend_offset_s() { return clock_s(CLOCK_BOOTTIME) - clock_s(CLOCK_MONOTONIC); }
@@ -42,15 +54,16 @@ std::string self_binary() {
 
 // The child: stdout and stderr into the job's log, then exec. Only async-signal-safe calls
 // between fork and exec.
-pid_t spawn(const std::string& binary, const std::vector<std::string>& args,
-            const std::string& log_path) {
+pid_t spawn_job(const std::string& binary, const std::vector<std::string>& args,
+                const std::string& log_path, bool append) {
     std::vector<std::string> argv_s;
     argv_s.push_back(binary);
     argv_s.insert(argv_s.end(), args.begin(), args.end());
     std::vector<char*> argv;
     for (auto& a : argv_s) argv.push_back(a.data());
     argv.push_back(nullptr);
-    const int log = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    const int log = ::open(log_path.c_str(),
+                           O_WRONLY | O_CREAT | (append ? O_APPEND : O_TRUNC) | O_CLOEXEC, 0644);
     if (log < 0) return -1;
     const pid_t pid = ::fork();
     if (pid == 0) {
@@ -67,7 +80,7 @@ pid_t spawn(const std::string& binary, const std::vector<std::string>& args,
     return pid;
 }
 
-void write_job_json(const StudyJob& job, const JobRecord& rec, const std::string& binary) {
+bool write_job_json(const StudyJob& job, const JobRecord& rec, const std::string& binary) {
     JsonWriter j(2);
     j.begin_object();
     j.field("id", job.id);
@@ -81,8 +94,13 @@ void write_job_json(const StudyJob& job, const JobRecord& rec, const std::string
     j.field("exit_code", rec.exit_code);
     j.field("wall_s", rec.wall_s);
     j.field("sleep_growth_s", rec.sleep_growth_s);
+    j.field("host", rec.host);
+    if (!rec.attempt.empty()) j.field("attempt", rec.attempt);
+    if (!rec.log.empty()) j.field("log", rec.log);
+    if (rec.pid > 0) j.field("pid", rec.pid);
+    if (!rec.first_error.empty()) j.field("first_error", rec.first_error);
     j.end_object();
-    std::ofstream(job.out_dir + "/job.json") << j.str();
+    return write_text_atomic(job.out_dir + "/job.json", j.str());
 }
 
 // An earlier invocation's record of a job now skipped, so jobs.csv keeps its sleep check.
@@ -117,47 +135,89 @@ std::string manifest_outcome(const std::string& dir) {
     return o != nullptr && o->is_string() ? o->string : "unreadable";
 }
 
-// Holds an exclusive flock for the campaign's lifetime (serial timing runs).
-class TimingLock {
-  public:
-    ~TimingLock() {
-        if (fd_ >= 0) ::close(fd_);  // closing the descriptor releases the flock
+std::string host_name() {
+    if (const char* node = std::getenv("SLURMD_NODENAME"); node != nullptr && *node != '\0') {
+        return node;
     }
-    io::Status acquire(const std::string& path, bool wait, bool quiet) {
-        fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
-        if (fd_ < 0) return io::Error{"cannot open lock " + path + ": " + std::strerror(errno)};
-        if (::flock(fd_, LOCK_EX | LOCK_NB) == 0) return io::Ok{};
-        if (errno != EWOULDBLOCK) {
-            return io::Error{"cannot lock " + path + ": " + std::strerror(errno)};
-        }
-        if (!wait) {
-            return io::Error{"timing lock " + path +
-                             " is held by another serial campaign (runs must not overlap)"};
-        }
-        if (!quiet) std::printf("waiting for timing lock %s ...\n", path.c_str());
-        std::fflush(stdout);
-        while (::flock(fd_, LOCK_EX) != 0) {
-            if (errno != EINTR)
-                return io::Error{"cannot lock " + path + ": " + std::strerror(errno)};
-        }
-        return io::Ok{};
-    }
-
-  private:
-    int fd_ = -1;
-};
-
-std::string csv_cell(const std::string& s) {
-    return s.find_first_of(",\"\n") == std::string::npos ? s : "\"" + s + "\"";
+    char buf[256] = {};
+    if (::gethostname(buf, sizeof(buf) - 1) != 0) return "";
+    return buf;
 }
 
-}  // namespace
+std::string first_error_line(const std::string& log_path) {
+    std::ifstream in(log_path);
+    std::string line, last;
+    while (std::getline(in, line)) {
+        if (!line.empty() && line.back() == '\r') line.pop_back();
+        std::string lower = line;
+        for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+        if (lower.find("error") != std::string::npos) return line;
+        if (line.find_first_not_of(" \t") != std::string::npos) last = line;
+    }
+    return last;
+}
+
+std::string exit_text(int exit_code) {
+    if (exit_code > 128) return "killed by signal " + std::to_string(exit_code - 128);
+    if (exit_code < 0) return "could not start";
+    return "exit " + std::to_string(exit_code);
+}
+
+io::Status write_jobs_csv(const std::string& results_dir, const std::vector<StudyJob>& jobs,
+                          const std::vector<JobRecord>& records) {
+    const std::string csv_path = (fs::path(results_dir) / "jobs.csv").string();
+    std::ostringstream csv;
+    csv << "id,sequence,modifier,layout,repeat,status,exit_code,wall_s,sleep_growth_s,outcome,"
+           "dir\n";
+    for (std::size_t i = 0; i < jobs.size(); ++i) {
+        const StudyJob& j = jobs[i];
+        const JobRecord& r = records[i];
+        char nums[96];
+        std::snprintf(nums, sizeof(nums), "%d,%.3f,", r.exit_code, r.wall_s);
+        std::string sleep = "";
+        if (r.sleep_known) {
+            char b[32];
+            std::snprintf(b, sizeof(b), "%.6f", r.sleep_growth_s);
+            sleep = b;
+        }
+        csv << csv_cell(j.id) << "," << csv_cell(j.sequence.name) << "," << csv_cell(j.modifier)
+            << "," << j.layout << "," << j.repeat << "," << r.status << "," << nums << sleep << ","
+            << manifest_outcome(j.out_dir) << "," << csv_cell(j.id) << "\n";
+    }
+    if (!write_text_atomic(csv_path, csv.str())) return io::Error{"cannot write " + csv_path};
+    return io::Ok{};
+}
+
+TimingLock::~TimingLock() {
+    if (fd_ >= 0) ::close(fd_);  // closing the descriptor releases the flock
+}
+
+io::Status TimingLock::acquire(const std::string& path, bool wait, bool quiet) {
+    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+    if (fd_ < 0) return io::Error{"cannot open lock " + path + ": " + std::strerror(errno)};
+    if (::flock(fd_, LOCK_EX | LOCK_NB) == 0) return io::Ok{};
+    if (errno != EWOULDBLOCK) return io::Error{"cannot lock " + path + ": " + std::strerror(errno)};
+    if (!wait) {
+        return io::Error{"timing lock " + path +
+                         " is held by another serial campaign (runs must not overlap)"};
+    }
+    if (!quiet) std::printf("waiting for timing lock %s ...\n", path.c_str());
+    std::fflush(stdout);
+    while (::flock(fd_, LOCK_EX) != 0) {
+        if (errno != EINTR) return io::Error{"cannot lock " + path + ": " + std::strerror(errno)};
+    }
+    return io::Ok{};
+}
+
+}  // namespace detail
+
+using detail::suspend_offset_s;
 
 io::Expected<StudyRunSummary> run_campaign(const Campaign& campaign,
                                            const std::vector<StudyJob>& jobs,
                                            const StudyRunOptions& options) {
     const auto t0 = std::chrono::steady_clock::now();
-    const std::string binary = options.binary.empty() ? self_binary() : options.binary;
+    const std::string binary = options.binary.empty() ? detail::self_binary() : options.binary;
     const int workers = campaign.mode == StudyMode::kSerial
                             ? 1
                             : std::max(1, options.workers > 0 ? options.workers : campaign.workers);
@@ -184,7 +244,7 @@ io::Expected<StudyRunSummary> run_campaign(const Campaign& campaign,
                       fs::copy_options::overwrite_existing, ec);
         if (ec) return io::Error{"cannot copy the campaign into " + campaign.output};
     }
-    TimingLock lock;
+    detail::TimingLock lock;
     if (campaign.mode == StudyMode::kSerial) {
         auto st = lock.acquire(campaign.lock_path, options.lock_wait, options.quiet);
         if (!st) return io::Error{st.error()};
@@ -214,7 +274,7 @@ io::Expected<StudyRunSummary> run_campaign(const Campaign& campaign,
             const StudyJob& job = jobs[next];
             JobRecord& rec = summary.jobs[next];
             if (fs::exists(job.out_dir + "/manifest.json")) {
-                rec = earlier_record(job);
+                rec = detail::earlier_record(job);
                 ++summary.skipped;
                 report(next++);
                 continue;
@@ -223,7 +283,8 @@ io::Expected<StudyRunSummary> run_campaign(const Campaign& campaign,
             fs::create_directories(job.out_dir, ec);
             const double offset0 = suspend_offset_s();
             const auto start = std::chrono::steady_clock::now();
-            const pid_t pid = ec ? -1 : spawn(binary, job.args, job.out_dir + "/replay.log");
+            const pid_t pid =
+                ec ? -1 : detail::spawn_job(binary, job.args, job.out_dir + "/replay.log");
             if (pid < 0) {
                 rec.status = "failed";
                 rec.exit_code = -1;
@@ -252,32 +313,18 @@ io::Expected<StudyRunSummary> run_campaign(const Campaign& campaign,
         rec.exit_code = WIFEXITED(wstatus) ? WEXITSTATUS(wstatus) : 128 + WTERMSIG(wstatus);
         const bool ok = rec.exit_code == 0 && fs::exists(jobs[r.job].out_dir + "/manifest.json");
         rec.status = ok ? "ran" : "failed";
+        rec.host = detail::host_name();
+        if (!ok) {
+            rec.first_error = detail::first_error_line(jobs[r.job].out_dir + "/replay.log");
+            if (rec.first_error.empty()) rec.first_error = detail::exit_text(rec.exit_code);
+        }
         ++(ok ? summary.ran : summary.failed);
-        write_job_json(jobs[r.job], rec, binary);
+        detail::write_job_json(jobs[r.job], rec, binary);
         report(r.job);
     }
 
-    const std::string csv_path = (fs::path(campaign.output) / "jobs.csv").string();
-    std::ofstream csv(csv_path);
-    csv << "id,sequence,modifier,layout,repeat,status,exit_code,wall_s,sleep_growth_s,outcome,"
-           "dir\n";
-    for (std::size_t i = 0; i < jobs.size(); ++i) {
-        const StudyJob& j = jobs[i];
-        const JobRecord& r = summary.jobs[i];
-        char nums[96];
-        std::snprintf(nums, sizeof(nums), "%d,%.3f,", r.exit_code, r.wall_s);
-        std::string sleep = "";
-        if (r.sleep_known) {
-            char b[32];
-            std::snprintf(b, sizeof(b), "%.6f", r.sleep_growth_s);
-            sleep = b;
-        }
-        csv << csv_cell(j.id) << "," << csv_cell(j.sequence.name) << "," << csv_cell(j.modifier)
-            << "," << j.layout << "," << j.repeat << "," << r.status << "," << nums << sleep << ","
-            << manifest_outcome(j.out_dir) << "," << csv_cell(j.id) << "\n";
-    }
-    csv.close();
-    if (!csv) return io::Error{"cannot write " + csv_path};
+    auto csv = detail::write_jobs_csv(campaign.output, jobs, summary.jobs);
+    if (!csv) return io::Error{csv.error()};
     summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return summary;
 }

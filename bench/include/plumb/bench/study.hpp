@@ -10,3 +10,4 @@
 #include "plumb/bench/study/report.hpp"
 #include "plumb/bench/study/run.hpp"
 #include "plumb/bench/study/runtime_audit.hpp"
+#include "plumb/bench/study/slurm.hpp"

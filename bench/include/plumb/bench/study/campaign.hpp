@@ -90,6 +90,9 @@ struct StudyJob {
 // duplicate sequence names are errors.
 io::Expected<std::vector<StudyJob>> expand_campaign(const Campaign& campaign);
 
+// `s` as one POSIX shell word: unchanged when it is plain, else in single quotes.
+std::string shell_quote(const std::string& s);
+
 // Shell-quoted command line of a job (for logs, dry runs and Slurm).
 std::string job_command_line(const std::string& binary, const StudyJob& job);
 

@@ -19,6 +19,11 @@ struct JobRecord {
     double wall_s = 0.0;
     double sleep_growth_s = 0.0;  // growth of CLOCK_BOOTTIME - CLOCK_MONOTONIC over the job
     bool sleep_known = false;     // false for a manifest no runner of ours produced
+    std::string host;             // the node the job ran on
+    std::string attempt;          // Slurm: "slurm-<array job>_<task>" or "slurm-<job>"
+    std::string log;              // the job's log, relative to RESULTS/<id>/
+    std::string first_error;      // failed: the first error line of its log (or how it ended)
+    long pid = 0;                 // while "running": the replay process
 };
 
 struct StudyRunOptions {
@@ -43,11 +48,6 @@ struct StudyRunSummary {
 io::Expected<StudyRunSummary> run_campaign(const Campaign& campaign,
                                            const std::vector<StudyJob>& jobs,
                                            const StudyRunOptions& options);
-
-// Slurm job array script: one array task per job, the same command lines; serial campaigns
-// ask for exclusive nodes and one task at a time.
-std::string slurm_script(const Campaign& campaign, const std::vector<StudyJob>& jobs,
-                         const std::string& binary);
 
 // One row of RESULTS/jobs.csv.
 struct JobsCsvRow {
