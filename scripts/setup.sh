@@ -25,6 +25,9 @@ packages=(
   iproute2 util-linux
   # SocketCAN VM test (tests/can_vm): qemu boots Debian's kernel from an initramfs
   qemu-system-x86 cpio xz-utils
+  # Slurm campaign test (tests/bench/slurm_cluster_test.sh): a real one-node Slurm started by
+  # scripts/slurm_local.sh (munged, slurmctld, slurmd; sbatch, squeue, scontrol, scancel)
+  slurmctld slurmd slurm-client munge
 )
 
 SUDO=""

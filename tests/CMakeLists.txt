@@ -40,6 +40,13 @@ if(PLUMB_BUILD_BENCH)
   foreach(name eval_test stats_test report_test study_test)
     add_dependencies(${name} plumb)
   endforeach()
+  # A campaign through a real single-node Slurm started by the test (munged, slurmctld, slurmd
+  # as root; scripts/slurm_local.sh). Alone: it owns the daemons' ports and times the tasks it
+  # cancels and kills. Fails, not skips, without the Slurm packages scripts/setup.sh installs.
+  add_test(NAME slurm_cluster
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench/slurm_cluster_test.sh $<TARGET_FILE:plumb>
+            ${PROJECT_SOURCE_DIR})
+  set_tests_properties(slurm_cluster PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE LABELS slurm)
 endif()
 if(TARGET plumb_service)
   plumb_test_folder(service plumb_service)

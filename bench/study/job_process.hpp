@@ -32,10 +32,12 @@ JobRecord earlier_record(const StudyJob& job);
 std::string manifest_outcome(const std::string& dir);
 // The node this runs on: $SLURMD_NODENAME under Slurm, else the host name.
 std::string host_name();
-// The first line of a log that mentions an error (any case), else its last non-empty line.
+// The first line of a log that mentions an error (any case), "" when none does.
 std::string first_error_line(const std::string& log_path);
 // "exit 3", "killed by signal 9", "could not start".
 std::string exit_text(int exit_code);
+// Why a job failed: its log's first error line, else how it ended (exit_text).
+std::string failure_text(int exit_code, const std::string& log_path);
 // RESULTS/jobs.csv (atomically), one row per job in job order.
 io::Status write_jobs_csv(const std::string& results_dir, const std::vector<StudyJob>& jobs,
                           const std::vector<JobRecord>& records);

@@ -100,6 +100,13 @@ void write_runtime_section(const std::string& results_dir, const std::string& ou
         return;
     }
     write_layout_rows(write_run_rows(*rt, md, rcsv), md);
+    std::string nodes;
+    for (const auto& h : rt->hosts) nodes += (nodes.empty() ? "" : ", ") + (h.empty() ? "?" : h);
+    md << "\nTimed on node(s): " << nodes << "."
+       << (rt->pairs_across_hosts > 0 ? " " + std::to_string(rt->pairs_across_hosts) +
+                                            " A/B pair(s) ran on different nodes: not comparable."
+                                      : std::string())
+       << "\n";
     if (!rt->pairs.empty()) write_pair_rows(*rt, md);
     if (!rt->skipped.empty()) {
         md << "\nWithout timing:\n\n";

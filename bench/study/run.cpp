@@ -146,21 +146,25 @@ std::string host_name() {
 
 std::string first_error_line(const std::string& log_path) {
     std::ifstream in(log_path);
-    std::string line, last;
+    std::string line;
     while (std::getline(in, line)) {
         if (!line.empty() && line.back() == '\r') line.pop_back();
         std::string lower = line;
         for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
         if (lower.find("error") != std::string::npos) return line;
-        if (line.find_first_not_of(" \t") != std::string::npos) last = line;
     }
-    return last;
+    return "";
 }
 
 std::string exit_text(int exit_code) {
     if (exit_code > 128) return "killed by signal " + std::to_string(exit_code - 128);
     if (exit_code < 0) return "could not start";
     return "exit " + std::to_string(exit_code);
+}
+
+std::string failure_text(int exit_code, const std::string& log_path) {
+    const std::string line = first_error_line(log_path);
+    return line.empty() ? exit_text(exit_code) : line;
 }
 
 io::Status write_jobs_csv(const std::string& results_dir, const std::vector<StudyJob>& jobs,
@@ -315,8 +319,7 @@ io::Expected<StudyRunSummary> run_campaign(const Campaign& campaign,
         rec.status = ok ? "ran" : "failed";
         rec.host = detail::host_name();
         if (!ok) {
-            rec.first_error = detail::first_error_line(jobs[r.job].out_dir + "/replay.log");
-            if (rec.first_error.empty()) rec.first_error = detail::exit_text(rec.exit_code);
+            rec.first_error = detail::failure_text(rec.exit_code, jobs[r.job].out_dir + "/replay.log");
         }
         ++(ok ? summary.ran : summary.failed);
         detail::write_job_json(jobs[r.job], rec, binary);

@@ -2,12 +2,14 @@
 // shares of the core time, and serial A/B pairs of two layouts.
 #include "plumb/bench/study/runtime_audit.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
 
 #include "job_keys.hpp"
 #include "plumb/bench/csv.hpp"
+#include "plumb/bench/json.hpp"
 #include "plumb/bench/stats.hpp"
 #include "plumb/bench/study/run.hpp"
 
@@ -38,6 +40,19 @@ io::Expected<RuntimeAudit> runtime_audit(const std::string& results_dir,
         }
     }
     for (const auto& row : *rows) {
+        RunTiming rt;
+        copy_job_keys(row, &rt);
+        std::string job_text;
+        if (read_text((fs::path(results_dir) / row.dir / "job.json").string(), &job_text)) {
+            if (auto job = parse_json(job_text); job && job->is_object()) {
+                const JsonValue* host = job->find("host");
+                if (host != nullptr && host->is_string()) rt.host = host->string;
+            }
+        }
+        // Every job's node, timed or not: the audit says where the campaign ran.
+        if (std::find(audit.hosts.begin(), audit.hosts.end(), rt.host) == audit.hosts.end()) {
+            audit.hosts.push_back(rt.host);
+        }
         CsvTable t;
         const std::string path = (fs::path(results_dir) / row.dir / "scans.csv").string();
         if (!read_csv_table(path, &t)) {
@@ -51,8 +66,6 @@ io::Expected<RuntimeAudit> runtime_audit(const std::string& results_dir,
             audit.skipped.push_back(row.id + ": scans.csv lacks timing columns");
             continue;
         }
-        RunTiming rt;
-        copy_job_keys(row, &rt);
         std::vector<double> core, match, jac, alg;
         double sum_core = 0.0, sum_match = 0.0, sum_alg = 0.0;
         // The first scans build the map and warm caches: excluded (DESIGN.md §6).
@@ -111,6 +124,8 @@ io::Expected<RuntimeAudit> runtime_audit(const std::string& results_dir,
         p.modifier = cell.first->modifier;
         p.repeat = cell.first->repeat;
         p.first_layout = first_layout[k];
+        p.same_host = cell.first->host == cell.second->host;
+        audit.pairs_across_hosts += p.same_host ? 0 : 1;
         p.a_core_ms = cell.first->core_ms_median;
         p.b_core_ms = cell.second->core_ms_median;
         p.a_algebra_ms = cell.first->algebra_ms_median;

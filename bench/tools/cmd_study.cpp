@@ -104,6 +104,14 @@ int cmd_audit(int argc, char** argv) {
                     100 * r.match_share, 100 * r.algebra_share);
     }
     for (const auto& s : rt->skipped) std::printf("skipped %s\n", s.c_str());
+    std::string nodes;
+    for (const auto& h : rt->hosts) nodes += (nodes.empty() ? "" : ", ") + (h.empty() ? "?" : h);
+    std::printf("\nnode(s): %s%s\n", nodes.c_str(),
+                rt->hosts.size() > 1 ? " (timings from different machines)" : "");
+    if (rt->pairs_across_hosts > 0) {
+        std::printf("WARNING: %zu A/B pair(s) ran on different nodes: not comparable\n",
+                    rt->pairs_across_hosts);
+    }
     if (rt->pairs.empty()) {
         std::printf("\nno A/B pairs (same sequence, modifier and repeat under both layouts)\n");
         return rt->runs.empty() ? 1 : 0;

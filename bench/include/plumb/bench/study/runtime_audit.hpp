@@ -12,6 +12,7 @@ namespace plumb::bench {
 struct RunTiming {
     std::string id, sequence, modifier, layout;
     int repeat = 0;
+    std::string host;       // the node it ran on (job.json), "" when unrecorded
     std::size_t scans = 0;  // corrected scans after the first kRuntimeSkipScans
     double core_ms_median = 0.0;
     double match_ms_median = 0.0;
@@ -27,6 +28,7 @@ struct RuntimePair {
     std::string first_layout;  // the layout whose run came first in jobs.csv (A B or B A)
     double a_core_ms = 0.0, b_core_ms = 0.0;        // run medians
     double a_algebra_ms = 0.0, b_algebra_ms = 0.0;  // run medians
+    bool same_host = true;                          // both runs on one node
     double core_diff_ms = 0.0;                      // B - A of the run medians
     double algebra_diff_ms = 0.0;                   // B - A of the run medians
 };
@@ -42,6 +44,8 @@ struct RuntimeAudit {
     double algebra_diff_median_pct = 0.0;
     std::size_t pairs_a_first = 0;  // serial order of the pairs: A B
     std::size_t pairs_b_first = 0;  // and B A (alternating order gives both)
+    std::vector<std::string> hosts;      // the nodes the timed runs ran on, first seen first
+    std::size_t pairs_across_hosts = 0;  // pairs whose A and B ran on different nodes
 };
 
 constexpr std::size_t kRuntimeSkipScans = 100;
