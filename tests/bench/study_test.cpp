@@ -1,5 +1,6 @@
 // Campaigns: parsing and validation with file lines, expansion, the runner (resume, serial
-// lock), the Slurm script, admission on synthetic manifests, and one tiny real campaign.
+// lock), admission on synthetic manifests, and one tiny real campaign. The Slurm path is in
+// study_slurm_test.cpp.
 #include "plumb/bench/study.hpp"
 
 #include <fcntl.h>
@@ -276,27 +277,6 @@ TEST_F(StudyTest, SerialCampaignRefusesAHeldTimingLock) {
     auto free = run_campaign(*c, *jobs, opt);
     ASSERT_TRUE(free.ok()) << free.error();
     EXPECT_EQ(free->ran, 24u);
-}
-
-TEST_F(StudyTest, SlurmScriptHasOneArrayTaskPerJob) {
-    auto c = parse_campaign(campaign_text(), "t.yaml");
-    auto jobs = expand_campaign(*c);
-    ASSERT_TRUE(jobs.ok());
-    const std::string s = slurm_script(*c, *jobs, "/opt/plumb/bin/plumb");
-    EXPECT_EQ(s.rfind("#!/bin/bash\n", 0), 0u);
-    EXPECT_NE(s.find("#SBATCH --array=0-23%2\n"), std::string::npos);
-    EXPECT_EQ(s.find("--exclusive"), std::string::npos);
-    for (const auto& j : *jobs) {
-        EXPECT_NE(s.find("  " + std::to_string(j.index) + ") exec " +
-                         job_command_line("/opt/plumb/bin/plumb", j) + " > "),
-                  std::string::npos)
-            << j.id;
-    }
-    EXPECT_NE(s.find("/manifest.json\" ]; then"), std::string::npos);  // resume
-    auto serial = parse_campaign(campaign_text("mode: serial\n"), "t.yaml");
-    const std::string ss = slurm_script(*serial, *jobs, "/opt/plumb/bin/plumb");
-    EXPECT_NE(ss.find("#SBATCH --array=0-23%1\n"), std::string::npos);
-    EXPECT_NE(ss.find("#SBATCH --exclusive\n"), std::string::npos);
 }
 
 // Runtime audit on hand-made scans.csv files: the first 100 scans are left out, medians and
