@@ -43,6 +43,7 @@ cleanup() {
     exit $rc
 }
 trap cleanup EXIT
+trap 'exit 143' TERM INT  # a ctest timeout still stops the daemons (through the EXIT trap)
 
 # The packages scripts/setup.sh installs; their absence is a failure, not a skip.
 for b in munged mungekey slurmctld slurmd sbatch squeue scontrol scancel sinfo flock; do
@@ -62,6 +63,13 @@ wait_until() {
         [ $n -le $((limit * 20)) ] || fail "timed out after ${limit} s waiting for $what"
         sleep 0.05
     done
+}
+# `sbatch SCRIPT` as the README gives it; prints the job id from "Submitted batch job N".
+submit() {
+    local out
+    out=$(sbatch "$1") || fail "sbatch $1: $out"
+    echo "$out" >&2
+    sed -n 's/^Submitted batch job \([0-9]*\)$/\1/p' <<<"$out"
 }
 queue_empty() { ! squeue -h -j "$1" 2>/dev/null | grep -q .; }
 job_running() { grep -q '"status": "running"' "$1/job.json" 2>/dev/null; }
@@ -122,7 +130,7 @@ step "submission 1: the whole array"
 [ -d results/slurm/slurm ] || fail "the log folder was not made before submission"
 grep -q "^#SBATCH --chdir=$work/camp\$" lab.sh || fail "no --chdir to the campaign root"
 grep -q '^#SBATCH --array=0-5%2$' lab.sh || fail "array throttle is not --workers/workers"
-job=$(cd / && sbatch --parsable "$work/camp/lab.sh")
+job=$(cd / && submit "$work/camp/lab.sh")
 wait_until 120 "array $job" queue_empty "$job"
 "$plumb" study gather results/slurm || fail "gather after a clean array failed"
 for i in 0 1 2 3 4 5; do
@@ -133,7 +141,7 @@ step "submission 1 matches the local run"
 
 step "submission 2: cancel one task, kill another's replay"
 "$plumb" study camp.yaml --slurm lab2.sh --out results/slurm2 --workers 1
-job=$(sbatch --parsable lab2.sh)
+job=$(submit lab2.sh)
 victim_cancel=results/slurm2/s3__clean__online__r0  # index 2
 victim_kill=results/slurm2/s3__clean__fix_g__r0     # index 5
 wait_until 60 "task 2 to run" job_running "$victim_cancel"
@@ -195,7 +203,7 @@ grep -q -- '--array' timing.sh && fail "serial script must not be an array"
 flock "$work/timing.lock" sleep 4 &
 holder=$!
 sleep 0.3
-job=$(sbatch --parsable timing.sh)
+job=$(submit timing.sh)
 sleep 2
 if ls results/timing/*/job.json >/dev/null 2>&1; then fail "a timing job ran while the lock was held"; fi
 wait "$holder"
