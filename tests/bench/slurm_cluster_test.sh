@@ -169,8 +169,8 @@ grep -q "^- s3__clean__fix_g__r0: no manifest (job failed: killed by signal 9" \
     results/slurm2/report/report.md || fail "report does not say task 5 was killed"
 
 step "resubmit: only the two failed jobs"
-"$plumb" study resubmit results/slurm2 | tee resubmit.log
-grep -q '^#SBATCH --array=2,5%1$' results/slurm2/slurm/resubmit-1.sh ||
+"$plumb" study resubmit results/slurm2 --workers 2 | tee resubmit.log
+grep -q '^#SBATCH --array=2,5%2$' results/slurm2/slurm/resubmit-1.sh ||
     fail "resubmit does not hold exactly jobs 2 and 5"
 job=$(sed -n 's/^Submitted batch job \([0-9]*\)$/\1/p' resubmit.log)
 [ -n "$job" ] || fail "resubmit did not submit"
@@ -200,7 +200,7 @@ grep -q '^#SBATCH --exclusive$' timing.sh && grep -q '^#SBATCH --nodes=1$' timin
     fail "serial script is not one exclusive node"
 grep -q -- '--array' timing.sh && fail "serial script must not be an array"
 # Hold the timing lock: the job starts on the node but must not run a replay until released.
-flock "$work/timing.lock" sleep 4 &
+flock "$work/timing.lock" sleep 3 &
 holder=$!
 sleep 0.3
 job=$(submit timing.sh)
