@@ -231,6 +231,12 @@ int cmd_gather(int argc, char** argv) {
         std::fprintf(stderr, "plumb study gather: %s\n", plan.error().c_str());
         return 2;
     }
+    if (const std::string q = queued_jobs(*plan); !q.empty()) {
+        std::printf(
+            "note: plumb-%s still has jobs in squeue; their jobs count as failed or "
+            "missing until they finish (gather again then):\n%s",
+            plan->campaign.c_str(), q.c_str());
+    }
     auto g = gather_study(*plan);
     if (!g) {
         std::fprintf(stderr, "plumb study gather: %s\n", g.error().c_str());
@@ -385,13 +391,13 @@ int cmd_study(int argc, char** argv) {
     std::fflush(stdout);
     if (!slurm.empty()) {
         slurm_opt.workers = opt.workers;
-        auto plan = make_study_plan(
-            c, *jobs, opt.binary.empty() ? std::string("/proc/self/exe") : opt.binary, slurm_opt);
-        if (plan && opt.binary.empty()) {
+        std::string binary = opt.binary;
+        if (binary.empty()) {
             char buf[4096];
             const ssize_t n = ::readlink("/proc/self/exe", buf, sizeof(buf) - 1);
-            if (n > 0) plan->binary = std::string(buf, static_cast<std::size_t>(n));
+            binary = n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : "plumb";
         }
+        auto plan = make_study_plan(c, *jobs, binary, slurm_opt);
         if (!plan) {
             std::fprintf(stderr, "plumb study: %s\n", plan.error().c_str());
             return 1;
