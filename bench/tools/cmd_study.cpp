@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <utility>
 
 #include "plumb/bench/commands.hpp"
 #include "plumb/bench/study.hpp"
@@ -127,10 +128,18 @@ int cmd_audit(int argc, char** argv) {
 // --slurm-* options into *o; true when argv[*i] was one.
 bool take_slurm(int argc, char** argv, int* i, SlurmOptions* o) {
     std::string cpus;
-    if (take(argc, argv, i, "--slurm-partition", &o->partition) ||
-        take(argc, argv, i, "--slurm-account", &o->account) ||
-        take(argc, argv, i, "--slurm-time", &o->time) ||
-        take(argc, argv, i, "--slurm-mem", &o->mem)) {
+    for (const auto& [name, dst] :
+         {std::pair<const char*, std::string*>{"--slurm-partition", &o->partition},
+          {"--slurm-account", &o->account},
+          {"--slurm-time", &o->time},
+          {"--slurm-mem", &o->mem}}) {
+        if (!take(argc, argv, i, name, dst)) continue;
+        // One #SBATCH word: no spaces, quotes or line breaks to smuggle into the script.
+        if (dst->empty() || dst->find_first_of(" \t\n\r'\"\\$`;") != std::string::npos) {
+            std::fprintf(stderr, "plumb study: %s '%s' is not a plain Slurm value\n", name,
+                         dst->c_str());
+            std::exit(2);
+        }
         return true;
     }
     if (!take(argc, argv, i, "--slurm-cpus", &cpus)) return false;
