@@ -319,7 +319,8 @@ io::Expected<StudyRunSummary> run_campaign(const Campaign& campaign,
         rec.status = ok ? "ran" : "failed";
         rec.host = detail::host_name();
         if (!ok) {
-            rec.first_error = detail::failure_text(rec.exit_code, jobs[r.job].out_dir + "/replay.log");
+            rec.first_error =
+                detail::failure_text(rec.exit_code, jobs[r.job].out_dir + "/replay.log");
         }
         ++(ok ? summary.ran : summary.failed);
         detail::write_job_json(jobs[r.job], rec, binary);

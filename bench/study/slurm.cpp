@@ -382,10 +382,10 @@ io::Expected<StudyTaskSummary> run_study_tasks(const StudyPlan& plan,
         const bool ok = rec.exit_code == 0 && !done.empty() && done != "unreadable";
         rec.status = ok ? "ran" : "failed";
         if (!ok) {
-            rec.first_error =
-                g_terminated ? "terminated by SIGTERM (scancel, time limit or preemption), " +
-                                   detail::exit_text(rec.exit_code)
-                             : detail::failure_text(rec.exit_code, log);
+            rec.first_error = g_terminated
+                                  ? "terminated by SIGTERM (scancel, time limit or preemption), " +
+                                        detail::exit_text(rec.exit_code)
+                                  : detail::failure_text(rec.exit_code, log);
         }
         ++(ok ? summary.ran : summary.failed);
         if (!detail::write_job_json(job, rec, plan.binary)) {

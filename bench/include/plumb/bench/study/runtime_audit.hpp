@@ -42,8 +42,8 @@ struct RuntimeAudit {
     double core_diff_median_pct = 0.0;  // of the median of A's core medians
     double algebra_diff_median_ms = 0.0;
     double algebra_diff_median_pct = 0.0;
-    std::size_t pairs_a_first = 0;  // serial order of the pairs: A B
-    std::size_t pairs_b_first = 0;  // and B A (alternating order gives both)
+    std::size_t pairs_a_first = 0;       // serial order of the pairs: A B
+    std::size_t pairs_b_first = 0;       // and B A (alternating order gives both)
     std::vector<std::string> hosts;      // the nodes the timed runs ran on, first seen first
     std::size_t pairs_across_hosts = 0;  // pairs whose A and B ran on different nodes
 };
