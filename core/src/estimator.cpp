@@ -30,6 +30,11 @@ Cov<L> initial_covariance(const EstimatorConfig& c, bool moving = false) {
     set(L::kBiasGyr, 3, c.init_bias_gyr_cov);
     set(L::kBiasAcc, 3, moving ? c.init_moving_bias_acc_cov : c.init_bias_acc_cov);
     set(L::kGravity, 2, c.init_gravity_cov);
+    if constexpr (!L::kHasImu) {
+        // No IMU says whether the platform moves: v0 = w0 = 0 are guesses with wide priors.
+        set(L::kVel, 3, c.motion_prior.init_vel_cov);
+        set(L::kAngVel, 3, c.motion_prior.init_angvel_cov);
+    }
     return p;
 }
 
@@ -87,6 +92,8 @@ const char* to_string(ImuStatus status) noexcept {
             return "imu_time_not_increasing_core";
         case ImuStatus::kRejectedBufferFull:
             return "imu_buffer_full";
+        case ImuStatus::kRejectedNotUsed:
+            return "imu_not_used_lidar_only";
     }
     return "imu_unknown_status";
 }
@@ -129,6 +136,7 @@ Estimator::Estimator(const EstimatorConfig& config, const HealthConfig& health)
     : config_(config),
       noise_(scaled_noise(config)),
       layout_(config.layout),
+      uses_imu_(layout_uses_imu(config.layout)),
       map_(config.map),
       matcher_(config.update, config.max_scan_points),
       initializer_(config.init),
@@ -168,6 +176,9 @@ Estimator::Estimator(const EstimatorConfig& config, const HealthConfig& health)
         case LayoutId::kFixGBaNoExt:
             filter_.emplace<Iekf<LayoutFixGBaNoExt>>();
             break;
+        case LayoutId::kLidarOnly:
+            filter_.emplace<Iekf<LayoutLidarOnly>>();
+            break;
     }
     for (auto& scan : pending_) scan.points.reserve(config.max_scan_points);
     poses_.reserve(imu_ring_.size() + 4);
@@ -186,13 +197,14 @@ Eigen::Matrix<double, 23, 23> Estimator::covariance_full() const noexcept {
             using L = typename std::decay_t<decltype(f)>::Layout;
             const auto& p = f.covariance();
             // Full-order offsets of each block (DESIGN.md §2 error-state order).
-            constexpr std::array<int, kNumBlocks> kFull = {0, 3, 6, 9, 12, 15, 18, 21};
+            // lidar_only's angular velocity has none (-1).
+            constexpr std::array<int, kNumBlocks> kFull = {0, 3, 6, 9, 12, 15, 18, 21, -1};
             for (int a = 0; a < kNumBlocks; ++a) {
                 const Slice sa = L::kSlices[a];
-                if (sa.index < 0) continue;
+                if (sa.index < 0 || kFull[a] < 0) continue;
                 for (int b = 0; b < kNumBlocks; ++b) {
                     const Slice sb = L::kSlices[b];
-                    if (sb.index < 0) continue;
+                    if (sb.index < 0 || kFull[b] < 0) continue;
                     full.block(kFull[a], kFull[b], sa.dof, sb.dof) =
                         p.block(sa.index, sb.index, sa.dof, sb.dof);
                 }
@@ -200,6 +212,19 @@ Eigen::Matrix<double, 23, 23> Estimator::covariance_full() const noexcept {
         },
         filter_);
     return full;
+}
+
+Eigen::Matrix3d Estimator::angular_velocity_covariance() const noexcept {
+    return std::visit(
+        [](const auto& f) -> Eigen::Matrix3d {
+            using L = typename std::decay_t<decltype(f)>::Layout;
+            if constexpr (L::kAngVel >= 0) {
+                return f.covariance().template block<3, 3>(L::kAngVel, L::kAngVel);
+            } else {
+                return Eigen::Matrix3d::Zero();
+            }
+        },
+        filter_);
 }
 
 ImuSample Estimator::scaled(const ImuSample& s) const noexcept {
@@ -213,6 +238,7 @@ ImuStatus Estimator::add_imu(const ImuSample& sample) noexcept {
         !sample.gyr_radps.allFinite()) {
         return ImuStatus::kRejectedNonFinite;
     }
+    if (!uses_imu_) return ImuStatus::kRejectedNotUsed;
     if (have_last_imu_ && !(sample.stamp_s > last_imu_.stamp_s)) {
         return ImuStatus::kRejectedTimeNotIncreasing;
     }
@@ -287,7 +313,35 @@ void Estimator::initialize(const InitReport& report) noexcept {
     initialized_ = true;
 }
 
+void Estimator::initialize_without_imu(double stamp_s) noexcept {
+    // The world is the body frame at the first scan's start; gravity is neither estimated nor
+    // used (its value stays the default, for the outputs only).
+    NavState x0;
+    x0.gravity_world_mps2 = Eigen::Vector3d(0.0, 0.0, -config_.init.gravity_magnitude_mps2);
+    x0.R_imu_lidar = config_.R_imu_lidar;
+    x0.t_imu_lidar_m = config_.t_imu_lidar_m;
+    initial_state_ = x0;
+    std::visit(
+        [&](auto& f) {
+            using L = typename std::decay_t<decltype(f)>::Layout;
+            f.mutable_state() = x0;
+            f.mutable_covariance() = initial_covariance<L>(config_);
+        },
+        filter_);
+    state_stamp_s_ = stamp_s;
+    have_stream_start_ = true;
+    stream_start_s_ = stamp_s;
+    scan_init_report_ = InitReport{};
+    scan_init_report_.state = InitState::kReady;
+    scan_init_report_.stamp_s = stamp_s;
+    initialized_ = true;
+}
+
 ScanQueueStatus Estimator::add_scan(const Scan& scan) noexcept {
+    if (!uses_imu_ && !initialized_ && !scan.points.empty() && std::isfinite(scan.start_stamp_s) &&
+        (scan.has_point_time || config_.deskew_yaw_fallback)) {
+        initialize_without_imu(scan.start_stamp_s);
+    }
     if (!initialized_) return ScanQueueStatus::kRejectedNotInitialized;
     if (scan.points.empty()) return ScanQueueStatus::kRejectedEmpty;
     if (!scan.has_point_time && !config_.deskew_yaw_fallback) {
@@ -316,7 +370,11 @@ ScanQueueStatus Estimator::add_scan(const Scan& scan) noexcept {
 
 bool Estimator::poll(UpdateResult* result, PhaseObserver* observer) noexcept {
     if (pending_count_ == 0) return false;
-    if (!have_last_imu_ || last_imu_.stamp_s < pending_[pending_head_].end_stamp_s()) return false;
+    // Without IMU there is nothing to wait for.
+    if (uses_imu_ &&
+        (!have_last_imu_ || last_imu_.stamp_s < pending_[pending_head_].end_stamp_s())) {
+        return false;
+    }
     process_oldest(result, observer);
     return true;
 }
@@ -382,7 +440,37 @@ void Estimator::advance_imu(std::size_t n) noexcept {
     step_buffered(std::numeric_limits<double>::infinity(), n, false);
 }
 
+void Estimator::record_cv_pose() noexcept {
+    const NavState& x = state();
+    PoseRecord r;
+    r.stamp_s = state_stamp_s_;
+    r.R_world_imu = x.R_world_imu;
+    r.pos_world_m = x.pos_world_m;
+    r.vel_world_mps = x.vel_world_mps;
+    r.acc_world_mps2.setZero();
+    r.gyr_imu_radps = x.angvel_imu_radps;
+    poses_.push_back(r);
+}
+
+void Estimator::propagate_constant_velocity_to(double stamp_s) noexcept {
+    // The deskew's records: the constant-velocity motion from the start record is exact, so
+    // one record at each end is all deskew needs.
+    poses_.clear();
+    record_cv_pose();
+    const double dt = stamp_s - state_stamp_s_;
+    if (dt > 0.0) {
+        const MotionPriorConfig& prior = config_.motion_prior;
+        std::visit([&](auto& f) { f.propagate_constant_velocity(dt, prior); }, filter_);
+        state_stamp_s_ = stamp_s;
+        record_cv_pose();
+    }
+}
+
 void Estimator::propagate_to(double stamp_s, UpdateResult* result) noexcept {
+    if (!uses_imu_) {
+        propagate_constant_velocity_to(stamp_s);
+        return;
+    }
     poses_.clear();
     const ImuNoiseConfig& noise = noise_;
     auto step_filter = [&](const ImuStep& step) {
@@ -414,8 +502,9 @@ void Estimator::deskew(const Scan& scan, UpdateResult* result) noexcept {
     const Eigen::Vector3d& t_il = x.t_imu_lidar_m;
     const bool use_yaw = !scan.has_point_time;
     if (use_yaw) result->flags |= kFlagNoDeskew;
-    double yaw0 = 0.0;
-    if (use_yaw) {
+    const YawFallbackConfig& yf = config_.yaw_fallback;
+    double yaw0 = yf.fixed_start ? yf.start_deg * M_PI / 180.0 : 0.0;
+    if (use_yaw && !yf.fixed_start) {
         for (const auto& p : scan.points) {
             if (std::isfinite(p.x_m) && std::isfinite(p.y_m)) {
                 yaw0 = std::atan2(p.y_m, p.x_m);
@@ -431,9 +520,12 @@ void Estimator::deskew(const Scan& scan, UpdateResult* result) noexcept {
             continue;
         }
         double offset_s = pt.time_s;
-        if (use_yaw) {
+        if (use_yaw && !yf.deskew) {
+            offset_s = scan.duration_s;  // every point at the scan end: no motion correction
+        } else if (use_yaw) {
             // Velodyne-style clockwise sweep: time grows as the azimuth decreases.
-            offset_s = wrap_two_pi(yaw0 - std::atan2(pt.y_m, pt.x_m)) / (2.0 * M_PI) *
+            const double yaw = std::atan2(pt.y_m, pt.x_m);
+            offset_s = wrap_two_pi(yf.clockwise ? yaw0 - yaw : yaw - yaw0) / (2.0 * M_PI) *
                        config_.scan_period_s;
         }
         const double t = scan.start_stamp_s + offset_s;
@@ -566,6 +658,10 @@ HealthStatus Estimator::health() const noexcept {
     h.bits = last_bits_;
     if (!initialized_) h.bits |= kHealthNotInitialized;
     h.current_gap_s = have_last_imu_ ? accounting_.current_gap_s(last_imu_.stamp_s) : 0.0;
+    // Without IMU the newest scan is the newest sensor time.
+    if (!uses_imu_ && last_scan_end_s_ > -1e299) {
+        h.current_gap_s = accounting_.current_gap_s(last_scan_end_s_);
+    }
     if (h.current_gap_s > health_config_.warn_gap_s) h.bits |= kHealthCorrectionGap;
     h.level = level_of(h.bits);
     h.layout = layout_;

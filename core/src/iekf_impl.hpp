@@ -9,9 +9,20 @@ namespace plumb::core {
 
 template <class L>
 void Iekf<L>::propagate(const ImuStep& step, const ImuNoiseConfig& noise) noexcept {
-    const NavState before = x_;
-    propagate_mean(step, &x_);
-    propagate_covariance<L>(step, before, noise, &p_);
+    if constexpr (L::kHasImu) {
+        const NavState before = x_;
+        propagate_mean(step, &x_);
+        propagate_covariance<L>(step, before, noise, &p_);
+    }
+}
+
+template <class L>
+void Iekf<L>::propagate_constant_velocity(double dt_s, const MotionPriorConfig& prior) noexcept {
+    if constexpr (!L::kHasImu) {
+        const NavState before = x_;
+        propagate_cv_mean(dt_s, &x_);
+        propagate_cv_covariance<L>(dt_s, before, prior, &p_);
+    }
 }
 
 // The prior's tangent-space correction J^-1 at iterate xk (FAST-LIO2 eq. (17)): maps

@@ -86,6 +86,31 @@ struct AhrsConfig {
     double acc_gate_mps2 = 0.3;
 };
 
+// The constant-velocity prior of the IMU-free layout (lidar_only): v and w are constant over a
+// step up to white linear and angular acceleration (continuous-time spectral densities).
+struct MotionPriorConfig {
+    // (m/s^2)^2 s = m^2/s^3, per world axis: sigma_v grows by sqrt(psd dt), 0.32 m/s per 0.1 s.
+    double acc_psd = 1.0;
+    // (rad/s^2)^2 s = rad^2/s^3, per body axis: sigma_w grows 0.1 rad/s per 0.1 s.
+    double ang_acc_psd = 0.1;
+    // Initial v = 0 and w = 0 are guesses (no IMU says whether the platform moves): wide priors,
+    // so the first correction puts the motion seen into v and w. (m/s)^2, sigma 10 m/s.
+    double init_vel_cov = 100.0;
+    double init_angvel_cov = 1.0;  // (rad/s)^2, sigma 1 rad/s
+};
+
+// Per-point time of scans that carry none (deskew_yaw_fallback): the azimuth's fraction of one
+// scan_period_s sweep.
+struct YawFallbackConfig {
+    // The sweep's start azimuth: the first finite point's (false) or start_deg (true). A
+    // downsampled or re-ordered scan has no meaningful first point; KITTI's HDL-64E sweeps start
+    // behind the car (180 deg).
+    bool fixed_start = false;
+    double start_deg = 180.0;
+    bool clockwise = true;  // Velodyne: time grows as the azimuth decreases
+    bool deskew = true;     // false: every point of such a scan is taken at the scan end
+};
+
 struct EstimatorConfig {
     LayoutId layout = LayoutId::kOnline;
     ImuNoiseConfig noise;
@@ -118,7 +143,9 @@ struct EstimatorConfig {
     std::size_t max_scan_points = 200000;    // capacity of per-scan work buffers
     std::size_t imu_buffer_capacity = 4096;  // IMU samples held between two polls
     double scan_period_s = 0.1;              // sweep length, for the yaw-based time fallback
-    bool deskew_yaw_fallback = false;        // allow scans without per-point time (no deskew)
+    bool deskew_yaw_fallback = false;        // allow scans without per-point time (yaw-based)
+    YawFallbackConfig yaw_fallback;
+    MotionPriorConfig motion_prior;  // lidar_only only
 };
 
 }  // namespace plumb::core

@@ -1,5 +1,5 @@
 // The estimator a service or replay drives: IMU and scans in, poses out. It owns the filter
-// (one of the eight layouts, chosen at run time), the map, the IMU buffer and all work buffers,
+// (one of the nine layouts, chosen at run time), the map, the IMU buffer and all work buffers,
 // sized once in the constructor; add_imu/add_scan/poll never allocate afterwards.
 //
 // Thread contract: one thread calls everything (the estimator thread). The core owns no
@@ -34,11 +34,12 @@ enum class ImuStatus : std::uint8_t {
     kRejectedNonFinite,
     kRejectedTimeNotIncreasing,
     kRejectedBufferFull,  // the caller did not poll; the sample is refused, not lost silently
+    kRejectedNotUsed,     // the layout runs without IMU (lidar_only)
 };
 
 enum class ScanQueueStatus : std::uint8_t {
     kQueued = 0,
-    kRejectedNotInitialized,  // before the IMU initialisation finished
+    kRejectedNotInitialized,  // before the IMU initialisation finished (never in lidar_only)
     kRejectedEmpty,
     kRejectedNoPointTime,    // no per-point time and no yaw fallback configured
     kRejectedTimeBackwards,  // ends before the last processed scan
@@ -110,13 +111,22 @@ class Estimator {
     bool flush(UpdateResult* result, PhaseObserver* observer = nullptr) noexcept;
 
     bool initialized() const noexcept { return initialized_; }
-    const InitReport& init_report() const noexcept { return initializer_.report(); }
+    // The IMU initialiser's report; in lidar_only one made at the first scan (kReady, its start
+    // stamp, no samples).
+    const InitReport& init_report() const noexcept {
+        return uses_imu_ ? initializer_.report() : scan_init_report_;
+    }
+    // False for lidar_only: no IMU is read, scans are processed as they come.
+    bool uses_imu() const noexcept { return uses_imu_; }
     LayoutId layout() const noexcept { return layout_; }
     int dim() const noexcept { return layout_dim(layout_); }
     const NavState& state() const noexcept;
     double state_stamp_s() const noexcept { return state_stamp_s_; }
-    // P scattered into the full 23D error-state order; removed blocks are zero.
+    // P scattered into the full 23D error-state order; removed blocks are zero. lidar_only's
+    // angular velocity is not in that order: angular_velocity_covariance() gives it.
     Eigen::Matrix<double, 23, 23> covariance_full() const noexcept;
+    // lidar_only: P of the body-frame angular velocity w; zero for the IMU layouts.
+    Eigen::Matrix3d angular_velocity_covariance() const noexcept;
     const VoxelMap& map() const noexcept { return map_; }
     // The last processed scan's finite points, deskewed to its end, in the LiDAR frame at that
     // time (state() then places them in the world: the registered cloud). Valid until the next
@@ -149,9 +159,10 @@ class Estimator {
     double stream_start_s() const noexcept { return stream_start_s_; }
 
   private:
-    using Filter = std::variant<Iekf<LayoutOnline>, Iekf<LayoutFixG>, Iekf<LayoutFixBa>,
-                                Iekf<LayoutFixGBa>, Iekf<LayoutOnlineNoExt>, Iekf<LayoutFixGNoExt>,
-                                Iekf<LayoutFixBaNoExt>, Iekf<LayoutFixGBaNoExt>>;
+    using Filter =
+        std::variant<Iekf<LayoutOnline>, Iekf<LayoutFixG>, Iekf<LayoutFixBa>, Iekf<LayoutFixGBa>,
+                     Iekf<LayoutOnlineNoExt>, Iekf<LayoutFixGNoExt>, Iekf<LayoutFixBaNoExt>,
+                     Iekf<LayoutFixGBaNoExt>, Iekf<LayoutLidarOnly>>;
 
     // IMU state at the start of one propagation step, with that step's bias-free inputs.
     struct PoseRecord {
@@ -164,6 +175,11 @@ class Estimator {
     };
 
     void initialize(const InitReport& report) noexcept;
+    // lidar_only: identity pose, zero v and w at the first scan's start (no gravity alignment).
+    void initialize_without_imu(double stamp_s) noexcept;
+    // lidar_only: one constant-velocity step to stamp_s, with the deskew records at both ends.
+    void propagate_constant_velocity_to(double stamp_s) noexcept;
+    void record_cv_pose() noexcept;
     void process(const Scan& scan, UpdateResult* result, PhaseObserver* observer) noexcept;
     // Processes and pops the oldest pending scan.
     void process_oldest(UpdateResult* result, PhaseObserver* observer) noexcept;
@@ -189,6 +205,8 @@ class Estimator {
     EstimatorConfig config_;
     ImuNoiseConfig noise_;  // config_.noise with the study's scales applied
     LayoutId layout_;
+    bool uses_imu_ = true;
+    InitReport scan_init_report_;  // lidar_only
     Filter filter_;
     VoxelMap map_;
     PointToPlane matcher_;

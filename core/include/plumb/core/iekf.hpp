@@ -1,6 +1,6 @@
 // The iterated error-state Kalman filter on manifolds for one compile-time layout
 // (DESIGN.md §2; FAST-LIO2 eq. (14)-(19), information form). Fixed-size Eigen throughout:
-// nothing here allocates. The eight layouts are explicitly instantiated in core/src.
+// nothing here allocates. The nine layouts are explicitly instantiated in core/src.
 #pragma once
 
 #include <Eigen/Core>
@@ -9,6 +9,7 @@
 #include "plumb/core/config.hpp"
 #include "plumb/core/direction_factor.hpp"
 #include "plumb/core/imu_propagation.hpp"
+#include "plumb/core/motion_prior.hpp"
 #include "plumb/core/phase.hpp"
 #include "plumb/core/point_to_plane.hpp"
 #include "plumb/core/state.hpp"
@@ -48,8 +49,12 @@ class Iekf {
     Iekf() = default;
     Iekf(const NavState& x, const CovT& p) : x_(x), p_(p) {}
 
-    // One IMU step of mean and covariance (midpoint inputs).
+    // One IMU step of mean and covariance (midpoint inputs). Layouts with an IMU only; a no-op
+    // for the IMU-free layout, which the estimator never calls it for.
     void propagate(const ImuStep& step, const ImuNoiseConfig& noise) noexcept;
+    // One constant-velocity step of mean and covariance (motion_prior.hpp). The IMU-free layout
+    // only; a no-op for the others.
+    void propagate_constant_velocity(double dt_s, const MotionPriorConfig& prior) noexcept;
 
     // The iterated point-to-plane update. On too few effective points or a non-finite solve the
     // prior is kept and the result says so.
@@ -73,5 +78,6 @@ extern template class Iekf<LayoutOnlineNoExt>;
 extern template class Iekf<LayoutFixGNoExt>;
 extern template class Iekf<LayoutFixBaNoExt>;
 extern template class Iekf<LayoutFixGBaNoExt>;
+extern template class Iekf<LayoutLidarOnly>;
 
 }  // namespace plumb::core

@@ -8,9 +8,20 @@
 
 namespace plumb::core {
 
-// Blocks of the full (23D) error state, in DESIGN.md order.
-enum class Block : int { kPos = 0, kRot, kExtRot, kExtPos, kVel, kBiasGyr, kBiasAcc, kGravity };
-inline constexpr int kNumBlocks = 8;
+// Blocks of the full (23D) error state, in DESIGN.md order, then the angular velocity that only
+// the IMU-free layout carries (it takes the gyro's place as a state; not in the 23D order).
+enum class Block : int {
+    kPos = 0,
+    kRot,
+    kExtRot,
+    kExtPos,
+    kVel,
+    kBiasGyr,
+    kBiasAcc,
+    kGravity,
+    kAngVel
+};
+inline constexpr int kNumBlocks = 9;
 
 struct Slice {
     int index;  // offset in the layout's tangent vector, -1 when removed
@@ -22,6 +33,7 @@ struct Layout {
     static constexpr bool kHasExt = kEstimateExtrinsic;
     static constexpr bool kHasBa = kEstimateBiasAcc;
     static constexpr bool kHasG = kEstimateGravity;
+    static constexpr bool kHasImu = true;  // propagated by IMU samples
 
     static constexpr int kPos = 0;
     static constexpr int kRot = 3;
@@ -31,6 +43,7 @@ struct Layout {
     static constexpr int kBiasGyr = kVel + 3;
     static constexpr int kBiasAcc = kHasBa ? kBiasGyr + 3 : -1;
     static constexpr int kGravity = kHasG ? kBiasGyr + 3 + (kHasBa ? 3 : 0) : -1;
+    static constexpr int kAngVel = -1;
     static constexpr int kDim = 23 - (kHasExt ? 0 : 6) - (kHasBa ? 0 : 3) - (kHasG ? 0 : 2);
     // Process noise: gyro, acc white noise, gyro bias walk, and acc bias walk when estimated.
     static constexpr int kNoiseDim = kHasBa ? 12 : 9;
@@ -46,6 +59,7 @@ struct Layout {
         {kBiasGyr, 3},
         {kBiasAcc, 3},
         {kGravity, 2},
+        {kAngVel, 3},
     }};
 
     static constexpr int dof_sum() {
@@ -56,6 +70,50 @@ struct Layout {
     static_assert(dof_sum() == kDim, "slice table and dimension disagree");
     static_assert(kMeasDim <= kDim, "measurement block must fit the state");
 };
+
+// The IMU-free layout (Point-LIO's `imu_en: false`): x = (p, R, v, w) with w the body-frame
+// angular velocity, propagated by a constant-velocity prior whose process noise is white linear
+// and angular acceleration (docs/design.md 4.3). No extrinsic (the body is the LiDAR frame, or
+// a configured constant), no biases, no gravity.
+struct LayoutLidarOnly {
+    static constexpr bool kHasExt = false;
+    static constexpr bool kHasBa = false;
+    static constexpr bool kHasG = false;
+    static constexpr bool kHasImu = false;
+
+    static constexpr int kPos = 0;
+    static constexpr int kRot = 3;
+    static constexpr int kExtRot = -1;
+    static constexpr int kExtPos = -1;
+    static constexpr int kVel = 6;
+    static constexpr int kBiasGyr = -1;
+    static constexpr int kBiasAcc = -1;
+    static constexpr int kGravity = -1;
+    static constexpr int kAngVel = 9;
+    static constexpr int kDim = 12;
+    static constexpr int kNoiseDim = 6;  // white linear and angular acceleration
+    static constexpr int kMeasDim = 6;
+
+    static constexpr std::array<Slice, kNumBlocks> kSlices = {{
+        {kPos, 3},
+        {kRot, 3},
+        {kExtRot, 3},
+        {kExtPos, 3},
+        {kVel, 3},
+        {kBiasGyr, 3},
+        {kBiasAcc, 3},
+        {kGravity, 2},
+        {kAngVel, 3},
+    }};
+
+    static constexpr int dof_sum() {
+        int sum = 0;
+        for (const auto& s : kSlices) sum += s.index >= 0 ? s.dof : 0;
+        return sum;
+    }
+};
+static_assert(LayoutLidarOnly::dof_sum() == LayoutLidarOnly::kDim,
+              "slice table and dimension disagree");
 
 using LayoutOnline = Layout<true, true, true>;          // 23D
 using LayoutFixG = Layout<true, true, false>;           // 21D
@@ -70,6 +128,7 @@ static_assert(LayoutOnline::kDim == 23 && LayoutFixG::kDim == 21 && LayoutFixBa:
               LayoutFixGBa::kDim == 18);
 static_assert(LayoutOnlineNoExt::kDim == 17 && LayoutFixGNoExt::kDim == 15 &&
               LayoutFixBaNoExt::kDim == 14 && LayoutFixGBaNoExt::kDim == 12);
+static_assert(LayoutLidarOnly::kDim == 12);
 
 // Run-time names, as used by `estimator.layout` in the config.
 enum class LayoutId : int {
@@ -81,13 +140,14 @@ enum class LayoutId : int {
     kFixGNoExt,
     kFixBaNoExt,
     kFixGBaNoExt,
+    kLidarOnly,  // no IMU: constant-velocity prior
 };
-inline constexpr int kNumLayouts = 8;
+inline constexpr int kNumLayouts = 9;
 
 constexpr std::string_view layout_name(LayoutId id) {
     constexpr std::array<std::string_view, kNumLayouts> kNames = {
-        "online",       "fix_g",       "fix_ba",       "fix_g_ba",
-        "online_noext", "fix_g_noext", "fix_ba_noext", "fix_g_ba_noext"};
+        "online",      "fix_g",        "fix_ba",         "fix_g_ba",  "online_noext",
+        "fix_g_noext", "fix_ba_noext", "fix_g_ba_noext", "lidar_only"};
     return kNames[static_cast<int>(id)];
 }
 
@@ -103,8 +163,11 @@ constexpr bool parse_layout(std::string_view name, LayoutId* out) {
 }
 
 constexpr int layout_dim(LayoutId id) {
-    constexpr std::array<int, kNumLayouts> kDims = {23, 21, 20, 18, 17, 15, 14, 12};
+    constexpr std::array<int, kNumLayouts> kDims = {23, 21, 20, 18, 17, 15, 14, 12, 12};
     return kDims[static_cast<int>(id)];
 }
+
+// False for the layout that runs without an IMU.
+constexpr bool layout_uses_imu(LayoutId id) { return id != LayoutId::kLidarOnly; }
 
 }  // namespace plumb::core

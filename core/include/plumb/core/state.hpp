@@ -19,6 +19,8 @@ struct NavState {
     Eigen::Vector3d bias_gyr_radps = Eigen::Vector3d::Zero();   // b_g
     Eigen::Vector3d bias_acc_mps2 = Eigen::Vector3d::Zero();    // b_a
     Eigen::Vector3d gravity_world_mps2 = Eigen::Vector3d(0.0, 0.0, -9.809);  // g on S2(|g|)
+    // w: body-frame angular velocity, a state of the IMU-free layout only (zero otherwise).
+    Eigen::Vector3d angvel_imu_radps = Eigen::Vector3d::Zero();
 };
 
 template <class L>
@@ -37,12 +39,13 @@ NavState boxplus(const NavState& x, const Tangent<L>& dx) {
         y.t_imu_lidar_m += dx.template segment<3>(L::kExtPos);
     }
     y.vel_world_mps += dx.template segment<3>(L::kVel);
-    y.bias_gyr_radps += dx.template segment<3>(L::kBiasGyr);
+    if constexpr (L::kBiasGyr >= 0) y.bias_gyr_radps += dx.template segment<3>(L::kBiasGyr);
     if constexpr (L::kHasBa) y.bias_acc_mps2 += dx.template segment<3>(L::kBiasAcc);
     if constexpr (L::kHasG) {
         y.gravity_world_mps2 =
             s2_boxplus(x.gravity_world_mps2, dx.template segment<2>(L::kGravity));
     }
+    if constexpr (L::kAngVel >= 0) y.angvel_imu_radps += dx.template segment<3>(L::kAngVel);
     return y;
 }
 
@@ -57,12 +60,17 @@ Tangent<L> boxminus(const NavState& x1, const NavState& x0) {
         d.template segment<3>(L::kExtPos) = x1.t_imu_lidar_m - x0.t_imu_lidar_m;
     }
     d.template segment<3>(L::kVel) = x1.vel_world_mps - x0.vel_world_mps;
-    d.template segment<3>(L::kBiasGyr) = x1.bias_gyr_radps - x0.bias_gyr_radps;
+    if constexpr (L::kBiasGyr >= 0) {
+        d.template segment<3>(L::kBiasGyr) = x1.bias_gyr_radps - x0.bias_gyr_radps;
+    }
     if constexpr (L::kHasBa)
         d.template segment<3>(L::kBiasAcc) = x1.bias_acc_mps2 - x0.bias_acc_mps2;
     if constexpr (L::kHasG) {
         d.template segment<2>(L::kGravity) =
             s2_boxminus(x1.gravity_world_mps2, x0.gravity_world_mps2);
+    }
+    if constexpr (L::kAngVel >= 0) {
+        d.template segment<3>(L::kAngVel) = x1.angvel_imu_radps - x0.angvel_imu_radps;
     }
     return d;
 }
