@@ -62,17 +62,23 @@ Expected<std::unique_ptr<BagSource>> BagSource::open(const std::string& path,
                      " with MD5 " + lid_info->md5sum + ", not the livox_ros_driver layout " +
                      kLivoxCustomMd5};
     }
+    // An empty IMU topic (layout lidar_only) reads no IMU, whatever the bag holds.
     const std::string& imu = cfg.common.imu_topic;
-    const auto imu_info = find_topic(*reader, path, "IMU", imu, "common.imu_topic");
-    if (!imu_info) return Error{imu_info.error()};
-    if (imu_info->datatype != kImuType) {
-        return Error{"bag '" + path + "': IMU topic '" + imu + "' has type " + imu_info->datatype +
-                     "; expected " + kImuType};
+    std::string imu_text = "none";
+    if (!imu.empty()) {
+        const auto imu_info = find_topic(*reader, path, "IMU", imu, "common.imu_topic");
+        if (!imu_info) return Error{imu_info.error()};
+        if (imu_info->datatype != kImuType) {
+            return Error{"bag '" + path + "': IMU topic '" + imu + "' has type " +
+                         imu_info->datatype + "; expected " + kImuType};
+        }
+        imu_text = imu + " (" + std::to_string(imu_info->count) + ")";
     }
 
     auto source = std::unique_ptr<BagSource>(new BagSource(std::move(*reader), cfg));
     source->lidar_is_livox_ = is_livox_type(lid_info->datatype);
-    std::vector<std::string> topics = {lid, imu};
+    std::vector<std::string> topics = {lid};
+    if (!imu.empty()) topics.push_back(imu);
     const std::string& gt = cfg.common.gt_topic;
     std::string gt_text = "none";
     if (!gt.empty()) {
@@ -95,8 +101,8 @@ Expected<std::unique_ptr<BagSource>> BagSource::open(const std::string& path,
     }
     source->cursor_ = source->reader_.read(topics);
     source->describe_ = "bag " + path + ": lidar " + lid + " (" + lid_info->datatype + ", " +
-                        std::to_string(lid_info->count) + "), imu " + imu + " (" +
-                        std::to_string(imu_info->count) + "), ground truth " + gt_text;
+                        std::to_string(lid_info->count) + "), imu " + imu_text + ", ground truth " +
+                        gt_text;
     return source;
 }
 
@@ -117,7 +123,7 @@ bool BagSource::next(SourceEvent* event) {
         }
         const std::string& topic = message_.topic();
         bool delivered = false;
-        if (topic == cfg_.common.imu_topic) {
+        if (!cfg_.common.imu_topic.empty() && topic == cfg_.common.imu_topic) {
             delivered = handle_imu(message_, event);
         } else if (topic == cfg_.common.lid_topic) {
             delivered = handle_lidar(message_, event);

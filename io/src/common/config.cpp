@@ -197,7 +197,31 @@ void append_estimator_rows(std::vector<KeySpec>* rows) {
              "IMU samples held between two polls"},
             {"estimator.deskew_yaw_fallback", Kind::kBool, kAnyValue,
              PLUMB_FIELD(estimator.deskew_yaw_fallback), Role::kCanonical,
-             "accept scans without per-point time (no deskew)"},
+             "accept scans without per-point time (time from the azimuth)"},
+            {"estimator.yaw_fallback.fixed_start", Kind::kBool, kAnyValue,
+             PLUMB_FIELD(estimator.yaw_fallback.fixed_start), Role::kCanonical,
+             "sweep start at yaw_fallback.start_deg instead of the first point's azimuth"},
+            {"estimator.yaw_fallback.start_deg", Kind::kDouble, closed(-360, 360),
+             PLUMB_FIELD(estimator.yaw_fallback.start_deg), Role::kCanonical,
+             "deg, azimuth of the sweep's first point (KITTI: 180, behind the car)"},
+            {"estimator.yaw_fallback.clockwise", Kind::kBool, kAnyValue,
+             PLUMB_FIELD(estimator.yaw_fallback.clockwise), Role::kCanonical,
+             "time grows as the azimuth decreases (Velodyne)"},
+            {"estimator.yaw_fallback.deskew", Kind::kBool, kAnyValue,
+             PLUMB_FIELD(estimator.yaw_fallback.deskew), Role::kCanonical,
+             "false: points without time are taken at the scan end (no motion correction)"},
+            {"estimator.motion_prior.acc_psd", Kind::kDouble, kNonNegative,
+             PLUMB_FIELD(estimator.motion_prior.acc_psd), Role::kCanonical,
+             "m^2/s^3, lidar_only: white linear acceleration of the constant-velocity prior"},
+            {"estimator.motion_prior.ang_acc_psd", Kind::kDouble, kNonNegative,
+             PLUMB_FIELD(estimator.motion_prior.ang_acc_psd), Role::kCanonical,
+             "rad^2/s^3, lidar_only: white angular acceleration"},
+            {"estimator.motion_prior.init_vel_cov", Kind::kDouble, kPositive,
+             PLUMB_FIELD(estimator.motion_prior.init_vel_cov), Role::kCanonical,
+             "(m/s)^2, lidar_only: prior of the initial v = 0"},
+            {"estimator.motion_prior.init_angvel_cov", Kind::kDouble, kPositive,
+             PLUMB_FIELD(estimator.motion_prior.init_angvel_cov), Role::kCanonical,
+             "(rad/s)^2, lidar_only: prior of the initial w = 0"},
             {"estimator.init.window_s", Kind::kDouble, left_open(0, 60),
              PLUMB_FIELD(estimator.init.window_s), Role::kCanonical, "s, static averaging window"},
             {"estimator.init.max_acc_std", Kind::kDouble, kPositive,
@@ -751,6 +775,26 @@ bool check_cross(const PlumbConfig& c, const std::map<std::string, KeyLocation>&
         return cc.fail({"estimator.proxy.enabled", "estimator.layout"},
                        "the proxy mode keeps the 23D online layout; got layout " +
                            std::string(core::layout_name(est.layout)),
+                       err);
+    }
+    // The IMU-free layout and the IMU topic go together (a LiDAR-only rig says so twice).
+    if (!core::layout_uses_imu(est.layout) && !c.common.imu_topic.empty()) {
+        return cc.fail({"common.imu_topic", "estimator.layout"},
+                       "layout lidar_only reads no IMU; set common.imu_topic: \"\" (got \"" +
+                           c.common.imu_topic + "\")",
+                       err);
+    }
+    if (core::layout_uses_imu(est.layout) && c.common.imu_topic.empty() && !c.can.enabled) {
+        return cc.fail({"common.imu_topic", "estimator.layout"},
+                       "layout " + std::string(core::layout_name(est.layout)) +
+                           " needs an IMU topic; set common.imu_topic, or estimator.layout: "
+                           "lidar_only for a rig without IMU",
+                       err);
+    }
+    if (!core::layout_uses_imu(est.layout) && (est.direction_factor.enabled || c.can.enabled)) {
+        return cc.fail({"estimator.layout", "estimator.direction_factor.enabled", "can.enabled"},
+                       "layout lidar_only uses no IMU: the direction factor and the CAN IMU "
+                       "input need one",
                        err);
     }
     const bool has_ext =

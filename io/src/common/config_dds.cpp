@@ -20,7 +20,10 @@ DdsTopics resolve_dds_topics(const PlumbConfig& config) {
     const DdsConfig& d = config.dds;
     DdsTopics t;
     t.lidar = d.lidar_topic.empty() ? ros2_dds_topic(config.common.lid_topic) : d.lidar_topic;
-    t.imu = d.imu_topic.empty() ? ros2_dds_topic(config.common.imu_topic) : d.imu_topic;
+    // No IMU topic (lidar_only): no IMU reader, an empty name.
+    t.imu = !d.imu_topic.empty()              ? d.imu_topic
+            : config.common.imu_topic.empty() ? std::string()
+                                              : ros2_dds_topic(config.common.imu_topic);
     t.odom = d.odom_topic;
     t.health = d.health_topic;
     t.tf = d.tf_topic;
@@ -118,7 +121,7 @@ bool check_dds(const PlumbConfig& c, const CrossCheck& cc, ConfigError* err) {
     };
     for (std::size_t i = 0; i < std::size(topics); ++i) {
         for (std::size_t j = i + 1; j < std::size(topics); ++j) {
-            if (topics[i].second == topics[j].second) {
+            if (!topics[i].second.empty() && topics[i].second == topics[j].second) {
                 return cc.fail({topics[i].first, topics[j].first},
                                std::string(topics[i].first) + " and " + topics[j].first +
                                    " are both \"" + topics[i].second +
