@@ -41,8 +41,9 @@ io::Expected<std::unique_ptr<DdsInput>> DdsInput::create(const io::DdsParticipan
     imu_limits.dropped_counter = pipeline->input_imu_rejected_counter();
     limits.dropped_counter = pipeline->input_scans_rejected_counter();
     DdsInput* self = in.get();
-    // With can.enabled the IMU arrives over SocketCAN, and the IMU ring has one producer only.
-    if (!config.can.enabled) {
+    // With can.enabled the IMU arrives over SocketCAN, and the IMU ring has one producer only;
+    // without an IMU topic (layout lidar_only) there is no IMU reader at all.
+    if (!config.can.enabled && !in->topics_.imu.empty()) {
         auto imu = io::DdsReader<io::ImuMsg>::create(
             participant, in->topics_.imu, io::dds_imu_qos(config.dds),
             [self](const io::ImuMsg& m) { self->on_imu(m); }, imu_limits);
@@ -168,7 +169,9 @@ bool DdsInput::wait_for_writers(std::size_t n, double timeout_s) const {
 
 std::string DdsInput::describe() const {
     return "dds " + topics_.lidar + " + " +
-           (imu_reader_ ? topics_.imu : std::string("IMU over CAN ") + config_.can.interface) +
+           (imu_reader_          ? topics_.imu
+            : config_.can.enabled ? std::string("IMU over CAN ") + config_.can.interface
+                                  : std::string("no IMU (lidar_only)")) +
            " (domain " + std::to_string(config_.dds.domain_id) + ")";
 }
 

@@ -58,10 +58,11 @@ std::uint64_t sum_except(const std::array<std::atomic<std::uint64_t>, N>& by_sta
     return n;
 }
 
-RingSourceOptions ring_options(const io::ServiceConfig& s) {
+RingSourceOptions ring_options(const io::PlumbConfig& c) {
     RingSourceOptions o;
-    o.sync_wait_s = s.sync_wait_s;
-    o.late_scan_s = s.late_scan_s;
+    o.sync_wait_s = c.service.sync_wait_s;
+    o.late_scan_s = c.service.late_scan_s;
+    o.imu_expected = core::layout_uses_imu(c.estimator.layout);
     return o;
 }
 
@@ -109,7 +110,7 @@ Pipeline::Pipeline(const io::PlumbConfig& config)
                           r.points_world_m.reserve(config.estimator.max_scan_points);
                       }
                   }),
-      source_(&imu_ring_, &scan_ring_, &input_bell_, &counters_, ring_options(config.service)),
+      source_(&imu_ring_, &scan_ring_, &input_bell_, &counters_, ring_options(config)),
       driver_(config, driver_options(config.service), this, &counters_),
       builder_(config.estimator.noise.gyr_cov),
       preprocessor_(config.preprocess, config.estimator.max_scan_points),

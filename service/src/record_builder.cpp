@@ -65,7 +65,9 @@ void RecordBuilder::fill_state(const core::Estimator& est) noexcept {
     o.q_world_imu = Eigen::Quaterniond(x.R_world_imu).normalized();
     o.vel_world_mps = x.vel_world_mps;
     o.vel_imu_mps = x.R_world_imu.transpose() * x.vel_world_mps;
-    o.gyr_imu_radps = last_imu_.gyr_radps - x.bias_gyr_radps;
+    // lidar_only has no gyro: its angular velocity is a state.
+    o.gyr_imu_radps = est.uses_imu() ? Eigen::Vector3d(last_imu_.gyr_radps - x.bias_gyr_radps)
+                                     : x.angvel_imu_radps;
     o.bias_gyr_radps = x.bias_gyr_radps;
     o.bias_acc_mps2 = x.bias_acc_mps2;
     o.gravity_world_mps2 = x.gravity_world_mps2;
@@ -76,7 +78,10 @@ void RecordBuilder::fill_state(const core::Estimator& est) noexcept {
     }
     const Eigen::Matrix3d Rt = x.R_world_imu.transpose();
     const Eigen::Matrix3d P_vv = Rt * P.block<3, 3>(12, 12) * Rt.transpose();
-    const Eigen::Matrix3d P_ww = P.block<3, 3>(15, 15) + gyr_cov_ * Eigen::Matrix3d::Identity();
+    const Eigen::Matrix3d P_ww =
+        est.uses_imu()
+            ? Eigen::Matrix3d(P.block<3, 3>(15, 15) + gyr_cov_ * Eigen::Matrix3d::Identity())
+            : est.angular_velocity_covariance();
     o.twist_cov.fill(0.0);
     for (int i = 0; i < 3; ++i) {
         for (int j = 0; j < 3; ++j) {

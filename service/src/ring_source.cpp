@@ -63,7 +63,8 @@ bool RingSource::next(io::SourceEvent* event) {
             }
             // Covered: the next IMU sample (if any) is after the scan end, so none may still
             // come before it.
-            const bool covered = imu != nullptr || last_imu_stamp_s_ >= end_s;
+            const bool covered =
+                !options_.imu_expected || imu != nullptr || last_imu_stamp_s_ >= end_s;
             const std::int64_t now = steady_now_ns();
             if (scan_waiting_since_ns_ < 0) scan_waiting_since_ns_ = now;
             const double waited_s = 1e-9 * static_cast<double>(now - scan_waiting_since_ns_);

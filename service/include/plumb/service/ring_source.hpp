@@ -25,6 +25,8 @@ struct RingSourceOptions {
     double sync_wait_s = 0.05;
     double late_scan_s = 0.5;
     double idle_wake_s = 0.1;  // longest sleep, so the heartbeat moves while input is absent
+    // False without IMU (layout lidar_only): a scan is due at once, no IMU can cover it.
+    bool imu_expected = true;
 };
 
 class RingSource final : public io::Source {
