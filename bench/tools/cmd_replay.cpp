@@ -47,7 +47,8 @@ constexpr const char* kUsage =
     "options:\n"
     "  --config FILE      plumb YAML config (config/vlp16.yaml, ...); required\n"
     "  --out DIR          run directory (created); required\n"
-    "  --layout NAME      override estimator.layout: online fix_g fix_ba fix_g_ba and *_noext\n"
+    "  --layout NAME      override estimator.layout: online fix_g fix_ba fix_g_ba and *_noext,\n"
+    "                     or lidar_only (no IMU: the IMU topic is not read)\n"
     "  --set KEY=VALUE    override one config key (repeatable), e.g. --set mapping.acc_cov=0.2\n"
     "  --rate R           replay at R x real time (default: as fast as possible)\n"
     "  --gt FILE          TUM ground truth to score against (default: BAG's X.gt.tum if present)\n"
@@ -201,6 +202,12 @@ int replay_config(const ReplayArgs& args, io::PlumbConfig* out) {
         !core::parse_layout(args.layout_override, &config->estimator.layout)) {
         std::fprintf(stderr, "plumb replay: unknown layout '%s'\n", args.layout_override.c_str());
         return 2;
+    }
+    if (!core::layout_uses_imu(config->estimator.layout) && !config->common.imu_topic.empty()) {
+        // The layout reads no IMU: the bag's IMU topic stays unread (common.imu_topic: "").
+        std::printf("plumb replay: layout lidar_only: IMU topic %s not read\n",
+                    config->common.imu_topic.c_str());
+        config->common.imu_topic.clear();
     }
     if (!args.switch_spec.empty() && !parse_switch(args.switch_spec, &config->health)) {
         std::fprintf(stderr,
