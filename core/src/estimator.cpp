@@ -314,7 +314,7 @@ void Estimator::initialize(const InitReport& report) noexcept {
 }
 
 void Estimator::initialize_without_imu(double stamp_s) noexcept {
-    // The world is the body frame at the first scan's start; gravity is neither estimated nor
+    // The world is the body frame at the first scan's end; gravity is neither estimated nor
     // used (its value stays the default, for the outputs only).
     NavState x0;
     x0.gravity_world_mps2 = Eigen::Vector3d(0.0, 0.0, -config_.init.gravity_magnitude_mps2);
@@ -338,9 +338,13 @@ void Estimator::initialize_without_imu(double stamp_s) noexcept {
 }
 
 ScanQueueStatus Estimator::add_scan(const Scan& scan) noexcept {
-    if (!uses_imu_ && !initialized_ && !scan.points.empty() && std::isfinite(scan.start_stamp_s) &&
+    if (!uses_imu_ && !initialized_ && !scan.points.empty() &&
+        std::isfinite(scan_end(scan, config_.scan_period_s)) &&
         (scan.has_point_time || config_.deskew_yaw_fallback)) {
-        initialize_without_imu(scan.start_stamp_s);
+        // At the first scan's end: that scan builds the map there, with no motion known yet. Its
+        // start would let the prior spread an unknown displacement over the first sweep, which
+        // the map (anchored at the end) does not have.
+        initialize_without_imu(scan_end(scan, config_.scan_period_s));
     }
     if (!initialized_) return ScanQueueStatus::kRejectedNotInitialized;
     if (scan.points.empty()) return ScanQueueStatus::kRejectedEmpty;
@@ -348,7 +352,9 @@ ScanQueueStatus Estimator::add_scan(const Scan& scan) noexcept {
         return ScanQueueStatus::kRejectedNoPointTime;
     }
     const double end = scan_end(scan, config_.scan_period_s);
-    if (!std::isfinite(end) || end <= last_scan_end_s_ || end <= state_stamp_s_) {
+    // lidar_only starts its state at the first scan's end: that scan is not behind it.
+    const bool behind_state = uses_imu_ ? end <= state_stamp_s_ : end < state_stamp_s_;
+    if (!std::isfinite(end) || end <= last_scan_end_s_ || behind_state) {
         return ScanQueueStatus::kRejectedTimeBackwards;
     }
     ScanQueueStatus status = ScanQueueStatus::kQueued;
