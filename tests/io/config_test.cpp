@@ -118,7 +118,7 @@ TEST(Config, OutOfRangeValuesAreRejected) {
                  "expected a number >= 0");
     expect_error("estimator:\n  layout: fix_gg\n", "estimator.layout", 2,
                  "expected one of online, fix_g, fix_ba, fix_g_ba, online_noext, fix_g_noext, "
-                 "fix_ba_noext, fix_g_ba_noext, got 'fix_gg'");
+                 "fix_ba_noext, fix_g_ba_noext, lidar_only, got 'fix_gg'");
     expect_error("preprocess:\n  scan_line: 0\n", "preprocess.scan_line", 2, "[1, 256]");
     expect_error("estimator:\n  map:\n    nearby: 5\n", "estimator.map.nearby", 3,
                  "expected 1, 7, 19 or 27, got '5'");
@@ -457,6 +457,36 @@ TEST(Config, StudyEstimatorKeysDefaultsValuesAndErrors) {
         "estimator:\n  init:\n    gravity_aligned_world: false\n"
         "    gravity_error_axis: [0, 0, 1]\n    gravity_error_deg: 1\n");  // axis picked at run
                                                                            // time
+}
+
+// The IMU-free layout and an empty IMU topic go together; either alone is refused, saying which
+// key to set.
+TEST(Config, LidarOnlyAndTheImuTopicGoTogether) {
+    const PlumbConfig c = parse_ok(
+        "common:\n  imu_topic: \"\"\nestimator:\n  layout: lidar_only\n"
+        "  motion_prior:\n    acc_psd: 2.5\n  yaw_fallback:\n    fixed_start: true\n"
+        "    start_deg: 90\n    deskew: false\n");
+    EXPECT_EQ(c.estimator.layout, core::LayoutId::kLidarOnly);
+    EXPECT_EQ(c.common.imu_topic, "");
+    EXPECT_EQ(c.estimator.motion_prior.acc_psd, 2.5);
+    EXPECT_TRUE(c.estimator.yaw_fallback.fixed_start);
+    EXPECT_EQ(c.estimator.yaw_fallback.start_deg, 90.0);
+    EXPECT_FALSE(c.estimator.yaw_fallback.deskew);
+    EXPECT_TRUE(c.estimator.yaw_fallback.clockwise);
+
+    auto with_imu = parse_config("estimator:\n  layout: lidar_only\n", "test.yaml");
+    ASSERT_FALSE(with_imu.ok());
+    EXPECT_TRUE(contains(with_imu.error(), "lidar_only reads no IMU; set common.imu_topic"))
+        << with_imu.error();
+    auto no_imu = parse_config("common:\n  imu_topic: \"\"\n", "test.yaml");
+    ASSERT_FALSE(no_imu.ok());
+    EXPECT_TRUE(contains(no_imu.error(), "layout online needs an IMU topic")) << no_imu.error();
+    auto factor = parse_config(
+        "common:\n  imu_topic: \"\"\nestimator:\n  layout: lidar_only\n"
+        "  direction_factor:\n    enabled: true\n",
+        "test.yaml");
+    ASSERT_FALSE(factor.ok());
+    EXPECT_TRUE(contains(factor.error(), "uses no IMU")) << factor.error();
 }
 
 TEST(Config, KeyListingCoversTheSchema) {
