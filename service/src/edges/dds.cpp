@@ -91,17 +91,22 @@ class DdsEdge final : public Edge {
 
 DemoWriter DdsEdge::demo_writer(const std::string& lidar_frame, double timeout_s) {
     const io::DdsTopics topics = io::resolve_dds_topics(config_);
-    auto imu =
-        io::DdsWriter<io::ImuMsg>::create(participant_, topics.imu, io::dds_imu_qos(config_.dds));
     auto cloud = io::DdsWriter<io::PointCloud2Msg>::create(participant_, topics.lidar,
                                                            io::dds_cloud_qos(config_.dds));
-    if (!imu || !cloud) return {};
-    imu_writer_.emplace(std::move(*imu));
+    if (!cloud) return {};
+    // No IMU topic (layout lidar_only): the demo rig's IMU is not published.
+    if (!topics.imu.empty()) {
+        auto imu = io::DdsWriter<io::ImuMsg>::create(participant_, topics.imu,
+                                                     io::dds_imu_qos(config_.dds));
+        if (!imu) return {};
+        imu_writer_.emplace(std::move(*imu));
+    }
     cloud_writer_.emplace(std::move(*cloud));
     if (input_) input_->wait_for_writers(1, timeout_s);
     return [this, lidar_frame, seq_imu = std::uint32_t{0}, seq_scan = std::uint32_t{0}](
                const io::SourceEvent& ev, std::int64_t stamp_ns) mutable {
         if (ev.kind == io::EventKind::kImu) {
+            if (!imu_writer_) return true;
             return static_cast<bool>(imu_writer_->write(
                 io::encode_imu(ev.imu, io::Header{seq_imu++, stamp_ns, "imu_link"})));
         }
