@@ -24,7 +24,9 @@ estimator:
         fixed_start: true              # downsampled scans have no meaningful first point
         start_deg: 180.0               # deg; KITTI's sweep starts and ends behind the car
         clockwise: true                # the HDL-64E turns clockwise seen from above
-        deskew: true                   # false: every point at the scan end (no motion correction)
+        deskew: false                  # KITTI odometry's scans are already motion-compensated: a
+                                       # deskew from the predicted motion distorts them (the KITTI
+                                       # test measures it); true for raw sweeps
     motion_prior:
         acc_psd: 1.0                   # m^2/s^3; a car's accelerations, sigma_v 0.3 m/s per scan
         ang_acc_psd: 0.1               # rad^2/s^3; sigma_w 0.1 rad/s per scan
