@@ -24,10 +24,10 @@ inline constexpr const char* kGtNonfinite = "gt_nonfinite";
 class BagSource : public Source {
   public:
     // Reads cfg.common.lid_topic (PointCloud2 or Livox CustomMsg, told apart by the bag's
-    // datatype), cfg.common.imu_topic (sensor_msgs/Imu) and, when set, cfg.common.gt_topic
-    // (PoseStamped or Odometry). A missing or mistyped LiDAR or IMU topic is an error naming the
-    // topic and listing the bag's topics; a missing ground-truth topic is counted
-    // (kGtTopicMissing) and replay goes on without it.
+    // datatype), cfg.common.imu_topic (sensor_msgs/Imu; none when "", layout lidar_only) and, when
+    // set, cfg.common.gt_topic (PoseStamped or Odometry). A missing or mistyped LiDAR or IMU
+    // topic is an error naming the topic and listing the bag's topics; a missing ground-truth
+    // topic is counted (kGtTopicMissing) and replay goes on without it.
     static Expected<std::unique_ptr<BagSource>> open(const std::string& path,
                                                      const PlumbConfig& cfg);
 
