@@ -165,6 +165,21 @@ TEST(BagSource, DeliversEveryStreamInRecordOrder) {
     EXPECT_NEAR(event_stamp_s(d.events.back()), t0 + 0.99, 1e-6);
 }
 
+// An empty IMU topic (layout lidar_only) reads the scans only, though the bag has IMU.
+TEST(BagSource, EmptyImuTopicReadsScansOnly) {
+    const std::string path = write_good_bag("no_imu.bag");
+    PlumbConfig cfg = velodyne_config();
+    cfg.common.imu_topic = "";
+    auto source = BagSource::open(path, cfg);
+    ASSERT_TRUE(source.ok()) << source.error();
+    EXPECT_NE((*source)->describe().find("imu none"), std::string::npos) << (*source)->describe();
+    const Drained d = drain(source->get());
+    EXPECT_EQ(d.imu, 0);
+    EXPECT_EQ(d.scans, 10);
+    EXPECT_EQ((*source)->diagnostics().total(), 0U);
+    EXPECT_EQ((*source)->imu_count(), 0U);
+}
+
 TEST(BagSource, LivoxTopicIsDetectedFromTheDatatype) {
     const std::string path = write_good_bag("livox.bag", /*livox=*/true, BagCompression::kBz2);
     PlumbConfig cfg = velodyne_config();
