@@ -14,6 +14,11 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${PLUMB_FUZZ_BUILD:-$here/build-fuzz}"
 targets_all=(pointcloud2 livox imu can bag config dds trajectory estimator)
 
+# The build has debug info (for ASan's stack traces), and ccache then hashes the build folder
+# by default; without that, clones at the same depth share the cache (a cached object's debug
+# info then names the folder it was first compiled in; file and line are still right).
+export CCACHE_NOHASHDIR=true
+
 configure_and_build() {
   # -O1: what libFuzzer recommends, and Eigen-heavy files compile in a fraction of -O2 time.
   cmake -S "$here" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \

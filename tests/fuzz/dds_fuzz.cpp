@@ -9,9 +9,9 @@
 #include <cstdlib>
 #include <memory>
 
+#include "common/private_netns.hpp"
 #include "plumb/io/dds.hpp"
 #include "plumb/io/decode.hpp"
-#include "private_network.hpp"
 
 using namespace plumb;
 
@@ -27,7 +27,7 @@ struct Decoders {
 };
 
 std::unique_ptr<Decoders> make_decoders() {
-    fuzz::enter_private_network();
+    (void)test::enter_private_netns();  // best effort: the loopback XML keeps traffic on lo
     io::DdsConfig cfg;
     cfg.config_xml = std::string(PLUMB_SOURCE_DIR) + "/config/cyclonedds-loopback.xml";
     auto p = io::DdsParticipant::create(cfg);

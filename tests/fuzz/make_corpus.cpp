@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
+#include "common/private_netns.hpp"
 #include "fuzz/can_map.hpp"
 #include "fuzz/fuzz_bytes.hpp"
-#include "fuzz/private_network.hpp"
 #include "plumb/io/bag.hpp"
 #include "plumb/io/can_codec.hpp"
 #include "plumb/io/dds.hpp"
@@ -255,7 +255,7 @@ int main(int argc, char** argv) {
     }
 
     // DDS: our writers' bytes for each type the deserialiser target reads.
-    fuzz::enter_private_network();
+    (void)test::enter_private_netns();
     io::DdsConfig dcfg;
     dcfg.config_xml = std::string(PLUMB_SOURCE_DIR) + "/config/cyclonedds-loopback.xml";
     auto pp = io::DdsParticipant::create(dcfg);

@@ -567,6 +567,38 @@ TEST(BagBadFiles, CorruptIndexIsRefusedAtOpen) {
     expect_open_refused(bad, {"corrupt or truncated"});
 }
 
+// A header field inside a record header or inside a connection record's data that claims more
+// bytes than its header holds made cpp_common's ros::Header::parse read past its buffer (found
+// by tests/fuzz/bag_fuzz); the structure check now refuses such a file before librosbag sees it.
+TEST(BagBadFiles, LyingHeaderFieldLengthsAreRefusedAtOpen) {
+    const std::string full = write_sample_bag("fields.bag", BagCompression::kNone);
+    const std::vector<char> bytes = slurp(full);
+    // In a connection record's data (every copy: in the chunk and in the index section).
+    std::vector<char> conn = bytes;
+    const std::string type_field = "type=sensor_msgs/Imu";
+    std::size_t hits = 0;
+    for (std::size_t at = 0;
+         (at = std::string(conn.begin(), conn.end()).find(type_field, at)) != std::string::npos;
+         at += type_field.size()) {
+        ASSERT_GE(at, 4U);
+        const std::uint32_t huge = 0x7FFFFFF0U;
+        std::memcpy(&conn[at - 4], &huge, 4);
+        ++hits;
+    }
+    ASSERT_GE(hits, 1U);
+    const std::string bad_conn = temp_path("bad_connection.bag");
+    spit(bad_conn, conn, conn.size());
+    expect_open_refused(bad_conn, {"connection record"});
+    // In a record header: the file header's first field.
+    std::vector<char> head = bytes;
+    const std::size_t first_field = 13 + 4;  // after the magic line and the header length
+    const std::uint32_t huge = 0x00FFFFFFU;
+    std::memcpy(&head[first_field], &huge, 4);
+    const std::string bad_head = temp_path("bad_header.bag");
+    spit(bad_head, head, head.size());
+    expect_open_refused(bad_head, {"unparsable record header"});
+}
+
 // --- python3-rosbag cross-check ---------------------------------------------------------------
 
 // A minimal JSON reader for the script's output (objects, arrays, numbers, strings, literals).

@@ -27,11 +27,11 @@ struct RecordHeader {
     std::uint8_t op = 0;
 };
 
-// A record header is a sequence of fields, each a uint32 length then `name=value`. Parsed here
+// A header is a sequence of fields, each a uint32 length then `name=value`. Parsed here
 // with every length checked against the header's end: cpp_common's ros::Header::parse reads a
 // field's bytes before checking that they fit (found by tests/fuzz/bag_fuzz), so a file whose
 // headers pass this check is also safe for librosbag-storage to parse.
-bool parse_record_header(const std::uint8_t* data, std::uint32_t len, RecordHeader* out) {
+bool parse_header_fields(const std::uint8_t* data, std::uint32_t len, RecordHeader* out) {
     out->fields.clear();
     std::uint32_t at = 0;
     while (at < len) {
@@ -48,10 +48,22 @@ bool parse_record_header(const std::uint8_t* data, std::uint32_t len, RecordHead
             std::string(field + name_len + 1, field_len - name_len - 1);
         at += field_len;
     }
+    return true;
+}
+
+bool parse_record_header(const std::uint8_t* data, std::uint32_t len, RecordHeader* out) {
+    if (!parse_header_fields(data, len, out)) return false;
     const auto op = out->fields.find("op");
     if (op == out->fields.end() || op->second.size() != 1) return false;
     out->op = static_cast<std::uint8_t>(op->second[0]);
     return true;
+}
+
+// A connection record's data is itself a header (topic, type, md5sum, message_definition),
+// which librosbag parses with the same unchecked parser (found by tests/fuzz/bag_fuzz).
+bool connection_data_ok(const std::uint8_t* data, std::uint32_t len) {
+    RecordHeader fields;
+    return parse_header_fields(data, len, &fields);
 }
 
 template <class T>
@@ -84,6 +96,10 @@ std::string check_chunk_records(std::vector<std::uint8_t>* chunk, std::set<std::
             return "record data overruns the chunk at offset " + std::to_string(pos);
         }
         if (header.op == rosbag::OP_MSG_DATA) msgs->insert(static_cast<std::uint32_t>(pos));
+        if (header.op == rosbag::OP_CONNECTION &&
+            !connection_data_ok(chunk->data() + pos + 8 + header_len, data_len)) {
+            return "unparsable connection record at chunk offset " + std::to_string(pos);
+        }
         pos += 8ULL + header_len + data_len;
     }
     return {};
@@ -126,7 +142,14 @@ std::string check_bag_structure(const std::string& path) {
         }
         const std::uint64_t data_pos = pos + 8 + header_len;
         if (data_pos + data_len > file_size) return "record data overruns the file" + where(pos);
-        if (header.op == rosbag::OP_FILE_HEADER) {
+        if (header.op == rosbag::OP_CONNECTION && !encrypted) {
+            data.resize(data_len);
+            in.read(reinterpret_cast<char*>(data.data()), data_len);
+            if (!in) return "read error in a connection record" + where(pos);
+            if (!connection_data_ok(data.data(), data_len)) {
+                return "unparsable connection record" + where(pos);
+            }
+        } else if (header.op == rosbag::OP_FILE_HEADER) {
             const auto it = header.fields.find("encryptor");
             encrypted = it != header.fields.end() && !it->second.empty();
         } else if (header.op == rosbag::OP_CHUNK && !encrypted) {
