@@ -2,7 +2,9 @@
 # One fuzz target's ctest entry: replay every committed seed and every regression input (the
 # crashes found so far), then fuzz for SECONDS from them. New inputs go to a scratch folder,
 # never into the committed corpus. Fails on any crash, leak, timeout or sanitizer report; the
-# reproducer is left in the scratch folder and named.
+# reproducer is left in the scratch folder and named. The mutation seed is fixed
+# (PLUMB_FUZZ_SEED, default 1), so a run repeats the same inputs in the same order: CI does not
+# pass or fail by luck; long campaigns (scripts/fuzz.sh run) use random seeds.
 # Usage: run_target.sh FUZZER CORPUS_DIR REGRESSION_DIR SECONDS
 set -euo pipefail
 fuzzer="$1" corpus="$2" regressions="$3" seconds="$4"
@@ -16,7 +18,7 @@ cd "$work"
 if ! "$fuzzer" -runs=0 "${dirs[@]}" > replay.log 2>&1; then
   tail -40 replay.log; echo "$name: a committed seed fails"; exit 1
 fi
-if ! "$fuzzer" -max_total_time="$seconds" -timeout=20 -rss_limit_mb=2560 -max_len=262144 \
+if ! "$fuzzer" -seed="${PLUMB_FUZZ_SEED:-1}" -max_total_time="$seconds" -timeout=20 -rss_limit_mb=2560 -max_len=262144 \
       -print_final_stats=1 -artifact_prefix="$work/" "$work" "${dirs[@]}" > fuzz.log 2>&1; then
   tail -60 fuzz.log; echo "$name: FAILED, reproducer in $work"; exit 1
 fi
