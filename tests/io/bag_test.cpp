@@ -597,6 +597,21 @@ TEST(BagBadFiles, LyingHeaderFieldLengthsAreRefusedAtOpen) {
     const std::string bad_head = temp_path("bad_header.bag");
     spit(bad_head, head, head.size());
     expect_open_refused(bad_head, {"unparsable record header"});
+    // The same with a version line librosbag also reads as 2.0: still checked.
+    std::vector<char> bent(head.begin(), head.begin() + 12);
+    const std::string junk = "junk";
+    bent.insert(bent.end(), junk.begin(), junk.end());
+    bent.insert(bent.end(), head.begin() + 12, head.end());
+    const std::string bad_bent = temp_path("bad_bent_version.bag");
+    spit(bad_bent, bent, bent.size());
+    expect_open_refused(bad_bent, {"unparsable record header"});
+    // Another format version is refused by name.
+    std::vector<char> old_version = bytes;
+    old_version[9] = '1';
+    old_version[11] = '2';
+    const std::string bad_version = temp_path("bad_version.bag");
+    spit(bad_version, old_version, old_version.size());
+    expect_open_refused(bad_version, {"version 1.2 is not supported"});
 }
 
 // --- python3-rosbag cross-check ---------------------------------------------------------------

@@ -3,6 +3,7 @@
 #include <rosbag/constants.h>
 
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -112,10 +113,25 @@ std::string check_bag_structure(const std::string& path) {
     in.seekg(0, std::ios::end);
     const std::uint64_t file_size = static_cast<std::uint64_t>(in.tellg());
     in.seekg(0);
-    char magic[13] = {};
-    in.read(magic, 13);
-    if (!in || std::string(magic, 13) != "#ROSBAG V2.0\n") return {};  // rosbag judges others
-    std::uint64_t pos = 13;
+    // The version line as librosbag reads it: up to the first newline, then
+    // sscanf("#ROS%99s V%d.%d"). Anything it accepts as 2.0 ("#ROSBAG V2.0junk", say) is walked
+    // from after that line; a line it refuses is its own clean error; another version is refused
+    // here (librosbag's 1.x reader is as unchecked, and plumb has no use for it). Found by
+    // tests/fuzz/bag_fuzz: a bent version line used to skip this check.
+    std::string version_line;
+    std::getline(in, version_line);
+    if (!in) return {};
+    char logtype[100] = {};
+    int major = 0;
+    int minor = 0;
+    if (std::sscanf(version_line.c_str(), "#ROS%99s V%d.%d", logtype, &major, &minor) != 3) {
+        return {};
+    }
+    if (major != 2 || minor != 0) {
+        return "bag format version " + std::to_string(major) + "." + std::to_string(minor) +
+               " is not supported (only 2.0)";
+    }
+    std::uint64_t pos = version_line.size() + 1;
     std::vector<std::uint8_t> header_bytes;
     std::vector<std::uint8_t> data;
     std::vector<std::uint8_t> chunk;
