@@ -6,9 +6,11 @@
 // definite on the layout's blocks, and nothing after the warm-up allocates on the heap.
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <new>
@@ -107,7 +109,12 @@ void check(const core::Estimator& est) {
         if (p(i, i) == 0.0 && p.row(i).cwiseAbs().maxCoeff() == 0.0) live(i, i) = 1.0;
     }
     const Eigen::LLT<Eigen::Matrix<double, 23, 23>> llt(live);
-    if (llt.info() != Eigen::Success) std::abort();
+    if (llt.info() != Eigen::Success) {
+        const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 23, 23>> eig(live);
+        std::fprintf(stderr, "P not positive definite: eigenvalues %.3e .. %.3e, max |P| %.3e\n",
+                     eig.eigenvalues().minCoeff(), eig.eigenvalues().maxCoeff(), scale);
+        std::abort();
+    }
 }
 
 }  // namespace

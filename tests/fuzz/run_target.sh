@@ -3,8 +3,9 @@
 # crashes found so far), then fuzz for SECONDS from them. New inputs go to a scratch folder,
 # never into the committed corpus. Fails on any crash, leak, timeout or sanitizer report; the
 # reproducer is left in the scratch folder and named. The mutation seed is fixed
-# (PLUMB_FUZZ_SEED, default 1), so a run repeats the same inputs in the same order: CI does not
-# pass or fail by luck; long campaigns (scripts/fuzz.sh run) use random seeds.
+# (PLUMB_FUZZ_SEED, default 1), so runs mostly repeat the same inputs (libFuzzer's comparison
+# feedback still varies with address layout); long campaigns (scripts/fuzz.sh run) use random
+# seeds.
 # Usage: run_target.sh FUZZER CORPUS_DIR REGRESSION_DIR SECONDS
 set -euo pipefail
 fuzzer="$1" corpus="$2" regressions="$3" seconds="$4"
