@@ -23,50 +23,65 @@ using dds_detail::make_topic;
 using dds_detail::Rejection;
 using dds_detail::Wire;
 
-template <class Msg>
-Expected<std::vector<std::uint8_t>> dds_serialize(const DdsParticipant& participant,
-                                                  const Msg& msg) {
-    using W = Wire<Msg>;
-    if (!participant.impl()) return Error{"dds_serialize on a moved-from participant"};
-    // A topic of its own per call, so nothing else is read from it.
+namespace {
+
+// A topic name of its own for each call, so nothing else is read from it.
+std::string private_topic_name(const char* what) {
     static std::atomic<std::uint64_t> counter{0};
-    const std::string name = "plumb_serialize_" + std::to_string(::getpid()) + "_" +
-                             std::to_string(counter.fetch_add(1));
-    const dds_entity_t pp = participant.impl()->handle;
-    auto t = make_topic(pp, W::desc(), name);
-    if (!t) return Error{t.error()};
+    return std::string("plumb_") + what + "_" + std::to_string(::getpid()) + "_" +
+           std::to_string(counter.fetch_add(1));
+}
+
+// Writes `msg` through a local writer of `topic` and takes back the serialised sample that its
+// local reader received (local delivery is synchronous). The caller owns the reference.
+template <class Msg>
+Expected<ddsi_serdata*> take_serialized(dds_entity_t pp, dds_entity_t topic, const Msg& msg,
+                                        const char* what) {
+    using W = Wire<Msg>;
     const DdsQos qos{true, false, 1};
     dds_qos_t* wq = make_qos(qos, true);
     dds_qos_t* rq = make_qos(qos, false);
-    const dds_entity_t rd = dds_create_reader(pp, *t, rq, nullptr);
-    const dds_entity_t wr = dds_create_writer(pp, *t, wq, nullptr);
+    const dds_entity_t rd = dds_create_reader(pp, topic, rq, nullptr);
+    const dds_entity_t wr = dds_create_writer(pp, topic, wq, nullptr);
     dds_delete_qos(wq);
     dds_delete_qos(rq);
-    Expected<std::vector<std::uint8_t>> result = Error{"serialising: no sample came back"};
+    Expected<ddsi_serdata*> result = Error{std::string(what) + ": no sample came back"};
     typename W::Type w{};
     typename W::Scratch scratch;
     const Status converted = W::to_wire(msg, &w, &scratch);
     if (rd < 0 || wr < 0) {
-        result = Error{dds_error("serialising: creating the endpoints", rd < 0 ? rd : wr)};
+        result = Error{
+            dds_error((std::string(what) + ": creating the endpoints").c_str(), rd < 0 ? rd : wr)};
     } else if (!converted) {
         result = Error{converted.error()};
     } else if (const dds_return_t rc = dds_write(wr, &w); rc < 0) {
-        result = Error{dds_error("serialising: writing", rc)};
+        result = Error{dds_error((std::string(what) + ": writing").c_str(), rc)};
     } else {
-        // Local delivery is synchronous: the writer's serialised sample is in the reader now.
         ddsi_serdata* sd = nullptr;
         dds_sample_info_t info;
-        if (dds_takecdr(rd, &sd, 1, &info, DDS_ANY_STATE) == 1 && sd != nullptr) {
-            std::vector<std::uint8_t> bytes(ddsi_serdata_size(sd));
-            ddsi_serdata_to_ser(sd, 0, bytes.size(), bytes.data());
-            ddsi_serdata_unref(sd);
-            result = std::move(bytes);
-        }
+        if (dds_takecdr(rd, &sd, 1, &info, DDS_ANY_STATE) == 1 && sd != nullptr) result = sd;
     }
     if (wr > 0) dds_delete(wr);
     if (rd > 0) dds_delete(rd);
-    dds_delete(*t);
     return result;
+}
+
+}  // namespace
+
+template <class Msg>
+Expected<std::vector<std::uint8_t>> dds_serialize(const DdsParticipant& participant,
+                                                  const Msg& msg) {
+    if (!participant.impl()) return Error{"dds_serialize on a moved-from participant"};
+    const dds_entity_t pp = participant.impl()->handle;
+    auto t = make_topic(pp, Wire<Msg>::desc(), private_topic_name("serialize"));
+    if (!t) return Error{t.error()};
+    auto sd = take_serialized(pp, *t, msg, "serialising");
+    dds_delete(*t);
+    if (!sd) return Error{sd.error()};
+    std::vector<std::uint8_t> bytes(ddsi_serdata_size(*sd));
+    ddsi_serdata_to_ser(*sd, 0, bytes.size(), bytes.data());
+    ddsi_serdata_unref(*sd);
+    return bytes;
 }
 
 template Expected<std::vector<std::uint8_t>> dds_serialize(const DdsParticipant&,
@@ -103,50 +118,18 @@ struct DdsDeserializer<Msg>::Impl {
 
 template <class Msg>
 Expected<DdsDeserializer<Msg>> DdsDeserializer<Msg>::create(const DdsParticipant& participant) {
-    using W = Wire<Msg>;
     if (!participant.impl()) return Error{"DdsDeserializer on a moved-from participant"};
-    static std::atomic<std::uint64_t> counter{0};
-    const std::string name = "plumb_deserialize_" + std::to_string(::getpid()) + "_" +
-                             std::to_string(counter.fetch_add(1));
     auto impl = std::make_unique<Impl>();
     impl->participant = participant.impl();
     const dds_entity_t pp = participant.impl()->handle;
-    auto t = make_topic(pp, W::desc(), name);
+    auto t = make_topic(pp, Wire<Msg>::desc(), private_topic_name("deserialize"));
     if (!t) return Error{t.error()};
     impl->topic = *t;
-    // The sertype is reached through a serialised sample: write a default message to a local
-    // reader and keep the type of what comes back.
-    const DdsQos qos{true, false, 1};
-    dds_qos_t* wq = make_qos(qos, true);
-    dds_qos_t* rq = make_qos(qos, false);
-    const dds_entity_t rd = dds_create_reader(pp, impl->topic, rq, nullptr);
-    const dds_entity_t wr = dds_create_writer(pp, impl->topic, wq, nullptr);
-    dds_delete_qos(wq);
-    dds_delete_qos(rq);
-    typename W::Type w{};
-    typename W::Scratch scratch;
-    const Msg blank{};
-    const Status converted = W::to_wire(blank, &w, &scratch);
-    std::string failure;
-    if (rd < 0 || wr < 0) {
-        failure = dds_error("deserialiser: creating the endpoints", rd < 0 ? rd : wr);
-    } else if (!converted) {
-        failure = converted.error();
-    } else if (const dds_return_t rc = dds_write(wr, &w); rc < 0) {
-        failure = dds_error("deserialiser: writing", rc);
-    } else {
-        ddsi_serdata* sd = nullptr;
-        dds_sample_info_t info;
-        if (dds_takecdr(rd, &sd, 1, &info, DDS_ANY_STATE) == 1 && sd != nullptr) {
-            impl->type = ddsi_sertype_ref(sd->type);
-            ddsi_serdata_unref(sd);
-        } else {
-            failure = "deserialiser: no sample came back";
-        }
-    }
-    if (wr > 0) dds_delete(wr);
-    if (rd > 0) dds_delete(rd);
-    if (!failure.empty()) return Error{failure};
+    // The sertype is reached through a serialised sample: keep the type of a default message.
+    auto sd = take_serialized(pp, impl->topic, Msg{}, "deserialiser");
+    if (!sd) return Error{sd.error()};
+    impl->type = ddsi_sertype_ref((*sd)->type);
+    ddsi_serdata_unref(*sd);
     return DdsDeserializer(std::move(impl));
 }
 

@@ -28,6 +28,29 @@ struct Slice {
     int dof;    // 3, or 2 for gravity on S2
 };
 
+// A layout's slice table from its block offsets (-1: the block is removed), in block order;
+// every block has 3 degrees of freedom except gravity on S2 (2).
+constexpr std::array<Slice, kNumBlocks> make_slices(int pos, int rot, int ext_rot, int ext_pos,
+                                                    int vel, int bias_gyr, int bias_acc,
+                                                    int gravity, int ang_vel) {
+    return {{{pos, 3},
+             {rot, 3},
+             {ext_rot, 3},
+             {ext_pos, 3},
+             {vel, 3},
+             {bias_gyr, 3},
+             {bias_acc, 3},
+             {gravity, 2},
+             {ang_vel, 3}}};
+}
+
+// Degrees of freedom of the blocks a table keeps: the layout's dimension.
+constexpr int live_dof(const std::array<Slice, kNumBlocks>& slices) {
+    int sum = 0;
+    for (const auto& s : slices) sum += s.index >= 0 ? s.dof : 0;
+    return sum;
+}
+
 template <bool kEstimateExtrinsic, bool kEstimateBiasAcc, bool kEstimateGravity>
 struct Layout {
     static constexpr bool kHasExt = kEstimateExtrinsic;
@@ -50,24 +73,9 @@ struct Layout {
     // Columns of the point-to-plane Jacobian that can be non-zero (p, theta, extR, extT).
     static constexpr int kMeasDim = kHasExt ? 12 : 6;
 
-    static constexpr std::array<Slice, kNumBlocks> kSlices = {{
-        {kPos, 3},
-        {kRot, 3},
-        {kExtRot, 3},
-        {kExtPos, 3},
-        {kVel, 3},
-        {kBiasGyr, 3},
-        {kBiasAcc, 3},
-        {kGravity, 2},
-        {kAngVel, 3},
-    }};
-
-    static constexpr int dof_sum() {
-        int sum = 0;
-        for (const auto& s : kSlices) sum += s.index >= 0 ? s.dof : 0;
-        return sum;
-    }
-    static_assert(dof_sum() == kDim, "slice table and dimension disagree");
+    static constexpr std::array<Slice, kNumBlocks> kSlices =
+        make_slices(kPos, kRot, kExtRot, kExtPos, kVel, kBiasGyr, kBiasAcc, kGravity, kAngVel);
+    static_assert(live_dof(kSlices) == kDim, "slice table and dimension disagree");
     static_assert(kMeasDim <= kDim, "measurement block must fit the state");
 };
 
@@ -94,25 +102,10 @@ struct LayoutLidarOnly {
     static constexpr int kNoiseDim = 6;  // white linear and angular acceleration
     static constexpr int kMeasDim = 6;
 
-    static constexpr std::array<Slice, kNumBlocks> kSlices = {{
-        {kPos, 3},
-        {kRot, 3},
-        {kExtRot, 3},
-        {kExtPos, 3},
-        {kVel, 3},
-        {kBiasGyr, 3},
-        {kBiasAcc, 3},
-        {kGravity, 2},
-        {kAngVel, 3},
-    }};
-
-    static constexpr int dof_sum() {
-        int sum = 0;
-        for (const auto& s : kSlices) sum += s.index >= 0 ? s.dof : 0;
-        return sum;
-    }
+    static constexpr std::array<Slice, kNumBlocks> kSlices =
+        make_slices(kPos, kRot, kExtRot, kExtPos, kVel, kBiasGyr, kBiasAcc, kGravity, kAngVel);
 };
-static_assert(LayoutLidarOnly::dof_sum() == LayoutLidarOnly::kDim,
+static_assert(live_dof(LayoutLidarOnly::kSlices) == LayoutLidarOnly::kDim,
               "slice table and dimension disagree");
 
 using LayoutOnline = Layout<true, true, true>;          // 23D
