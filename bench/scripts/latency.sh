@@ -6,6 +6,9 @@
 # usage: bench/scripts/latency.sh BUILD OUT [DURATION_S=60]
 #   BUILD  build folder with bench/plumb and service/plumbd
 #   OUT    folder for the bags, configs, logs, per-scan timing CSVs and latency.md
+#   PLUMB_LATENCY_KEYSTORE=DIR  run with DDS Security: plumbd on DIR/enclaves/plumbd, the player
+#          on DIR/enclaves/player (a keystore from scripts/make_keystore.sh)
+# Besides latency, latency.md has plumbd's CPU time (user + system) over the run.
 #
 # Clocks. Everything is on the host's CLOCK_MONOTONIC (std::chrono::steady_clock), which every
 # process reads alike. `plumb play --clouds-at-end --clock-out` publishes each IMU sample at its
@@ -56,11 +59,21 @@ run_rig() {
         printf '\ndds:\n    config_xml: %s\n' "$SRC/config/cyclonedds-loopback.xml"
         printf 'service:\n    status_period_s: 0\n    timing_path: %s\n' "$OUT/$name.timing.csv"
     } > "$cfg"
+    local player=()
+    if [[ -n ${PLUMB_LATENCY_KEYSTORE:-} ]]; then
+        printf 'dds:\n    security:\n        enclave: %s\n' \
+            "$PLUMB_LATENCY_KEYSTORE/enclaves/plumbd" >> "$cfg"
+        player=(--enclave "$PLUMB_LATENCY_KEYSTORE/enclaves/player")
+    fi
     "$PLUMBD" --config "$cfg" > "$OUT/$name.plumbd.log" 2>&1 &
     local pid=$!
-    "$PLUMB" play "$bag" --config "$cfg" --rate 1 --wait-readers 1 --wait-s 20 \
+    local t0_s=$SECONDS
+    "$PLUMB" play "$bag" --config "$cfg" "${player[@]}" --rate 1 --wait-readers 1 --wait-s 20 \
         --clouds-at-end --clock-out "$OUT/$name.clock" > "$OUT/$name.play.log" 2>&1
     sleep 1
+    # plumbd's CPU seconds (utime + stime, fields 14 and 15 of /proc/PID/stat) and the wall time.
+    awk -v hz="$(getconf CLK_TCK)" -v wall=$((SECONDS - t0_s)) \
+        '{ printf "%.2f %d\n", ($14 + $15) / hz, wall }' "/proc/$pid/stat" > "$OUT/$name.cpu"
     kill -TERM "$pid"
     wait "$pid"
     echo "$name: $(tail -n 1 "$OUT/$name.plumbd.log")"
@@ -87,8 +100,8 @@ def pct(v, q):
 lines = []
 # The target read two ways: the latency's p99 against 1.5 x the core time's p99 + 2 ms, and
 # scan by scan, the share of scans whose latency is within 1.5 x their own core time + 2 ms.
-lines.append("| rig | scans | latency p50 / p99 / max ms | core p50 / p99 ms | target 1.5 x core p99 + 2 ms | p99 within | scans within 1.5 x own core + 2 ms |")
-lines.append("|---|---|---|---|---|---|---|")
+lines.append("| rig | scans | latency p50 / p99 / max ms | core p50 / p99 ms | target 1.5 x core p99 + 2 ms | p99 within | scans within 1.5 x own core + 2 ms | plumbd CPU s / wall s |")
+lines.append("|---|---|---|---|---|---|---|---|")
 stage_lines = ["| rig | stage | p50 ms | p99 ms |", "|---|---|---|---|"]
 for name in names:
     clock = dict(l.split() for l in open(f"{out}/{name}.clock"))
@@ -126,7 +139,8 @@ for name in names:
     p99 = pct(lat, 0.99)
     lines.append(f"| {name} | {len(rows)} | {pct(lat,.5):.2f} / {p99:.2f} / {max(lat):.2f} | "
                  f"{pct(core,.5):.2f} / {pct(core,.99):.2f} | {target:.2f} | "
-                 f"{'yes' if p99 <= target else 'no'} | {100.0 * own / max(len(rows), 1):.1f}% |")
+                 f"{'yes' if p99 <= target else 'no'} | {100.0 * own / max(len(rows), 1):.1f}% | "
+                 f"{' / '.join(open(f'{out}/{name}.cpu').read().split())} |")
     for k, v in stages.items():
         stage_lines.append(f"| {name} | {k} | {pct(v,.5):.2f} | {pct(v,.99):.2f} |")
 text = "\n".join(lines + [""] + stage_lines) + "\n"

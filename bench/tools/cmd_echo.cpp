@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <mutex>
+#include <optional>
 #include <string>
 
 #include "plumb/bench/cli.hpp"
@@ -29,7 +30,9 @@ constexpr const char* kUsage =
     "  --config FILE       plumb YAML config for domain, XML and topic names (defaults)\n"
     "  --type T            odom | health | tf\n"
     "  --count N           exit after N samples (0: until Ctrl-C)\n"
-    "  --timeout-s S       exit 1 when N samples have not come within S seconds (0: no limit)\n";
+    "  --timeout-s S       exit 1 when N samples have not come within S seconds (0: no limit)\n"
+    "  --enclave DIR       DDS Security from this SROS2 enclave (overrides dds.security.enclave;\n"
+    "                      \"\" turns security off)\n";
 
 enum class EchoType { kOdom, kHealth, kTf };
 
@@ -64,7 +67,7 @@ void print_health(const io::HealthSample& h) {
         "b_a=[%.4f %.4f %.4f] b_g=[%.5f %.5f %.5f] v=[%.3f %.3f %.3f] gap=%.3fs longest=%.3fs "
         "eff=%u corrections=%llu rejections=%llu resets=%u%s%s%s switches=%u%s%s%s%s "
         "imu=%llu/-%llu drop/-%llu bad scans=%llu/-%llu drop/-%llu bad nonfinite_points=%llu "
-        "core_ms=%.2f/%.2f/%.2f latency_ms=%.2f/%.2f/%.2f rate=%.2fHz%s%s%s%s\n",
+        "core_ms=%.2f/%.2f/%.2f latency_ms=%.2f/%.2f/%.2f rate=%.2fHz peers_refused=%llu%s%s%s%s\n",
         seconds(h.stamp_ns), io::to_string(h.level), h.status_bits, h.layout.c_str(), h.dim,
         h.gravity_norm_mps2, h.bias_acc_mps2.x(), h.bias_acc_mps2.y(), h.bias_acc_mps2.z(),
         h.bias_gyr_radps.x(), h.bias_gyr_radps.y(), h.bias_gyr_radps.z(), h.velocity_mps.x(),
@@ -83,8 +86,8 @@ void print_health(const io::HealthSample& h) {
         static_cast<unsigned long long>(h.scans_rejected),
         static_cast<unsigned long long>(h.points_nonfinite), h.core_ms_last, h.core_ms_p50,
         h.core_ms_p99, h.latency_ms_last, h.latency_ms_p50, h.latency_ms_p99, h.scan_rate_hz,
-        h.message.empty() ? "" : " msg=\"", h.message.c_str(), h.message.empty() ? "" : "\"",
-        h.heartbeat ? " heartbeat" : "");
+        static_cast<unsigned long long>(h.dds_peers_refused), h.message.empty() ? "" : " msg=\"",
+        h.message.c_str(), h.message.empty() ? "" : "\"", h.heartbeat ? " heartbeat" : "");
 }
 
 void print_tf(const io::TransformSample& t) {
@@ -149,6 +152,7 @@ int cmd_echo(int argc, char** argv) {
     std::string type_name;
     std::uint64_t count = 0;
     double timeout_s = 0.0;
+    std::optional<std::string> enclave;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         auto value = [&](const char* name) { return option_value(argc, argv, &i, "echo", name); };
@@ -164,6 +168,8 @@ int cmd_echo(int argc, char** argv) {
                              type_name.c_str());
                 return 2;
             }
+        } else if (a == "--enclave") {
+            enclave = value("--enclave");
         } else if (a == "--count") {
             const char* v = value("--count");
             char* end = nullptr;
@@ -203,6 +209,13 @@ int cmd_echo(int argc, char** argv) {
             return 1;
         }
         config = std::move(loaded).value();
+    }
+    if (enclave) {
+        config.dds.security_enclave = *enclave;
+        if (const io::Status st = io::check_dds_enclave(*enclave); !enclave->empty() && !st) {
+            std::fprintf(stderr, "plumb echo: --enclave: %s\n", st.error().c_str());
+            return 1;
+        }
     }
     const io::DdsTopics topics = io::resolve_dds_topics(config);
     if (topic == "odom") topic = topics.odom;

@@ -47,6 +47,8 @@ constexpr const char* kUsage =
     "                     its largest point time), as a driver does, not at its record time\n"
     "  --clock-out FILE   write the wall-clock mapping: steady-clock ns at which bag time T0 is\n"
     "                     played, T0 in ns and the rate (for latency measurements)\n"
+    "  --enclave DIR      DDS Security from this SROS2 enclave (overrides dds.security.enclave;\n"
+    "                     \"\" turns security off)\n"
     "  --quiet            no configuration or summary lines\n";
 
 struct MuteWindow {
@@ -76,6 +78,7 @@ struct PlayOptions {
     std::vector<MuteWindow> mute_imu;
     bool clouds_at_end = false;
     std::string clock_out;
+    std::optional<std::string> enclave;  // --enclave: replaces dds.security.enclave
 };
 
 bool parse_window(const char* s, MuteWindow* w) {
@@ -337,6 +340,8 @@ int parse_args(int argc, char** argv, PlayOptions* opt) {
             opt->clouds_at_end = true;
         } else if (a == "--clock-out") {
             opt->clock_out = value("--clock-out");
+        } else if (a == "--enclave") {
+            opt->enclave = value("--enclave");
         } else if (a == "--quiet") {
             opt->quiet = true;
         } else if (!a.empty() && a[0] == '-') {
@@ -621,6 +626,14 @@ int cmd_play(int argc, char** argv) {
     if (!config) {
         std::fprintf(stderr, "plumb play: %s\n", config.error().c_str());
         return 1;
+    }
+    if (opt.enclave) {
+        config->dds.security_enclave = *opt.enclave;
+        if (const io::Status st = io::check_dds_enclave(*opt.enclave);
+            !opt.enclave->empty() && !st) {
+            std::fprintf(stderr, "plumb play: --enclave: %s\n", st.error().c_str());
+            return 1;
+        }
     }
     auto bag = io::BagReader::open(opt.bag_path);
     if (!bag) {

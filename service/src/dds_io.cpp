@@ -267,6 +267,7 @@ io::HealthSample make_health_sample(const OutputRecord& r, const PublishInfo& in
     h.scans_rejected = merged.scans_rejected;
     h.points_nonfinite = c.points_nonfinite;
     h.heartbeat = r.heartbeat;
+    h.dds_peers_refused = c.peers_refused;
     h.core_ms_last = r.core_ms;
     h.latency_ms_last = r.heartbeat ? 0.0 : info.latency_ms;
     h.latency_ms_p50 = info.latency.p50_ms;

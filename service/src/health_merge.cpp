@@ -13,6 +13,7 @@ PublishedHealth merge_health(const OutputRecord& r, const CountersSnapshot& c) n
     h.scans_rejected = c.scan_queue_rejected + c.input_scans_rejected;
     if (c.imu_ring_full > 0) h.bits |= kHealthImuLost;
     if (c.drops() > c.imu_ring_full) h.bits |= kHealthInputDropped;
+    if (c.peers_refused > 0) h.bits |= kHealthPeerRefused;
     if (c.imu_ring_full > 0) {
         h.level = core::HealthLevel::kError;
         h.cause = HealthCause::kImuLost;

@@ -91,6 +91,7 @@ CountersSnapshot snapshot(const PipelineCounters& c) {
     s.cloud_ring_full = load(c.cloud_ring_full);
     s.clouds_published = load(c.clouds_published);
     s.heartbeats = load(c.heartbeats);
+    s.peers_refused = load(c.peers_refused);
     return s;
 }
 
@@ -211,6 +212,10 @@ bool Pipeline::push_scan_slot(std::size_t points, std::size_t max_points, Fill&&
 void Pipeline::count_input_rejected(std::uint64_t imu, std::uint64_t scans) noexcept {
     if (imu > 0) counters_.input_imu_rejected.fetch_add(imu, std::memory_order_relaxed);
     if (scans > 0) counters_.input_scans_rejected.fetch_add(scans, std::memory_order_relaxed);
+}
+
+void Pipeline::count_peers_refused(std::uint64_t n) noexcept {
+    if (n > 0) counters_.peers_refused.fetch_add(n, std::memory_order_relaxed);
 }
 
 void Pipeline::count_points_nonfinite(std::uint64_t n) noexcept {

@@ -443,8 +443,12 @@ void shut_down(Daemon& d) {
                   static_cast<unsigned long long>(all.samples), all.core_p50_ms, all.core_p99_ms,
                   static_cast<unsigned long long>(c.clouds_published));
     for (auto& e : d.edges) e->stop_outputs();  // after the final health went out
-    d.log(LogLevel::kInfo, summary);
-    if (d.args.demo) std::printf("%s\n", summary);
+    std::string summary_line = summary;
+    if (!d.config.dds.security_enclave.empty()) {
+        summary_line += ", DDS Security refused " + std::to_string(c.peers_refused) + " peers";
+    }
+    d.log(LogLevel::kInfo, summary_line);
+    if (d.args.demo) std::printf("%s\n", summary_line.c_str());
     for (const plumb::io::ModifierReport& m : d.pipeline->modifier_reports()) {
         d.log(LogLevel::kInfo, "modifier " + m.name + " " + m.params + ": " +
                                    std::to_string(m.scans_removed) + " of " +

@@ -134,8 +134,11 @@ TEST(ConfigDds, KeyListingHasTheSection) {
         if (k.path == "dds.domain_id") {
             EXPECT_EQ(k.expected, "an integer in [0, 232]");
         }
+        if (k.path == "dds.security.enclave") {
+            EXPECT_NE(k.note.find("SROS2 enclave"), std::string::npos) << k.note;
+        }
     }
-    EXPECT_EQ(n, 19);
+    EXPECT_EQ(n, 20);
 }
 
 }  // namespace

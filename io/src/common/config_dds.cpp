@@ -3,6 +3,9 @@
 // config_schema.hpp.
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <string>
 #include <utility>
@@ -14,6 +17,35 @@ namespace plumb::io {
 
 std::string ros2_dds_topic(const std::string& ros_topic) {
     return (ros_topic.rfind('/', 0) == 0 ? "rt" : "rt/") + ros_topic;
+}
+
+const std::array<const char*, 6> kDdsEnclaveFiles = {
+    "identity_ca.cert.pem",    "cert.pem",       "key.pem",
+    "permissions_ca.cert.pem", "governance.p7s", "permissions.p7s",
+};
+
+Status check_dds_enclave(const std::string& dir) {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(dir, ec)) {
+        return Error{dir +
+                     ": error: not a directory (dds.security.enclave names an SROS2 "
+                     "enclave directory)"};
+    }
+    for (const char* name : kDdsEnclaveFiles) {
+        const std::string path = (std::filesystem::path(dir) / name).string();
+        if (!std::filesystem::is_regular_file(path, ec)) {
+            return Error{path + ": error: missing (an enclave holds " +
+                         "identity_ca.cert.pem, cert.pem, key.pem, permissions_ca.cert.pem, "
+                         "governance.p7s and permissions.p7s)"};
+        }
+        std::ifstream in(path, std::ios::binary);
+        if (!in.is_open()) {
+            return Error{path + ": error: cannot read it: " + std::strerror(errno)};
+        }
+        char byte = 0;
+        if (!in.read(&byte, 1)) return Error{path + ": error: empty"};
+    }
+    return Ok{};
 }
 
 DdsTopics resolve_dds_topics(const PlumbConfig& config) {
@@ -69,6 +101,10 @@ void append_dds_rows(std::vector<KeySpec>* rows) {
          Role::kCanonical, "tf keep-last history, messages"},
         {"dds.health_depth", Kind::kSize, closed(1, 1000), PLUMB_FIELD(dds.health_depth),
          Role::kCanonical, "health keep-last history kept for late subscribers"},
+        {"dds.security.enclave", Kind::kString, kAnyValue, PLUMB_FIELD(dds.security_enclave),
+         Role::kCanonical,
+         "DDS Security: SROS2 enclave directory (certificates, governance, permissions); empty: "
+         "off"},
         {"dds.publish_odom", Kind::kBool, kAnyValue, PLUMB_FIELD(dds.publish_odom),
          Role::kCanonical, "publish odometry"},
         {"dds.publish_health", Kind::kBool, kAnyValue, PLUMB_FIELD(dds.publish_health),
@@ -132,6 +168,10 @@ bool check_dds(const PlumbConfig& c, const CrossCheck& cc, ConfigError* err) {
     }
     if (!d.config_xml.empty() && !std::ifstream(d.config_xml).good()) {
         return cc.fail({"dds.config_xml"}, "cannot read Cyclone DDS XML file " + d.config_xml, err);
+    }
+    if (!d.security_enclave.empty()) {
+        const Status files = check_dds_enclave(d.security_enclave);
+        if (!files) return cc.fail({"dds.security.enclave"}, files.error(), err);
     }
     return true;
 }

@@ -16,7 +16,7 @@ idlc_generate(TARGET plumb_dds_types FILES ${PLUMB_IDL_FILES}
 set(PLUMB_IO_DDS_SOURCES
   domain.cpp participant.cpp qos.cpp
   wire_common.cpp wire_cloud.cpp wire_motion.cpp wire_health.cpp
-  reader.cpp writer.cpp serialize.cpp)
+  reader.cpp writer.cpp serialize.cpp security.cpp)
 list(TRANSFORM PLUMB_IO_DDS_SOURCES PREPEND ${CMAKE_CURRENT_LIST_DIR}/)
 add_library(plumb_io_dds STATIC ${PLUMB_IO_DDS_SOURCES})
 target_include_directories(plumb_io_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

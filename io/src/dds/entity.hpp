@@ -23,6 +23,12 @@ void release_domain(int domain_id);
 // Cyclone QoS for `q` (qos.cpp); the caller deletes it with dds_delete_qos.
 dds_qos_t* make_qos(const DdsQos& q, bool for_writer);
 
+// Participant QoS with the DDS Security properties of cfg.security_enclave (security.cpp);
+// nullptr when security is off. The caller deletes it with dds_delete_qos.
+dds_qos_t* make_participant_qos(const DdsConfig& cfg);
+// Routes Cyclone's log through plumb's sink (stderr, plus the refusal record); once per process.
+void install_security_log_sink();
+
 Expected<dds_entity_t> make_topic(dds_entity_t participant, const dds_topic_descriptor_t* desc,
                                   const std::string& topic);
 std::string topic_type_name(dds_entity_t topic);

@@ -43,14 +43,26 @@ using dds_detail::dds_error;
 using dds_detail::release_domain;
 
 Expected<DdsParticipant> DdsParticipant::create(const DdsConfig& cfg) {
+    const bool secured = !cfg.security_enclave.empty();
+    if (secured) {
+        const Status files = check_dds_enclave(cfg.security_enclave);
+        if (!files) return Error{files.error()};
+        dds_detail::install_security_log_sink();
+    }
     const Status domain = acquire_domain(cfg.domain_id, cfg.config_xml);
     if (!domain) return Error{domain.error()};
+    dds_qos_t* qos = dds_detail::make_participant_qos(cfg);
     const dds_entity_t pp =
-        dds_create_participant(static_cast<dds_domainid_t>(cfg.domain_id), nullptr, nullptr);
+        dds_create_participant(static_cast<dds_domainid_t>(cfg.domain_id), qos, nullptr);
+    if (qos != nullptr) dds_delete_qos(qos);
     if (pp < 0) {
         release_domain(cfg.domain_id);
-        return Error{dds_error(
-            ("creating a DDS participant in domain " + std::to_string(cfg.domain_id)).c_str(), pp)};
+        std::string what = "creating a DDS participant in domain " + std::to_string(cfg.domain_id);
+        if (secured) {
+            what += " with the DDS Security enclave " + cfg.security_enclave +
+                    " (Cyclone refused its credentials: its log above says why)";
+        }
+        return Error{dds_error(what.c_str(), pp)};
     }
     auto impl = std::make_shared<Impl>();
     impl->domain_id = cfg.domain_id;

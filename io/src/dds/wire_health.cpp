@@ -36,6 +36,7 @@ void copy_numbers(const Src& s, Dst* d) {
     d->latency_ms_p50 = s.latency_ms_p50;
     d->latency_ms_p99 = s.latency_ms_p99;
     d->scan_rate_hz = s.scan_rate_hz;
+    d->dds_peers_refused = s.dds_peers_refused;
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 // topics, so it exercises the field path end to end. Compiled when plumb_io_dds exists.
 #include "plumb/io/dds.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -53,6 +54,14 @@ class DdsEdge final : public Edge {
         input_ = std::move(*in);
         logger.log(LogLevel::kInfo, "input: " + input_->describe());
         warn_small_receive_buffer(logger);
+        pipeline_ = &pipeline;
+        if (!config_.dds.security_enclave.empty()) {
+            auto watch = io::DdsSecurityWatch::create(participant_);
+            if (!watch) return io::Error{"DDS Security: " + watch.error()};
+            watch_.emplace(std::move(*watch));
+            logger.log(LogLevel::kInfo, "DDS Security on: enclave " + config_.dds.security_enclave +
+                                            " (refused peers are logged and counted in Health)");
+        }
         return io::Ok{};
     }
 
@@ -66,6 +75,7 @@ class DdsEdge final : public Edge {
     // callbacks only count it.
     void poll(Logger& logger) override {
         if (!input_) return;
+        if (watch_) report_refusals(logger);
         // Once per layout: a change and its return between two polls is not a change.
         std::string layout = input_->point_time_note(&layout_seen_);
         if (!layout.empty() && layout != layout_logged_) {
@@ -83,9 +93,55 @@ class DdsEdge final : public Edge {
         }
     }
 
-    void stop_inputs() override { input_.reset(); }  // no more callbacks into the pipeline
+    void stop_inputs() override {  // no more callbacks into the pipeline
+        watch_.reset();
+        input_.reset();
+    }
 
   private:
+    // DDS Security refusals: each remote and reason counted once into the pipeline (Health) and
+    // logged at once, then at most every kRefusalLogPeriodS with how many more came meanwhile.
+    static constexpr double kRefusalLogPeriodS = 10.0;
+    struct RefusalLog {
+        std::chrono::steady_clock::time_point last;
+        std::uint64_t unlogged = 0;
+        std::string detail;
+    };
+    void report_refusals(Logger& logger) {
+        watch_->poll();
+        events_.clear();
+        io::take_dds_security_events(&events_);
+        const auto now = std::chrono::steady_clock::now();
+        for (const io::DdsSecurityEvent& e : events_) {
+            const std::string who = e.remote.empty() ? std::string("(unnamed)") : e.remote;
+            const std::string key = who + " " + io::to_string(e.reason);
+            auto [it, first] = refusal_log_.try_emplace(key);
+            it->second.detail = e.detail;
+            if (first) {
+                // Health counts each refused remote once per reason, however often Cyclone
+                // retried its handshake.
+                pipeline_->count_peers_refused(1);
+                it->second.last = now;
+                logger.log(LogLevel::kWarn, "DDS Security refused remote participant " + who +
+                                                ": " + io::to_string(e.reason) + " (" + e.detail +
+                                                ")");
+            } else {
+                ++it->second.unlogged;
+            }
+        }
+        for (auto& [key, r] : refusal_log_) {
+            if (r.unlogged == 0 ||
+                std::chrono::duration<double>(now - r.last).count() < kRefusalLogPeriodS) {
+                continue;
+            }
+            logger.log(LogLevel::kWarn, "DDS Security refused remote participant " + key + " " +
+                                            std::to_string(r.unlogged) + " more times (" +
+                                            r.detail + ")");
+            r.unlogged = 0;
+            r.last = now;
+        }
+    }
+
     io::PlumbConfig config_;
     io::DdsParticipant participant_;
     std::unique_ptr<DdsOutput> output_;
@@ -95,6 +151,10 @@ class DdsEdge final : public Edge {
     std::map<std::string, std::uint64_t> logged_;
     std::uint64_t layout_seen_ = 0;  // version of the point-time layout already looked at
     std::string layout_logged_;      // the last point-time layout line logged
+    Pipeline* pipeline_ = nullptr;
+    std::optional<io::DdsSecurityWatch> watch_;  // with dds.security.enclave only
+    std::vector<io::DdsSecurityEvent> events_;
+    std::map<std::string, RefusalLog> refusal_log_;
 };
 
 DemoWriter DdsEdge::demo_writer(const std::string& lidar_frame, double timeout_s) {

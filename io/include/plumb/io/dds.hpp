@@ -12,6 +12,7 @@
 // malformed sample is counted in the reader's stats and dropped, never delivered, never fatal.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
@@ -53,6 +54,39 @@ extern const char* const kDdsOdometryTypeName;
 extern const char* const kDdsTfMessageTypeName;
 extern const char* const kDdsHealthTypeName;
 
+// --- DDS Security (io/src/dds/security.cpp) ---
+// (check_dds_enclave and the enclave's file names are in dds_config.hpp.)
+// Why Cyclone's security plugins refused a remote participant, as its log line says.
+enum class DdsRefusal : std::uint8_t {
+    kUntrustedIdentity,   // identity certificate not from the identity CA plumbd trusts
+    kExpiredIdentity,     // identity certificate expired or not yet valid
+    kInvalidPermissions,  // permissions or governance not signed by the trusted permissions CA
+    kAccessDenied,        // authenticated, but its permissions do not allow what it asked for
+    kHandshakeFailed,     // any other failed authentication handshake
+    kNotAuthenticated,    // discovered, but never authenticated (DdsSecurityWatch): no
+                          // credentials, or it could not verify ours, or it never answered
+};
+inline constexpr std::size_t kDdsRefusalReasons = 6;
+const char* to_string(DdsRefusal reason) noexcept;
+
+struct DdsSecurityEvent {
+    DdsRefusal reason = DdsRefusal::kHandshakeFailed;
+    std::string remote;  // the remote participant's GUID prefix (x:x:x:x), "" when not named
+    std::string detail;  // Cyclone's log line
+};
+
+// Refusals in this process since its first secured participant (counts only grow).
+struct DdsSecurityStats {
+    std::uint64_t refused = 0;
+    std::array<std::uint64_t, kDdsRefusalReasons> by_reason{};
+};
+DdsSecurityStats dds_security_stats();
+// Moves the refusals recorded since the last call (at most the newest 64) into `out`; returns
+// how many. Thread-safe.
+std::size_t take_dds_security_events(std::vector<DdsSecurityEvent>* out);
+// Feeds one line to the refusal record as if Cyclone had logged it (for tests).
+void note_dds_log_line_for_test(const std::string& line);
+
 // One DDS domain participant. Movable; readers and writers keep it alive while they exist.
 class DdsParticipant {
   public:
@@ -60,6 +94,9 @@ class DdsParticipant {
     // file (the same meaning as CYCLONEDDS_URI=file://...); without it Cyclone reads
     // CYCLONEDDS_URI or uses its defaults. Participants of one process share the domain, so
     // a second one must name the same XML (or none): otherwise an error says so.
+    // With cfg.security_enclave set, the participant runs DDS Security (PKI-DH authentication,
+    // signed governance and permissions, AES-GCM) from that SROS2 enclave; a missing or
+    // unreadable enclave file, or credentials Cyclone refuses, is an error.
     static Expected<DdsParticipant> create(const DdsConfig& cfg);
 
     DdsParticipant(DdsParticipant&&) noexcept;
@@ -95,6 +132,30 @@ struct DdsReaderLimits {
     // Also counts each dropped (malformed) sample here when set: the consumer's own counter,
     // so the count travels with the consumer's data instead of being polled from the reader.
     std::atomic<std::uint64_t>* dropped_counter = nullptr;
+};
+
+// Watches discovery on a secured participant for remote participants that never authenticate:
+// a participant announcing itself is visible before its handshake, its endpoints only after
+// it (secure discovery), so one with no endpoint grace_s after it appeared was refused. This
+// catches what Cyclone does not log on this side: a remote that cannot verify our identity
+// (it fails and stops answering our handshake request) and one without any credentials.
+// poll() from one thread; findings go to the same record as the logged refusals.
+class DdsSecurityWatch {
+  public:
+    static Expected<DdsSecurityWatch> create(const DdsParticipant& participant,
+                                             double grace_s = 5.0);
+    DdsSecurityWatch(DdsSecurityWatch&&) noexcept;
+    DdsSecurityWatch& operator=(DdsSecurityWatch&&) noexcept;
+    ~DdsSecurityWatch();
+
+    void poll();
+    std::size_t remote_participants() const;  // currently discovered, authenticated or not
+
+    struct Impl;
+
+  private:
+    explicit DdsSecurityWatch(std::unique_ptr<Impl> impl);
+    std::unique_ptr<Impl> impl_;
 };
 
 // Msg is one of PointCloud2Msg, LivoxCustomMsg, ImuMsg (inputs), OdometryMsg, HealthSample,

@@ -3,8 +3,11 @@
 // mapping (io/src/dds/README.md), so ROS 2 nodes interoperate without ROS.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <string>
+
+#include "plumb/io/expected.hpp"
 
 namespace plumb::io {
 
@@ -36,10 +39,20 @@ struct DdsConfig {
     std::size_t tf_depth = 100;    // keep-last transforms
     std::size_t health_depth = 1;  // transient-local: a late subscriber gets the last state
 
+    // DDS Security: an SROS2 enclave directory (identity_ca.cert.pem, cert.pem, key.pem,
+    // permissions_ca.cert.pem, governance.p7s, permissions.p7s); "": security off.
+    std::string security_enclave;
+
     // Outputs the daemon publishes (the registered cloud's rate is service.cloud_every_n).
     bool publish_odom = true;
     bool publish_health = true;
     bool publish_tf = true;
 };
+
+// The files of an SROS2 enclave directory, as `dds.security.enclave` / `--enclave` name it.
+extern const std::array<const char*, 6> kDdsEnclaveFiles;
+// Ok when `dir` is a directory holding every enclave file, each readable and not empty;
+// otherwise "PATH: error: what is wrong".
+Status check_dds_enclave(const std::string& dir);
 
 }  // namespace plumb::io

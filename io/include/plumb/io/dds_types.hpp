@@ -86,7 +86,8 @@ struct HealthSample {
     double latency_ms_p50 = 0.0;
     double latency_ms_p99 = 0.0;
     double scan_rate_hz = 0.0;
-    bool heartbeat = false;  // sent between scans (no new pose): a sensor outage
+    bool heartbeat = false;               // sent between scans (no new pose): a sensor outage
+    std::uint64_t dds_peers_refused = 0;  // DDS Security refusals of remote participants
 };
 
 using core::to_string;  // of a HealthLevel: "OK", "WARN", "ERROR"

@@ -18,6 +18,9 @@ enum PipelineHealthBits : std::uint32_t {
     kHealthImuLost = 1U << 28,       // ERROR: IMU samples refused by a full ring (input lost)
     kHealthInputDropped = 1U << 29,  // WARN: scans dropped whole (ring full, late, oversized)
                                      // or results the publisher never saw
+    kHealthPeerRefused = 1U << 27,   // DDS Security refused a remote participant (someone
+                                     // knocked); informational: the level is unchanged, the
+                                     // count is Health.dds_peers_refused, the log names it
 };
 
 // What decided the published level, for the one-line message.

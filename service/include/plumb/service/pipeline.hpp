@@ -44,6 +44,7 @@ struct CountersSnapshot {
     std::uint64_t scans_processed = 0, corrected = 0, output_ring_full = 0, published = 0;
     std::uint64_t log_dropped = 0;
     std::uint64_t cloud_ring_full = 0, clouds_published = 0, heartbeats = 0;
+    std::uint64_t peers_refused = 0;  // DDS Security refusals of remote participants
     std::uint64_t drops() const {
         return imu_ring_full + scan_ring_full + scan_oversized + scan_late + output_ring_full;
     }
@@ -113,6 +114,8 @@ class Pipeline final : private DriverSink {
     // record to the sinks (PublishInfo::counters), so Health needs nothing from the inputs.
     void count_input_rejected(std::uint64_t imu, std::uint64_t scans) noexcept;
     void count_points_nonfinite(std::uint64_t n) noexcept;
+    // Remote DDS participants refused by DDS Security (the DDS edge, from the main loop).
+    void count_peers_refused(std::uint64_t n) noexcept;
     // For an input that counts into the pipeline directly (a DDS reader's malformed samples).
     std::atomic<std::uint64_t>* input_imu_rejected_counter() {
         return &counters_.input_imu_rejected;

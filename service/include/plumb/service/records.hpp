@@ -96,6 +96,9 @@ struct PipelineCounters : DriverCounters {
     std::atomic<std::uint64_t> input_imu_rejected{0};
     std::atomic<std::uint64_t> input_scans_rejected{0};
     std::atomic<std::uint64_t> input_points_nonfinite{0};  // removed from delivered clouds
+    // DDS Security: remote participants refused (authentication or permissions), counted by
+    // the DDS edge from Cyclone's reports and its discovery watch.
+    std::atomic<std::uint64_t> peers_refused{0};
     // Estimator side, beyond the driver's.
     std::atomic<std::uint64_t> scan_late{0};  // ended long before the processed IMU; dropped whole
     std::atomic<std::uint64_t> output_ring_full{0};  // a result the publisher never saw
