@@ -53,6 +53,8 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 
 add_subdirectory(core)
+# The keyframe smoother (issue 20): plumb_core + Ceres, kept out of core/ (Eigen only).
+add_subdirectory(smoother)
 add_subdirectory(io)
 add_subdirectory(service)
 if(PLUMB_BUILD_BENCH)

@@ -11,6 +11,8 @@ packages=(
   # io/: DDS (C API + idlc code generator), ROS1 bags and message definitions
   cyclonedds-dev cyclonedds-tools
   librosbag-storage-dev libsensor-msgs-dev libgeometry-msgs-dev libnav-msgs-dev
+  # smoother/: the keyframe fixed-lag smoother's optimiser (issue 20); core/ stays Eigen-only
+  libceres-dev
   # io/: input downsampling (VoxelGrid, filters component)
   libpcl-dev
   # service/: config, logging, systemd notify protocol checks

@@ -25,6 +25,7 @@ function(plumb_test_folder folder)
 endfunction()
 
 plumb_test_folder(core plumb_core)
+plumb_test_folder(smoother plumb_smoother)
 set(PLUMB_IO_TEST_LIBS plumb_io_bag plumb_io)
 foreach(lib plumb_io_dds plumb_io_can)
   if(TARGET ${lib})
