@@ -1,0 +1,306 @@
+// The keyframe smoother in closed loop on short simulated sequences: a LiDAR ray-cast in a box
+// room and an IMU synthesised from the same analytic trajectory (with biases). All four
+// layouts: no reset, bounded ATE, the solver dimension as the layout says; a static window
+// gives the initialiser's b_g and tilt; bad input is counted, never a crash.
+#include "plumb/smoother/smoother.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "plumb/core/initializer.hpp"
+#include "plumb/core/so3.hpp"
+
+namespace {
+
+using plumb::core::EstimatorConfig;
+using plumb::core::ImuSample;
+using plumb::core::LayoutId;
+using plumb::core::Scan;
+using plumb::core::UpdateResult;
+using plumb::smoother::Smoother;
+using plumb::smoother::SmootherConfig;
+
+constexpr double kG = 9.809;
+
+struct Pose {
+    Eigen::Matrix3d R;
+    Eigen::Vector3d p;
+};
+
+// Static until t0, then each axis moves as A (1 - cos(w tau)): velocity starts at zero.
+struct Trajectory {
+    double t0 = 1.2;
+    bool moving = true;
+    Eigen::Vector3d rpy0 = Eigen::Vector3d::Zero();
+
+    Eigen::Vector3d pos(double t) const {
+        const double u = moving ? std::max(0.0, t - t0) : 0.0;
+        return {3.0 * (1.0 - std::cos(0.8 * u)), 1.5 * (1.0 - std::cos(0.6 * u)),
+                0.2 * (1.0 - std::cos(1.1 * u))};
+    }
+    Eigen::Vector3d acc(double t) const {
+        const double u = moving ? std::max(0.0, t - t0) : 0.0;
+        if (moving && t < t0) return Eigen::Vector3d::Zero();
+        if (!moving) return Eigen::Vector3d::Zero();
+        return {3.0 * 0.64 * std::cos(0.8 * u), 1.5 * 0.36 * std::cos(0.6 * u),
+                0.2 * 1.21 * std::cos(1.1 * u)};
+    }
+    Eigen::Matrix3d rot(double t) const {
+        const double u = moving ? std::max(0.0, t - t0) : 0.0;
+        const double yaw = rpy0.z() + 0.6 * (1.0 - std::cos(0.7 * u));
+        const double pitch = rpy0.y() + 0.05 * (1.0 - std::cos(1.3 * u));
+        const double roll = rpy0.x() + 0.04 * (1.0 - std::cos(0.9 * u));
+        return (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+                Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+                Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
+            .toRotationMatrix();
+    }
+};
+
+const Eigen::Vector3d kBiasGyr(0.008, -0.005, 0.006);
+const Eigen::Vector3d kBiasAcc(0.04, -0.03, 0.02);
+
+ImuSample imu_at(const Trajectory& tr, double t, std::mt19937* rng) {
+    const double h = 1e-5;
+    ImuSample s;
+    s.stamp_s = t;
+    const Eigen::Matrix3d R = tr.rot(t);
+    s.gyr_radps = plumb::core::so3_log(tr.rot(t - h).transpose() * tr.rot(t + h)) / (2.0 * h);
+    s.acc_mps2 = R.transpose() * (tr.acc(t) - Eigen::Vector3d(0.0, 0.0, -kG));
+    std::normal_distribution<double> n(0.0, 1.0);
+    for (int i = 0; i < 3; ++i) {
+        s.gyr_radps(i) += kBiasGyr(i) + 0.002 * n(*rng);
+        s.acc_mps2(i) += kBiasAcc(i) + 0.02 * n(*rng);
+    }
+    return s;
+}
+
+// 16 rings, 2 deg azimuth steps, ray-cast against the box [-10,10]x[-8,8]x[-1.5,4] plus a
+// 1 m pillar at (4, 3): instantaneous at the stamp (points carry time 0, duration 0).
+Scan scan_at(const Trajectory& tr, double t) {
+    Scan scan;
+    scan.start_stamp_s = t;
+    scan.duration_s = 0.0;
+    const Eigen::Matrix3d R = tr.rot(t);
+    const Eigen::Vector3d o = tr.pos(t);
+    const Eigen::Vector3d lo(-10.0, -8.0, -1.5), hi(10.0, 8.0, 4.0);
+    for (int ring = 0; ring < 16; ++ring) {
+        const double el = (-15.0 + 2.0 * ring) * M_PI / 180.0;
+        for (int a = 0; a < 180; ++a) {
+            const double az = 2.0 * a * M_PI / 180.0;
+            const Eigen::Vector3d d_l(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az),
+                                      std::sin(el));
+            const Eigen::Vector3d d = R * d_l;
+            double best = 1e9;
+            for (int i = 0; i < 3; ++i) {
+                if (std::abs(d(i)) < 1e-9) continue;
+                const double tt = ((d(i) > 0 ? hi(i) : lo(i)) - o(i)) / d(i);
+                if (tt > 0) best = std::min(best, tt);
+            }
+            // Pillar: the square [3.5,4.5]x[2.5,3.5], full height.
+            for (int i = 0; i < 2; ++i) {
+                if (std::abs(d(i)) < 1e-9) continue;
+                for (double face : {i == 0 ? 3.5 : 2.5, i == 0 ? 4.5 : 3.5}) {
+                    const double tt = (face - o(i)) / d(i);
+                    if (tt <= 0 || tt >= best) continue;
+                    const Eigen::Vector3d q = o + tt * d;
+                    const int j = 1 - i;
+                    const double lo_j = j == 0 ? 3.5 : 2.5;
+                    if (q(j) >= lo_j && q(j) <= lo_j + 1.0) best = tt;
+                }
+            }
+            if (best > 50.0) continue;
+            const Eigen::Vector3d p_l = d_l * best;
+            plumb::core::LidarPoint pt;
+            pt.x_m = static_cast<float>(p_l.x());
+            pt.y_m = static_cast<float>(p_l.y());
+            pt.z_m = static_cast<float>(p_l.z());
+            pt.ring = static_cast<std::uint16_t>(ring);
+            scan.points.push_back(pt);
+        }
+    }
+    return scan;
+}
+
+struct RunResult {
+    double ate_rmse_m = 0.0;
+    int corrected = 0;
+    std::uint64_t resets = 0;
+    std::uint64_t keyframes = 0;
+    std::uint64_t marginalisations = 0;
+    int window = 0;
+    int dim = 0;
+    double max_solve_s = 0.0;
+    Eigen::Vector3d bias_gyr = Eigen::Vector3d::Zero();
+};
+
+RunResult run(LayoutId layout, double duration_s, const Trajectory& tr,
+              const SmootherConfig& sc = SmootherConfig{}) {
+    EstimatorConfig ec;
+    ec.layout = layout;
+    ec.max_scan_points = 10000;
+    Smoother sm(ec, sc);
+    std::mt19937 rng(7);
+    RunResult out;
+    double sq = 0.0;
+    const double imu_dt = 0.005;
+    int next_scan = 1;
+    UpdateResult r;
+    for (int k = 0; k * imu_dt <= duration_s + 1e-9; ++k) {
+        const double t = k * imu_dt;
+        sm.add_imu(imu_at(tr, t, &rng));
+        if (t + 1e-9 >= 0.1 * next_scan) {
+            sm.add_scan(scan_at(tr, 0.1 * next_scan));
+            ++next_scan;
+        }
+        while (sm.poll(&r)) {
+            if (r.status == plumb::core::ScanStatus::kCorrected) {
+                ++out.corrected;
+                // The smoother's world: gravity-aligned, yaw 0 and p 0 at initialisation,
+                // which the truth also has at rest (rpy0 zero yaw, p = 0).
+                sq += (sm.state().pos_world_m - tr.pos(r.stamp_s)).squaredNorm();
+            }
+            out.max_solve_s = std::max(out.max_solve_s, sm.stats().last_solve_s);
+        }
+    }
+    out.ate_rmse_m = out.corrected > 0 ? std::sqrt(sq / out.corrected) : 1e9;
+    out.resets = sm.resets();
+    out.keyframes = sm.stats().keyframes;
+    out.marginalisations = sm.stats().marginalisations;
+    out.window = sm.window_size();
+    out.dim = sm.solver_dim();
+    out.bias_gyr = sm.state().bias_gyr_radps;
+    return out;
+}
+
+struct LayoutCase {
+    LayoutId layout;
+    int per_keyframe;  // tangent dof of one keyframe
+    int gravity;       // dof of the shared gravity direction
+};
+
+class SmootherLayouts : public ::testing::TestWithParam<LayoutCase> {};
+
+TEST_P(SmootherLayouts, ClosedLoopOnASimulatedDriveStaysBounded) {
+    SmootherConfig sc;
+    sc.window_keyframes = 5;  // several marginalisations in 5 s
+    sc.keyframe_dist_m = 0.5;
+    const RunResult res = run(GetParam().layout, 5.0, Trajectory{}, sc);
+    EXPECT_EQ(res.resets, 0U);
+    EXPECT_GE(res.corrected, 30);
+    EXPECT_GE(res.keyframes, 7U);
+    EXPECT_GE(res.marginalisations, 2U);
+    EXPECT_EQ(res.window, 5);
+    EXPECT_EQ(res.dim, res.window * GetParam().per_keyframe + GetParam().gravity);
+    EXPECT_LT(res.ate_rmse_m, 0.10) << "ATE RMSE " << res.ate_rmse_m << " m";
+    std::printf("layout %d: ATE %.4f m, %llu keyframes, max solve %.2f ms\n",
+                static_cast<int>(GetParam().layout), res.ate_rmse_m,
+                static_cast<unsigned long long>(res.keyframes), 1e3 * res.max_solve_s);
+}
+
+INSTANTIATE_TEST_SUITE_P(AllFour, SmootherLayouts,
+                         ::testing::Values(LayoutCase{LayoutId::kFixG, 15, 0},
+                                           LayoutCase{LayoutId::kFixGBa, 12, 0},
+                                           LayoutCase{LayoutId::kOnline, 15, 2},
+                                           LayoutCase{LayoutId::kFixBa, 12, 2}));
+
+TEST(Smoother, StaticWindowGivesTheInitialisersGyroBiasAndTilt) {
+    Trajectory tr;
+    tr.moving = false;
+    tr.rpy0 = Eigen::Vector3d(0.05, -0.03, 0.0);  // a tilted mount at rest
+    const RunResult res = run(LayoutId::kFixG, 3.0, tr);
+    EXPECT_EQ(res.resets, 0U);
+    EXPECT_GE(res.corrected, 15);
+    // The initialiser on the same first second of samples.
+    plumb::core::Initializer init(plumb::core::InitConfig{});
+    std::mt19937 rng(7);
+    plumb::core::InitReport rep;
+    for (int k = 0; rep.state == plumb::core::InitState::kCollecting; ++k) {
+        rep = init.add(imu_at(tr, 0.005 * k, &rng));
+    }
+    EXPECT_LT((res.bias_gyr - rep.mean_gyr_radps).norm(), 1e-3);
+    EXPECT_LT((res.bias_gyr - kBiasGyr).norm(), 1.5e-3);
+}
+
+TEST(Smoother, StaticTiltMatchesTheTruth) {
+    Trajectory tr;
+    tr.moving = false;
+    tr.rpy0 = Eigen::Vector3d(0.05, -0.03, 0.0);
+    EstimatorConfig ec;
+    ec.layout = LayoutId::kOnline;
+    ec.max_scan_points = 10000;
+    Smoother sm(ec, SmootherConfig{});
+    std::mt19937 rng(3);
+    UpdateResult r;
+    for (int k = 0; k <= 600; ++k) {
+        const double t = 0.005 * k;
+        sm.add_imu(imu_at(tr, t, &rng));
+        if (k % 20 == 0 && k > 0) sm.add_scan(scan_at(tr, t));
+        while (sm.poll(&r)) {
+        }
+    }
+    ASSERT_TRUE(sm.initialized());
+    // Tilt: the angle between the estimated and true body up directions.
+    const Eigen::Vector3d up_est =
+        sm.state().R_world_imu.transpose() * (-sm.state().gravity_world_mps2.normalized());
+    const Eigen::Vector3d up_true = tr.rot(0.0).transpose() * Eigen::Vector3d::UnitZ();
+    const double tilt_err = std::acos(std::min(1.0, up_est.dot(up_true)));
+    EXPECT_LT(tilt_err, 0.01) << tilt_err;  // the acc bias 0.05 m/s^2 alone tilts ~5 mrad
+}
+
+TEST(Smoother, BadInputIsCountedNotACrash) {
+    EstimatorConfig ec;
+    ec.layout = LayoutId::kFixG;
+    ec.max_scan_points = 10000;
+    Smoother sm(ec, SmootherConfig{});
+    Trajectory tr;
+    std::mt19937 rng(5);
+    UpdateResult r;
+    int polled = 0;
+    for (int k = 0; k <= 900; ++k) {
+        const double t = 0.005 * k;
+        if (k >= 500 && k < 760) continue;  // a 1.3 s IMU gap
+        ImuSample s = imu_at(tr, t, &rng);
+        if (k == 300) s.acc_mps2.x() = std::nan("");
+        EXPECT_NE(sm.add_imu(s), plumb::core::ImuStatus::kRejectedBufferFull);
+        if (k == 310) {
+            ImuSample back = s;
+            back.stamp_s -= 0.5;
+            EXPECT_EQ(sm.add_imu(back), plumb::core::ImuStatus::kRejectedTimeNotIncreasing);
+        }
+        if (k % 20 == 0 && k > 0) {
+            Scan scan = scan_at(tr, t);
+            for (std::size_t i = 0; i < scan.points.size(); i += 7) scan.points[i].x_m = NAN;
+            sm.add_scan(scan);
+            if (k == 400) {
+                Scan old = scan_at(tr, t - 1.0);
+                EXPECT_EQ(sm.add_scan(old), plumb::core::ScanQueueStatus::kRejectedTimeBackwards);
+            }
+        }
+        while (sm.poll(&r)) {
+            ++polled;
+            EXPECT_TRUE(sm.state().pos_world_m.allFinite());
+        }
+    }
+    while (sm.flush(&r)) ++polled;
+    EXPECT_GT(polled, 20);
+    EXPECT_GE(sm.stats().imu_rejected, 2U);
+    EXPECT_GE(sm.stats().scans_rejected, 1U);
+    EXPECT_GT(sm.stats().points_nonfinite, 1000U);
+    EXPECT_EQ(sm.stats().resets[static_cast<int>(plumb::smoother::SmootherReset::kImuGap)], 1U);
+}
+
+TEST(Smoother, RefusesTheImuFreeLayout) {
+    EstimatorConfig ec;
+    ec.layout = LayoutId::kLidarOnly;
+    EXPECT_THROW(Smoother(ec, SmootherConfig{}), std::invalid_argument);
+    ec.layout = LayoutId::kFixG;
+    SmootherConfig sc;
+    sc.window_keyframes = 1;
+    EXPECT_THROW(Smoother(ec, sc), std::invalid_argument);
+}
+
+}  // namespace
