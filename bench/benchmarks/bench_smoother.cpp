@@ -12,6 +12,7 @@
 #include <unordered_set>
 #include <vector>
 
+#include "common/counting_new.hpp"
 #include "plumb/core/estimator.hpp"
 #include "plumb/smoother/smoother.hpp"
 #include "support/room_sim.hpp"
@@ -50,7 +51,7 @@ struct Row {
     std::string sensor, estimator;
     int scans = 0;
     double points = 0.0;
-    std::vector<double> scan_ms, solve_ms;
+    std::vector<double> scan_ms, solve_ms, allocs;
     double ate_m = 0.0;
     unsigned long long resets = 0, keyframes = 0;
 };
@@ -77,10 +78,13 @@ Row drive(E& est, const Sensor& sensor, double duration_s, const char* label, Po
             ++next_scan;
         }
         for (;;) {
+            const std::size_t a0 = plumb::test_support::g_allocations.load();
             const auto t0 = Clock::now();
             if (!poll(&r)) break;
             const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
             row.scan_ms.push_back(ms);
+            row.allocs.push_back(
+                static_cast<double>(plumb::test_support::g_allocations.load() - a0));
             if (r.status == plumb::core::ScanStatus::kCorrected) {
                 sq += (est.state().pos_world_m - tr.pos(r.stamp_s)).squaredNorm();
                 ++n;
@@ -147,16 +151,17 @@ int main(int argc, char** argv) {
             }
         }
     }
-    std::printf("\n%-7s %-16s %6s %7s %9s %9s %9s %10s %10s %7s %6s\n", "sensor", "estimator",
+    std::printf("\n%-7s %-16s %6s %7s %9s %9s %9s %10s %10s %7s %6s %9s\n", "sensor", "estimator",
                 "scans", "points", "ATE_m", "scan_p50", "scan_p99", "solve_p50", "solve_p99",
-                "keyfr", "resets");
+                "keyfr", "resets", "allocs99");
     for (const auto& r : rows) {
-        std::printf("%-7s %-16s %6d %7.0f %9.4f %9.2f %9.2f %10.2f %10.2f %7llu %6llu\n",
+        std::printf("%-7s %-16s %6d %7.0f %9.4f %9.2f %9.2f %10.2f %10.2f %7llu %6llu %9.0f\n",
                     r.sensor.c_str(), r.estimator.c_str(), r.scans, r.points, r.ate_m,
                     pct(r.scan_ms, 0.5), pct(r.scan_ms, 0.99), pct(r.solve_ms, 0.5),
-                    pct(r.solve_ms, 0.99), r.keyframes, r.resets);
+                    pct(r.solve_ms, 0.99), r.keyframes, r.resets, pct(r.allocs, 0.99));
     }
     std::printf(
-        "(times in ms, wall clock on this machine; solve = Ceres' own total time per keyframe)\n");
+        "(times in ms, wall clock on this machine; solve = Ceres' own total time per keyframe; "
+        "allocs99 = p99 of operator new calls per processed scan)\n");
     return 0;
 }

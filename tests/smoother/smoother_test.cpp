@@ -10,6 +10,7 @@
 #include <random>
 #include <vector>
 
+#include "common/counting_new.hpp"
 #include "plumb/core/initializer.hpp"
 #include "plumb/core/so3.hpp"
 #include "support/room_sim.hpp"
@@ -192,6 +193,54 @@ TEST(Smoother, BadInputIsCountedNotACrash) {
     EXPECT_GE(sm.stats().scans_rejected, 1U);
     EXPECT_GT(sm.stats().points_nonfinite, 1000U);
     EXPECT_EQ(sm.stats().resets[static_cast<int>(plumb::smoother::SmootherReset::kImuGap)], 1U);
+}
+
+// Memory and allocations stay bounded on a longer drive: the window holds its size, and the
+// allocations per keyframe (Ceres builds its problem per solve, the factors are new objects)
+// do not grow with the drive's length.
+TEST(Smoother, AllocationsPerKeyframeDoNotGrowWithTheDrive) {
+    EstimatorConfig ec;
+    ec.layout = LayoutId::kOnline;
+    ec.max_scan_points = 10000;
+    SmootherConfig sc;
+    sc.window_keyframes = 5;
+    sc.keyframe_dist_m = 0.3;
+    Smoother sm(ec, sc);
+    Trajectory tr;
+    std::mt19937 rng(9);
+    UpdateResult r;
+    std::vector<double> per_keyframe;
+    std::size_t max_scan_allocs = 0;
+    int next_scan = 1;
+    for (int k = 0; k * 0.005 <= 9.0 + 1e-9; ++k) {
+        const double t = 0.005 * k;
+        sm.add_imu(imu_at(tr, t, &rng));
+        if (t + 1e-9 >= 0.1 * next_scan) {
+            sm.add_scan(scan_at(tr, 0.1 * next_scan));
+            ++next_scan;
+        }
+        for (;;) {
+            const std::uint64_t kf = sm.stats().keyframes;
+            const std::size_t a0 = plumb::test_support::g_allocations.load();
+            if (!sm.poll(&r)) break;
+            const std::size_t n = plumb::test_support::g_allocations.load() - a0;
+            if (sm.stats().keyframes != kf) per_keyframe.push_back(static_cast<double>(n));
+            max_scan_allocs = std::max(max_scan_allocs, n);
+        }
+        EXPECT_LE(sm.window_size(), 5);
+    }
+    ASSERT_GE(per_keyframe.size(), 18U);
+    const std::size_t third = per_keyframe.size() / 3;
+    double mid = 0.0, last = 0.0;
+    for (std::size_t i = third; i < 2 * third; ++i) mid += per_keyframe[i];
+    for (std::size_t i = per_keyframe.size() - third; i < per_keyframe.size(); ++i) {
+        last += per_keyframe[i];
+    }
+    std::printf("allocations per keyframe: middle third %.0f, last third %.0f; max per scan %zu\n",
+                mid / third, last / third, max_scan_allocs);
+    EXPECT_GT(mid, 0.0);  // the counter sees the solver's allocations
+    EXPECT_LT(last, 1.5 * mid);
+    EXPECT_EQ(sm.resets(), 0U);
 }
 
 TEST(Smoother, RefusesTheImuFreeLayout) {
