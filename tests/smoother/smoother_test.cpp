@@ -243,6 +243,60 @@ TEST(Smoother, AllocationsPerKeyframeDoNotGrowWithTheDrive) {
     EXPECT_EQ(sm.resets(), 0U);
 }
 
+// The study's gravity-direction factor in the smoother: applied at each keyframe against the same
+// AHRS as the filter's, its residual angle (degrees) small after the solve, the drive still
+// bounded, for a layout with and one without online gravity.
+TEST(Smoother, DirectionFactorIsAppliedAndItsResidualLoggedInDegrees) {
+    for (LayoutId layout : {LayoutId::kOnline, LayoutId::kFixG}) {
+        EstimatorConfig ec;
+        ec.layout = layout;
+        ec.max_scan_points = 10000;
+        ec.direction_factor.enabled = true;
+        ec.direction_factor.sigma_deg = 2.0;
+        SmootherConfig sc;
+        sc.window_keyframes = 5;
+        sc.keyframe_dist_m = 0.5;
+        Smoother sm(ec, sc);
+        Trajectory tr;
+        std::mt19937 rng(7);
+        UpdateResult r;
+        int applied = 0;
+        double max_deg = 0.0;
+        double sq = 0.0;
+        int corrected = 0;
+        int next_scan = 1;
+        for (int k = 0; k * 0.005 <= 5.0 + 1e-9; ++k) {
+            const double t = 0.005 * k;
+            sm.add_imu(imu_at(tr, t, &rng));
+            if (t + 1e-9 >= 0.1 * next_scan) {
+                sm.add_scan(scan_at(tr, 0.1 * next_scan));
+                ++next_scan;
+            }
+            while (sm.poll(&r)) {
+                if (r.status == plumb::core::ScanStatus::kCorrected) {
+                    ++corrected;
+                    sq += (sm.state().pos_world_m - tr.pos(r.stamp_s)).squaredNorm();
+                }
+                if (r.direction_applied) {
+                    ++applied;
+                    ASSERT_TRUE(std::isfinite(r.direction_residual_after_deg));
+                    max_deg = std::max(max_deg, r.direction_residual_after_deg);
+                }
+            }
+        }
+        const double ate = std::sqrt(sq / std::max(1, corrected));
+        std::printf(
+            "direction factor, layout %d: %d keyframes with it, max residual %.3f deg, "
+            "ATE %.4f m\n",
+            static_cast<int>(layout), applied, max_deg, ate);
+        EXPECT_GE(applied, 7);
+        EXPECT_LT(max_deg, 1.0);
+        EXPECT_GT(max_deg, 0.0);
+        EXPECT_EQ(sm.resets(), 0U);
+        EXPECT_LT(ate, 0.10);
+    }
+}
+
 TEST(Smoother, RefusesTheImuFreeLayout) {
     EstimatorConfig ec;
     ec.layout = LayoutId::kLidarOnly;
