@@ -297,6 +297,42 @@ TEST(Smoother, DirectionFactorIsAppliedAndItsResidualLoggedInDegrees) {
     }
 }
 
+// Two runs over the same input give bit-identical states (design.md section 11), as long as
+// the solver's wall-clock limit does not bind: it is lifted here so a loaded machine cannot cut
+// an iteration short in one run only.
+TEST(Smoother, ReplaysAreBitIdenticalWhenTheTimeLimitDoesNotBind) {
+    SmootherConfig sc;
+    sc.window_keyframes = 4;
+    sc.keyframe_dist_m = 0.5;
+    sc.max_solve_time_s = 100.0;
+    std::vector<Eigen::Vector3d> runs[2];
+    for (auto& positions : runs) {
+        EstimatorConfig ec;
+        ec.layout = LayoutId::kOnline;
+        ec.max_scan_points = 10000;
+        Smoother sm(ec, sc);
+        Trajectory tr;
+        std::mt19937 rng(21);
+        UpdateResult r;
+        int next_scan = 1;
+        for (int k = 0; k * 0.005 <= 4.0 + 1e-9; ++k) {
+            const double t = 0.005 * k;
+            sm.add_imu(imu_at(tr, t, &rng));
+            if (t + 1e-9 >= 0.1 * next_scan) {
+                sm.add_scan(scan_at(tr, 0.1 * next_scan));
+                ++next_scan;
+            }
+            while (sm.poll(&r)) positions.push_back(sm.state().pos_world_m);
+        }
+        EXPECT_GE(sm.stats().marginalisations, 1U);
+    }
+    ASSERT_EQ(runs[0].size(), runs[1].size());
+    ASSERT_GE(runs[0].size(), 25U);
+    for (std::size_t i = 0; i < runs[0].size(); ++i) {
+        EXPECT_EQ(runs[0][i], runs[1][i]) << "scan " << i;
+    }
+}
+
 TEST(Smoother, RefusesTheImuFreeLayout) {
     EstimatorConfig ec;
     ec.layout = LayoutId::kLidarOnly;
