@@ -123,6 +123,7 @@ struct Smoother::Impl {
     SmootherStats stats;
 
     std::vector<Eigen::Vector3f> points;  // deskewed, LiDAR frame at scan end
+    std::vector<Eigen::Vector3f> world;   // the same in the world, for the map insert
 
     Impl(const core::EstimatorConfig& e, const SmootherConfig& c)
         : ecfg(e), cfg(c), initializer(e.init), map(e.map), matcher(e.update, e.max_scan_points) {
@@ -159,6 +160,7 @@ struct Smoother::Impl {
         ahrs = core::Ahrs(e.ahrs, source, g_norm);
         pre = Preintegration(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), noise());
         points.reserve(e.max_scan_points);
+        world.reserve(e.max_scan_points);
         pose_manifold = make_manifold(BlockKind::kPose);
         sphere_manifold = make_manifold(BlockKind::kGravityDir);
     }
@@ -317,9 +319,8 @@ struct Smoother::Impl {
     }
 
     void insert_scan(const NavState& x) {
-        std::vector<Eigen::Vector3f>& pts = points;
-        std::vector<Eigen::Vector3f> world;
-        world.reserve(pts.size());
+        const std::vector<Eigen::Vector3f>& pts = points;
+        world.clear();
         const Eigen::Matrix3d R_wl = x.R_world_imu * x.R_imu_lidar;
         const Eigen::Vector3d t_wl = x.R_world_imu * x.t_imu_lidar_m + x.pos_world_m;
         for (const auto& p : pts) world.push_back((R_wl * p.cast<double>() + t_wl).cast<float>());
@@ -647,6 +648,7 @@ struct Smoother::Impl {
             // Too long without IMU: the preintegration would not mean anything.
             gap_reported_from_s = last_real_imu_s;
             reset(SmootherReset::kImuGap, prop, scan.end_stamp_s(), r);
+            r->reset_reason = core::DivergenceReason::kCorrectionGap;
         }
         NavState x_reg;
         Eigen::Matrix<double, 6, 6> hess;

@@ -162,6 +162,7 @@ TEST(Smoother, BadInputIsCountedNotACrash) {
     std::mt19937 rng(5);
     UpdateResult r;
     int polled = 0;
+    bool saw_gap_reset = false;
     for (int k = 0; k <= 900; ++k) {
         const double t = 0.005 * k;
         if (k >= 500 && k < 760) continue;  // a 1.3 s IMU gap
@@ -185,10 +186,15 @@ TEST(Smoother, BadInputIsCountedNotACrash) {
         while (sm.poll(&r)) {
             ++polled;
             EXPECT_TRUE(sm.state().pos_world_m.allFinite());
+            if (r.reset) {
+                EXPECT_EQ(r.reset_reason, plumb::core::DivergenceReason::kCorrectionGap);
+                saw_gap_reset = true;
+            }
         }
     }
     while (sm.flush(&r)) ++polled;
     EXPECT_GT(polled, 20);
+    EXPECT_TRUE(saw_gap_reset);
     EXPECT_GE(sm.stats().imu_rejected, 2U);
     EXPECT_GE(sm.stats().scans_rejected, 1U);
     EXPECT_GT(sm.stats().points_nonfinite, 1000U);
@@ -331,6 +337,38 @@ TEST(Smoother, ReplaysAreBitIdenticalWhenTheTimeLimitDoesNotBind) {
     for (std::size_t i = 0; i < runs[0].size(); ++i) {
         EXPECT_EQ(runs[0][i], runs[1][i]) << "scan " << i;
     }
+}
+
+// The IMU-rate output between scans: the newest estimate propagated through every sample that
+// came after it, at the newest sample's stamp, close to the truth there.
+TEST(Smoother, ImuRateOutputFollowsTheTruthBetweenScans) {
+    EstimatorConfig ec;
+    ec.layout = LayoutId::kFixG;
+    ec.max_scan_points = 10000;
+    Smoother sm(ec, SmootherConfig{});
+    Trajectory tr;
+    std::mt19937 rng(13);
+    UpdateResult r;
+    int next_scan = 1;
+    int checked = 0;
+    double max_err = 0.0;
+    for (int k = 0; k * 0.005 <= 4.0 + 1e-9; ++k) {
+        const double t = 0.005 * k;
+        sm.add_imu(imu_at(tr, t, &rng));
+        if (t + 1e-9 >= 0.1 * next_scan) {
+            sm.add_scan(scan_at(tr, 0.1 * next_scan));
+            ++next_scan;
+        }
+        while (sm.poll(&r)) {
+        }
+        if (sm.initialized() && t > 2.0) {
+            EXPECT_DOUBLE_EQ(sm.imu_state_stamp_s(), t);
+            max_err = std::max(max_err, (sm.imu_state().pos_world_m - tr.pos(t)).norm());
+            ++checked;
+        }
+    }
+    EXPECT_GT(checked, 300);
+    EXPECT_LT(max_err, 0.15) << max_err;
 }
 
 TEST(Smoother, RefusesTheImuFreeLayout) {
