@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "common/counting_new.hpp"
@@ -107,7 +108,21 @@ INSTANTIATE_TEST_SUITE_P(AllFour, SmootherLayouts,
                          ::testing::Values(LayoutCase{LayoutId::kFixG, 15, 0},
                                            LayoutCase{LayoutId::kFixGBa, 12, 0},
                                            LayoutCase{LayoutId::kOnline, 15, 2},
-                                           LayoutCase{LayoutId::kFixBa, 12, 2}));
+                                           LayoutCase{LayoutId::kFixBa, 12, 2}),
+                         [](const ::testing::TestParamInfo<LayoutCase>& param_info) {
+                             switch (param_info.param.layout) {
+                                 case LayoutId::kFixG:
+                                     return std::string("fix_g");
+                                 case LayoutId::kFixGBa:
+                                     return std::string("fix_g_ba");
+                                 case LayoutId::kOnline:
+                                     return std::string("online");
+                                 case LayoutId::kFixBa:
+                                     return std::string("fix_ba");
+                                 default:
+                                     return std::string("other");
+                             }
+                         });
 
 TEST(Smoother, StaticWindowGivesTheInitialisersGyroBiasAndTilt) {
     Trajectory tr;
