@@ -391,7 +391,7 @@ struct Smoother::Impl {
         set_pose(x.pos_world_m, x.R_world_imu, &kf.pose);
         kf.vel = arr(x.vel_world_mps);
         kf.bg = arr(x.bias_gyr_radps);
-        kf.ba = arr(has_ba ? x.bias_acc_mps2 : ecfg.bias_acc0_mps2);
+        kf.ba = arr(x.bias_acc_mps2);  // the constant of fix_ba layouts: b_a0 (or the study's b_a1)
         kf.R_reg = x.R_world_imu;
         kf.p_reg = x.pos_world_m;
         g_dir = arr(x.gravity_world_mps2.normalized());
