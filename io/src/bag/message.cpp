@@ -16,6 +16,7 @@
 #include "livox_msg.hpp"
 #include "plumb/io/bag.hpp"
 #include "ros_convert.hpp"
+#include "rosbag2.hpp"
 
 namespace plumb::io {
 namespace {
@@ -126,7 +127,27 @@ BagMessage BagMessage::from_raw(std::string topic, std::string datatype, std::st
     return m;
 }
 
+namespace {
+constexpr const char* kCdr = "cdr";
+}  // namespace
+
+BagMessage BagMessage::from_cdr(std::string topic, const std::string& ros2_type,
+                                std::int64_t time_ns, std::vector<std::uint8_t> raw) {
+    BagMessage m;
+    m.topic_ = std::move(topic);
+    m.datatype_ = bag_detail::ros1_type_name(ros2_type);
+    m.md5sum_ = ros1_md5sum(m.datatype_);
+    m.time_ns_ = time_ns;
+    m.raw_ = std::move(raw);
+    m.encoding_ = kCdr;
+    return m;
+}
+
 bool BagMessage::to_pointcloud2(PointCloud2Msg* out) const {
+    if (encoding_ == kCdr) {
+        std::string why;
+        return datatype_ == kPointCloud2Type && bag_detail::cdr_decode(raw_, out, &why);
+    }
     if (!is_type<sensor_msgs::PointCloud2>(*this, kPointCloud2Type)) return false;
     if (!pointcloud2_lengths_fit(raw_)) return false;
     sensor_msgs::PointCloud2 ros_msg;
@@ -142,6 +163,11 @@ std::optional<PointCloud2Msg> BagMessage::as_pointcloud2() const {
 }
 
 bool BagMessage::to_livox(LivoxCustomMsg* out) const {
+    if (encoding_ == kCdr) {
+        std::string why;
+        return (datatype_ == kLivoxCustomType || datatype_ == kLivoxCustomType2) &&
+               bag_detail::cdr_decode(raw_, out, &why);
+    }
     if ((datatype_ != kLivoxCustomType && datatype_ != kLivoxCustomType2) ||
         md5sum_ != kLivoxCustomMd5) {
         return false;
@@ -156,24 +182,40 @@ std::optional<LivoxCustomMsg> BagMessage::as_livox() const {
 }
 
 std::optional<ImuMsg> BagMessage::as_imu() const {
+    if (encoding_ == kCdr) {
+        ImuMsg out;
+        std::string why;
+        if (datatype_ != kImuType || !bag_detail::cdr_decode(raw_, &out, &why)) return std::nullopt;
+        return out;
+    }
     const auto m = read_ros<sensor_msgs::Imu>(*this, kImuType);
     if (!m) return std::nullopt;
     return from_ros(*m);
 }
 
 std::optional<PoseStampedMsg> BagMessage::as_pose_stamped() const {
+    if (encoding_ == kCdr) return std::nullopt;  // no DdsDeserializer<PoseStampedMsg>
     const auto m = read_ros<geometry_msgs::PoseStamped>(*this, kPoseStampedType);
     if (!m) return std::nullopt;
     return from_ros(*m);
 }
 
 std::optional<OdometryMsg> BagMessage::as_odometry() const {
+    if (encoding_ == kCdr) {
+        OdometryMsg out;
+        std::string why;
+        if (datatype_ != kOdometryType || !bag_detail::cdr_decode(raw_, &out, &why)) {
+            return std::nullopt;
+        }
+        return out;
+    }
     const auto m = read_ros<nav_msgs::Odometry>(*this, kOdometryType);
     if (!m) return std::nullopt;
     return from_ros(*m);
 }
 
 std::optional<std::string> BagMessage::as_string() const {
+    if (encoding_ == kCdr) return std::nullopt;
     const auto m = read_ros<std_msgs::String>(*this, kStringType);
     if (!m) return std::nullopt;
     return m->data;

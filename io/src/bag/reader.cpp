@@ -3,8 +3,11 @@
 #include <ros/serialization.h>
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
+#include <sys/stat.h>
 
+#include <algorithm>
 #include <cstdint>
+#include <cstring>
 #include <exception>
 #include <fstream>
 #include <map>
@@ -15,6 +18,7 @@
 
 #include "detail.hpp"
 #include "plumb/io/bag.hpp"
+#include "rosbag2.hpp"
 
 namespace plumb::io {
 namespace {
@@ -31,9 +35,70 @@ constexpr std::uint32_t kMaxMessageBytes = 1U << 30;
 struct BagReader::Impl {
     rosbag::Bag bag;
     std::vector<BagTopicInfo> topics;
+    BagStorage storage = BagStorage::kRos1;
+    std::unique_ptr<bag_detail::Rosbag2Storage> rosbag2;  // sqlite3 or MCAP
+    std::int64_t start_ns = 0;
+    std::int64_t end_ns = 0;
 };
 
+namespace {
+
+bool ends_with(const std::string& s, const char* suffix) {
+    const std::size_t n = std::strlen(suffix);
+    return s.size() >= n && s.compare(s.size() - n, n, suffix) == 0;
+}
+
+bool starts_with_bytes(const std::string& path, const char* magic, std::size_t n) {
+    std::ifstream in(path, std::ios::binary);
+    std::string head(n, '\0');
+    in.read(head.data(), static_cast<std::streamsize>(n));
+    return in.gcount() == static_cast<std::streamsize>(n) &&
+           std::memcmp(head.data(), magic, n) == 0;
+}
+
+}  // namespace
+
+const char* to_string(BagStorage s) {
+    switch (s) {
+        case BagStorage::kRos1:
+            return "ros1";
+        case BagStorage::kSqlite3:
+            return "sqlite3";
+        case BagStorage::kMcap:
+            return "mcap";
+    }
+    return "?";
+}
+
+Expected<BagStorage> detect_bag_storage(const std::string& path) {
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0) {
+        return Error{"bag '" + path + "': no such file or folder"};
+    }
+    if (S_ISDIR(st.st_mode)) {
+        std::ifstream meta(path + "/metadata.yaml");
+        if (!meta)
+            return Error{"bag '" + path + "': a folder without metadata.yaml is not a rosbag2 bag"};
+        std::string line;
+        while (std::getline(meta, line)) {
+            if (line.find("storage_identifier:") == std::string::npos) continue;
+            if (line.find("mcap") != std::string::npos) return BagStorage::kMcap;
+            return BagStorage::kSqlite3;
+        }
+        return BagStorage::kSqlite3;  // the folder reader names what is missing
+    }
+    if (ends_with(path, ".mcap") || starts_with_bytes(path, "\x89MCAP0\r\n", 8)) {
+        return BagStorage::kMcap;
+    }
+    if (ends_with(path, ".db3") || starts_with_bytes(path, "SQLite format 3", 15)) {
+        return BagStorage::kSqlite3;
+    }
+    return BagStorage::kRos1;
+}
+
 struct BagCursor::Impl {
+    std::unique_ptr<bag_detail::Rosbag2Pass> rosbag2;  // set for sqlite3 and MCAP
+    std::uint64_t rosbag2_size = 0;
     std::shared_ptr<const void> keep_open;  // the reader's state: the bag stays open meanwhile
     std::string path;
     std::vector<std::string> topics;
@@ -53,6 +118,7 @@ BagCursor& BagCursor::operator=(BagCursor&&) noexcept = default;
 BagCursor::~BagCursor() = default;
 
 std::uint64_t BagCursor::size() const {
+    if (impl_ && impl_->rosbag2) return impl_->rosbag2_size;
     if (!impl_ || !impl_->view) return 0;
     try {
         return impl_->view->size();
@@ -63,6 +129,21 @@ std::uint64_t BagCursor::size() const {
 
 bool BagCursor::next(BagMessage* out) {
     if (!impl_ || impl_->done) return false;
+    if (impl_->rosbag2) {
+        std::string error;
+        if (!impl_->rosbag2->next(out, &error)) {
+            impl_->done = true;
+            if (!error.empty()) {
+                error_ = "bag '" + impl_->path + "': reading stopped after " +
+                         std::to_string(impl_->delivered) + " messages (last record time " +
+                         to_string_time(impl_->last_time_ns) + " s): " + error;
+            }
+            return false;
+        }
+        ++impl_->delivered;
+        impl_->last_time_ns = out->time_ns_;
+        return true;
+    }
     try {
         if (!impl_->started) {
             impl_->started = true;
@@ -111,6 +192,23 @@ BagReader& BagReader::operator=(BagReader&&) noexcept = default;
 BagReader::~BagReader() = default;
 
 Expected<BagReader> BagReader::open(const std::string& path, bool verify_structure) {
+    const auto storage = detect_bag_storage(path);
+    if (!storage) return Error{storage.error()};
+    if (*storage != BagStorage::kRos1) {
+        struct stat st {};
+        const bool dir = ::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+        auto r2 = dir                             ? bag_detail::open_rosbag2_folder(path)
+                  : *storage == BagStorage::kMcap ? bag_detail::open_mcap(path)
+                                                  : bag_detail::open_sqlite3(path);
+        if (!r2) return Error{r2.error()};
+        auto impl = std::make_shared<Impl>();
+        impl->rosbag2 = std::move(r2).value();
+        impl->storage = impl->rosbag2->storage;
+        impl->topics = impl->rosbag2->topics;
+        impl->start_ns = impl->rosbag2->start_ns;
+        impl->end_ns = impl->rosbag2->end_ns;
+        return BagReader(path, std::move(impl));
+    }
     if (!std::ifstream(path, std::ios::binary).good()) {
         return Error{"bag '" + path + "': cannot open the file (missing or not readable)"};
     }
@@ -132,7 +230,13 @@ Expected<BagReader> BagReader::open(const std::string& path, bool verify_structu
                 it->second.topic = c->topic;
                 it->second.datatype = c->datatype;
                 it->second.md5sum = c->md5sum;
+                it->second.type = c->datatype;
+                it->second.serialization_format = "ros1";
             }
+        }
+        if (all.size() > 0) {
+            impl->start_ns = static_cast<std::int64_t>(all.getBeginTime().toNSec());
+            impl->end_ns = static_cast<std::int64_t>(all.getEndTime().toNSec());
         }
         for (auto& [name, info] : by_topic) {
             rosbag::View one(impl->bag, rosbag::TopicQuery(name));
@@ -148,6 +252,9 @@ Expected<BagReader> BagReader::open(const std::string& path, bool verify_structu
 }
 
 std::vector<BagTopicInfo> BagReader::topics() const { return impl_->topics; }
+BagStorage BagReader::storage() const { return impl_->storage; }
+std::int64_t BagReader::start_ns() const { return impl_->start_ns; }
+std::int64_t BagReader::end_ns() const { return impl_->end_ns; }
 
 std::optional<BagTopicInfo> BagReader::topic(const std::string& name) const {
     for (const auto& t : impl_->topics) {
@@ -167,6 +274,16 @@ BagCursor BagReader::read(const std::vector<std::string>& topics) const {
     impl->keep_open = impl_;
     impl->path = path_;
     impl->topics = topics;
+    if (impl_->rosbag2) {
+        for (const auto& t : impl_->topics) {
+            if (topics.empty() ||
+                std::find(topics.begin(), topics.end(), t.topic) != topics.end()) {
+                impl->rosbag2_size += t.count;
+            }
+        }
+        impl->rosbag2 = impl_->rosbag2->read(topics);
+        return BagCursor(std::move(impl));
+    }
     try {
         if (topics.empty()) {
             impl->view = std::make_unique<rosbag::View>(impl_->bag);

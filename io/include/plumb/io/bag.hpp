@@ -1,6 +1,8 @@
-// ROS1 bag reading and writing (uncompressed, bz2, lz4) through Debian's librosbag-storage.
-// Only plumb::io types appear here: the rosbag headers stay inside plumb_io_bag's sources, so
-// code that includes this header needs neither ROS headers nor ROS include paths.
+// Recorded bags: ROS1 bags (read and written through Debian's librosbag-storage, uncompressed,
+// bz2, lz4) and rosbag2's two storages, sqlite3 and MCAP (read here; written by rosbag2.hpp's
+// Rosbag2Writer), behind one reader. Only plumb::io types appear here: the rosbag headers stay
+// inside plumb_io_bag's sources, so code that includes this header needs neither ROS headers nor
+// ROS include paths.
 #pragma once
 
 #include <cstdint>
@@ -15,13 +17,36 @@
 
 namespace plumb::io {
 
+namespace bag_detail {
+struct MessageFill;    // rosbag2 passes fill messages (io/src/bag/rosbag2.hpp)
+class Rosbag2Storage;  // the sqlite3 or MCAP storage behind a BagReader
+class Rosbag2Pass;     // one pass over it
+}  // namespace bag_detail
+
 enum class BagCompression { kNone, kBz2, kLz4 };
+
+// Where a recording's messages are stored. rosbag2's storages hold CDR (ROS 2's wire format).
+enum class BagStorage { kRos1, kSqlite3, kMcap };
+const char* to_string(BagStorage s);  // "ros1", "sqlite3", "mcap"
+
+// The storage of `path`, told from the path: a directory is a rosbag2 folder (its
+// metadata.yaml's storage_identifier says which), a file starting with MCAP's magic or named
+// *.mcap is MCAP, *.db3 (or SQLite's magic) sqlite3, anything else a ROS1 bag. An error only
+// for a path that does not exist or a folder without a readable metadata.yaml.
+Expected<BagStorage> detect_bag_storage(const std::string& path);
 
 struct BagTopicInfo {
     std::string topic;
-    std::string datatype;  // e.g. "sensor_msgs/PointCloud2"
+    // The ROS1 form of the type, e.g. "sensor_msgs/PointCloud2", for every storage (rosbag2's
+    // "sensor_msgs/msg/PointCloud2" without "/msg/"), so one check serves all three.
+    std::string datatype;
+    // ROS1: the connection's MD5; rosbag2: the ROS1 MD5 of the same type when plumb knows it
+    // (ros1_md5sum), "" otherwise.
     std::string md5sum;
     std::uint64_t count = 0;
+    std::string type;                  // as the file names it ("sensor_msgs/msg/Imu" in rosbag2)
+    std::string serialization_format;  // "ros1" or, for rosbag2, the topic's ("cdr")
+    std::string offered_qos;           // rosbag2's offered_qos_profiles (YAML text), or ""
 };
 
 // Wire identities of the message types plumb reads and writes.
@@ -49,14 +74,22 @@ class BagMessage {
     // that did not come from a bag file (fuzzing, tools).
     static BagMessage from_raw(std::string topic, std::string datatype, std::string md5sum,
                                std::int64_t time_ns, std::vector<std::uint8_t> raw);
+    // A rosbag2 message (CDR with its encapsulation header) of type "pkg/msg/Type".
+    static BagMessage from_cdr(std::string topic, const std::string& ros2_type,
+                               std::int64_t time_ns, std::vector<std::uint8_t> raw);
 
     const std::string& topic() const { return topic_; }
     const std::string& datatype() const { return datatype_; }
     const std::string& md5sum() const { return md5sum_; }
     std::int64_t time_ns() const { return time_ns_; }  // record time
     double time_s() const { return static_cast<double>(time_ns_) * 1e-9; }
-    // The message exactly as serialized in the bag (ROS1 wire format, little endian).
+    // The message exactly as serialized in the bag: ROS1 wire format (little endian), or for
+    // rosbag2 CDR with its 4-byte encapsulation header.
     const std::vector<std::uint8_t>& raw() const { return raw_; }
+    // "ros1" or "cdr": which deserialiser the typed accessors use. CDR goes through the DDS
+    // side's generated types and Cyclone's deserialiser (plumb_io_dds); without Cyclone DDS in
+    // the build, or for a type that has no DdsDeserializer (PoseStamped), they refuse it.
+    const std::string& encoding() const { return encoding_; }
 
     std::optional<PointCloud2Msg> as_pointcloud2() const;
     std::optional<LivoxCustomMsg> as_livox() const;
@@ -72,11 +105,13 @@ class BagMessage {
 
   private:
     friend class BagCursor;
+    friend struct bag_detail::MessageFill;
     std::string topic_;
     std::string datatype_;
     std::string md5sum_;
     std::int64_t time_ns_ = 0;
     std::vector<std::uint8_t> raw_;
+    std::string encoding_ = "ros1";
 };
 
 class BagReader;
@@ -107,8 +142,10 @@ class BagCursor {
 
 class BagReader {
   public:
-    // Opens an existing bag. A missing, truncated (index unreadable) or corrupt file is an error
-    // naming the file and saying what was wrong. `verify_structure` first walks the file's record
+    // Opens an existing bag of any storage (detect_bag_storage). A missing, truncated (index
+    // unreadable) or corrupt file is an error naming the file and saying what was wrong; a
+    // rosbag2 file damaged part-way opens with what is readable, and its passes end with an
+    // error where the damage is. `verify_structure` first walks the file's record
     // framing and decompresses every chunk once, because librosbag-storage does not bounds-check
     // the lengths and offsets it reads and would crash on a damaged file; turn it off only for
     // trusted files, to save that pass.
@@ -119,6 +156,10 @@ class BagReader {
     ~BagReader();
 
     const std::string& path() const { return path_; }
+    BagStorage storage() const;
+    // Record times of the first and last message (0, 0 for an empty bag).
+    std::int64_t start_ns() const;
+    std::int64_t end_ns() const;
     // Topics sorted by name, with the datatype of their first connection and message counts.
     std::vector<BagTopicInfo> topics() const;
     std::optional<BagTopicInfo> topic(const std::string& name) const;

@@ -1,0 +1,156 @@
+// rosbag2's CDR payloads through the DDS side's generated types: DdsDeserializer<Msg> (Cyclone's
+// own serdata path, which validates the CDR, then the reader's conversion) to read, and
+// dds_serialize (what a DdsWriter puts on the wire) to write. Both need a DDS participant; one
+// is created on first use, on the DdsConfig set with set_rosbag2_dds_config (rosbag2.hpp),
+// and shared. A mutex serialises the codec: a DdsDeserializer reuses one wire sample.
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "plumb/io/rosbag2.hpp"
+#include "rosbag2.hpp"
+
+#ifdef PLUMB_BAG_HAVE_CDR
+#include "plumb/io/dds.hpp"
+#endif
+
+namespace plumb::io {
+namespace {
+
+std::mutex& codec_mutex() {
+    static std::mutex m;
+    return m;
+}
+
+DdsConfig& codec_config() {
+    static DdsConfig c;
+    return c;
+}
+
+#ifdef PLUMB_BAG_HAVE_CDR
+struct Codec {
+    DdsParticipant participant;
+    std::optional<DdsDeserializer<PointCloud2Msg>> cloud;
+    std::optional<DdsDeserializer<LivoxCustomMsg>> livox;
+    std::optional<DdsDeserializer<ImuMsg>> imu;
+    std::optional<DdsDeserializer<OdometryMsg>> odom;
+};
+
+// The shared codec, created on first use (caller holds codec_mutex()).
+Expected<Codec*> codec() {
+    static std::unique_ptr<Codec> c;
+    static std::string failed;
+    if (c) return c.get();
+    if (!failed.empty()) return Error{failed};
+    auto p = DdsParticipant::create(codec_config());
+    if (!p) {
+        failed = "no DDS participant for the CDR codec: " + p.error();
+        return Error{failed};
+    }
+    c = std::make_unique<Codec>(Codec{std::move(p).value(), {}, {}, {}, {}});
+    return c.get();
+}
+
+template <class Msg>
+bool decode_with(std::optional<DdsDeserializer<Msg>> Codec::*member,
+                 const std::vector<std::uint8_t>& raw, Msg* out, std::string* why) {
+    const std::lock_guard<std::mutex> lock(codec_mutex());
+    auto c = codec();
+    if (!c) {
+        *why = c.error();
+        return false;
+    }
+    auto& d = (*c)->*member;
+    if (!d) {
+        auto made = DdsDeserializer<Msg>::create((*c)->participant);
+        if (!made) {
+            *why = made.error();
+            return false;
+        }
+        d.emplace(std::move(made).value());
+    }
+    auto m = d->decode(raw.data(), raw.size());
+    if (!m) {
+        *why = m.error();
+        return false;
+    }
+    *out = std::move(m).value();
+    return true;
+}
+
+template <class Msg>
+Expected<std::vector<std::uint8_t>> encode_with(const Msg& msg) {
+    const std::lock_guard<std::mutex> lock(codec_mutex());
+    auto c = codec();
+    if (!c) return Error{c.error()};
+    return dds_serialize((*c)->participant, msg);
+}
+#endif
+
+}  // namespace
+
+void set_rosbag2_dds_config(const DdsConfig& cfg) {
+    const std::lock_guard<std::mutex> lock(codec_mutex());
+    codec_config() = cfg;
+}
+
+bool rosbag2_cdr_available() {
+#ifdef PLUMB_BAG_HAVE_CDR
+    return true;
+#else
+    return false;
+#endif
+}
+
+namespace bag_detail {
+
+#ifdef PLUMB_BAG_HAVE_CDR
+bool cdr_decode(const std::vector<std::uint8_t>& raw, PointCloud2Msg* out, std::string* why) {
+    return decode_with(&Codec::cloud, raw, out, why);
+}
+bool cdr_decode(const std::vector<std::uint8_t>& raw, LivoxCustomMsg* out, std::string* why) {
+    return decode_with(&Codec::livox, raw, out, why);
+}
+bool cdr_decode(const std::vector<std::uint8_t>& raw, ImuMsg* out, std::string* why) {
+    return decode_with(&Codec::imu, raw, out, why);
+}
+bool cdr_decode(const std::vector<std::uint8_t>& raw, OdometryMsg* out, std::string* why) {
+    return decode_with(&Codec::odom, raw, out, why);
+}
+Expected<std::vector<std::uint8_t>> cdr_encode(const PointCloud2Msg& m) { return encode_with(m); }
+Expected<std::vector<std::uint8_t>> cdr_encode(const LivoxCustomMsg& m) { return encode_with(m); }
+Expected<std::vector<std::uint8_t>> cdr_encode(const ImuMsg& m) { return encode_with(m); }
+Expected<std::vector<std::uint8_t>> cdr_encode(const OdometryMsg& m) { return encode_with(m); }
+#else
+namespace {
+constexpr const char* kNoCdr =
+    "CDR needs plumb_io_dds (this build has no Cyclone DDS; scripts/setup.sh installs it)";
+template <class Msg>
+bool no_decode(Msg*, std::string* why) {
+    *why = kNoCdr;
+    return false;
+}
+}  // namespace
+bool cdr_decode(const std::vector<std::uint8_t>&, PointCloud2Msg* o, std::string* w) {
+    return no_decode(o, w);
+}
+bool cdr_decode(const std::vector<std::uint8_t>&, LivoxCustomMsg* o, std::string* w) {
+    return no_decode(o, w);
+}
+bool cdr_decode(const std::vector<std::uint8_t>&, ImuMsg* o, std::string* w) {
+    return no_decode(o, w);
+}
+bool cdr_decode(const std::vector<std::uint8_t>&, OdometryMsg* o, std::string* w) {
+    return no_decode(o, w);
+}
+Expected<std::vector<std::uint8_t>> cdr_encode(const PointCloud2Msg&) { return Error{kNoCdr}; }
+Expected<std::vector<std::uint8_t>> cdr_encode(const LivoxCustomMsg&) { return Error{kNoCdr}; }
+Expected<std::vector<std::uint8_t>> cdr_encode(const ImuMsg&) { return Error{kNoCdr}; }
+Expected<std::vector<std::uint8_t>> cdr_encode(const OdometryMsg&) { return Error{kNoCdr}; }
+#endif
+
+}  // namespace bag_detail
+}  // namespace plumb::io

@@ -1,0 +1,344 @@
+// rosbag2 storage without ROS: the two recordings in ../shared/testdata/ros2 (written by other
+// tools: an MCAP from a Nav2 simulation, a sqlite3 folder), files written by Rosbag2Writer read
+// back, and damaged files (cut, wrong CRC, unknown compression, missing split file, empty
+// metadata, short CDR), each a clear error or a counted skip with what came before delivered.
+#include "plumb/io/rosbag2.hpp"
+
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "common/netns.hpp"
+#include "plumb/io/bag.hpp"
+#include "plumb/io/bag_source.hpp"
+
+namespace plumb::io {
+namespace {
+
+const std::string kRos2 = std::string(PLUMB_SHARED_TESTDATA) + "/ros2";
+const std::string kMcap = kRos2 + "/nav2_turtlebot.mcap";
+const std::string kTfDir = kRos2 + "/tf_example";
+
+bool exists(const std::string& p) {
+    struct stat st {};
+    return ::stat(p.c_str(), &st) == 0;
+}
+
+class Rosbag2Test : public ::testing::Test {
+  protected:
+    static void SetUpTestSuite() {
+        DdsConfig cfg;
+        cfg.config_xml = test::loopback_dds_xml();
+        set_rosbag2_dds_config(cfg);
+    }
+    void SetUp() override {
+        if (!rosbag2_cdr_available()) GTEST_SKIP() << "built without Cyclone DDS: no CDR codec";
+        char tmpl[] = "/tmp/plumb_rosbag2_XXXXXX";
+        ASSERT_NE(::mkdtemp(tmpl), nullptr);
+        dir_ = tmpl;
+    }
+    void TearDown() override {
+        if (!dir_.empty()) std::system(("rm -rf '" + dir_ + "'").c_str());
+    }
+    std::string dir_;
+};
+
+std::uint64_t count_of(const BagReader& r, const std::string& topic) {
+    const auto t = r.topic(topic);
+    return t ? t->count : 0;
+}
+
+TEST_F(Rosbag2Test, Nav2McapFixtureHasTheReadmeCountsAndOdometry) {
+    if (!exists(kMcap)) GTEST_SKIP() << kMcap << " not found (../shared/testdata is absent)";
+    auto storage = detect_bag_storage(kMcap);
+    ASSERT_TRUE(storage.ok()) << storage.error();
+    EXPECT_EQ(*storage, BagStorage::kMcap);
+    auto r = BagReader::open(kMcap);
+    ASSERT_TRUE(r.ok()) << r.error();
+    EXPECT_EQ(r->storage(), BagStorage::kMcap);
+    EXPECT_EQ(r->message_count(), 8197U);
+    EXPECT_EQ(count_of(*r, "/odom"), 2639U);
+    EXPECT_EQ(count_of(*r, "/tf"), 5422U);
+    EXPECT_EQ(count_of(*r, "/tf_static"), 1U);
+    EXPECT_EQ(count_of(*r, "/amcl_pose"), 135U);
+    EXPECT_EQ(r->start_ns(), 1778234353382747000LL);
+    EXPECT_EQ(r->end_ns(), 1778234450738043000LL);
+    const auto odom = r->topic("/odom");
+    ASSERT_TRUE(odom);
+    EXPECT_EQ(odom->type, "nav_msgs/msg/Odometry");
+    EXPECT_EQ(odom->datatype, kOdometryType);
+    EXPECT_EQ(odom->serialization_format, "cdr");
+
+    // A full pass: every message once, log times inside the range, /odom decoded.
+    BagCursor c = r->read({});
+    BagMessage m;
+    std::uint64_t n = 0;
+    std::uint64_t odoms = 0;
+    OdometryMsg first;
+    OdometryMsg last;
+    while (c.next(&m)) {
+        ++n;
+        EXPECT_GE(m.time_ns(), r->start_ns());
+        EXPECT_LE(m.time_ns(), r->end_ns());
+        if (m.topic() != "/odom") continue;
+        const auto o = m.as_odometry();
+        ASSERT_TRUE(o) << "odom " << odoms << " does not decode";
+        if (odoms == 0) first = *o;
+        last = *o;
+        ++odoms;
+    }
+    EXPECT_FALSE(c.failed()) << c.error();
+    EXPECT_EQ(n, 8197U);
+    EXPECT_EQ(odoms, 2639U);
+    EXPECT_EQ(first.header.stamp_ns, 928800000000LL);
+    EXPECT_EQ(first.header.frame_id, "odom");
+    EXPECT_EQ(first.child_frame_id, "base_link");
+    EXPECT_DOUBLE_EQ(first.position_m.x(), -2.8019166340612314);
+    EXPECT_DOUBLE_EQ(first.position_m.y(), 1.0977901491292252);
+    EXPECT_DOUBLE_EQ(first.position_m.z(), 0.0);
+    EXPECT_DOUBLE_EQ(first.orientation.z(), 0.08457359616958599);
+    EXPECT_DOUBLE_EQ(first.orientation.w(), -0.9964172353140746);
+    EXPECT_EQ(last.header.stamp_ns, 1025496000000LL);
+    EXPECT_DOUBLE_EQ(last.position_m.x(), 0.21005680059713844);
+    EXPECT_DOUBLE_EQ(last.position_m.y(), 1.7384547450994159);
+    EXPECT_DOUBLE_EQ(last.orientation.z(), 0.3112033518579038);
+    EXPECT_DOUBLE_EQ(last.orientation.w(), -0.9503433452139315);
+}
+
+TEST_F(Rosbag2Test, TfExampleSqliteFolderHasTheReadmeCountsAndStamps) {
+    if (!exists(kTfDir)) GTEST_SKIP() << kTfDir << " not found (../shared/testdata is absent)";
+    auto r = BagReader::open(kTfDir);
+    ASSERT_TRUE(r.ok()) << r.error();
+    EXPECT_EQ(r->storage(), BagStorage::kSqlite3);
+    EXPECT_EQ(r->message_count(), 518U);
+    EXPECT_EQ(count_of(*r, "/tf"), 517U);
+    EXPECT_EQ(count_of(*r, "/tf_static"), 1U);
+    EXPECT_EQ(r->start_ns(), 1714741164111822142LL);
+    EXPECT_EQ(r->end_ns(), 1714741215796545476LL);
+    EXPECT_EQ(r->topic("/tf")->type, "tf2_msgs/msg/TFMessage");
+    std::int64_t first_tf = 0;
+    std::int64_t last_tf = 0;
+    std::int64_t prev = 0;
+    std::uint64_t n = 0;
+    const Status st = r->visit({"/tf"}, [&](const BagMessage& m) {
+        EXPECT_GE(m.time_ns(), prev);
+        prev = m.time_ns();
+        if (n++ == 0) first_tf = m.time_ns();
+        last_tf = m.time_ns();
+        EXPECT_EQ(m.encoding(), "cdr");
+        EXPECT_FALSE(m.as_odometry()) << "a TFMessage must not decode as Odometry";
+        return true;
+    });
+    EXPECT_TRUE(st.ok()) << st.error();
+    EXPECT_EQ(n, 517U);
+    EXPECT_EQ(first_tf, 1714741164196592603LL);
+    EXPECT_EQ(last_tf, 1714741215796545476LL);
+    // The .db3 alone opens too (topics and counts from its own tables).
+    auto db = BagReader::open(kTfDir + "/tf_example.db3");
+    ASSERT_TRUE(db.ok()) << db.error();
+    EXPECT_EQ(db->message_count(), 518U);
+}
+
+ImuMsg imu_at(std::int64_t stamp_ns, double ax) {
+    ImuMsg m;
+    m.header = Header{0, stamp_ns, "imu_link"};
+    m.linear_acceleration_mps2 = Eigen::Vector3d(ax, 0.25, 9.81);
+    m.angular_velocity_radps = Eigen::Vector3d(0.01, -0.02, 0.03);
+    return m;
+}
+
+// n IMU messages at 100 Hz from 1 s, acc x = i.
+void write_imu(const std::string& path, BagStorage s, int n) {
+    auto w = Rosbag2Writer::open(path, s);
+    ASSERT_TRUE(w.ok()) << w.error();
+    for (int i = 0; i < n; ++i) {
+        ASSERT_TRUE(w->write("/imu", imu_at(1'000'000'000LL + i * 10'000'000LL, i)).ok());
+    }
+    ASSERT_TRUE(w->close().ok());
+}
+
+std::vector<std::uint8_t> slurp(const std::string& p) {
+    std::ifstream in(p, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+void spit(const std::string& p, const std::vector<std::uint8_t>& b) {
+    std::ofstream(p, std::ios::binary)
+        .write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
+}
+
+// Reads every /imu message; returns how many decoded and whether the pass failed.
+struct PassResult {
+    std::uint64_t decoded = 0;
+    bool failed = false;
+    std::string error;
+};
+PassResult read_imu(const BagReader& r) {
+    PassResult out;
+    BagCursor c = r.read({"/imu"});
+    BagMessage m;
+    while (c.next(&m)) {
+        const auto imu = m.as_imu();
+        if (imu) {
+            EXPECT_EQ(imu->linear_acceleration_mps2.x(), static_cast<double>(out.decoded));
+            ++out.decoded;
+        }
+    }
+    out.failed = c.failed();
+    out.error = c.error();
+    return out;
+}
+
+TEST_F(Rosbag2Test, WrittenMcapAndSqliteReadBackExactly) {
+    for (const BagStorage s : {BagStorage::kMcap, BagStorage::kSqlite3}) {
+        const std::string p = dir_ + (s == BagStorage::kMcap ? "/a.mcap" : "/a");
+        write_imu(p, s, 50);
+        auto r = BagReader::open(p);
+        ASSERT_TRUE(r.ok()) << r.error();
+        EXPECT_EQ(r->storage(), s);
+        EXPECT_EQ(count_of(*r, "/imu"), 50U);
+        EXPECT_EQ(r->topic("/imu")->type, "sensor_msgs/msg/Imu");
+        EXPECT_EQ(r->start_ns(), 1'000'000'000LL);
+        EXPECT_EQ(r->end_ns(), 1'490'000'000LL);
+        const PassResult pr = read_imu(*r);
+        EXPECT_EQ(pr.decoded, 50U) << to_string(s);
+        EXPECT_FALSE(pr.failed) << pr.error;
+    }
+    // Same messages, same bytes.
+    write_imu(dir_ + "/b.mcap", BagStorage::kMcap, 50);
+    EXPECT_EQ(slurp(dir_ + "/a.mcap"), slurp(dir_ + "/b.mcap"));
+}
+
+TEST_F(Rosbag2Test, McapCutInsideTheChunkIsAnErrorAfterNothing) {
+    write_imu(dir_ + "/a.mcap", BagStorage::kMcap, 50);
+    std::vector<std::uint8_t> b = slurp(dir_ + "/a.mcap");
+    b.resize(b.size() / 3);  // one chunk: cut inside it
+    spit(dir_ + "/cut.mcap", b);
+    auto r = BagReader::open(dir_ + "/cut.mcap");
+    ASSERT_TRUE(r.ok()) << r.error();
+    const PassResult pr = read_imu(*r);
+    EXPECT_EQ(pr.decoded, 0U);
+    EXPECT_TRUE(pr.failed);
+    EXPECT_NE(pr.error.find("cut off"), std::string::npos) << pr.error;
+}
+
+TEST_F(Rosbag2Test, McapCutInsideTheSummaryOrWithoutFooterIsReadByLinearScan) {
+    write_imu(dir_ + "/a.mcap", BagStorage::kMcap, 50);
+    const std::vector<std::uint8_t> whole = slurp(dir_ + "/a.mcap");
+    for (const std::size_t cut : {std::size_t{8 + 29}, std::size_t{60}}) {  // footer; summary
+        std::vector<std::uint8_t> b(whole.begin(), whole.end() - static_cast<long>(cut));
+        spit(dir_ + "/cut.mcap", b);
+        auto r = BagReader::open(dir_ + "/cut.mcap");
+        ASSERT_TRUE(r.ok()) << r.error();
+        EXPECT_EQ(count_of(*r, "/imu"), 50U) << "cut " << cut;
+        const PassResult pr = read_imu(*r);
+        EXPECT_EQ(pr.decoded, 50U) << "cut " << cut;
+        EXPECT_FALSE(pr.failed) << pr.error;
+    }
+}
+
+// The offset of the first chunk record (opcode 0x06 after magic and header).
+std::size_t first_chunk(const std::vector<std::uint8_t>& b) {
+    std::uint64_t header_len = 0;
+    std::memcpy(&header_len, b.data() + 9, 8);
+    return 8 + 9 + static_cast<std::size_t>(header_len);
+}
+
+TEST_F(Rosbag2Test, McapWrongCrcAndUnknownCompressionStopTheChunkWithAClearError) {
+    write_imu(dir_ + "/a.mcap", BagStorage::kMcap, 50);
+    const std::vector<std::uint8_t> whole = slurp(dir_ + "/a.mcap");
+    const std::size_t chunk = first_chunk(whole);
+    ASSERT_EQ(whole[chunk], 0x06);
+    // Chunk content: start u64, end u64, size u64, crc u32, compression string "zstd".
+    std::vector<std::uint8_t> bad_crc = whole;
+    bad_crc[chunk + 9 + 24] ^= 0xFF;
+    spit(dir_ + "/crc.mcap", bad_crc);
+    std::vector<std::uint8_t> bad_comp = whole;
+    bad_comp[chunk + 9 + 28 + 4] = 'x';  // "xstd"
+    spit(dir_ + "/comp.mcap", bad_comp);
+    for (const auto& [file, words] : {std::pair<std::string, std::string>{"/crc.mcap", "CRC"},
+                                      {"/comp.mcap", "compression 'xstd'"}}) {
+        auto r = BagReader::open(dir_ + file);
+        ASSERT_TRUE(r.ok()) << r.error();
+        const PassResult pr = read_imu(*r);
+        EXPECT_EQ(pr.decoded, 0U);
+        EXPECT_TRUE(pr.failed) << file;
+        EXPECT_NE(pr.error.find(words), std::string::npos) << pr.error;
+    }
+}
+
+TEST_F(Rosbag2Test, SqliteMissingSplitAndEmptyMetadataAreClearErrors) {
+    write_imu(dir_ + "/a", BagStorage::kSqlite3, 10);
+    ASSERT_EQ(std::rename((dir_ + "/a/a_0.db3").c_str(), (dir_ + "/gone.db3").c_str()), 0);
+    auto missing = BagReader::open(dir_ + "/a");
+    ASSERT_FALSE(missing.ok());
+    EXPECT_NE(missing.error().find("a_0.db3' is missing"), std::string::npos) << missing.error();
+    spit(dir_ + "/a/metadata.yaml", {});
+    auto empty = BagReader::open(dir_ + "/a");
+    ASSERT_FALSE(empty.ok());
+    EXPECT_NE(empty.error().find("metadata.yaml"), std::string::npos) << empty.error();
+}
+
+TEST_F(Rosbag2Test, ShortCdrIsRefusedAndTheMessagesAfterItStillDecode) {
+    // Message 5 of 10 cut to 40 bytes: shorter than an Imu's CDR (header, 3 x 9 covariances...).
+    std::vector<std::uint8_t> sound;
+    {
+        auto w = Rosbag2Writer::open(dir_ + "/one.mcap", BagStorage::kMcap);
+        ASSERT_TRUE(w.ok()) << w.error();
+        ASSERT_TRUE(w->write("/imu", imu_at(1'000'000'000LL, 0)).ok());
+        ASSERT_TRUE(w->close().ok());
+        auto r = BagReader::open(dir_ + "/one.mcap");
+        ASSERT_TRUE(r.ok()) << r.error();
+        BagCursor c = r->read({});
+        BagMessage m;
+        ASSERT_TRUE(c.next(&m));
+        sound = m.raw();
+    }
+    ASSERT_GT(sound.size(), 300U);
+    auto w = Rosbag2Writer::open(dir_ + "/a.mcap", BagStorage::kMcap);
+    ASSERT_TRUE(w.ok()) << w.error();
+    for (int i = 0; i < 10; ++i) {
+        const std::int64_t t = 1'000'000'000LL + i * 10'000'000LL;
+        if (i == 5) {
+            const std::vector<std::uint8_t> cut(sound.begin(), sound.begin() + 40);
+            ASSERT_TRUE(w->write_raw("/imu", "sensor_msgs/msg/Imu", t, cut).ok());
+        } else {
+            ASSERT_TRUE(w->write("/imu", imu_at(t, i)).ok());
+        }
+    }
+    ASSERT_TRUE(w->close().ok());
+    auto r = BagReader::open(dir_ + "/a.mcap");
+    ASSERT_TRUE(r.ok()) << r.error();
+    BagCursor c = r->read({});
+    BagMessage m;
+    std::vector<double> decoded;
+    int refused = 0;
+    while (c.next(&m)) {
+        const auto imu = m.as_imu();
+        if (imu) {
+            decoded.push_back(imu->linear_acceleration_mps2.x());
+        } else {
+            ++refused;
+        }
+    }
+    EXPECT_FALSE(c.failed()) << c.error();
+    EXPECT_EQ(refused, 1);
+    EXPECT_EQ(decoded, (std::vector<double>{0, 1, 2, 3, 4, 6, 7, 8, 9}));
+    // The same bytes as a message of their own: refused, not a crash.
+    EXPECT_FALSE(BagMessage::from_cdr("/imu", "sensor_msgs/msg/Imu", 1,
+                                      std::vector<std::uint8_t>(sound.begin(), sound.begin() + 40))
+                     .as_imu());
+    EXPECT_FALSE(BagMessage::from_cdr("/imu", "sensor_msgs/msg/Imu", 1, {}).as_imu());
+}
+
+}  // namespace
+}  // namespace plumb::io
