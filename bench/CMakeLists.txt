@@ -66,6 +66,7 @@ target_link_libraries(plumb_bench INTERFACE plumb_bench_study plumb_bench_replay
 # tools/: `plumb <command>`, one cmd_*.cpp per command.
 add_executable(plumb
   tools/cli.cpp
+  tools/cmd_bag.cpp
   tools/cmd_echo.cpp
   tools/cmd_eval.cpp
   tools/cmd_play.cpp

@@ -6,6 +6,7 @@
 
 #include "plumb/io/bag.hpp"
 #include "plumb/io/encode.hpp"
+#include "plumb/io/rosbag2.hpp"
 #include "plumb/io/sim/names.hpp"
 
 namespace plumb::bench {
@@ -45,21 +46,75 @@ io::Expected<io::BagCompression> parse_compression(const std::string& name) {
     return sim::parse_name(kCompressionNames, name, "compression");
 }
 
-std::string ground_truth_path(const std::string& bag_path) {
-    const std::string ext = ".bag";
-    if (bag_path.size() > ext.size() &&
-        bag_path.compare(bag_path.size() - ext.size(), ext.size(), ext) == 0) {
-        return bag_path.substr(0, bag_path.size() - ext.size()) + ".gt.tum";
-    }
-    return bag_path + ".gt.tum";
+constexpr sim::NameTable<io::BagStorage, 3> kFormatNames = {{io::BagStorage::kRos1, "bag"},
+                                                            {io::BagStorage::kSqlite3, "db3"},
+                                                            {io::BagStorage::kMcap, "mcap"}};
+
+const char* format_name(io::BagStorage s) { return sim::name_of(kFormatNames, s); }
+
+io::Expected<io::BagStorage> parse_format(const std::string& name) {
+    return sim::parse_name(kFormatNames, name, "format");
 }
 
+std::string ground_truth_path(const std::string& bag_path) {
+    std::string p = bag_path;
+    while (p.size() > 1 && p.back() == '/') p.pop_back();  // a rosbag2 folder
+    for (const std::string ext : {".bag", ".mcap", ".db3"}) {
+        if (p.size() > ext.size() && p.compare(p.size() - ext.size(), ext.size(), ext) == 0) {
+            return p.substr(0, p.size() - ext.size()) + ".gt.tum";
+        }
+    }
+    return p + ".gt.tum";
+}
+
+namespace {
+
+// The two writers behind one call: today's ROS1 BagWriter, or a Rosbag2Writer.
+class AnyWriter {
+  public:
+    static io::Expected<AnyWriter> open(const std::string& path, io::BagCompression c,
+                                        io::BagStorage s) {
+        AnyWriter w;
+        if (s == io::BagStorage::kRos1) {
+            auto b = io::BagWriter::open(path, c);
+            if (!b) return io::Error{b.error()};
+            w.ros1_ = std::make_unique<io::BagWriter>(std::move(b).value());
+        } else {
+            auto r = io::Rosbag2Writer::open(path, s);
+            if (!r) return io::Error{r.error()};
+            w.ros2_ = std::make_unique<io::Rosbag2Writer>(std::move(r).value());
+        }
+        return w;
+    }
+    template <class Msg>
+    io::Status write(const std::string& topic, const Msg& m) {
+        return ros1_ ? ros1_->write(topic, m) : ros2_->write(topic, m);
+    }
+    io::Status write_ground_truth(const std::string& topic, const io::PoseStampedMsg& m) {
+        if (ros1_) return ros1_->write(topic, m);
+        io::OdometryMsg o;
+        o.header = m.header;
+        o.child_frame_id = "imu_link";
+        o.position_m = m.position_m;
+        o.orientation = m.orientation;
+        return ros2_->write(topic, o);
+    }
+    io::Status close() { return ros1_ ? ros1_->close() : ros2_->close(); }
+
+  private:
+    std::unique_ptr<io::BagWriter> ros1_;
+    std::unique_ptr<io::Rosbag2Writer> ros2_;
+};
+
+}  // namespace
+
 io::Expected<sim::SimSummary> simulate_to_bag(const sim::SimSpec& spec, const std::string& bag_path,
-                                              io::BagCompression compression) {
+                                              io::BagCompression compression,
+                                              io::BagStorage storage) {
     auto created = Simulator::create(spec);
     if (!created) return io::Error{created.error()};
     Simulator& sim = **created;
-    auto writer = io::BagWriter::open(bag_path, compression);
+    auto writer = AnyWriter::open(bag_path, compression, storage);
     if (!writer) return io::Error{writer.error()};
     const std::string gt_path = ground_truth_path(bag_path);
     std::unique_ptr<std::FILE, FileCloser> gt(std::fopen(gt_path.c_str(), "w"));
@@ -84,7 +139,7 @@ io::Expected<sim::SimSummary> simulate_to_bag(const sim::SimSpec& spec, const st
                 m.header = io::Header{seq_gt++, stamp_ns, "world"};
                 m.position_m = ev.ground_truth.pos_world_m;
                 m.orientation = ev.ground_truth.q_world_body;
-                st = writer->write(sim::kGroundTruthTopic, m);
+                st = writer->write_ground_truth(sim::kGroundTruthTopic, m);
                 if (st && !write_gt_line(gt.get(), stamp_ns, ev.ground_truth)) {
                     return io::Error{"write failed on " + gt_path};
                 }

@@ -24,6 +24,7 @@
 #include "plumb/io/config.hpp"
 #include "plumb/io/dds.hpp"
 #include "plumb/io/decode.hpp"
+#include "plumb/io/rosbag2.hpp"
 
 namespace plumb::bench {
 namespace {
@@ -622,6 +623,8 @@ int cmd_play(int argc, char** argv) {
         std::fprintf(stderr, "plumb play: %s\n", config.error().c_str());
         return 1;
     }
+    // rosbag2 CDR is decoded through a participant on the same DDS config as the writers.
+    io::set_rosbag2_dds_config(config->dds);
     auto bag = io::BagReader::open(opt.bag_path);
     if (!bag) {
         std::fprintf(stderr, "plumb play: %s\n", bag.error().c_str());

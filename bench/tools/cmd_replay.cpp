@@ -11,6 +11,7 @@
 #include "plumb/bench/cli.hpp"
 #include "plumb/bench/commands.hpp"
 #include "plumb/bench/replay.hpp"
+#include "plumb/bench/write_bag.hpp"
 #include "plumb/core/layout.hpp"
 #include "plumb/io/bag_source.hpp"
 #include "plumb/io/config.hpp"
@@ -18,6 +19,7 @@
 #include "plumb/io/modifiers.hpp"
 #include "plumb/io/prefetch_source.hpp"
 #include "plumb/io/preprocess.hpp"
+#include "plumb/io/rosbag2.hpp"
 
 namespace plumb::bench {
 namespace {
@@ -302,12 +304,12 @@ int cmd_replay(int argc, char** argv) {
     if (const int rc = replay_config(args, &cfg); rc != 0) return rc;
     const io::PlumbConfig* config = &cfg;
     if (opt.gt_path.empty()) {
-        std::string stem = opt.input_path;
-        if (stem.size() > 4 && stem.compare(stem.size() - 4, 4, ".bag") == 0) {
-            stem.resize(stem.size() - 4);
-        }
-        if (std::filesystem::exists(stem + ".gt.tum")) opt.gt_path = stem + ".gt.tum";
+        // X.bag, X.mcap, X.db3 and the rosbag2 folder X/ all have X.gt.tum beside them.
+        const std::string gt = ground_truth_path(opt.input_path);
+        if (std::filesystem::exists(gt)) opt.gt_path = gt;
     }
+    // rosbag2 CDR is decoded through a DDS participant: the one this config describes.
+    io::set_rosbag2_dds_config(config->dds);
     auto source = io::BagSource::open(opt.input_path, *config);
     if (!source) {
         std::fprintf(stderr, "plumb replay: %s\n", source.error().c_str());

@@ -20,6 +20,7 @@ using sim::SimSummary;
 void usage(std::FILE* out) {
     std::fprintf(out,
                  "usage: plumb sim [options] --out X.bag          one sequence (+ X.gt.tum)\n"
+                 "       plumb sim --format mcap [options] --out X.mcap   (db3: --out DIR)\n"
                  "       plumb sim --suite core [options] --out DIR   the standard population\n"
                  "\n"
                  "  --scene urban|hall|campus|corridor|tunnel   (urban)\n"
@@ -32,7 +33,9 @@ void usage(std::FILE* out) {
                  "  --gravity-mps2 G                     (9.809)\n"
                  "  --imu-g-units                        accelerometer in g\n"
                  "  --noise-scale S                      IMU and range noise x S (1)\n"
-                 "  --compression none|bz2|lz4           (none)\n"
+                 "  --compression none|bz2|lz4           (none; ROS1 bags only)\n"
+                 "  --format bag|db3|mcap                (bag: ROS1; db3: a rosbag2 sqlite3\n"
+                 "                                        folder; mcap: zstd chunks + summary)\n"
                  "  --suite core                         write >= 12 sequences and DIR/suite.csv\n"
                  "  --suite-scale F                      suite durations x F, 0 < F <= 1 (1)\n"
                  "  --help\n");
@@ -68,7 +71,8 @@ void parse_into(Parse parse, const char* v, T* out, std::string* err) {
     }
 }
 
-void print_spec(const SimSpec& s, io::BagCompression compression, const std::string& out) {
+void print_spec(const SimSpec& s, io::BagCompression compression, io::BagStorage format,
+                const std::string& out) {
     const sim::LidarRig& rig = sim::lidar_rig(s.lidar);
     std::printf("plumb sim configuration\n");
     std::printf("  %-18s %s\n", "scene", sim::to_string(s.scene));
@@ -86,6 +90,7 @@ void print_spec(const SimSpec& s, io::BagCompression compression, const std::str
     std::printf("  %-18s t=[%.5f %.5f %.5f] m\n", "extrinsic T_il", rig.t_imu_lidar_m.x(),
                 rig.t_imu_lidar_m.y(), rig.t_imu_lidar_m.z());
     std::printf("  %-18s %s\n", "compression", to_string(compression));
+    std::printf("  %-18s %s\n", "format", format_name(format));
     std::printf("  %-18s %s\n", "out", out.c_str());
 }
 
@@ -107,8 +112,8 @@ void print_row(const std::string& name, const SimSummary& s) {
                 s.ms_per_scan());
 }
 
-int run_suite(const SimSpec& base, io::BagCompression compression, double scale,
-              const std::string& dir) {
+int run_suite(const SimSpec& base, io::BagCompression compression, io::BagStorage format,
+              double scale, const std::string& dir) {
     std::error_code ec;
     std::filesystem::create_directories(dir, ec);
     if (ec) {
@@ -136,8 +141,10 @@ int run_suite(const SimSpec& base, io::BagCompression compression, double scale,
         s.gravity_mps2 = base.gravity_mps2;
         s.imu_g_units = base.imu_g_units;
         s.noise_scale = base.noise_scale;
-        const std::string bag = e.name + ".bag";
-        const auto result = simulate_to_bag(s, dir + "/" + bag, compression);
+        const std::string bag = e.name + (format == io::BagStorage::kRos1   ? ".bag"
+                                          : format == io::BagStorage::kMcap ? ".mcap"
+                                                                            : "");
+        const auto result = simulate_to_bag(s, dir + "/" + bag, compression, format);
         if (!result) {
             std::fprintf(stderr, "plumb sim: %s: %s\n", e.name.c_str(), result.error().c_str());
             rc = 1;
@@ -163,6 +170,7 @@ int run_suite(const SimSpec& base, io::BagCompression compression, double scale,
 int cmd_sim(int argc, char** argv) {
     SimSpec spec;
     io::BagCompression compression = io::BagCompression::kNone;
+    io::BagStorage format = io::BagStorage::kRos1;
     std::string out;
     std::string suite;
     double suite_scale = 1.0;
@@ -194,6 +202,8 @@ int cmd_sim(int argc, char** argv) {
             parse_into(sim::parse_start, v, &spec.start, &err);
         } else if (a == "--compression") {
             parse_into(parse_compression, v, &compression, &err);
+        } else if (a == "--format") {
+            parse_into(parse_format, v, &format, &err);
         } else if (a == "--duration-s") {
             ok = parse_double(v, &spec.duration_s);
         } else if (a == "--gravity-mps2") {
@@ -237,15 +247,15 @@ int cmd_sim(int argc, char** argv) {
     if (!suite.empty()) {
         std::printf(
             "plumb sim --suite %s: imu %d Hz, gravity %.4f m/s^2%s, noise x %.3f, "
-            "compression %s, seed %llu, out %s\n",
+            "compression %s, format %s, seed %llu, out %s\n",
             suite.c_str(), spec.imu_rate_hz, spec.gravity_mps2,
             spec.imu_g_units ? ", acc in g" : "", spec.noise_scale, to_string(compression),
-            static_cast<unsigned long long>(spec.seed), out.c_str());
-        return run_suite(spec, compression, suite_scale, out);
+            format_name(format), static_cast<unsigned long long>(spec.seed), out.c_str());
+        return run_suite(spec, compression, format, suite_scale, out);
     }
-    print_spec(spec, compression, out);
+    print_spec(spec, compression, format, out);
     std::fflush(stdout);
-    const auto result = simulate_to_bag(spec, out, compression);
+    const auto result = simulate_to_bag(spec, out, compression, format);
     if (!result) {
         std::fprintf(stderr, "plumb sim: %s\n", result.error().c_str());
         return 1;

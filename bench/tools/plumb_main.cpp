@@ -13,7 +13,7 @@ struct Command {
 };
 
 constexpr Command kCommands[] = {
-    {"sim", plumb::bench::cmd_sim, "simulate a sensor rig with ground truth into a ROS1 bag"},
+    {"sim", plumb::bench::cmd_sim, "simulate a sensor rig with ground truth into a bag"},
     {"replay", plumb::bench::cmd_replay, "run the estimator on a recorded stream"},
     {"eval", plumb::bench::cmd_eval, "score a trajectory against ground truth"},
     {"play", plumb::bench::cmd_play, "publish a bag onto DDS with its original timing"},
@@ -21,6 +21,7 @@ constexpr Command kCommands[] = {
     {"stats", plumb::bench::cmd_stats, "paired statistics: TOST, Wilcoxon signed-rank"},
     {"study", plumb::bench::cmd_study, "campaigns: run, admission, runtime audit, report"},
     {"report", plumb::bench::cmd_report, "a campaign's report: study tables and plots"},
+    {"bag", plumb::bench::cmd_bag, "bag info: storage, duration, topics of a ROS1 or rosbag2 bag"},
 };
 
 void usage(std::FILE* out) {

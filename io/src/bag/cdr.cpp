@@ -39,19 +39,21 @@ struct Codec {
     std::optional<DdsDeserializer<OdometryMsg>> odom;
 };
 
-// The shared codec, created on first use (caller holds codec_mutex()).
+// The shared codec, created on first use (caller holds codec_mutex()). Never destroyed: the
+// DDS side's domain registry is a static of its own, which may be gone by the time a static
+// here would be destroyed (a crash at exit); Cyclone cleans up its entities at exit itself.
 Expected<Codec*> codec() {
-    static std::unique_ptr<Codec> c;
+    static Codec* c = nullptr;
     static std::string failed;
-    if (c) return c.get();
+    if (c != nullptr) return c;
     if (!failed.empty()) return Error{failed};
     auto p = DdsParticipant::create(codec_config());
     if (!p) {
         failed = "no DDS participant for the CDR codec: " + p.error();
         return Error{failed};
     }
-    c = std::make_unique<Codec>(Codec{std::move(p).value(), {}, {}, {}, {}});
-    return c.get();
+    c = new Codec{std::move(p).value(), {}, {}, {}, {}};  // NOLINT: see above
+    return c;
 }
 
 template <class Msg>

@@ -12,5 +12,6 @@ int cmd_echo(int argc, char** argv);    // odometry or health samples from DDS, 
 int cmd_stats(int argc, char** argv);   // paired statistics (TOST, Wilcoxon) over results
 int cmd_study(int argc, char** argv);   // campaigns: run, admission, runtime audit, report
 int cmd_report(int argc, char** argv);  // a campaign's Markdown report with tables and plots
+int cmd_bag(int argc, char** argv);     // `bag info`: storage, times, topics of any recording
 
 }  // namespace plumb::bench
