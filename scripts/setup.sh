@@ -11,6 +11,8 @@ packages=(
   # io/: DDS (C API + idlc code generator), ROS1 bags and message definitions
   cyclonedds-dev cyclonedds-tools
   librosbag-storage-dev libsensor-msgs-dev libgeometry-msgs-dev libnav-msgs-dev
+  # io/: rosbag2 storages without ROS: sqlite3, and MCAP chunks compressed with zstd or lz4
+  libsqlite3-dev libzstd-dev liblz4-dev
   # io/: input downsampling (VoxelGrid, filters component)
   libpcl-dev
   # service/: config, logging, systemd notify protocol checks
