@@ -17,6 +17,7 @@
 #include "fuzz/can_map.hpp"
 #include "fuzz/fuzz_bytes.hpp"
 #include "plumb/io/bag.hpp"
+#include "plumb/io/rosbag2.hpp"
 #include "plumb/io/can_codec.hpp"
 #include "plumb/io/dds.hpp"
 #include "plumb/io/encode.hpp"
@@ -161,6 +162,33 @@ int main(int argc, char** argv) {
     for (const char* f : {"bags/no-messages.bag", "bags/example-unsorted-chunks.bag"}) {
         if (fs::exists(shared / f)) {
             seed("bag", fs::path(f).stem().string(), text_bytes(read_file(shared / f)));
+        }
+    }
+
+    // MCAP (mcap_fuzz): ours with zstd chunks and a summary, and the same cut after DataEnd
+    // (no summary, no footer: the linear scan).
+    {
+        const fs::path p = tmp / "ours.mcap";
+        {
+            auto w = io::Rosbag2Writer::open(p.string(), io::BagStorage::kMcap);
+            if (!w) {
+                std::fprintf(stderr, "make_corpus: %s\n", w.error().c_str());
+                return 1;
+            }
+            (void)w->write("/points", clouds[0]);
+            for (int i = 0; i < 3; ++i) {
+                (void)w->write("/imu", io::encode_imu(imu_sample(100.0 + 0.005 * i),
+                                                      io::Header{0, h.stamp_ns + 5'000'000 * i,
+                                                                 "imu"}));
+            }
+            (void)w->close();
+        }
+        const std::string whole = read_file(p);
+        seed("mcap", "ours_zstd_summary", text_bytes(whole));
+        const std::string data_end("\x0f\x04\0\0\0\0\0\0\0", 9);
+        const auto at = whole.rfind(data_end);
+        if (at != std::string::npos) {
+            seed("mcap", "ours_no_summary", text_bytes(whole.substr(0, at + 13)));
         }
     }
 

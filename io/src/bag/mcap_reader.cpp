@@ -35,7 +35,7 @@ constexpr std::uint8_t kOpStatistics = 0x0B;
 constexpr std::uint8_t kOpDataEnd = 0x0F;
 constexpr std::uint64_t kFooterBytes = 1 + 8 + 8 + 8 + 4;  // opcode, length, 2 offsets, crc
 // A chunk claiming more than this uncompressed is a corrupt length, not data.
-constexpr std::uint64_t kMaxChunkBytes = 1ULL << 31;
+constexpr std::uint64_t kMaxChunkBytes = 1ULL << 30;
 
 // Bounds-checked little-endian reads over one record's content.
 class Cursor {
@@ -158,16 +158,38 @@ bool read_message(Cursor c, McapMessage* m) {
     return true;
 }
 
+// A byte buffer that keeps its capacity and does not zero what it grows into (a chunk of
+// megabytes per call otherwise costs a memset before every read).
+class Buffer {
+  public:
+    void resize(std::size_t n) {
+        if (n > cap_) {
+            data_.reset(new std::uint8_t[n]);  // NOLINT: uninitialised on purpose
+            cap_ = n;
+        }
+        size_ = n;
+    }
+    std::uint8_t* data() { return data_.get(); }
+    const std::uint8_t* data() const { return data_.get(); }
+    std::size_t size() const { return size_; }
+    std::uint8_t* begin() { return data_.get(); }
+
+  private:
+    std::unique_ptr<std::uint8_t[]> data_;
+    std::size_t cap_ = 0;
+    std::size_t size_ = 0;
+};
+
 // Decompresses one chunk's records into `out`; "" or what is wrong.
 std::string decompress(const std::string& compression, const std::uint8_t* in, std::size_t n,
-                       std::uint64_t uncompressed_size, std::vector<std::uint8_t>* out) {
+                       std::uint64_t uncompressed_size, Buffer* out) {
     if (uncompressed_size > kMaxChunkBytes) {
         return "chunk claims " + std::to_string(uncompressed_size) + " bytes uncompressed";
     }
     out->resize(static_cast<std::size_t>(uncompressed_size));
     if (compression.empty()) {
         if (n != uncompressed_size) return "uncompressed chunk size disagrees with its records";
-        std::copy(in, in + n, out->begin());
+        if (n > 0) std::memcpy(out->data(), in, n);
         return "";
     }
     if (compression == "zstd") {
@@ -219,8 +241,10 @@ class DataScan {
     DataScan(std::string path, McapIndex* index) : path_(std::move(path)), index_(index) {}
 
     std::string open() {
-        in_.open(path_, std::ios::binary);
+        in_.open(path_, std::ios::binary | std::ios::ate);
         if (!in_) return "cannot open the file (missing or not readable)";
+        file_size_ = static_cast<std::uint64_t>(in_.tellg());
+        in_.seekg(0);
         std::uint8_t magic[8] = {};
         in_.read(reinterpret_cast<char*>(magic), 8);
         if (!in_ || std::memcmp(magic, kMagic, 8) != 0) return "not an MCAP file (no magic)";
@@ -246,8 +270,10 @@ class DataScan {
             }
             in_.read(reinterpret_cast<char*>(&len), 8);
             if (in_.gcount() != 8) return fail(error, "record header cut off");
-            if (len > kMaxChunkBytes) {
-                return fail(error, "record claims " + std::to_string(len) + " bytes");
+            if (len > kMaxChunkBytes || len > file_size_ - std::min(file_size_, offset_ + 9)) {
+                return fail(error, "record (opcode " + std::to_string(op) + ") claims " +
+                                       std::to_string(len) +
+                                       " bytes: cut off by the end of file, or corrupt");
             }
             record_.resize(static_cast<std::size_t>(len));
             in_.read(reinterpret_cast<char*>(record_.data()), static_cast<std::streamsize>(len));
@@ -272,7 +298,10 @@ class DataScan {
                 case kOpMessage: {
                     McapMessage msg;
                     if (!read_message(c, &msg)) return fail(error, bad(record_at, "message"));
-                    single_ = record_;  // outlives the next record read
+                    single_.resize(record_.size());  // outlives the next record read
+                    if (record_.size() > 0) {
+                        std::memcpy(single_.data(), record_.data(), record_.size());
+                    }
                     msg.data = single_.data() + (msg.data - record_.data());
                     pending_.assign(1, msg);
                     pending_at_ = 0;
@@ -347,9 +376,10 @@ class DataScan {
     McapIndex* index_;
     std::ifstream in_;
     std::uint64_t offset_ = 0;
-    std::vector<std::uint8_t> record_;
-    std::vector<std::uint8_t> single_;
-    std::vector<std::uint8_t> chunk_;
+    std::uint64_t file_size_ = 0;
+    Buffer record_;
+    Buffer single_;
+    Buffer chunk_;
     std::vector<McapMessage> pending_;
     std::size_t pending_at_ = 0;
     bool done_ = false;
@@ -532,18 +562,36 @@ std::string ros1_type_name(const std::string& ros2_type) {
     return ros2_type.substr(0, at) + "/" + ros2_type.substr(at + 5);
 }
 
+// Slicing-by-8 over the reflected polynomial 0xEDB88320: eight table lookups per 8 bytes.
 std::uint32_t crc32_update(std::uint32_t crc, const std::uint8_t* data, std::size_t n) {
-    static const auto table = [] {
-        std::array<std::uint32_t, 256> t{};
+    static const auto tables = [] {
+        std::array<std::array<std::uint32_t, 256>, 8> t{};
         for (std::uint32_t i = 0; i < 256; ++i) {
             std::uint32_t c = i;
             for (int k = 0; k < 8; ++k) c = (c & 1U) != 0 ? 0xEDB88320U ^ (c >> 1) : c >> 1;
-            t[i] = c;
+            t[0][i] = c;
+        }
+        for (std::uint32_t i = 0; i < 256; ++i) {
+            for (std::size_t k = 1; k < 8; ++k) {
+                t[k][i] = (t[k - 1][i] >> 8) ^ t[0][t[k - 1][i] & 0xFFU];
+            }
         }
         return t;
     }();
     crc = ~crc;
-    for (std::size_t i = 0; i < n; ++i) crc = table[(crc ^ data[i]) & 0xFFU] ^ (crc >> 8);
+    while (n >= 8) {
+        std::uint32_t lo = 0;
+        std::uint32_t hi = 0;
+        std::memcpy(&lo, data, 4);  // little-endian host (x86-64, arm64)
+        std::memcpy(&hi, data + 4, 4);
+        lo ^= crc;
+        crc = tables[7][lo & 0xFFU] ^ tables[6][(lo >> 8) & 0xFFU] ^ tables[5][(lo >> 16) & 0xFFU] ^
+              tables[4][lo >> 24] ^ tables[3][hi & 0xFFU] ^ tables[2][(hi >> 8) & 0xFFU] ^
+              tables[1][(hi >> 16) & 0xFFU] ^ tables[0][hi >> 24];
+        data += 8;
+        n -= 8;
+    }
+    for (std::size_t i = 0; i < n; ++i) crc = tables[0][(crc ^ data[i]) & 0xFFU] ^ (crc >> 8);
     return ~crc;
 }
 
