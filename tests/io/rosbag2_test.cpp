@@ -158,8 +158,9 @@ ImuMsg imu_at(std::int64_t stamp_ns, double ax) {
 }
 
 // n IMU messages at 100 Hz from 1 s, acc x = i.
-void write_imu(const std::string& path, BagStorage s, int n) {
-    auto w = Rosbag2Writer::open(path, s);
+void write_imu(const std::string& path, BagStorage s, int n,
+               std::size_t chunk_bytes = Rosbag2Writer::kMcapChunkBytes) {
+    auto w = Rosbag2Writer::open(path, s, chunk_bytes);
     ASSERT_TRUE(w.ok()) << w.error();
     for (int i = 0; i < n; ++i) {
         ASSERT_TRUE(w->write("/imu", imu_at(1'000'000'000LL + i * 10'000'000LL, i)).ok());
@@ -228,6 +229,37 @@ TEST_F(Rosbag2Test, McapCutInsideTheChunkIsAnErrorAfterNothing) {
     const PassResult pr = read_imu(*r);
     EXPECT_EQ(pr.decoded, 0U);
     EXPECT_TRUE(pr.failed);
+    EXPECT_NE(pr.error.find("cut off"), std::string::npos) << pr.error;
+}
+
+// Many chunks of about 10 messages: a cut inside the fourth still delivers the first three.
+TEST_F(Rosbag2Test, McapCutInsideALaterChunkDeliversTheChunksBeforeIt) {
+    write_imu(dir_ + "/a.mcap", BagStorage::kMcap, 100, 3000);
+    const std::vector<std::uint8_t> whole = slurp(dir_ + "/a.mcap");
+    // Walk the top-level records to the fourth chunk.
+    std::size_t at = 8;
+    std::size_t chunks = 0;
+    std::size_t fourth = 0;
+    while (at + 9 <= whole.size()) {
+        std::uint64_t len = 0;
+        std::memcpy(&len, whole.data() + at + 1, 8);
+        if (whole[at] == 0x06 && ++chunks == 4) {
+            fourth = at;
+            break;
+        }
+        at += 9 + static_cast<std::size_t>(len);
+    }
+    ASSERT_GT(fourth, 0U) << "fewer than four chunks";
+    std::vector<std::uint8_t> b(whole.begin(), whole.begin() + static_cast<long>(fourth + 40));
+    spit(dir_ + "/cut.mcap", b);
+    auto r = BagReader::open(dir_ + "/cut.mcap");
+    ASSERT_TRUE(r.ok()) << r.error();
+    const std::uint64_t counted = count_of(*r, "/imu");  // the linear scan, up to the damage
+    const PassResult pr = read_imu(*r);
+    EXPECT_TRUE(pr.failed);
+    EXPECT_GE(pr.decoded, 20U);
+    EXPECT_LT(pr.decoded, 100U);
+    EXPECT_EQ(pr.decoded, counted);
     EXPECT_NE(pr.error.find("cut off"), std::string::npos) << pr.error;
 }
 

@@ -14,7 +14,6 @@ namespace plumb::io::bag_detail {
 namespace {
 
 constexpr std::uint8_t kMagic[8] = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
-constexpr std::size_t kChunkBytes = 4U << 20;  // uncompressed records per chunk
 constexpr int kZstdLevel = 3;
 
 // Little-endian record content.
@@ -73,8 +72,9 @@ std::string McapWriter::put(const std::vector<std::uint8_t>& bytes) {
 }
 
 std::string McapWriter::open(const std::string& path, const std::string& profile,
-                             const std::string& library) {
+                             const std::string& library, std::size_t chunk_bytes) {
     path_ = path;
+    chunk_bytes_ = chunk_bytes;
     f_ = std::fopen(path.c_str(), "wb");
     if (f_ == nullptr) return "cannot create " + path;
     std::vector<std::uint8_t> magic(kMagic, kMagic + 8);
@@ -147,7 +147,7 @@ std::string McapWriter::write(std::uint16_t channel_id, std::uint64_t log_time_n
     if (messages_ == 0 || log_time_ns < start_ns_) start_ns_ = log_time_ns;
     if (messages_ == 0 || log_time_ns > end_ns_) end_ns_ = log_time_ns;
     ++messages_;
-    if (chunk_.size() >= kChunkBytes) return flush_chunk();
+    if (chunk_.size() >= chunk_bytes_) return flush_chunk();
     return "";
 }
 

@@ -20,8 +20,9 @@ class McapWriter {
     ~McapWriter();
 
     // "" or what went wrong.
+    // A chunk is closed once its uncompressed records reach chunk_bytes.
     std::string open(const std::string& path, const std::string& profile,
-                     const std::string& library);
+                     const std::string& library, std::size_t chunk_bytes);
     // Ids start at 1; the writer puts schemas and channels in the first chunk that uses them.
     std::uint16_t add_schema(const std::string& name, const std::string& encoding,
                              const std::string& data);
@@ -60,6 +61,7 @@ class McapWriter {
     std::string put(const std::vector<std::uint8_t>& bytes);
 
     std::FILE* f_ = nullptr;
+    std::size_t chunk_bytes_ = 0;
     std::string path_;
     std::uint64_t offset_ = 0;
     std::uint32_t data_crc_ = 0;  // running CRC of everything written before DataEnd

@@ -234,7 +234,8 @@ Rosbag2Writer::~Rosbag2Writer() {
     if (impl_) (void)close();
 }
 
-Expected<Rosbag2Writer> Rosbag2Writer::open(const std::string& path, BagStorage storage) {
+Expected<Rosbag2Writer> Rosbag2Writer::open(const std::string& path, BagStorage storage,
+                                            std::size_t mcap_chunk_bytes) {
     if (!rosbag2_cdr_available()) {
         return Error{"rosbag2 '" + path +
                      "': writing CDR needs plumb_io_dds (this build has no Cyclone DDS)"};
@@ -243,7 +244,7 @@ Expected<Rosbag2Writer> Rosbag2Writer::open(const std::string& path, BagStorage 
     impl->storage = storage;
     impl->path = path;
     if (storage == BagStorage::kMcap) {
-        const std::string e = impl->mcap.open(path, "ros2", "plumb");
+        const std::string e = impl->mcap.open(path, "ros2", "plumb", mcap_chunk_bytes);
         if (!e.empty()) return Error{"mcap '" + path + "': " + e};
     } else if (storage == BagStorage::kSqlite3) {
         if (::mkdir(path.c_str(), 0755) != 0) {

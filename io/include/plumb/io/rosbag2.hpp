@@ -3,6 +3,7 @@
 // BagReader (bag.hpp), which detects the storage from the path.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -33,7 +34,11 @@ bool rosbag2_cdr_available();
 // ground truth goes as nav_msgs/Odometry (the pose part is what BagSource reads).
 class Rosbag2Writer {
   public:
-    static Expected<Rosbag2Writer> open(const std::string& path, BagStorage storage);
+    // mcap_chunk_bytes: a chunk is closed once its uncompressed records reach it (rosbag2's
+    // default is 4 MiB too); small values are for tests of damage between chunks.
+    static Expected<Rosbag2Writer> open(const std::string& path, BagStorage storage,
+                                        std::size_t mcap_chunk_bytes = kMcapChunkBytes);
+    static constexpr std::size_t kMcapChunkBytes = 4U << 20;
 
     Rosbag2Writer(Rosbag2Writer&&) noexcept;
     Rosbag2Writer& operator=(Rosbag2Writer&&) noexcept;
