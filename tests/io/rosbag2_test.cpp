@@ -219,6 +219,27 @@ TEST_F(Rosbag2Test, WrittenMcapAndSqliteReadBackExactly) {
     EXPECT_EQ(slurp(dir_ + "/a.mcap"), slurp(dir_ + "/b.mcap"));
 }
 
+TEST_F(Rosbag2Test, McapChunksInLz4OrUncompressedReadBackExactly) {
+    for (const std::string comp : {"lz4", ""}) {
+        const std::string p = dir_ + "/c" + comp + ".mcap";
+        {
+            auto w = Rosbag2Writer::open(p, BagStorage::kMcap, 2000, comp);
+            ASSERT_TRUE(w.ok()) << w.error();
+            for (int i = 0; i < 30; ++i) {
+                ASSERT_TRUE(w->write("/imu", imu_at(1'000'000'000LL + i * 10'000'000LL, i)).ok());
+            }
+            ASSERT_TRUE(w->close().ok());
+        }
+        auto r = BagReader::open(p);
+        ASSERT_TRUE(r.ok()) << r.error();
+        EXPECT_EQ(count_of(*r, "/imu"), 30U);
+        const PassResult pr = read_imu(*r);
+        EXPECT_EQ(pr.decoded, 30U) << "compression '" << comp << "'";
+        EXPECT_FALSE(pr.failed) << pr.error;
+    }
+    EXPECT_FALSE(Rosbag2Writer::open(dir_ + "/x.mcap", BagStorage::kMcap, 2000, "bz2").ok());
+}
+
 TEST_F(Rosbag2Test, McapCutInsideTheChunkIsAnErrorAfterNothing) {
     write_imu(dir_ + "/a.mcap", BagStorage::kMcap, 50);
     std::vector<std::uint8_t> b = slurp(dir_ + "/a.mcap");

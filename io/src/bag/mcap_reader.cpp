@@ -186,9 +186,20 @@ std::string decompress(const std::string& compression, const std::uint8_t* in, s
     if (uncompressed_size > kMaxChunkBytes) {
         return "chunk claims " + std::to_string(uncompressed_size) + " bytes uncompressed";
     }
+    if (compression.empty() && n != uncompressed_size) {
+        return "uncompressed chunk size disagrees with its records";
+    }
+    if (compression == "zstd") {
+        // A frame that says its size must agree before anything is allocated for it.
+        const unsigned long long framed = ZSTD_getFrameContentSize(in, n);
+        if (framed == ZSTD_CONTENTSIZE_ERROR) return "zstd chunk is not a zstd frame";
+        if (framed != ZSTD_CONTENTSIZE_UNKNOWN && framed != uncompressed_size) {
+            return "zstd chunk holds " + std::to_string(framed) + " bytes, its record claims " +
+                   std::to_string(uncompressed_size);
+        }
+    }
     out->resize(static_cast<std::size_t>(uncompressed_size));
     if (compression.empty()) {
-        if (n != uncompressed_size) return "uncompressed chunk size disagrees with its records";
         if (n > 0) std::memcpy(out->data(), in, n);
         return "";
     }

@@ -1,6 +1,7 @@
 // The MCAP container writer (mcap_writer.hpp), from the specification's record layouts.
 #include "mcap_writer.hpp"
 
+#include <lz4frame.h>
 #include <zstd.h>
 
 #include <cstring>
@@ -72,9 +73,14 @@ std::string McapWriter::put(const std::vector<std::uint8_t>& bytes) {
 }
 
 std::string McapWriter::open(const std::string& path, const std::string& profile,
-                             const std::string& library, std::size_t chunk_bytes) {
+                             const std::string& library, std::size_t chunk_bytes,
+                             const std::string& compression) {
     path_ = path;
     chunk_bytes_ = chunk_bytes;
+    compression_ = compression;
+    if (compression != "zstd" && compression != "lz4" && !compression.empty()) {
+        return "MCAP chunk compression '" + compression + "' is not one of zstd, lz4, none";
+    }
     f_ = std::fopen(path.c_str(), "wb");
     if (f_ == nullptr) return "cannot create " + path;
     std::vector<std::uint8_t> magic(kMagic, kMagic + 8);
@@ -153,17 +159,30 @@ std::string McapWriter::write(std::uint16_t channel_id, std::uint64_t log_time_n
 
 std::string McapWriter::flush_chunk() {
     if (chunk_.empty()) return "";
-    std::vector<std::uint8_t> packed(ZSTD_compressBound(chunk_.size()));
-    const std::size_t n =
-        ZSTD_compress(packed.data(), packed.size(), chunk_.data(), chunk_.size(), kZstdLevel);
-    if (ZSTD_isError(n) != 0U) return std::string("zstd: ") + ZSTD_getErrorName(n);
-    packed.resize(n);
+    std::vector<std::uint8_t> packed;
+    if (compression_ == "zstd") {
+        packed.resize(ZSTD_compressBound(chunk_.size()));
+        const std::size_t n =
+            ZSTD_compress(packed.data(), packed.size(), chunk_.data(), chunk_.size(), kZstdLevel);
+        if (ZSTD_isError(n) != 0U) return std::string("zstd: ") + ZSTD_getErrorName(n);
+        packed.resize(n);
+    } else if (compression_ == "lz4") {
+        LZ4F_preferences_t prefs{};
+        prefs.frameInfo.contentSize = chunk_.size();
+        packed.resize(LZ4F_compressFrameBound(chunk_.size(), &prefs));
+        const std::size_t n =
+            LZ4F_compressFrame(packed.data(), packed.size(), chunk_.data(), chunk_.size(), &prefs);
+        if (LZ4F_isError(n) != 0U) return std::string("lz4: ") + LZ4F_getErrorName(n);
+        packed.resize(n);
+    } else {
+        packed = chunk_;
+    }
     Bytes c;
     c.num(chunk_start_ns_)
         .num(chunk_end_ns_)
         .num(static_cast<std::uint64_t>(chunk_.size()))
         .num(crc32(chunk_.data(), chunk_.size()))
-        .str("zstd")
+        .str(compression_)
         .num(static_cast<std::uint64_t>(packed.size()))
         .raw(packed);
     ChunkIndex ci;
@@ -250,7 +269,7 @@ std::string McapWriter::close() {
             .num(static_cast<std::uint32_t>(offsets.get().size()))
             .raw(offsets.get())
             .num(ci.index_length)
-            .str("zstd")
+            .str(compression_)
             .num(ci.compressed)
             .num(ci.uncompressed);
         recs.push_back(record(0x08, c.get()));

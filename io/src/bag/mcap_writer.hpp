@@ -20,9 +20,11 @@ class McapWriter {
     ~McapWriter();
 
     // "" or what went wrong.
-    // A chunk is closed once its uncompressed records reach chunk_bytes.
+    // A chunk is closed once its uncompressed records reach chunk_bytes; compression is "zstd",
+    // "lz4" (frame format) or "" (none).
     std::string open(const std::string& path, const std::string& profile,
-                     const std::string& library, std::size_t chunk_bytes);
+                     const std::string& library, std::size_t chunk_bytes,
+                     const std::string& compression);
     // Ids start at 1; the writer puts schemas and channels in the first chunk that uses them.
     std::uint16_t add_schema(const std::string& name, const std::string& encoding,
                              const std::string& data);
@@ -62,6 +64,7 @@ class McapWriter {
 
     std::FILE* f_ = nullptr;
     std::size_t chunk_bytes_ = 0;
+    std::string compression_;
     std::string path_;
     std::uint64_t offset_ = 0;
     std::uint32_t data_crc_ = 0;  // running CRC of everything written before DataEnd

@@ -235,7 +235,8 @@ Rosbag2Writer::~Rosbag2Writer() {
 }
 
 Expected<Rosbag2Writer> Rosbag2Writer::open(const std::string& path, BagStorage storage,
-                                            std::size_t mcap_chunk_bytes) {
+                                            std::size_t mcap_chunk_bytes,
+                                            const std::string& mcap_compression) {
     if (!rosbag2_cdr_available()) {
         return Error{"rosbag2 '" + path +
                      "': writing CDR needs plumb_io_dds (this build has no Cyclone DDS)"};
@@ -244,7 +245,8 @@ Expected<Rosbag2Writer> Rosbag2Writer::open(const std::string& path, BagStorage 
     impl->storage = storage;
     impl->path = path;
     if (storage == BagStorage::kMcap) {
-        const std::string e = impl->mcap.open(path, "ros2", "plumb", mcap_chunk_bytes);
+        const std::string e =
+            impl->mcap.open(path, "ros2", "plumb", mcap_chunk_bytes, mcap_compression);
         if (!e.empty()) return Error{"mcap '" + path + "': " + e};
     } else if (storage == BagStorage::kSqlite3) {
         if (::mkdir(path.c_str(), 0755) != 0) {

@@ -36,8 +36,10 @@ class Rosbag2Writer {
   public:
     // mcap_chunk_bytes: a chunk is closed once its uncompressed records reach it (rosbag2's
     // default is 4 MiB too); small values are for tests of damage between chunks.
+    // mcap_compression: "zstd" (what plumb sim writes), "lz4" or "" (none).
     static Expected<Rosbag2Writer> open(const std::string& path, BagStorage storage,
-                                        std::size_t mcap_chunk_bytes = kMcapChunkBytes);
+                                        std::size_t mcap_chunk_bytes = kMcapChunkBytes,
+                                        const std::string& mcap_compression = "zstd");
     static constexpr std::size_t kMcapChunkBytes = 4U << 20;
 
     Rosbag2Writer(Rosbag2Writer&&) noexcept;
