@@ -12,7 +12,7 @@
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${PLUMB_FUZZ_BUILD:-$here/build-fuzz}"
-targets_all=(pointcloud2 livox imu can bag config dds trajectory estimator)
+targets_all=(pointcloud2 livox imu can bag mcap config dds trajectory estimator)
 
 # The build has debug info (for ASan's stack traces), and ccache then hashes the build folder
 # by default; without that, clones at the same depth share the cache (a cached object's debug

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
+#include <map>
 #include <string>
 
 #include "plumb/bench/commands.hpp"
@@ -13,14 +14,16 @@ namespace plumb::bench {
 namespace {
 
 void usage(std::FILE* out) {
-    std::fprintf(out,
-                 "usage: plumb bag info PATH [--json] [--read]\n"
-                 "  PATH: a ROS1 .bag, a rosbag2 folder (metadata.yaml), a .db3 or an .mcap\n"
-                 "  --json  one JSON object: storage, duration_s, start_ns, end_ns,\n"
-                 "          message_count, topics [{name, type, count, serialization_format}]\n"
-                 "  --read  also read and decode every message once (PointCloud2, Livox, Imu,\n"
-                 "          PoseStamped, Odometry) and report the read rate: read_s, read_mb,\n"
-                 "          read_mb_per_s, read_x_realtime, decoded, undecoded\n");
+    std::fprintf(
+        out,
+        "usage: plumb bag info PATH [--json] [--read]\n"
+        "  PATH: a ROS1 .bag, a rosbag2 folder (metadata.yaml), a .db3 or an .mcap\n"
+        "  --json  one JSON object: storage, duration_s, start_ns, end_ns,\n"
+        "          message_count, topics [{name, type, count, serialization_format}]\n"
+        "  --read  also read and decode every message once (PointCloud2, Livox, Imu,\n"
+        "          PoseStamped, Odometry) and report the read rate: read_s, read_mb,\n"
+        "          read_mb_per_s, read_x_realtime, decoded, undecoded,\n"
+        "          undecoded_by_type (types plumb does not decode are skipped, counted)\n");
 }
 
 struct ReadRate {
@@ -28,6 +31,7 @@ struct ReadRate {
     double megabytes = 0.0;  // serialized message bytes
     std::uint64_t decoded = 0;
     std::uint64_t undecoded = 0;
+    std::map<std::string, std::uint64_t> undecoded_by_type;  // unknown types are skipped
     std::string error;
 };
 
@@ -53,7 +57,12 @@ ReadRate read_all(const io::BagReader& bag) {
         } else if (t == io::kOdometryType) {
             ok = m.as_odometry().has_value();
         }
-        ++(ok ? r.decoded : r.undecoded);
+        if (ok) {
+            ++r.decoded;
+        } else {
+            ++r.undecoded;
+            ++r.undecoded_by_type[t];
+        }
         return true;
     });
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -101,7 +110,10 @@ int info(const std::string& path, bool json, bool read) {
                 .field("read_x_realtime", x_rt)
                 .field("decoded", rate.decoded)
                 .field("undecoded", rate.undecoded)
-                .field("read_error", rate.error);
+                .key("undecoded_by_type")
+                .begin_object();
+            for (const auto& [type, n] : rate.undecoded_by_type) w.field(type, n);
+            w.end_object().field("read_error", rate.error);
         }
         w.end_object();
         std::fputs(w.str().c_str(), stdout);
@@ -126,6 +138,10 @@ int info(const std::string& path, bool json, bool read) {
             "%llu not decoded)\n",
             rate.megabytes, rate.seconds, mb_s, x_rt, static_cast<unsigned long long>(rate.decoded),
             static_cast<unsigned long long>(rate.undecoded));
+        for (const auto& [type, n] : rate.undecoded_by_type) {
+            std::printf("  not decoded: %-40s %8llu msgs\n", type.c_str(),
+                        static_cast<unsigned long long>(n));
+        }
         if (!rate.error.empty()) std::printf("read error: %s\n", rate.error.c_str());
     }
     return rate.error.empty() ? 0 : 1;

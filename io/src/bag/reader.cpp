@@ -73,7 +73,8 @@ const char* to_string(BagStorage s) {
 Expected<BagStorage> detect_bag_storage(const std::string& path) {
     struct stat st {};
     if (::stat(path.c_str(), &st) != 0) {
-        return Error{"bag '" + path + "': no such file or folder"};
+        return Error{"bag '" + path +
+                     "': cannot open the file or folder (missing or not readable)"};
     }
     if (S_ISDIR(st.st_mode)) {
         std::ifstream meta(path + "/metadata.yaml");
