@@ -2,9 +2,9 @@
 # Read rate of one simulated VLP-16 drive from each storage plumb reads: the ROS1 bag, the rosbag2
 # sqlite3 folder and the MCAP file of the same seed (`plumb sim --format bag|db3|mcap`). For each:
 # `plumb bag info --read` (every message read and decoded once: MB/s of serialized messages and
-# x real time), then `plumb replay` wall time of the ROS1 bag and of the MCAP (issue 14: MCAP
-# replay must not be slower than the ROS1 bag path) and whether their trajectories are identical.
-# Each measurement runs REPS times; the table has the median. `uptime` is printed first: on a
+# x real time), then `plumb replay` wall and CPU time of the ROS1 bag and of the MCAP,
+# interleaved (issue 14: MCAP replay must not be slower than the ROS1 bag path) and whether
+# their trajectories are identical. Each measurement runs REPS times; the tables have medians. `uptime` is printed first: on a
 # shared machine the numbers move with the load.
 #
 # usage: bench/scripts/rosbag2_read_rate.sh BUILD OUT [DURATION_S=120] [REPS=3]
@@ -48,8 +48,8 @@ field() { /usr/bin/python3 -c "import json,sys; print(json.load(sys.stdin)['$1']
     echo
     echo "load: $(uptime)"
     echo
-    echo "| storage | file MB | read MB | read s | MB/s | x real time | replay s |"
-    echo "|---|---:|---:|---:|---:|---:|---:|"
+    echo "| storage | file MB | read MB | read s | MB/s | x real time |"
+    echo "|---|---:|---:|---:|---:|---:|"
 } > read_rate.md
 for f in bag db3 mcap; do
     out=drive.$f
@@ -62,21 +62,32 @@ for f in bag db3 mcap; do
     read_mb=$(field read_mb < "info_$f.json")
     mbps=$(echo "$read_mb / $read_s" | bc -l)
     xrt=$(echo "$(field duration_s < "info_$f.json") / $read_s" | bc -l)
-    replay="-"
-    if [[ $f != db3 ]]; then
-        : > "replay_$f.txt"
-        for ((i = 0; i < REPS; i++)); do
-            rm -rf "run_$f"
-            t0=$(date +%s.%N)
-            "$PLUMB" replay "$out" --config "$CONFIG" --out "run_$f" --no-progress --no-timing \
-                > "replay_$f.log" 2>&1
-            echo "$(date +%s.%N) - $t0" | bc >> "replay_$f.txt"
-        done
-        replay=$(median < "replay_$f.txt")
-    fi
-    printf "| %s | %s | %.1f | %.3f | %.1f | %.1f | %s |\n" "$f" "$size_mb" "$read_mb" "$read_s" \
-        "$mbps" "$xrt" "$replay" >> read_rate.md
+    printf "| %s | %s | %.1f | %.3f | %.1f | %.1f |\n" "$f" "$size_mb" "$read_mb" "$read_s" \
+        "$mbps" "$xrt" >> read_rate.md
 done
+# Replays of the bag and the MCAP, interleaved (bag, mcap, bag, mcap, ...) so that a change of
+# the machine's load falls on both; wall time and CPU time (user + system, all threads).
+: > replay_bag.txt
+: > replay_mcap.txt
+for ((i = 0; i < REPS; i++)); do
+    for f in bag mcap; do
+        rm -rf "run_$f"
+        /usr/bin/time -f "%e %U %S" -o "time_$f.txt" "$PLUMB" replay "drive.$f" --config "$CONFIG" \
+            --out "run_$f" --no-progress --no-timing > "replay_$f.log" 2>&1
+        cat "time_$f.txt" >> "replay_$f.txt"
+    done
+done
+{
+    echo
+    echo "| replay | wall s (median) | CPU s (median) | runs: wall/CPU |"
+    echo "|---|---:|---:|---|"
+    for f in bag mcap; do
+        wall=$(awk '{print $1}' "replay_$f.txt" | median)
+        cpu=$(awk '{print $2 + $3}' "replay_$f.txt" | median)
+        runs=$(awk '{printf "%s/%.1f ", $1, $2 + $3}' "replay_$f.txt")
+        echo "| $f | $wall | $cpu | $runs |"
+    done
+} >> read_rate.md
 if cmp -s run_bag/trajectory.tum run_mcap/trajectory.tum; then
     echo -e "\nreplay trajectories of bag and mcap: identical" >> read_rate.md
 else
