@@ -37,7 +37,7 @@ if(PLUMB_BUILD_BENCH)
   # Bench tests also compare replay with the daemon's pipeline (one driver).
   plumb_test_folder(bench plumb_bench plumb_service)
   # These run the `plumb` executable (the command code lives there only).
-  foreach(name eval_test stats_test report_test study_test)
+  foreach(name eval_test stats_test report_test study_test bag_info_test)
     add_dependencies(${name} plumb)
   endforeach()
   # A campaign through a real single-node Slurm started by the test (munged, slurmctld, slurmd

@@ -122,10 +122,14 @@ int info(const std::string& path, bool json, bool read) {
     std::printf("path:       %s\n", path.c_str());
     std::printf("storage:    %s\n", io::to_string(bag->storage()));
     std::printf("duration:   %.9f s\n", duration_s);
-    std::printf("start:      %.9f s (%lld ns)\n", static_cast<double>(bag->start_ns()) * 1e-9,
-                static_cast<long long>(bag->start_ns()));
-    std::printf("end:        %.9f s (%lld ns)\n", static_cast<double>(bag->end_ns()) * 1e-9,
-                static_cast<long long>(bag->end_ns()));
+    // Seconds printed from the integer nanoseconds, exactly (a double holds 1.7e9 s to ~0.2 us).
+    const auto stamp = [](const char* what, std::int64_t ns) {
+        std::printf("%-11s %lld.%09lld s (%lld ns)\n", what,
+                    static_cast<long long>(ns / 1'000'000'000LL),
+                    static_cast<long long>(ns % 1'000'000'000LL), static_cast<long long>(ns));
+    };
+    stamp("start:", bag->start_ns());
+    stamp("end:", bag->end_ns());
     std::printf("messages:   %llu\n", static_cast<unsigned long long>(bag->message_count()));
     std::printf("topics:\n");
     for (const auto& t : topics) {

@@ -43,8 +43,9 @@ struct ReadStages final : io::Source {
 constexpr const char* kUsage =
     "usage: plumb replay BAG --config FILE --out DIR [options]\n"
     "\n"
-    "Runs the estimator on a recorded ROS1 bag through the same Source as live input and writes\n"
-    "DIR/trajectory.tum, DIR/scans.csv and DIR/manifest.json.\n"
+    "Runs the estimator on a recording through the same Source as live input and writes\n"
+    "DIR/trajectory.tum, DIR/scans.csv and DIR/manifest.json. BAG: a ROS1 .bag, a rosbag2\n"
+    "folder (sqlite3 or MCAP, with metadata.yaml), a .db3 or an .mcap.\n"
     "\n"
     "options:\n"
     "  --config FILE      plumb YAML config (config/vlp16.yaml, ...); required\n"

@@ -1,4 +1,5 @@
-// `plumb sim`: one simulated sequence into a ROS1 bag + TUM ground truth, or the standard suite.
+// `plumb sim`: one simulated sequence into a bag (ROS1, rosbag2 sqlite3 or MCAP) + TUM ground
+// truth, or the standard suite.
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
