@@ -329,6 +329,39 @@ TEST_F(Rosbag2Test, McapWrongCrcAndUnknownCompressionStopTheChunkWithAClearError
     }
 }
 
+// Two split files listed in metadata.yaml: read in the listed order, counted together.
+TEST_F(Rosbag2Test, SqliteSplitFilesAreReadInTheirListedOrder) {
+    {
+        auto w = Rosbag2Writer::open(dir_ + "/a", BagStorage::kSqlite3);
+        ASSERT_TRUE(w.ok()) << w.error();
+        for (int i = 0; i < 5; ++i) {
+            ASSERT_TRUE(w->write("/imu", imu_at(1'000'000'000LL + i * 10'000'000LL, i)).ok());
+        }
+        ASSERT_TRUE(w->close().ok());
+        auto w2 = Rosbag2Writer::open(dir_ + "/b", BagStorage::kSqlite3);
+        ASSERT_TRUE(w2.ok()) << w2.error();
+        for (int i = 5; i < 12; ++i) {
+            ASSERT_TRUE(w2->write("/imu", imu_at(1'000'000'000LL + i * 10'000'000LL, i)).ok());
+        }
+        ASSERT_TRUE(w2->close().ok());
+    }
+    ASSERT_EQ(::mkdir((dir_ + "/ab").c_str(), 0755), 0);
+    ASSERT_EQ(std::rename((dir_ + "/a/a_0.db3").c_str(), (dir_ + "/ab/ab_0.db3").c_str()), 0);
+    ASSERT_EQ(std::rename((dir_ + "/b/b_0.db3").c_str(), (dir_ + "/ab/ab_1.db3").c_str()), 0);
+    const std::string meta =
+        "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: sqlite3\n"
+        "  relative_file_paths:\n    - ab_0.db3\n    - ab_1.db3\n";
+    spit(dir_ + "/ab/metadata.yaml", std::vector<std::uint8_t>(meta.begin(), meta.end()));
+    auto r = BagReader::open(dir_ + "/ab");
+    ASSERT_TRUE(r.ok()) << r.error();
+    EXPECT_EQ(count_of(*r, "/imu"), 12U);
+    EXPECT_EQ(r->start_ns(), 1'000'000'000LL);
+    EXPECT_EQ(r->end_ns(), 1'110'000'000LL);
+    const PassResult pr = read_imu(*r);  // checks acc x = 0, 1, ..., 11 in order
+    EXPECT_EQ(pr.decoded, 12U);
+    EXPECT_FALSE(pr.failed) << pr.error;
+}
+
 TEST_F(Rosbag2Test, SqliteMissingSplitAndEmptyMetadataAreClearErrors) {
     write_imu(dir_ + "/a", BagStorage::kSqlite3, 10);
     ASSERT_EQ(std::rename((dir_ + "/a/a_0.db3").c_str(), (dir_ + "/gone.db3").c_str()), 0);
