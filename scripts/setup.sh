@@ -13,6 +13,8 @@ packages=(
   librosbag-storage-dev libsensor-msgs-dev libgeometry-msgs-dev libnav-msgs-dev
   # smoother/: the keyframe fixed-lag smoother's optimiser (issue 20); core/ stays Eigen-only
   libceres-dev
+  # io/: rosbag2 storages without ROS: sqlite3, and MCAP chunks compressed with zstd or lz4
+  libsqlite3-dev libzstd-dev liblz4-dev
   # io/: input downsampling (VoxelGrid, filters component)
   libpcl-dev
   # service/: config, logging, systemd notify protocol checks

@@ -24,6 +24,7 @@
 #include "plumb/io/config.hpp"
 #include "plumb/io/dds.hpp"
 #include "plumb/io/decode.hpp"
+#include "plumb/io/rosbag2.hpp"
 
 namespace plumb::bench {
 namespace {
@@ -635,6 +636,9 @@ int cmd_play(int argc, char** argv) {
             return 1;
         }
     }
+    // rosbag2 CDR is decoded through a participant on the same DDS config as the writers (with
+    // the same enclave: an unauthenticated participant would be a refused peer to plumbd).
+    io::set_rosbag2_dds_config(config->dds);
     auto bag = io::BagReader::open(opt.bag_path);
     if (!bag) {
         std::fprintf(stderr, "plumb play: %s\n", bag.error().c_str());
