@@ -419,7 +419,7 @@ std::string open_writer(const io::DdsParticipant& participant, const std::string
 std::string open_writers(const io::PlumbConfig& config, const PlayTopics& t, PlayWriters* w) {
     const io::DdsConfig& dds = config.dds;
     w->topics = io::resolve_dds_topics(config);
-    w->cloud_qos = io::dds_cloud_qos(dds);
+    w->cloud_qos = io::dds_cloud_writer_qos(dds);
     w->cloud_qos.depth = std::max(w->cloud_qos.depth, kPlayCloudDepth);
     auto participant = io::DdsParticipant::create(dds);
     if (!participant) return participant.error();
@@ -431,7 +431,7 @@ std::string open_writers(const io::PlumbConfig& config, const PlayTopics& t, Pla
         error = open_writer(*w->participant, w->topics.lidar, w->cloud_qos, &w->cloud);
     }
     if (t.imu_info && error.empty()) {
-        error = open_writer(*w->participant, w->topics.imu, io::dds_imu_qos(dds), &w->imu);
+        error = open_writer(*w->participant, w->topics.imu, io::dds_imu_writer_qos(dds), &w->imu);
     }
     return error;
 }
@@ -454,8 +454,7 @@ void print_configuration(const PlayOptions& opt, const io::PlumbConfig& config, 
     if (t.imu_info) {
         std::printf("  %-14s %s -> %s (%s, %llu msgs, %s depth %zu)\n", "imu",
                     config.common.imu_topic.c_str(), w.topics.imu.c_str(), io::kDdsImuTypeName,
-                    static_cast<unsigned long long>(t.imu_info->count),
-                    dds.input_best_effort ? "best effort" : "reliable", dds.imu_depth);
+                    static_cast<unsigned long long>(t.imu_info->count), "reliable", dds.imu_depth);
     }
     std::printf("  %-14s %g%s%s\n", "rate", opt.rate, opt.rate == 0.0 ? " (flat out)" : " x",
                 opt.loop ? ", loop" : "");

@@ -29,7 +29,7 @@ TEST(ConfigDds, DefaultsWhenTheSectionIsAbsent) {
     EXPECT_EQ(d.tf_topic, "rt/tf");
     EXPECT_EQ(d.world_frame, "odom");
     EXPECT_EQ(d.body_frame, "imu_link");
-    EXPECT_FALSE(d.input_best_effort);
+    EXPECT_TRUE(d.input_best_effort);  // matches ROS 2 sensor-data drivers
     EXPECT_EQ(d.imu_depth, 1000U);
     EXPECT_EQ(d.cloud_depth, 4U);
     EXPECT_EQ(d.health_depth, 1U);
@@ -54,7 +54,7 @@ TEST(ConfigDds, EveryKeyIsApplied) {
         "  cloud_topic: rt/vehicle/cloud\n"
         "  world_frame: map\n"
         "  body_frame: base_imu\n"
-        "  input_best_effort: true\n"
+        "  input_best_effort: false\n"
         "  imu_depth: 4000\n"
         "  cloud_depth: 2\n"
         "  odom_depth: 50\n"
@@ -76,7 +76,7 @@ TEST(ConfigDds, EveryKeyIsApplied) {
     EXPECT_EQ(d.cloud_topic, "rt/vehicle/cloud");
     EXPECT_EQ(d.world_frame, "map");
     EXPECT_EQ(d.body_frame, "base_imu");
-    EXPECT_TRUE(d.input_best_effort);
+    EXPECT_FALSE(d.input_best_effort);
     EXPECT_EQ(d.imu_depth, 4000U);
     EXPECT_EQ(d.cloud_depth, 2U);
     EXPECT_EQ(d.odom_depth, 50U);

@@ -120,12 +120,14 @@ class PlayTest : public ::testing::Test {
         return bag;
     }
 
-    // A config naming the bag's topics and the loopback XML.
+    // A config naming the bag's topics and the loopback XML, with reliable readers (the tests count
+    // every sample).
     std::string write_config(const std::string& lid_topic, const std::string& imu_topic) {
         const std::string path = (dir_ / "play.yaml").string();
         std::ofstream(path) << "common:\n  lid_topic: " << lid_topic
                             << "\n  imu_topic: " << imu_topic
-                            << "\ndds:\n  config_xml: " << test::loopback_dds_xml() << "\n";
+                            << "\ndds:\n  config_xml: " << test::loopback_dds_xml()
+                            << "\n  input_best_effort: false\n";
         return path;
     }
 
@@ -150,6 +152,7 @@ class PlayTest : public ::testing::Test {
 DdsConfig loopback_config() {
     DdsConfig cfg;
     cfg.config_xml = test::loopback_dds_xml();
+    cfg.input_best_effort = false;  // reliable readers: every sample counted
     return cfg;
 }
 

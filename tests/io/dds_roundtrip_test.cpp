@@ -4,6 +4,7 @@
 // counted and dropped.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -23,6 +24,7 @@ namespace {
 DdsConfig loopback_config() {
     DdsConfig cfg;
     cfg.config_xml = test::loopback_dds_xml();
+    cfg.input_best_effort = false;  // the round trips count every sample: reliable
     return cfg;
 }
 
@@ -178,6 +180,53 @@ ImuMsg sample_imu(std::int64_t stamp_ns, double k) {
         m.linear_acceleration_covariance[i] = 1e-3 * i;
     }
     return m;
+}
+
+// The default input QoS is best effort, so a driver publishing with ROS 2's sensor-data profile
+// (best effort) feeds it, and so does a reliable writer (plumb play); a reliable reader, what
+// dds.input_best_effort: false asks for, matches only the reliable one.
+TEST(DdsRoundTrip, DefaultInputReaderMatchesBestEffortAndReliableWriters) {
+    DdsConfig defaults;
+    defaults.config_xml = test::loopback_dds_xml();
+    ASSERT_TRUE(defaults.input_best_effort);
+    ASSERT_FALSE(dds_imu_qos(defaults).reliable);
+    ASSERT_TRUE(dds_imu_writer_qos(defaults).reliable);
+    const DdsQos sensor_data{false, false, 5};  // rclcpp::SensorDataQoS
+    DdsParticipant pub = must(DdsParticipant::create(defaults));
+    DdsParticipant sub = must(DdsParticipant::create(defaults));
+    Collector<ImuMsg> got;
+    auto reader =
+        DdsReader<ImuMsg>::create(sub, "rt/imu/qos", dds_imu_qos(defaults), got.callback());
+    ASSERT_TRUE(reader.ok()) << reader.error();
+    DdsConfig reliable_cfg = defaults;
+    reliable_cfg.input_best_effort = false;
+    Collector<ImuMsg> got_reliable;
+    auto reliable_reader = DdsReader<ImuMsg>::create(sub, "rt/imu/qos", dds_imu_qos(reliable_cfg),
+                                                     got_reliable.callback());
+    ASSERT_TRUE(reliable_reader.ok()) << reliable_reader.error();
+    auto best_effort_writer = DdsWriter<ImuMsg>::create(pub, "rt/imu/qos", sensor_data);
+    ASSERT_TRUE(best_effort_writer.ok()) << best_effort_writer.error();
+    auto reliable_writer =
+        DdsWriter<ImuMsg>::create(pub, "rt/imu/qos", dds_imu_writer_qos(defaults));
+    ASSERT_TRUE(reliable_writer.ok()) << reliable_writer.error();
+    ASSERT_TRUE(reader->wait_for_writers(2, 10.0)) << reader->matched_writers();
+    ASSERT_TRUE(reliable_writer->wait_for_readers(2, 10.0));
+    // Matching is settled once both writers are matched by the default reader; give the
+    // reliable reader the same time to (not) match the best-effort writer.
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    EXPECT_EQ(reliable_reader->matched_writers(), 1U);
+    EXPECT_EQ(best_effort_writer->matched_readers(), 1U);
+    ASSERT_TRUE(best_effort_writer->write(sample_imu(1000, 1.0)).ok());
+    ASSERT_TRUE(reliable_writer->write(sample_imu(2000, 2.0)).ok());
+    ASSERT_TRUE(got.wait_for(2));
+    ASSERT_TRUE(got_reliable.wait_for(1));
+    std::vector<std::int64_t> stamps;
+    for (const ImuMsg& m : got.samples()) stamps.push_back(m.header.stamp_ns);
+    std::sort(stamps.begin(), stamps.end());
+    EXPECT_EQ(stamps, (std::vector<std::int64_t>{1000, 2000}));
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    ASSERT_EQ(got_reliable.samples().size(), 1U);
+    EXPECT_EQ(got_reliable.samples()[0].header.stamp_ns, 2000);
 }
 
 TEST(DdsRoundTrip, ImuValuesAndTypeName) {

@@ -57,7 +57,10 @@ std::string expect_live_equals_replay(const std::string& name, const std::string
         std::ofstream out(cfg);
         // sim.yaml includes its rig by a relative path: include it, do not copy it.
         out << "include: " << PLUMB_SOURCE_DIR << "/config/sim.yaml\ndds:\n"
-            << "    config_xml: " << plumb::test::loopback_dds_xml() << "\n"
+            << "    config_xml: " << plumb::test::loopback_dds_xml()
+            << "\n"
+            // Reliable inputs: equality with replay needs every sample (README, QoS).
+            << "    input_best_effort: false\n"
             << "service:\n    trajectory_path: " << live_tum
             << "\n    status_period_s: 0\n"
             // Margins for a loaded test machine: the equality holds only when nothing is

@@ -50,14 +50,18 @@ struct ScratchDir {
     std::string path;
 };
 
-// config/sim.yaml on the loopback XML, status lines off, plus `extra` YAML appended under the
-// given sections (each entry: "section:\n    key: value\n...").
+// config/sim.yaml on the loopback XML with reliable inputs, status lines off, plus `extra` YAML
+// appended under the given sections (each entry: "section:\n    key: value\n...").
 inline std::string write_sim_config(const std::string& path, const std::string& dds_extra,
                                     const std::string& service_extra) {
     std::ofstream out(path);
     // sim.yaml includes its rig by a relative path: include it, do not copy it.
     out << "include: " << PLUMB_SOURCE_DIR << "/config/sim.yaml\ndds:\n"
-        << "    config_xml: " << loopback_dds_xml() << "\n"
+        << "    config_xml: " << loopback_dds_xml()
+        << "\n"
+        // Reliable inputs: the tests compare plumbd with replay, which holds only when nothing
+        // is lost (the default, best effort, repairs nothing).
+        << "    input_best_effort: false\n"
         << dds_extra << "service:\n    status_period_s: 0\n"
         << service_extra;
     return path;

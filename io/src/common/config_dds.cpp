@@ -58,7 +58,7 @@ void append_dds_rows(std::vector<KeySpec>* rows) {
         {"dds.body_frame", Kind::kString, kAnyValue, PLUMB_FIELD(dds.body_frame), Role::kCanonical,
          "odometry child_frame_id and tf child (the IMU body)"},
         {"dds.input_best_effort", Kind::kBool, kAnyValue, PLUMB_FIELD(dds.input_best_effort),
-         Role::kCanonical, "read inputs best effort (drivers publishing SensorDataQoS)"},
+         Role::kCanonical, "read inputs best effort (matches SensorDataQoS drivers); false: reliable"},
         {"dds.imu_depth", Kind::kSize, closed(1, 100000), PLUMB_FIELD(dds.imu_depth),
          Role::kCanonical, "IMU keep-last history, samples"},
         {"dds.cloud_depth", Kind::kSize, closed(1, 100), PLUMB_FIELD(dds.cloud_depth),

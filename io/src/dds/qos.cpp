@@ -1,5 +1,7 @@
 // The QoS of each plumb topic (DESIGN.md §8: inputs match ROS 2 sensor-data publishers) and
-// their translation into Cyclone QoS objects.
+// their translation into Cyclone QoS objects. Input readers are best effort unless the config
+// asks for reliable ones; writers of input topics (plumb play, the demo rig) are always reliable,
+// which matches readers of both kinds.
 #include <algorithm>
 #include <cstdint>
 
@@ -11,6 +13,8 @@ DdsQos dds_imu_qos(const DdsConfig& cfg) { return {!cfg.input_best_effort, false
 DdsQos dds_cloud_qos(const DdsConfig& cfg) {
     return {!cfg.input_best_effort, false, cfg.cloud_depth};
 }
+DdsQos dds_imu_writer_qos(const DdsConfig& cfg) { return {true, false, cfg.imu_depth}; }
+DdsQos dds_cloud_writer_qos(const DdsConfig& cfg) { return {true, false, cfg.cloud_depth}; }
 DdsQos dds_odom_qos(const DdsConfig& cfg) { return {true, false, cfg.odom_depth}; }
 DdsQos dds_tf_qos(const DdsConfig& cfg) { return {true, false, cfg.tf_depth}; }
 DdsQos dds_health_qos(const DdsConfig& cfg) { return {true, true, cfg.health_depth}; }

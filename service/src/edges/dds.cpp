@@ -100,12 +100,12 @@ class DdsEdge final : public Edge {
 DemoWriter DdsEdge::demo_writer(const std::string& lidar_frame, double timeout_s) {
     const io::DdsTopics topics = io::resolve_dds_topics(config_);
     auto cloud = io::DdsWriter<io::PointCloud2Msg>::create(participant_, topics.lidar,
-                                                           io::dds_cloud_qos(config_.dds));
+                                                           io::dds_cloud_writer_qos(config_.dds));
     if (!cloud) return {};
     // No IMU topic (layout lidar_only): the demo rig's IMU is not published.
     if (!topics.imu.empty()) {
         auto imu = io::DdsWriter<io::ImuMsg>::create(participant_, topics.imu,
-                                                     io::dds_imu_qos(config_.dds));
+                                                     io::dds_imu_writer_qos(config_.dds));
         if (!imu) return {};
         imu_writer_.emplace(std::move(*imu));
     }

@@ -34,11 +34,15 @@ struct DdsQos {
     std::size_t depth = 10;        // keep-last history
 };
 
-// Issue 4's QoS, with the depths of `cfg`: IMU reliable keep-last imu_depth (1 kHz bursts lose
-// nothing); clouds reliable keep-last cloud_depth; odometry and tf reliable; health reliable
-// transient-local. Input readers follow cfg.input_best_effort.
+// The topics' QoS, with the depths of `cfg`. Input readers: IMU keep-last imu_depth, clouds
+// keep-last cloud_depth, best effort unless cfg.input_best_effort is false (a best-effort reader
+// matches the best-effort writers of ROS 2 drivers and reliable ones alike; a reliable reader
+// matches only reliable writers). Input writers (plumb play, the demo rig): the same depths,
+// always reliable. Odometry and tf reliable; health reliable transient-local.
 DdsQos dds_imu_qos(const DdsConfig& cfg);
 DdsQos dds_cloud_qos(const DdsConfig& cfg);
+DdsQos dds_imu_writer_qos(const DdsConfig& cfg);
+DdsQos dds_cloud_writer_qos(const DdsConfig& cfg);
 DdsQos dds_odom_qos(const DdsConfig& cfg);
 DdsQos dds_tf_qos(const DdsConfig& cfg);
 DdsQos dds_health_qos(const DdsConfig& cfg);

@@ -27,9 +27,11 @@ struct DdsConfig {
     std::string world_frame = "odom";
     std::string body_frame = "imu_link";
 
-    // QoS (io/src/dds/README.md). Inputs are reliable unless a driver only offers best effort
-    // (ROS 2's SensorDataQoS): a reliable reader does not match a best-effort writer.
-    bool input_best_effort = false;
+    // QoS (io/src/dds/README.md). Input readers are best effort by default, so stock ROS 2
+    // drivers (SensorDataQoS, best effort) match as well as reliable writers; false makes them
+    // reliable: nothing lost that a repair could bring back, but best-effort writers no longer
+    // match (the tests that compare trajectories with replay use that over loopback).
+    bool input_best_effort = true;
     std::size_t imu_depth = 1000;  // keep-last samples: 1 s at 1 kHz, so bursts lose nothing
     std::size_t cloud_depth = 4;   // keep-last clouds; a stale scan is worth less than a new one
     std::size_t odom_depth = 100;  // keep-last poses
