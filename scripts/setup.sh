@@ -10,6 +10,11 @@ packages=(
   libeigen3-dev
   # io/: DDS (C API + idlc code generator), ROS1 bags and message definitions
   cyclonedds-dev cyclonedds-tools
+  # tests/fastdds: interoperability with eProsima Fast DDS (ROS 2's default middleware): the
+  # library and its IDL code generator, which builds the test client's types from io/idl
+  libfastrtps-dev fastddsgen
+  # io/: SHA-256 (libcrypto) for the ROS 2 type description hashes in USER_DATA
+  libssl-dev
   librosbag-storage-dev libsensor-msgs-dev libgeometry-msgs-dev libnav-msgs-dev
   # io/: input downsampling (VoxelGrid, filters component)
   libpcl-dev

@@ -34,6 +34,10 @@ TEST(ConfigDds, DefaultsWhenTheSectionIsAbsent) {
     EXPECT_EQ(d.cloud_depth, 4U);
     EXPECT_EQ(d.health_depth, 1U);
     EXPECT_TRUE(d.publish_odom && d.publish_health && d.publish_tf);
+    EXPECT_EQ(d.lease_duration_s, 3.0);
+    EXPECT_TRUE(d.ros2_graph);
+    EXPECT_EQ(d.node_name, "plumbd");
+    EXPECT_EQ(d.node_namespace, "/");
     // The inputs follow common's topics under ROS 2's rt/ prefix.
     EXPECT_EQ(resolve_dds_topics(*c).lidar, "rt/points");
     EXPECT_EQ(resolve_dds_topics(*c).imu, "rt/imu/data");
@@ -102,6 +106,24 @@ TEST(ConfigDds, RangeAndTypeErrorsNameKeyAndLine) {
     expect_error("dds:\n  publish_tf: maybe\n", "dds.publish_tf", 2, "true or false");
     expect_error("dds:\n  odom_topic: [a, b]\n", "dds.odom_topic", 2, "a string");
     expect_error("dds:\n  domain_id: 1\n  domian: 2\n", "dds.domian", 3, "domain_id");
+}
+
+TEST(ConfigDds, GraphAndLeaseKeys) {
+    const auto c = parse_config(
+        "dds:\n  lease_duration_s: 1.5\n  ros2_graph: false\n  node_name: lio_1\n"
+        "  node_namespace: /robot/front\n",
+        "dds.yaml");
+    ASSERT_TRUE(c.ok()) << c.error();
+    EXPECT_EQ(c->dds.lease_duration_s, 1.5);
+    EXPECT_FALSE(c->dds.ros2_graph);
+    EXPECT_EQ(c->dds.node_name, "lio_1");
+    EXPECT_EQ(c->dds.node_namespace, "/robot/front");
+    expect_error("dds:\n  lease_duration_s: 0.1\n", "dds.lease_duration_s", 2, "[0.5, 3600]");
+    expect_error("dds:\n  node_name: 1st\n", "dds.node_name", 2, "ROS 2 node name");
+    expect_error("dds:\n  node_name: a-b\n", "dds.node_name", 2, "ROS 2 node name");
+    expect_error("dds:\n  node_namespace: robot\n", "dds.node_namespace", 2, "ROS 2 namespace");
+    expect_error("dds:\n  node_namespace: /robot/\n", "dds.node_namespace", 2, "ROS 2 namespace");
+    expect_error("dds:\n  node_namespace: /a//b\n", "dds.node_namespace", 2, "ROS 2 namespace");
 }
 
 TEST(ConfigDds, CrossRulesBlameTheRightKey) {

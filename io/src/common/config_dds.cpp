@@ -58,7 +58,8 @@ void append_dds_rows(std::vector<KeySpec>* rows) {
         {"dds.body_frame", Kind::kString, kAnyValue, PLUMB_FIELD(dds.body_frame), Role::kCanonical,
          "odometry child_frame_id and tf child (the IMU body)"},
         {"dds.input_best_effort", Kind::kBool, kAnyValue, PLUMB_FIELD(dds.input_best_effort),
-         Role::kCanonical, "read inputs best effort (matches SensorDataQoS drivers); false: reliable"},
+         Role::kCanonical,
+         "read inputs best effort (matches SensorDataQoS drivers); false: reliable"},
         {"dds.imu_depth", Kind::kSize, closed(1, 100000), PLUMB_FIELD(dds.imu_depth),
          Role::kCanonical, "IMU keep-last history, samples"},
         {"dds.cloud_depth", Kind::kSize, closed(1, 100), PLUMB_FIELD(dds.cloud_depth),
@@ -69,6 +70,15 @@ void append_dds_rows(std::vector<KeySpec>* rows) {
          Role::kCanonical, "tf keep-last history, messages"},
         {"dds.health_depth", Kind::kSize, closed(1, 1000), PLUMB_FIELD(dds.health_depth),
          Role::kCanonical, "health keep-last history kept for late subscribers"},
+        {"dds.lease_duration_s", Kind::kDouble, closed(0.5, 3600.0),
+         PLUMB_FIELD(dds.lease_duration_s), Role::kCanonical,
+         "participant lease: peers drop plumbd this long after its last message, s"},
+        {"dds.ros2_graph", Kind::kBool, kAnyValue, PLUMB_FIELD(dds.ros2_graph), Role::kCanonical,
+         "announce a ROS 2 node (ros_discovery_info, typehash in USER_DATA)"},
+        {"dds.node_name", Kind::kString, kAnyValue, PLUMB_FIELD(dds.node_name), Role::kCanonical,
+         "ROS 2 node name announced on ros_discovery_info"},
+        {"dds.node_namespace", Kind::kString, kAnyValue, PLUMB_FIELD(dds.node_namespace),
+         Role::kCanonical, "ROS 2 node namespace announced on ros_discovery_info"},
         {"dds.publish_odom", Kind::kBool, kAnyValue, PLUMB_FIELD(dds.publish_odom),
          Role::kCanonical, "publish odometry"},
         {"dds.publish_health", Kind::kBool, kAnyValue, PLUMB_FIELD(dds.publish_health),
@@ -108,6 +118,33 @@ bool check_dds(const PlumbConfig& c, const CrossCheck& cc, ConfigError* err) {
         const bool may_be_empty =
             key == std::string("dds.lidar_topic") || key == std::string("dds.imu_topic");
         if (value->empty() && !may_be_empty) return cc.fail({key}, "must not be empty", err);
+    }
+    // ROS 2 names: a node name of letters, digits and underscores, not starting with a digit; a
+    // namespace absolute ("/" or "/a/b"), without a trailing slash.
+    const auto is_word = [](const std::string& w) {
+        return !w.empty() && std::isdigit(static_cast<unsigned char>(w[0])) == 0 &&
+               std::all_of(w.begin(), w.end(), [](char ch) {
+                   return std::isalnum(static_cast<unsigned char>(ch)) != 0 || ch == '_';
+               });
+    };
+    if (!is_word(d.node_name) || d.node_name.size() > 255) {
+        return cc.fail(
+            {"dds.node_name"},
+            "expected a ROS 2 node name (letters, digits, _), got \"" + d.node_name + "\"", err);
+    }
+    bool ns_ok = !d.node_namespace.empty() && d.node_namespace[0] == '/' &&
+                 d.node_namespace.size() <= 255 &&
+                 (d.node_namespace.size() == 1 || d.node_namespace.back() != '/');
+    for (std::size_t b = 1; ns_ok && b < d.node_namespace.size();) {
+        const std::size_t e = std::min(d.node_namespace.find('/', b), d.node_namespace.size());
+        ns_ok = is_word(d.node_namespace.substr(b, e - b));
+        b = e + 1;
+    }
+    if (!ns_ok) {
+        return cc.fail(
+            {"dds.node_namespace"},
+            "expected a ROS 2 namespace (\"/\" or \"/a/b\"), got \"" + d.node_namespace + "\"",
+            err);
     }
     if (d.world_frame == d.body_frame) {
         return cc.fail({"dds.world_frame", "dds.body_frame"},

@@ -6,8 +6,10 @@
 
 #include <chrono>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "plumb/io/dds.hpp"
 
@@ -22,6 +24,10 @@ void release_domain(int domain_id);
 
 // Cyclone QoS for `q` (qos.cpp); the caller deletes it with dds_delete_qos.
 dds_qos_t* make_qos(const DdsQos& q, bool for_writer);
+
+// `typehash=RIHS01_<hex>;` in the USER_DATA of `qos`, for the ROS 2 type behind a DDS type name
+// like "sensor_msgs::msg::dds_::Imu_" (graph.cpp); nothing for a type without a description.
+void set_type_hash_user_data(dds_qos_t* qos, const char* dds_type_name);
 
 Expected<dds_entity_t> make_topic(dds_entity_t participant, const dds_topic_descriptor_t* desc,
                                   const std::string& topic);
@@ -43,6 +49,24 @@ bool poll_until(double timeout_s, Pred pred) {
 struct DdsParticipant::Impl {
     int domain_id = 0;
     dds_entity_t handle = 0;
+
+    // The ROS 2 graph (graph.cpp): with ros2_graph, the participant announces one node with
+    // these readers and writers on ros_discovery_info, republished on every change.
+    bool ros2_graph = false;
+    std::string node_name;
+    std::string node_namespace;
+    dds_entity_t graph_topic = 0;
+    dds_entity_t graph_writer = 0;
+    std::mutex graph_mutex;
+    std::vector<dds_guid_t> graph_readers;
+    std::vector<dds_guid_t> graph_writers;
+
+    // Creates the ros_discovery_info writer and announces the (so far empty) node.
+    Status start_graph();
+    // Endpoints joining and leaving the node; no-ops without ros2_graph.
+    void add_endpoint(dds_entity_t endpoint, bool is_reader);
+    void remove_endpoint(dds_entity_t endpoint, bool is_reader);
+
     Impl() = default;
     Impl(const Impl&) = delete;
     Impl& operator=(const Impl&) = delete;
@@ -50,6 +74,9 @@ struct DdsParticipant::Impl {
         if (handle > 0) dds_delete(handle);
         dds_detail::release_domain(domain_id);
     }
+
+  private:
+    void publish_graph_locked();
 };
 
 }  // namespace plumb::io

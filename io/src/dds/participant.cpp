@@ -45,8 +45,13 @@ using dds_detail::release_domain;
 Expected<DdsParticipant> DdsParticipant::create(const DdsConfig& cfg) {
     const Status domain = acquire_domain(cfg.domain_id, cfg.config_xml);
     if (!domain) return Error{domain.error()};
+    // The participant's lease (SPDP): how long peers keep it after its last message.
+    dds_qos_t* qos = dds_create_qos();
+    dds_qset_liveliness(qos, DDS_LIVELINESS_AUTOMATIC,
+                        static_cast<dds_duration_t>(cfg.lease_duration_s * 1e9));
     const dds_entity_t pp =
-        dds_create_participant(static_cast<dds_domainid_t>(cfg.domain_id), nullptr, nullptr);
+        dds_create_participant(static_cast<dds_domainid_t>(cfg.domain_id), qos, nullptr);
+    dds_delete_qos(qos);
     if (pp < 0) {
         release_domain(cfg.domain_id);
         return Error{dds_error(
@@ -55,6 +60,13 @@ Expected<DdsParticipant> DdsParticipant::create(const DdsConfig& cfg) {
     auto impl = std::make_shared<Impl>();
     impl->domain_id = cfg.domain_id;
     impl->handle = pp;
+    if (cfg.ros2_graph) {
+        impl->ros2_graph = true;
+        impl->node_name = cfg.node_name;
+        impl->node_namespace = cfg.node_namespace;
+        const Status graph = impl->start_graph();
+        if (!graph) return Error{graph.error()};
+    }
     return DdsParticipant(std::move(impl));
 }
 

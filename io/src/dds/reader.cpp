@@ -45,6 +45,7 @@ struct DdsReader<Msg>::Impl {
     Impl(const Impl&) = delete;
     Impl& operator=(const Impl&) = delete;
     ~Impl() {
+        if (reader > 0 && participant) participant->remove_endpoint(reader, true);
         // Deleting the reader waits for a running listener callback to return.
         if (reader > 0) dds_delete(reader);
         if (topic_handle > 0) dds_delete(topic_handle);
@@ -131,6 +132,9 @@ Expected<DdsReader<Msg>> DdsReader<Msg>::create(const DdsParticipant& participan
     }
 
     dds_qos_t* q = make_qos(qos, false);
+    if (impl->participant->ros2_graph) {
+        dds_detail::set_type_hash_user_data(q, Impl::W::desc()->m_typename);
+    }
     dds_listener_t* listener = dds_create_listener(impl.get());
     dds_lset_data_available(listener, &Impl::on_data_available);
     const dds_entity_t rd =
@@ -141,6 +145,7 @@ Expected<DdsReader<Msg>> DdsReader<Msg>::create(const DdsParticipant& participan
         return Error{dds_error(("creating a DDS reader on \"" + topic + "\"").c_str(), rd)};
     }
     impl->reader = rd;
+    impl->participant->add_endpoint(rd, true);
     // Samples that arrived between creation and now (transient-local history) may have been
     // signalled before the listener saw them: take them once.
     impl->take_all(rd);

@@ -31,6 +31,7 @@ struct DdsWriter<Msg>::Impl {
     Impl(const Impl&) = delete;
     Impl& operator=(const Impl&) = delete;
     ~Impl() {
+        if (writer > 0 && participant) participant->remove_endpoint(writer, false);
         if (writer > 0) dds_delete(writer);
         if (topic_handle > 0) dds_delete(topic_handle);
     }
@@ -47,6 +48,9 @@ Expected<DdsWriter<Msg>> DdsWriter<Msg>::create(const DdsParticipant& participan
     if (!t) return Error{t.error()};
     impl->topic_handle = *t;
     dds_qos_t* q = make_qos(qos, true);
+    if (impl->participant->ros2_graph) {
+        dds_detail::set_type_hash_user_data(q, Impl::W::desc()->m_typename);
+    }
     const dds_entity_t wr =
         dds_create_writer(impl->participant->handle, impl->topic_handle, q, nullptr);
     dds_delete_qos(q);
@@ -54,6 +58,7 @@ Expected<DdsWriter<Msg>> DdsWriter<Msg>::create(const DdsParticipant& participan
         return Error{dds_error(("creating a DDS writer on \"" + topic + "\"").c_str(), wr)};
     }
     impl->writer = wr;
+    impl->participant->add_endpoint(wr, false);
     return DdsWriter(std::move(impl));
 }
 

@@ -38,6 +38,17 @@ struct DdsConfig {
     std::size_t tf_depth = 100;    // keep-last transforms
     std::size_t health_depth = 1;  // transient-local: a late subscriber gets the last state
 
+    // Liveliness: peers drop this participant this long after its last message (a crash, a
+    // cable pulled); a clean exit says goodbye at once. Cyclone's own default is 10 s.
+    double lease_duration_s = 3.0;
+
+    // The ROS 2 graph (io/src/dds/README.md): announce the participant as ROS 2 node
+    // node_namespace/node_name on ros_discovery_info and put `typehash=RIHS01_...;` in each
+    // endpoint's USER_DATA, so ROS 2 tools list the node and check its types.
+    bool ros2_graph = true;
+    std::string node_name = "plumbd";
+    std::string node_namespace = "/";
+
     // Outputs the daemon publishes (the registered cloud's rate is service.cloud_every_n).
     bool publish_odom = true;
     bool publish_health = true;
