@@ -157,7 +157,7 @@ TEST(ConfigDds, KeyListingHasTheSection) {
             EXPECT_EQ(k.expected, "an integer in [0, 232]");
         }
     }
-    EXPECT_EQ(n, 19);
+    EXPECT_EQ(n, 23);  // 19 + lease_duration_s, ros2_graph, node_name, node_namespace
 }
 
 }  // namespace
