@@ -44,6 +44,28 @@ target_include_directories(plumb_fastdds_types SYSTEM PUBLIC ${_gen})
 target_link_libraries(plumb_fastdds_types PUBLIC fastrtps fastcdr)
 target_compile_options(plumb_fastdds_types PRIVATE -w)  # generated code
 
+# The same IDL with type objects (fastddsgen -typeobject): a writer of these announces XTypes
+# TypeInformation, which Cyclone 0.10.2 refuses. Its own program, since the generated classes
+# have the same names as the plain ones. Built without optimisation: it only has to run.
+set(_gen_to ${CMAKE_CURRENT_BINARY_DIR}/fastdds_gen_typeobject)
+set(_to_names builtin_interfaces std_msgs geometry_msgs sensor_msgs)
+set(_to_idl "")
+set(_to_srcs "")
+foreach(n ${_to_names})
+  list(APPEND _to_idl ${PROJECT_SOURCE_DIR}/io/idl/${n}.idl)
+  list(APPEND _to_srcs ${_gen_to}/${n}.cxx ${_gen_to}/${n}PubSubTypes.cxx ${_gen_to}/${n}TypeObject.cxx)
+endforeach()
+add_custom_command(OUTPUT ${_to_srcs}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${_gen_to}
+  COMMAND ${PLUMB_FASTDDSGEN} -typeobject -replace -d ${_gen_to} -I ${PROJECT_SOURCE_DIR}/io/idl
+    ${_to_idl} > ${_gen_to}/fastddsgen.log
+  DEPENDS ${_to_idl}
+  COMMENT "fastddsgen -typeobject: Fast DDS types with type objects from io/idl")
+add_executable(fastdds_typeinfo_probe ${CMAKE_CURRENT_LIST_DIR}/typeinfo_probe.cpp ${_to_srcs})
+target_include_directories(fastdds_typeinfo_probe SYSTEM PRIVATE ${_gen_to})
+target_link_libraries(fastdds_typeinfo_probe PRIVATE fastrtps fastcdr)
+target_compile_options(fastdds_typeinfo_probe PRIVATE -O0 -w)
+
 add_executable(fastdds_interop_test ${CMAKE_CURRENT_LIST_DIR}/fastdds_interop_test.cpp)
 target_link_libraries(fastdds_interop_test PRIVATE plumb_fastdds_types plumb_io_bag plumb_io_dds
   plumb_io
@@ -53,6 +75,6 @@ target_compile_definitions(fastdds_interop_test PRIVATE
   PLUMB_SHARED_TESTDATA="${PLUMB_SHARED_TESTDATA}"
   PLUMB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PLUMB_BINARY_DIR="${PROJECT_BINARY_DIR}")
-add_dependencies(fastdds_interop_test plumb plumbd)
+add_dependencies(fastdds_interop_test plumb plumbd fastdds_typeinfo_probe)
 gtest_discover_tests(fastdds_interop_test DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 300 WORKING_DIRECTORY ${PROJECT_BINARY_DIR} LABELS fastdds)

@@ -638,6 +638,31 @@ TEST_F(FastDdsInterop, KilledPlumbdIsDroppedAfterItsLease) {
     EXPECT_EQ(matched(health_r), 0);
 }
 
+// Fast DDS endpoints that announce XTypes TypeInformation (type objects registered) are matched
+// by Fast DDS but refused whole by Cyclone 0.10.2, so no data would ever flow: plumbd must say
+// so, naming the remote vendor, instead of waiting in silence.
+TEST_F(FastDdsInterop, TypeInformationEndpointIsReportedNotSilentlyIgnored) {
+    const std::string probe = std::string(PLUMB_BINARY_DIR) + "/tests/fastdds_typeinfo_probe";
+    ASSERT_EQ(access(probe.c_str(), X_OK), 0) << probe << " is not built";
+    const std::string cfg = write_config(dir_, "");
+    plumb::test::PlumbdProcess plumbd({"--config", cfg}, dir_ + "/plumbd.log");
+    ASSERT_TRUE(plumbd.started());
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    ASSERT_EQ(run_shell(probe + " 4 > " + dir_ + "/probe.log 2>&1"), 0)
+        << read_text(dir_ + "/probe.log");
+    EXPECT_EQ(plumbd.stop(SIGTERM, 10.0), 0) << plumbd.log();
+    const std::string log = plumbd.log();
+    // Fast DDS believes it matched plumbd's IMU reader ...
+    EXPECT_NE(read_text(dir_ + "/probe.log").find("matched 1"), std::string::npos)
+        << read_text(dir_ + "/probe.log");
+    // ... plumbd received nothing and said why.
+    EXPECT_NE(log.find("pid 75 (TYPE_INFORMATION)"), std::string::npos) << log;
+    EXPECT_NE(log.find("plumb: WARNING: a remote DDS endpoint of eProsima Fast DDS (vendor id "
+                       "1.15) is ignored: its discovery data carries XTypes TypeInformation"),
+              std::string::npos)
+        << log;
+}
+
 std::int64_t realtime_ns() {
     timespec ts{};
     clock_gettime(CLOCK_REALTIME, &ts);

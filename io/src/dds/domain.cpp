@@ -1,6 +1,9 @@
 // The domain registry. Cyclone creates a domain once per process; participants of the same id
 // share it. The registry remembers which XML created it, so a second participant asking for
 // another XML gets an error instead of silently running with the first one's settings.
+#include <atomic>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -28,9 +31,55 @@ std::map<int, DomainEntry>& domains() {
     return d;
 }
 
+std::atomic<std::uint64_t> g_type_information_drops{0};
+
+const char* vendor_name(unsigned major, unsigned minor) {
+    if (major != 1) return "unknown vendor";
+    switch (minor) {
+        case 1:
+            return "RTI Connext DDS";
+        case 3:
+            return "OpenDDS";
+        case 15:
+            return "eProsima Fast DDS";
+        case 16:
+            return "Eclipse Cyclone DDS";
+        default:
+            return "another DDS";
+    }
+}
+
+// Cyclone's log messages (warnings and errors; the trace has its own sink) go to stderr as
+// before, and one Cyclone cannot tell well is explained: discovery data of a remote endpoint
+// refused for its TypeInformation parameter. Cyclone logs "invalid parameter list (vendor 1.15,
+// version 2.3): pid 75 (TYPE_INFORMATION) invalid, ..." and then drops the whole endpoint.
+void log_sink(void*, const dds_log_data_t* d) {
+    std::fwrite(d->message, 1, d->size, stderr);
+    const char* m = d->message;
+    if (std::strstr(m, "(TYPE_INFORMATION)") == nullptr ||
+        std::strstr(m, "invalid parameter list") == nullptr) {
+        return;
+    }
+    unsigned major = 0;
+    unsigned minor = 0;
+    const char* v = std::strstr(m, "(vendor ");
+    if (v == nullptr || std::sscanf(v, "(vendor %u.%u", &major, &minor) != 2) major = minor = 0;
+    const std::uint64_t n = g_type_information_drops.fetch_add(1) + 1;
+    std::fprintf(stderr,
+                 "plumb: WARNING: a remote DDS endpoint of %s (vendor id %u.%u) is ignored: its "
+                 "discovery data carries XTypes TypeInformation (PID 0x75), which Cyclone DDS "
+                 "0.10.2 cannot parse, so it never matches plumb and none of its data arrives "
+                 "(%llu such endpoints so far). On the remote side, publish types without type "
+                 "objects (fastddsgen without -typeobject, no dynamic types) or turn off sending "
+                 "type information (io/src/dds/README.md, \"Fast DDS peers\").\n",
+                 vendor_name(major, minor), major, minor, static_cast<unsigned long long>(n));
+}
+
 }  // namespace
 
 Status acquire_domain(int domain_id, const std::string& config_xml) {
+    static std::once_flag sink_once;
+    std::call_once(sink_once, [] { dds_set_log_sink(&log_sink, nullptr); });
     const std::lock_guard<std::mutex> lock(domain_mutex());
     auto it = domains().find(domain_id);
     if (it != domains().end()) {
@@ -79,3 +128,7 @@ void release_domain(int domain_id) {
 }
 
 }  // namespace plumb::io::dds_detail
+
+namespace plumb::io {
+std::uint64_t dds_type_information_drops() { return dds_detail::g_type_information_drops.load(); }
+}  // namespace plumb::io

@@ -163,6 +163,13 @@ class DdsWriter {
     std::unique_ptr<Impl> impl_;
 };
 
+// Remote endpoints whose discovery data Cyclone DDS refused because it carries XTypes
+// TypeInformation (PID 0x75, which Fast DDS sends for types with type objects:
+// fastddsgen -typeobject, dynamic types) since this process started. Cyclone 0.10.2 drops such
+// an endpoint whole: it never matches and its data never arrives. Each one is also reported on
+// stderr with a warning naming the remote vendor (io/src/dds/README.md, "Fast DDS peers").
+std::uint64_t dds_type_information_drops();
+
 // `msg` serialised exactly as a DdsWriter<Msg> puts it on the wire: the 4-byte encapsulation
 // header (00 01 00 00: plain CDR, little endian) then the CDR body. Goes through a writer and a
 // reader of a private topic of `participant`, so it is slow: for wire-compatibility tests and
