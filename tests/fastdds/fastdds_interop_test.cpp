@@ -657,7 +657,7 @@ TEST_F(FastDdsInterop, TypeInformationEndpointIsReportedNotSilentlyIgnored) {
         << read_text(dir_ + "/probe.log");
     // ... plumbd received nothing and said why.
     EXPECT_NE(log.find("pid 75 (TYPE_INFORMATION)"), std::string::npos) << log;
-    EXPECT_NE(log.find("plumb: WARNING: a remote DDS endpoint of eProsima Fast DDS (vendor id "
+    EXPECT_NE(log.find("\nplumb: WARNING: a remote DDS endpoint of eProsima Fast DDS (vendor id "
                        "1.15) is ignored: its discovery data carries XTypes TypeInformation"),
               std::string::npos)
         << log;

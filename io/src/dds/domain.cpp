@@ -3,7 +3,6 @@
 // another XML gets an error instead of silently running with the first one's settings.
 #include <atomic>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -50,20 +49,25 @@ const char* vendor_name(unsigned major, unsigned minor) {
 }
 
 // Cyclone's log messages (warnings and errors; the trace has its own sink) go to stderr as
-// before, and one Cyclone cannot tell well is explained: discovery data of a remote endpoint
-// refused for its TypeInformation parameter. Cyclone logs "invalid parameter list (vendor 1.15,
-// version 2.3): pid 75 (TYPE_INFORMATION) invalid, ..." and then drops the whole endpoint.
+// before, one a line, and one that Cyclone cannot make clear is explained: discovery data of a
+// remote endpoint refused for its TypeInformation parameter. Cyclone logs "invalid parameter
+// list (vendor 1.15, version 2.3): pid 75 (TYPE_INFORMATION) invalid, input = ..." and then
+// drops the whole endpoint.
 void log_sink(void*, const dds_log_data_t* d) {
-    std::fwrite(d->message, 1, d->size, stderr);
-    const char* m = d->message;
-    if (std::strstr(m, "(TYPE_INFORMATION)") == nullptr ||
-        std::strstr(m, "invalid parameter list") == nullptr) {
+    const std::string m(d->message, d->size);
+    std::fputs(m.c_str(), stderr);
+    if (m.empty() || m.back() != '\n') std::fputc('\n', stderr);
+    if (m.find("(TYPE_INFORMATION)") == std::string::npos ||
+        m.find("invalid parameter list") == std::string::npos) {
         return;
     }
     unsigned major = 0;
     unsigned minor = 0;
-    const char* v = std::strstr(m, "(vendor ");
-    if (v == nullptr || std::sscanf(v, "(vendor %u.%u", &major, &minor) != 2) major = minor = 0;
+    const std::size_t v = m.find("(vendor ");
+    if (v == std::string::npos ||
+        std::sscanf(m.c_str() + v, "(vendor %u.%u", &major, &minor) != 2) {
+        major = minor = 0;
+    }
     const std::uint64_t n = g_type_information_drops.fetch_add(1) + 1;
     std::fprintf(stderr,
                  "plumb: WARNING: a remote DDS endpoint of %s (vendor id %u.%u) is ignored: its "
