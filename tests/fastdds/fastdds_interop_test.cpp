@@ -661,6 +661,11 @@ TEST_F(FastDdsInterop, TypeInformationEndpointIsReportedNotSilentlyIgnored) {
                        "1.15) is ignored: its discovery data carries XTypes TypeInformation"),
               std::string::npos)
         << log;
+    // The candidates named: the probe's participant.
+    EXPECT_NE(log.find("Remote participants (the endpoint belongs to one of them): "
+                       "\"plumb_typeinfo_probe\" ("),
+              std::string::npos)
+        << log;
 }
 
 std::int64_t realtime_ns() {

@@ -2,7 +2,10 @@
 // share it. The registry remembers which XML created it, so a second participant asking for
 // another XML gets an error instead of silently running with the first one's settings.
 #include <atomic>
+#include <chrono>
+#include <cinttypes>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -31,6 +34,70 @@ std::map<int, DomainEntry>& domains() {
 }
 
 std::atomic<std::uint64_t> g_type_information_drops{0};
+
+// Remote participants as Cyclone discovered them (DCPSParticipant), so the warning below can
+// name the candidates: Cyclone's message carries no GUID.
+struct RemotePeer {
+    std::string name;  // PID_ENTITY_NAME, when the peer sends one (Fast DDS does)
+    std::chrono::steady_clock::time_point seen;
+};
+std::mutex& peers_mutex() {
+    static std::mutex m;
+    return m;
+}
+std::map<std::string, RemotePeer>& peers() {  // by GUID, hex
+    static std::map<std::string, RemotePeer> p;
+    return p;
+}
+
+std::string guid_hex(const dds_guid_t& g) {
+    char text[40];
+    for (int i = 0; i < 16; ++i) std::snprintf(text + 2 * i, 3, "%02x", g.v[i]);
+    return text;
+}
+
+// Listener on a participant's DCPSParticipant builtin reader; `arg` is that participant.
+void on_participant_data(dds_entity_t reader, void* arg) {
+    const auto self = static_cast<dds_entity_t>(reinterpret_cast<std::intptr_t>(arg));
+    dds_guid_t own{};
+    const bool have_own = dds_get_guid(self, &own) == DDS_RETCODE_OK;
+    void* samples[8] = {};
+    dds_sample_info_t infos[8];
+    for (;;) {
+        const dds_return_t n = dds_take(reader, samples, infos, 8, 8);
+        if (n <= 0) break;
+        for (dds_return_t i = 0; i < n; ++i) {
+            const auto* p = static_cast<const dds_builtintopic_participant_t*>(samples[i]);
+            if (have_own && std::memcmp(p->key.v, own.v, 12) == 0) continue;
+            const std::string key = guid_hex(p->key);
+            const std::lock_guard<std::mutex> lock(peers_mutex());
+            if (infos[i].instance_state != DDS_IST_ALIVE) {
+                peers().erase(key);
+                continue;
+            }
+            if (!infos[i].valid_data) continue;
+            char* name = nullptr;
+            RemotePeer& peer = peers()[key];
+            if (p->qos != nullptr && dds_qget_entity_name(p->qos, &name) && name != nullptr) {
+                peer.name = name;
+            }
+            if (name != nullptr) dds_free(name);
+            peer.seen = std::chrono::steady_clock::now();
+        }
+        dds_return_loan(reader, samples, n);
+    }
+}
+
+// "'name' (guid), ..." of the remote participants known now.
+std::string known_peers() {
+    const std::lock_guard<std::mutex> lock(peers_mutex());
+    std::string out;
+    for (const auto& [guid, peer] : peers()) {
+        if (!out.empty()) out += ", ";
+        out += "\"" + peer.name + "\" (" + guid + ")";
+    }
+    return out.empty() ? "none known" : out;
+}
 
 const char* vendor_name(unsigned major, unsigned minor) {
     if (major != 1) return "unknown vendor";
@@ -75,11 +142,22 @@ void log_sink(void*, const dds_log_data_t* d) {
                  "0.10.2 cannot parse, so it never matches plumb and none of its data arrives "
                  "(%llu such endpoints so far). On the remote side, publish types without type "
                  "objects (fastddsgen without -typeobject, no dynamic types) or turn off sending "
-                 "type information (io/src/dds/README.md, \"Fast DDS peers\").\n",
-                 vendor_name(major, minor), major, minor, static_cast<unsigned long long>(n));
+                 "type information (io/src/dds/README.md, \"Fast DDS peers\"). Remote "
+                 "participants (the endpoint belongs to one of them): %s.\n",
+                 vendor_name(major, minor), major, minor, static_cast<unsigned long long>(n),
+                 known_peers().c_str());
 }
 
 }  // namespace
+
+void watch_remote_participants(dds_entity_t participant) {
+    dds_listener_t* l =
+        dds_create_listener(reinterpret_cast<void*>(static_cast<std::intptr_t>(participant)));
+    dds_lset_data_available(l, &on_participant_data);
+    // Deleted with the participant; without it the warning just names no candidates.
+    (void)dds_create_reader(participant, DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, l);
+    dds_delete_listener(l);
+}
 
 Status acquire_domain(int domain_id, const std::string& config_xml) {
     static std::once_flag sink_once;

@@ -21,6 +21,9 @@ std::string dds_error(const char* what, dds_return_t rc);
 // Each participant holds its domain once (domain.cpp): the last one out deletes it.
 Status acquire_domain(int domain_id, const std::string& config_xml);
 void release_domain(int domain_id);
+// Keeps the remote participants `participant` discovers (names, GUIDs) for the log sink's
+// TypeInformation warning (domain.cpp).
+void watch_remote_participants(dds_entity_t participant);
 
 // Cyclone QoS for `q` (qos.cpp); the caller deletes it with dds_delete_qos.
 dds_qos_t* make_qos(const DdsQos& q, bool for_writer);

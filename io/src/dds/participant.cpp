@@ -60,6 +60,7 @@ Expected<DdsParticipant> DdsParticipant::create(const DdsConfig& cfg) {
     auto impl = std::make_shared<Impl>();
     impl->domain_id = cfg.domain_id;
     impl->handle = pp;
+    dds_detail::watch_remote_participants(pp);
     if (cfg.ros2_graph) {
         impl->ros2_graph = true;
         impl->node_name = cfg.node_name;
