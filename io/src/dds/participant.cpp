@@ -47,14 +47,18 @@ Expected<DdsParticipant> DdsParticipant::create(const DdsConfig& cfg) {
     if (secured) {
         const Status files = check_dds_enclave(cfg.security_enclave);
         if (!files) return Error{files.error()};
-        dds_detail::install_security_log_sink();
     }
     const Status domain = acquire_domain(cfg.domain_id, cfg.config_xml);
     if (!domain) return Error{domain.error()};
+    // The participant's lease (SPDP): how long peers keep it after its last message; with an
+    // enclave, also the DDS Security properties.
     dds_qos_t* qos = dds_detail::make_participant_qos(cfg);
+    if (qos == nullptr) qos = dds_create_qos();
+    dds_qset_liveliness(qos, DDS_LIVELINESS_AUTOMATIC,
+                        static_cast<dds_duration_t>(cfg.lease_duration_s * 1e9));
     const dds_entity_t pp =
         dds_create_participant(static_cast<dds_domainid_t>(cfg.domain_id), qos, nullptr);
-    if (qos != nullptr) dds_delete_qos(qos);
+    dds_delete_qos(qos);
     if (pp < 0) {
         release_domain(cfg.domain_id);
         std::string what = "creating a DDS participant in domain " + std::to_string(cfg.domain_id);
@@ -67,6 +71,14 @@ Expected<DdsParticipant> DdsParticipant::create(const DdsConfig& cfg) {
     auto impl = std::make_shared<Impl>();
     impl->domain_id = cfg.domain_id;
     impl->handle = pp;
+    dds_detail::watch_remote_participants(pp);
+    if (cfg.ros2_graph) {
+        impl->ros2_graph = true;
+        impl->node_name = cfg.node_name;
+        impl->node_namespace = cfg.node_namespace;
+        const Status graph = impl->start_graph();
+        if (!graph) return Error{graph.error()};
+    }
     return DdsParticipant(std::move(impl));
 }
 

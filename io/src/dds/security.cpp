@@ -2,9 +2,9 @@
 // record of remote participants that Cyclone's security plugins refused.
 //
 // Cyclone reports a refused handshake or permissions check only as a warning in its log, and
-// only on the side that refuses. plumb installs its own log sink: every Cyclone log line still
-// goes to stderr as before, and the lines that say a remote participant was refused are also
-// counted by reason and kept (bounded) for the service to report.
+// only on the side that refuses. plumb's log sink (domain.cpp) hands every warning and error to
+// note_security_log_line: the lines that say a remote participant was refused are counted by
+// reason and kept (bounded) for the service to report.
 #include <dds/dds.h>
 #include <dds/security/dds_security_api_defs.h>
 #include <unistd.h>
@@ -144,21 +144,6 @@ void note_line(const char* text, std::size_t size) {
     record_refusal(reason, std::move(remote), std::move(line));
 }
 
-// Cyclone's log and trace lines, as its default sink writes them, on stderr (where plumb's
-// configurations send them: the daemon's journal); warnings and errors are also read for
-// refusals. The same function is both sinks, so Cyclone writes each line once.
-void log_sink(void* /*arg*/, const dds_log_data_t* data) {
-    if (data == nullptr || data->message == nullptr) return;
-    const char* with_header = data->message - data->hdrsize;
-    std::fwrite(with_header, 1, data->size + data->hdrsize, stderr);
-    std::fputc('\n', stderr);
-    if ((data->priority & (DDS_LC_WARNING | DDS_LC_ERROR)) != 0) {
-        note_line(data->message, data->size);
-    }
-}
-
-std::once_flag g_sink_once;
-
 std::string file_uri(const std::string& dir, const char* name) {
     std::error_code ec;
     return "file:" + std::filesystem::absolute(std::filesystem::path(dir) / name, ec).string();
@@ -207,12 +192,7 @@ void note_dds_log_line_for_test(const std::string& line) { note_line(line.data()
 
 namespace dds_detail {
 
-void install_security_log_sink() {
-    std::call_once(g_sink_once, [] {
-        dds_set_log_sink(&log_sink, nullptr);
-        dds_set_trace_sink(&log_sink, nullptr);
-    });
-}
+void note_security_log_line(const char* text, std::size_t size) { note_line(text, size); }
 
 dds_qos_t* make_participant_qos(const DdsConfig& cfg) {
     if (cfg.security_enclave.empty()) return nullptr;

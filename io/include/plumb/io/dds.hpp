@@ -35,11 +35,15 @@ struct DdsQos {
     std::size_t depth = 10;        // keep-last history
 };
 
-// Issue 4's QoS, with the depths of `cfg`: IMU reliable keep-last imu_depth (1 kHz bursts lose
-// nothing); clouds reliable keep-last cloud_depth; odometry and tf reliable; health reliable
-// transient-local. Input readers follow cfg.input_best_effort.
+// The topics' QoS, with the depths of `cfg`. Input readers: IMU keep-last imu_depth, clouds
+// keep-last cloud_depth, best effort unless cfg.input_best_effort is false (a best-effort reader
+// matches the best-effort writers of ROS 2 drivers and reliable ones alike; a reliable reader
+// matches only reliable writers). Input writers (plumb play, the demo rig): the same depths,
+// always reliable. Odometry and tf reliable; health reliable transient-local.
 DdsQos dds_imu_qos(const DdsConfig& cfg);
 DdsQos dds_cloud_qos(const DdsConfig& cfg);
+DdsQos dds_imu_writer_qos(const DdsConfig& cfg);
+DdsQos dds_cloud_writer_qos(const DdsConfig& cfg);
 DdsQos dds_odom_qos(const DdsConfig& cfg);
 DdsQos dds_tf_qos(const DdsConfig& cfg);
 DdsQos dds_health_qos(const DdsConfig& cfg);
@@ -219,6 +223,13 @@ class DdsWriter {
     explicit DdsWriter(std::unique_ptr<Impl> impl);
     std::unique_ptr<Impl> impl_;
 };
+
+// Remote endpoints whose discovery data Cyclone DDS refused because it carries XTypes
+// TypeInformation (PID 0x75, which Fast DDS sends for types with type objects:
+// fastddsgen -typeobject, dynamic types) since this process started. Cyclone 0.10.2 drops such
+// an endpoint whole: it never matches and its data never arrives. Each one is also reported on
+// stderr with a warning naming the remote vendor (io/src/dds/README.md, "Fast DDS peers").
+std::uint64_t dds_type_information_drops();
 
 // `msg` serialised exactly as a DdsWriter<Msg> puts it on the wire: the 4-byte encapsulation
 // header (00 01 00 00: plain CDR, little endian) then the CDR body. Goes through a writer and a

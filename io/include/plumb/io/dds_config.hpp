@@ -30,9 +30,11 @@ struct DdsConfig {
     std::string world_frame = "odom";
     std::string body_frame = "imu_link";
 
-    // QoS (io/src/dds/README.md). Inputs are reliable unless a driver only offers best effort
-    // (ROS 2's SensorDataQoS): a reliable reader does not match a best-effort writer.
-    bool input_best_effort = false;
+    // QoS (io/src/dds/README.md). Input readers are best effort by default, so stock ROS 2
+    // drivers (SensorDataQoS, best effort) match as well as reliable writers; false makes them
+    // reliable: nothing lost that a repair could bring back, but best-effort writers no longer
+    // match (the tests that compare trajectories with replay use that over loopback).
+    bool input_best_effort = true;
     std::size_t imu_depth = 1000;  // keep-last samples: 1 s at 1 kHz, so bursts lose nothing
     std::size_t cloud_depth = 4;   // keep-last clouds; a stale scan is worth less than a new one
     std::size_t odom_depth = 100;  // keep-last poses
@@ -42,6 +44,17 @@ struct DdsConfig {
     // DDS Security: an SROS2 enclave directory (identity_ca.cert.pem, cert.pem, key.pem,
     // permissions_ca.cert.pem, governance.p7s, permissions.p7s); "": security off.
     std::string security_enclave;
+
+    // Liveliness: peers drop this participant this long after its last message (a crash, a
+    // cable pulled); a clean exit says goodbye at once. Cyclone's own default is 10 s.
+    double lease_duration_s = 3.0;
+
+    // The ROS 2 graph (io/src/dds/README.md): announce the participant as ROS 2 node
+    // node_namespace/node_name on ros_discovery_info and put `typehash=RIHS01_...;` in each
+    // endpoint's USER_DATA, so ROS 2 tools list the node and check its types.
+    bool ros2_graph = true;
+    std::string node_name = "plumbd";
+    std::string node_namespace = "/";
 
     // Outputs the daemon publishes (the registered cloud's rate is service.cloud_every_n).
     bool publish_odom = true;
