@@ -4,6 +4,8 @@
 //
 // Arguments: voxel size and filter size in mm, nearby cells, and (insert) capacity in cells.
 // Each knn iteration is one query, so the reported time per iteration is ns per query.
+// BM_Matcher (issue 19) times PointToPlane::search, the correspondence step of one IEKF
+// iterate, for the k-NN matcher and the maintained voxel planes on the same map and scans.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -13,6 +15,7 @@
 #include <random>
 #include <vector>
 
+#include "plumb/core/point_to_plane.hpp"
 #include "plumb/core/voxel_map.hpp"
 
 namespace plumb::bench {
@@ -140,6 +143,51 @@ void BM_VoxelMapInsertScan(benchmark::State& state) {
     state.counters["map_voxels"] = static_cast<double>(map.num_voxels());
     state.counters["evictions"] = static_cast<double>(map.evictions());
 }
+
+const char* const kMatcherNames[] = {"knn", "voxel_plane", "voxel_plane_knn"};
+
+// One search() over a 2,000-point scan per iteration: correspondences of a whole scan at one
+// iterate, k-NN + plane fit per point or the cell's maintained plane. The map and the scans
+// are the same for every matcher (same seeds); only MapConfig::matcher differs.
+void BM_Matcher(benchmark::State& state) {
+    std::mt19937 rng(7);
+    core::MapConfig config;
+    config.voxel_size_m = 1.0;
+    config.filter_size_map_m = 0.5;
+    config.nearby = 19;
+    config.matcher = kMatcherNames[state.range(0)];
+    core::VoxelMap map(config);
+    const double driven_m = build_map(&map, &rng);
+    std::vector<std::vector<Vec>> scans;
+    for (int s = 0; s < 20; ++s) {
+        const double x_m = driven_m * (0.25 + 0.5 * s / 20.0);
+        // Sensor-frame points of a sensor at (x_m, 0.3, 0): the iterate below places them.
+        std::vector<Vec> scan = sweep(x_m, 0.3, 63, kScanPoints, &rng);
+        for (Vec& p : scan) p -= Vec(static_cast<float>(x_m), 0.3F, 0.0F);
+        scans.push_back(std::move(scan));
+    }
+    core::PointToPlane matcher(core::UpdateConfig{}, kScanPoints);
+    std::size_t i = 0;
+    std::int64_t planes = 0;
+    for (auto _ : state) {
+        core::NavState x;
+        x.pos_world_m =
+            Eigen::Vector3d(driven_m * (0.25 + 0.5 * static_cast<double>(i) / 20.0), 0.3, 0.0);
+        matcher.search(x, scans[i].data(), scans[i].size(), map);
+        planes += matcher.planes_found();
+        if (++i == scans.size()) i = 0;
+    }
+    const auto iterations = static_cast<double>(state.iterations());
+    state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(kScanPoints));
+    state.counters["planes_frac"] =
+        static_cast<double>(planes) / (iterations * static_cast<double>(kScanPoints));
+    state.counters["map_points"] = static_cast<double>(map.num_points());
+}
+
+BENCHMARK(BM_Matcher)
+    ->ArgName("knn0_voxel1_both2")
+    ->DenseRange(0, 2)
+    ->Unit(benchmark::kMicrosecond);
 
 // {voxel_mm, filter_mm, nearby}: the brief's 0.5 m voxel (one point per cell with the
 // FAST-LIO2 0.5 m filter), a 0.1 m filter (denser cells), and the 1 m / 19-cell layout.

@@ -46,12 +46,25 @@ void PointToPlane::search(const NavState& x, const Eigen::Vector3f* points_lidar
     const auto max_dist = static_cast<float>(config_.max_match_dist_m);
     const Eigen::Matrix3d r_world_lidar = x.R_world_imu * x.R_imu_lidar;
     const Eigen::Vector3d t_world_lidar = x.R_world_imu * x.t_imu_lidar_m + x.pos_world_m;
+    const Matcher matcher = map.matcher();
     Neighbors nb;
+    CellPlane cell;
     for (std::size_t i = 0; i < count_; ++i) {
         Plane& plane = planes_[i];
         plane.valid = false;
         const Eigen::Vector3d p_world =
             r_world_lidar * points_lidar[i].cast<double>() + t_world_lidar;
+        if (matcher != Matcher::kKnn) {
+            // The plane the point's cell maintains: one probe, no search, no fit.
+            if (map.cell_plane(p_world.cast<float>(), &cell)) {
+                plane.normal_world = cell.normal_world;
+                plane.offset_m = cell.offset_m;
+                plane.valid = true;
+                ++planes_found_;
+                continue;
+            }
+            if (matcher == Matcher::kVoxelPlane) continue;
+        }
         map.knn(p_world.cast<float>(), k, max_dist, &nb);
         // FAST-LIO2: reject when fewer than k neighbours or the k-th is farther than the limit.
         if (nb.count < k) continue;

@@ -1,5 +1,6 @@
 #include "plumb/core/voxel_map.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -73,7 +74,23 @@ inline void prefetch_read(const void* p) noexcept {
     throw std::invalid_argument("VoxelMap: invalid MapConfig: " + what);
 }
 
+constexpr std::uint8_t kPlaneValid = 1U;
+constexpr std::uint8_t kPlaneDirty = 2U;
+
 }  // namespace
+
+bool parse_matcher(const std::string& name, Matcher* out) noexcept {
+    if (name == "knn") {
+        *out = Matcher::kKnn;
+    } else if (name == "voxel_plane") {
+        *out = Matcher::kVoxelPlane;
+    } else if (name == "voxel_plane_knn") {
+        *out = Matcher::kVoxelPlaneKnn;
+    } else {
+        return false;
+    }
+    return true;
+}
 
 VoxelMap::VoxelMap(const MapConfig& config) {
     if (!(std::isfinite(config.voxel_size_m) && config.voxel_size_m > 0.0)) {
@@ -95,6 +112,28 @@ VoxelMap::VoxelMap(const MapConfig& config) {
         invalid_config("nearby must be 1, 7, 19 or 27, got " + std::to_string(config.nearby));
     }
 
+    if (!parse_matcher(config.matcher, &matcher_)) {
+        invalid_config("matcher must be knn, voxel_plane or voxel_plane_knn, got '" +
+                       config.matcher + "'");
+    }
+    if (matcher_ != Matcher::kKnn) {
+        if (config.plane_min_points < 3) {
+            invalid_config("plane_min_points must be >= 3, got " +
+                           std::to_string(config.plane_min_points));
+        }
+        if (!(std::isfinite(config.plane_threshold_m) && config.plane_threshold_m > 0.0)) {
+            invalid_config("plane_threshold_m must be finite and > 0, got " +
+                           std::to_string(config.plane_threshold_m));
+        }
+        if (config.plane_max_points < config.plane_min_points) {
+            invalid_config("plane_max_points must be >= plane_min_points, got " +
+                           std::to_string(config.plane_max_points));
+        }
+    }
+    plane_min_points_ = config.plane_min_points;
+    plane_max_points_ = config.plane_max_points;
+    plane_threshold_m_ = config.plane_threshold_m;
+
     voxel_size_m_ = config.voxel_size_m;
     inv_voxel_size_ = 1.0 / config.voxel_size_m;
     if (config.filter_size_map_m > 0.0) {
@@ -114,6 +153,12 @@ VoxelMap::VoxelMap(const MapConfig& config) {
     cells_.resize(capacity_cells_);
     points_.resize(capacity_cells_ * static_cast<std::size_t>(max_points_per_cell_),
                    Eigen::Vector3f::Zero());
+    if (matcher_ != Matcher::kKnn) {
+        moments_.resize(capacity_cells_);
+        planes_.resize(capacity_cells_);
+        plane_flags_.resize(capacity_cells_);
+        dirty_cells_.resize(capacity_cells_);
+    }
     reset_storage();
 }
 
@@ -128,11 +173,21 @@ VoxelMap& VoxelMap::operator=(VoxelMap&& other) noexcept {
     filter_to_voxel_ = other.filter_to_voxel_;
     max_points_per_cell_ = other.max_points_per_cell_;
     nearby_ = other.nearby_;
+    matcher_ = other.matcher_;
+    plane_min_points_ = other.plane_min_points_;
+    plane_max_points_ = other.plane_max_points_;
+    plane_threshold_m_ = other.plane_threshold_m_;
     capacity_cells_ = std::exchange(other.capacity_cells_, 0);
     table_ = std::move(other.table_);
     table_mask_ = std::exchange(other.table_mask_, 0);
     cells_ = std::move(other.cells_);
     points_ = std::move(other.points_);
+    moments_ = std::move(other.moments_);
+    planes_ = std::move(other.planes_);
+    plane_flags_ = std::move(other.plane_flags_);
+    dirty_cells_ = std::move(other.dirty_cells_);
+    num_dirty_ = other.num_dirty_;
+    plane_refits_ = other.plane_refits_;
     num_cells_ = other.num_cells_;
     num_points_ = other.num_points_;
     evictions_ = other.evictions_;
@@ -143,6 +198,10 @@ VoxelMap& VoxelMap::operator=(VoxelMap&& other) noexcept {
     other.table_.clear();
     other.cells_.clear();
     other.points_.clear();
+    other.moments_.clear();
+    other.planes_.clear();
+    other.plane_flags_.clear();
+    other.dirty_cells_.clear();
     other.reset_storage();
     return *this;
 }
@@ -155,6 +214,9 @@ void VoxelMap::reset_storage() noexcept {
     invalid_points_ = 0;
     lru_head_ = kNone;
     lru_tail_ = kNone;
+    std::fill(plane_flags_.begin(), plane_flags_.end(), std::uint8_t{0});
+    num_dirty_ = 0;
+    plane_refits_ = 0;
 }
 
 void VoxelMap::clear() noexcept { reset_storage(); }
@@ -289,6 +351,88 @@ bool VoxelMap::sub_voxel_occupied(const std::int64_t sub[3]) const noexcept {
     return false;
 }
 
+void VoxelMap::mark_plane_dirty(std::uint32_t cell) noexcept {
+    std::uint8_t& flags = plane_flags_[cell];
+    if ((flags & kPlaneDirty) != 0) return;
+    flags |= kPlaneDirty;
+    dirty_cells_[num_dirty_++] = cell;  // each cell at most once: the queue never overflows
+}
+
+void VoxelMap::add_to_plane(std::uint32_t cell, const std::int32_t key[3], const Eigen::Vector3f& p,
+                            bool stored) noexcept {
+    CellMoments& m = moments_[cell];
+    bool changed = stored;  // a new stored point must pass the distance test too
+    if (m.count < static_cast<double>(plane_max_points_)) {
+        double d[3];
+        for (int a = 0; a < 3; ++a) {
+            d[a] = static_cast<double>(p[a]) - static_cast<double>(key[a]) * voxel_size_m_;
+            m.sum[a] += d[a];
+        }
+        m.outer[0] += d[0] * d[0];
+        m.outer[1] += d[0] * d[1];
+        m.outer[2] += d[0] * d[2];
+        m.outer[3] += d[1] * d[1];
+        m.outer[4] += d[1] * d[2];
+        m.outer[5] += d[2] * d[2];
+        m.count += 1.0;
+        changed = true;
+    }
+    if (changed) mark_plane_dirty(cell);
+}
+
+void VoxelMap::fit_cell_plane(std::uint32_t cell) noexcept {
+    const CellMoments& m = moments_[cell];
+    plane_flags_[cell] = 0;
+    ++plane_refits_;
+    if (m.count < static_cast<double>(plane_min_points_)) return;
+    const double inv_n = 1.0 / m.count;
+    const Eigen::Vector3d mean(m.sum[0] * inv_n, m.sum[1] * inv_n, m.sum[2] * inv_n);
+    Eigen::Matrix3d cov;
+    cov << m.outer[0], m.outer[1], m.outer[2], m.outer[1], m.outer[3], m.outer[4], m.outer[2],
+        m.outer[4], m.outer[5];
+    cov = cov * inv_n - mean * mean.transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+    eig.computeDirect(cov);
+    // The same line-like test as fit_plane (two small eigenvalues: no normal).
+    const Eigen::Vector3d values = eig.eigenvalues();
+    if (!(values(1) > 1e-6 * std::max(values(2), 1e-12))) return;
+    const Eigen::Vector3d n = eig.eigenvectors().col(0).normalized();
+    if (!n.allFinite()) return;
+    const CellMeta& meta = cells_[cell];
+    const Eigen::Vector3d corner(static_cast<double>(meta.x) * voxel_size_m_,
+                                 static_cast<double>(meta.y) * voxel_size_m_,
+                                 static_cast<double>(meta.z) * voxel_size_m_);
+    const double offset = -n.dot(corner + mean);
+    // FAST-LIO2's plane test on the points the cell stores: any one too far, no plane.
+    const std::uint32_t value = table_[probe(meta.x, meta.y, meta.z)].value;
+    const Eigen::Vector3f* pts = &points_[cell * static_cast<std::size_t>(max_points_per_cell_)];
+    for (std::uint32_t i = 0; i < (value & kCountMask); ++i) {
+        if (std::abs(n.dot(pts[i].cast<double>()) + offset) > plane_threshold_m_) return;
+    }
+    planes_[cell] = CellPlane{n, offset};
+    plane_flags_[cell] = kPlaneValid;
+}
+
+void VoxelMap::refit_dirty_planes() noexcept {
+    // Cells in the order their moments or points first changed in this insert(): a function of
+    // the insert sequence alone, and each fit reads only its own cell, so the planes are
+    // deterministic.
+    for (std::size_t i = 0; i < num_dirty_; ++i) fit_cell_plane(dirty_cells_[i]);
+    num_dirty_ = 0;
+}
+
+bool VoxelMap::cell_plane(const Eigen::Vector3f& query_world, CellPlane* out) const noexcept {
+    if (planes_.empty() || out == nullptr) return false;
+    std::int32_t key[3];
+    if (!grid_key(query_world, inv_voxel_size_, kMaxCellKey, key)) return false;
+    const std::uint32_t value = table_[probe(key[0], key[1], key[2])].value;
+    if (value == kEmpty) return false;
+    const std::uint32_t cell = value >> kCountBits;
+    if ((plane_flags_[cell] & kPlaneValid) == 0) return false;
+    *out = planes_[cell];
+    return true;
+}
+
 std::size_t VoxelMap::insert(const Eigen::Vector3f* points_world, std::size_t count) noexcept {
     if (capacity_cells_ == 0) return 0;  // moved-from
     if (points_world == nullptr) {
@@ -310,11 +454,18 @@ std::size_t VoxelMap::insert(const Eigen::Vector3f* points_world, std::size_t co
         }
         std::size_t slot = probe(key[0], key[1], key[2]);
         const bool exists = table_[slot].value != kEmpty;
+        const bool planes = !planes_.empty();
         if (exists) {
-            lru_touch(table_[slot].value >> kCountBits);
-            if ((table_[slot].value & kCountMask) >= max_count) continue;  // cell full
+            const std::uint32_t cell = table_[slot].value >> kCountBits;
+            lru_touch(cell);
+            if ((table_[slot].value & kCountMask) >= max_count ||  // cell full
+                (downsample && sub_voxel_occupied(sub))) {
+                if (planes) add_to_plane(cell, key, p, false);  // not stored, still seen
+                continue;
+            }
+        } else if (downsample && sub_voxel_occupied(sub)) {
+            continue;
         }
-        if (downsample && sub_voxel_occupied(sub)) continue;
 
         if (!exists) {
             std::uint32_t cell = 0;
@@ -333,15 +484,18 @@ std::size_t VoxelMap::insert(const Eigen::Vector3f* points_world, std::size_t co
             meta.y = key[1];
             meta.z = key[2];
             lru_push_front(cell);
+            if (planes) moments_[cell] = CellMoments{};  // a reused cell forgets its plane
         }
         Slot& target = table_[slot];
         const std::size_t index = static_cast<std::size_t>(target.value >> kCountBits) * stride +
                                   (target.value & kCountMask);
         points_[index] = p;
+        if (planes) add_to_plane(target.value >> kCountBits, key, p, true);
         ++target.value;
         ++num_points_;
         ++stored;
     }
+    if (num_dirty_ > 0) refit_dirty_planes();
     return stored;
 }
 

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cstdlib>
 #include <new>
+#include <string>
 
 #include "core/synthetic_rig.hpp"
 
@@ -35,11 +36,12 @@ struct RunSummary {
 
 // Feeds IMU at 200 Hz and a scan every 0.1 s for `duration_s`, polling after each event.
 RunSummary run(LayoutId layout, double duration_s, int warmup_scans = 30,
-               const ProxyConfig& proxy = ProxyConfig{}) {
+               const ProxyConfig& proxy = ProxyConfig{}, const std::string& matcher = "knn") {
     SyntheticRig imu_rig(42);
     SyntheticRig scan_rig(43);
     EstimatorConfig config = rig_config(imu_rig, layout);
     config.proxy = proxy;
+    config.map.matcher = matcher;
     Estimator est(config);
     RunSummary out;
     const double t_begin = 1.7e9;  // an absolute epoch, as real stamps are
@@ -110,6 +112,28 @@ TEST_P(ClosedLoop, ConvergesAndTracksWithinFiveCentimetres) {
     EXPECT_LT(s.final_pos_error_m, 0.05);
     EXPECT_LT(s.max_pos_error_m, 0.10);
     EXPECT_EQ(s.allocations_after_warmup, 0) << "heap allocations on the hot path";
+}
+
+// The maintained-plane matchers (issue 19) close the same loop, allocate nothing per scan
+// after warm-up, and repeat bit for bit.
+TEST(ClosedLoopMatcher, VoxelPlaneMatchersTrackWithoutAllocating) {
+    for (const char* matcher : {"voxel_plane", "voxel_plane_knn"}) {
+        SCOPED_TRACE(matcher);
+        const RunSummary s = run(LayoutId::kOnline, 20.0, 30, ProxyConfig{}, matcher);
+        std::printf(
+            "%-16s corrected %d, not converged %d, rejected %d, final error %.4f m, "
+            "max %.4f m\n",
+            matcher, s.corrected, s.not_converged, s.rejected, s.final_pos_error_m,
+            s.max_pos_error_m);
+        EXPECT_GE(s.corrected, 170);
+        EXPECT_EQ(s.rejected, 0);
+        EXPECT_LT(s.final_pos_error_m, 0.05);
+        EXPECT_LT(s.max_pos_error_m, 0.10);
+        EXPECT_EQ(s.allocations_after_warmup, 0) << "heap allocations on the hot path";
+        const RunSummary again = run(LayoutId::kOnline, 20.0, 30, ProxyConfig{}, matcher);
+        EXPECT_EQ(again.final_state.pos_world_m, s.final_state.pos_world_m);
+        EXPECT_EQ(again.final_state.R_world_imu, s.final_state.R_world_imu);
+    }
 }
 
 TEST_P(ClosedLoop, RemovedStatesStayBitExactRetainedStatesMove) {

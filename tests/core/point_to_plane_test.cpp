@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <string>
+#include <vector>
 
 #include "plumb/core/state.hpp"
 
@@ -17,7 +19,7 @@ struct PlaneMap {
     double c = -1.5;
     VoxelMap map;
 
-    PlaneMap() : map(make_config()) {
+    explicit PlaneMap(const std::string& matcher = "knn") : map(make_config(matcher)) {
         const Eigen::Vector3d a = n.unitOrthogonal();
         const Eigen::Vector3d b = n.cross(a);
         std::vector<Eigen::Vector3f> pts;
@@ -28,8 +30,9 @@ struct PlaneMap {
         }
         map.insert(pts.data(), pts.size());
     }
-    static MapConfig make_config() {
+    static MapConfig make_config(const std::string& matcher) {
         MapConfig m;
+        m.matcher = matcher;
         m.filter_size_map_m = 0.2;
         m.max_points_per_voxel = 40;
         return m;
@@ -119,6 +122,64 @@ TEST(PointToPlane, ScoreTestRejectsFarFromPlanePoints) {
 TEST(PointToPlane, NoNeighboursMeansNoPlane) {
     OnePointSearch one(Eigen::Vector3f(500.0F, 500.0F, 500.0F));
     EXPECT_EQ(one.m.planes_found(), 0);
+}
+
+// The same scan of points near the plane, searched with each matcher: every matcher finds the
+// plane for (nearly) every point and the normal equations agree, since on one plane the cell
+// planes and the per-query k-NN fits estimate the same n and c.
+TEST(PointToPlane, VoxelPlaneMatchersAgreeWithKnnOnAPlane) {
+    const NavState x = pose();
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> u(-8.0, 8.0);
+    std::normal_distribution<double> noise(0.0, 0.01);
+    const PlaneMap geometry;
+    const Eigen::Vector3d a = geometry.n.unitOrthogonal();
+    const Eigen::Vector3d b = geometry.n.cross(a);
+    std::vector<Eigen::Vector3f> scan;
+    for (int i = 0; i < 500; ++i) {
+        const Eigen::Vector3d w =
+            -geometry.c * geometry.n + u(rng) * a + u(rng) * b + noise(rng) * geometry.n;
+        const Eigen::Vector3d p_imu = x.R_world_imu.transpose() * (w - x.pos_world_m);
+        scan.push_back((x.R_imu_lidar.transpose() * (p_imu - x.t_imu_lidar_m)).cast<float>());
+    }
+    const UpdateConfig cfg;
+    NormalEquations reference;
+    for (const char* name : {"knn", "voxel_plane", "voxel_plane_knn"}) {
+        SCOPED_TRACE(name);
+        const PlaneMap pm(name);
+        PointToPlane m(cfg, scan.size());
+        m.search(x, scan.data(), scan.size(), pm.map);
+        EXPECT_GE(m.planes_found(), 495);
+        NormalEquations ne;
+        m.accumulate(x, true, &ne);
+        EXPECT_GE(ne.effective, 495);
+        // RMS residual: the 1 cm noise, whichever plane estimate.
+        EXPECT_NEAR(std::sqrt(ne.sum_sq_residual_m2 / ne.effective), 0.01, 0.002);
+        if (std::string(name) == "knn") {
+            reference = ne;
+        } else {
+            EXPECT_LT((ne.hth - reference.hth).norm(), 0.02 * reference.hth.norm());
+        }
+    }
+}
+
+TEST(PointToPlane, VoxelPlaneFindsNothingWhereTheCellHasNoPlaneButKnnFallbackDoes) {
+    // A point lifted off the plane until its own cell is empty: voxel_plane gives no plane
+    // there, voxel_plane_knn falls back to k-NN, which still reaches the plane's points.
+    const NavState x = pose();
+    const PlaneMap cells("voxel_plane");
+    const PlaneMap fallback("voxel_plane_knn");
+    PointToPlane m(UpdateConfig{}, 1);
+    double lifted_m = 0.0;
+    for (double offset_m = 0.3; offset_m < 1.5 && lifted_m == 0.0; offset_m += 0.05) {
+        const Eigen::Vector3f p = lidar_point_near_plane(cells, x, offset_m);
+        m.search(x, &p, 1, cells.map);
+        if (m.planes_found() == 0) lifted_m = offset_m;
+    }
+    ASSERT_GT(lifted_m, 0.0) << "no offset left the point's cell empty";
+    const Eigen::Vector3f p = lidar_point_near_plane(fallback, x, lifted_m);
+    m.search(x, &p, 1, fallback.map);
+    EXPECT_EQ(m.planes_found(), 1) << "offset " << lifted_m << " m";
 }
 
 TEST(FitPlane, RecoversPlaneAndRejectsOutliersAndLines) {

@@ -496,5 +496,174 @@ TEST(VoxelMapDeterminism, IdenticalInsertSequencesGiveIdenticalMaps) {
     }
 }
 
+// ---- Maintained cell planes (MapConfig::matcher voxel_plane, issue 19) ----
+
+MapConfig plane_config(std::size_t capacity = 1000) {
+    MapConfig config = make_config(1.0, 0.25, 20, capacity, 19);
+    config.matcher = "voxel_plane";
+    config.plane_min_points = 5;
+    config.plane_threshold_m = 0.1;
+    return config;
+}
+
+// Points of the plane z = 0.3 + 0.2 x over the cell [0, 1)^3, on the 0.25 m sub-voxel grid
+// (one per sub-voxel column, so downsampling keeps every one).
+std::vector<Vec> tilted_patch() {
+    std::vector<Vec> pts;
+    for (int i = 0; i < 4; ++i) {
+        for (int j = 0; j < 4; ++j) {
+            const float x = 0.125F + 0.25F * static_cast<float>(i);
+            const float y = 0.125F + 0.25F * static_cast<float>(j);
+            pts.emplace_back(x, y, 0.3F + 0.2F * x);
+        }
+    }
+    return pts;
+}
+
+TEST(VoxelMapPlanes, ACellKeepsThePlaneOfItsPoints) {
+    VoxelMap map(plane_config());
+    EXPECT_EQ(map.matcher(), Matcher::kVoxelPlane);
+    const std::vector<Vec> pts = tilted_patch();
+    ASSERT_EQ(map.insert(pts.data(), pts.size()), pts.size());
+    CellPlane plane;
+    ASSERT_TRUE(map.cell_plane(Vec(0.9F, 0.1F, 0.5F), &plane));
+    // n ~ (-0.2, 0, 1) / |.|, up to sign; every patch point on the plane.
+    const Eigen::Vector3d expected = Eigen::Vector3d(-0.2, 0.0, 1.0).normalized();
+    EXPECT_NEAR(std::abs(plane.normal_world.dot(expected)), 1.0, 1e-6);
+    for (const Vec& p : pts) {
+        EXPECT_NEAR(plane.normal_world.dot(p.cast<double>()) + plane.offset_m, 0.0, 1e-5);
+    }
+    EXPECT_EQ(map.plane_refits(), 1U);  // one cell changed, one fit
+    // The neighbouring cell holds nothing: no plane there, nor far away.
+    EXPECT_FALSE(map.cell_plane(Vec(1.5F, 0.5F, 0.5F), &plane));
+    EXPECT_FALSE(map.cell_plane(Vec(std::nanf(""), 0.5F, 0.5F), &plane));
+}
+
+TEST(VoxelMapPlanes, TooFewPointsOrACornerGiveNoPlane) {
+    VoxelMap map(plane_config());
+    const std::vector<Vec> pts = tilted_patch();
+    map.insert(pts.data(), 4);  // below plane_min_points
+    CellPlane plane;
+    EXPECT_FALSE(map.cell_plane(Vec(0.5F, 0.5F, 0.5F), &plane));
+    map.insert(pts.data() + 4, 1);  // the fifth point: now a plane
+    EXPECT_TRUE(map.cell_plane(Vec(0.5F, 0.5F, 0.5F), &plane));
+    // A wall through the same cell (x = 0.875): a corner, 0.1 m test fails, the plane is gone.
+    const std::vector<Vec> wall = {Vec(0.875F, 0.125F, 0.875F), Vec(0.875F, 0.625F, 0.875F)};
+    map.insert(wall.data(), wall.size());
+    EXPECT_FALSE(map.cell_plane(Vec(0.5F, 0.5F, 0.5F), &plane));
+}
+
+TEST(VoxelMapPlanes, OnlyChangedCellsAreRefittedAndDroppedPointsStillCount) {
+    MapConfig config = plane_config();
+    config.plane_max_points = 40;
+    VoxelMap map(config);
+    std::vector<Vec> pts = tilted_patch();
+    map.insert(pts.data(), pts.size());
+    ASSERT_EQ(map.plane_refits(), 1U);
+    CellPlane first;
+    ASSERT_TRUE(map.cell_plane(Vec(0.5F, 0.5F, 0.5F), &first));
+    // The same patch 1 cm higher: every sub-voxel is occupied, so nothing is stored, but the
+    // 16 points enter the moments (32 seen < 40): one refit, and the plane moved up 5 mm (the
+    // mean of the two patches).
+    std::vector<Vec> higher = pts;
+    for (Vec& p : higher) p.z() += 0.01F;
+    EXPECT_EQ(map.insert(higher.data(), higher.size()), 0U);
+    EXPECT_EQ(map.plane_refits(), 2U);
+    CellPlane second;
+    ASSERT_TRUE(map.cell_plane(Vec(0.5F, 0.5F, 0.5F), &second));
+    const Eigen::Vector3d on_first(0.5, 0.5, 0.4);  // z = 0.3 + 0.2 x
+    EXPECT_NEAR(std::abs(second.normal_world.dot(on_first) + second.offset_m),
+                0.005 * std::abs(second.normal_world.z()), 1e-5);
+    // 40 points seen after 8 more: the moments are frozen, the plane stays bit-identical.
+    map.insert(higher.data(), 8);
+    EXPECT_EQ(map.plane_refits(), 3U);
+    CellPlane frozen;
+    ASSERT_TRUE(map.cell_plane(Vec(0.5F, 0.5F, 0.5F), &frozen));
+    map.insert(higher.data(), higher.size());
+    EXPECT_EQ(map.plane_refits(), 3U);  // nothing changed: no refit
+    CellPlane after;
+    ASSERT_TRUE(map.cell_plane(Vec(0.5F, 0.5F, 0.5F), &after));
+    EXPECT_EQ(after.normal_world, frozen.normal_world);
+    EXPECT_EQ(after.offset_m, frozen.offset_m);
+    // The same patch three cells further: one new cell, one new fit.
+    for (Vec& p : pts) p.x() += 3.0F;
+    map.insert(pts.data(), pts.size());
+    EXPECT_EQ(map.plane_refits(), 4U);
+    EXPECT_TRUE(map.cell_plane(Vec(3.5F, 0.5F, 0.9F), &after));
+}
+
+TEST(VoxelMapPlanes, AnEvictedCellTakesItsPlaneAlong) {
+    VoxelMap map(plane_config(1));  // one cell: the second evicts the first
+    std::vector<Vec> pts = tilted_patch();
+    map.insert(pts.data(), pts.size());
+    CellPlane plane;
+    ASSERT_TRUE(map.cell_plane(Vec(0.5F, 0.5F, 0.5F), &plane));
+    for (Vec& p : pts) p.y() += 5.0F;
+    map.insert(pts.data(), 3);  // the pool's only cell now holds three points of another cell
+    EXPECT_FALSE(map.cell_plane(Vec(0.5F, 0.5F, 0.5F), &plane));
+    EXPECT_FALSE(map.cell_plane(Vec(0.5F, 5.5F, 0.5F), &plane));
+    map.insert(pts.data() + 3, pts.size() - 3);
+    EXPECT_TRUE(map.cell_plane(Vec(0.5F, 5.5F, 0.5F), &plane));
+    EXPECT_EQ(map.evictions(), 1U);
+    map.clear();
+    EXPECT_FALSE(map.cell_plane(Vec(0.5F, 5.5F, 0.5F), &plane));
+    EXPECT_EQ(map.plane_refits(), 0U);
+}
+
+TEST(VoxelMapPlanes, KnnMapsKeepNoPlanesAndBadPlaneConfigsAreRefused) {
+    VoxelMap knn_map(make_config(1.0, 0.25, 20, 100, 19));
+    const std::vector<Vec> pts = tilted_patch();
+    knn_map.insert(pts.data(), pts.size());
+    CellPlane plane;
+    EXPECT_FALSE(knn_map.cell_plane(Vec(0.5F, 0.5F, 0.5F), &plane));
+    EXPECT_EQ(knn_map.matcher(), Matcher::kKnn);
+
+    MapConfig bad = plane_config();
+    bad.matcher = "kdtree";
+    EXPECT_THROW(VoxelMap{bad}, std::invalid_argument);
+    bad = plane_config();
+    bad.plane_min_points = 2;
+    EXPECT_THROW(VoxelMap{bad}, std::invalid_argument);
+    bad = plane_config();
+    bad.plane_max_points = 4;  // below plane_min_points
+    EXPECT_THROW(VoxelMap{bad}, std::invalid_argument);
+    bad = plane_config();
+    bad.plane_threshold_m = 0.0;
+    EXPECT_THROW(VoxelMap{bad}, std::invalid_argument);
+    Matcher m = Matcher::kKnn;
+    EXPECT_TRUE(parse_matcher("voxel_plane_knn", &m));
+    EXPECT_EQ(m, Matcher::kVoxelPlaneKnn);
+    EXPECT_FALSE(parse_matcher("VOXEL_PLANE", &m));
+}
+
+TEST(VoxelMapPlanes, InsertAndPlaneQueriesNeverAllocateAndRepeatExactly) {
+    // A tilted ground (z = 0.1 x, 2 cm of noise) so that most cells hold a plane.
+    std::vector<Vec> cloud = random_cloud(21, 20000, 15.0F);
+    for (Vec& p : cloud) p.z() = 0.1F * p.x() + 0.001F * p.z();
+    const auto run_once = [&](std::size_t* allocations) {
+        VoxelMap map(plane_config(300));  // small: evictions happen too
+        std::vector<double> out;
+        out.reserve(4000);
+        CellPlane plane;
+        const std::size_t before = g_allocations.load();
+        for (int iter = 0; iter < 200; ++iter) {
+            const std::size_t offset = static_cast<std::size_t>(iter) * 100;
+            map.insert(cloud.data() + offset, 100);
+            for (int j = 0; j < 20; ++j) {
+                const bool found = map.cell_plane(cloud[(offset + 37 * j) % cloud.size()], &plane);
+                if (out.size() < out.capacity()) out.push_back(found ? plane.offset_m : -1.0);
+            }
+        }
+        *allocations = g_allocations.load() - before;
+        return out;
+    };
+    std::size_t allocations = 1;
+    const std::vector<double> a = run_once(&allocations);
+    EXPECT_EQ(allocations, 0U);
+    const std::vector<double> b = run_once(&allocations);
+    EXPECT_EQ(a, b);  // bit-identical
+    EXPECT_GT(std::count_if(a.begin(), a.end(), [](double v) { return v != -1.0; }), 1000);
+}
+
 }  // namespace
 }  // namespace plumb::core

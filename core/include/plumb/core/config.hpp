@@ -43,6 +43,15 @@ struct MapConfig {
     std::size_t capacity_voxels = 200000;  // cells held; least recently used evicted beyond
     double filter_size_map_m = 0.5;        // on-map downsampling grid (FAST-LIO2 filter_size_map)
     int nearby = 19;                       // neighbour cells searched: 1, 7, 19 or 27
+    // How a scan point finds its plane (issue 19), parsed by VoxelMap's constructor:
+    // knn: the k nearest map points over `nearby` cells, a plane fitted per query (FAST-LIO2);
+    // voxel_plane: the plane of the point's own cell, fitted to the moments of the first
+    // plane_max_points points inserted into it and refitted on insert while they change, so a
+    // query is one hash probe; voxel_plane_knn: that plane, else k-NN (a cell without one).
+    std::string matcher = "knn";
+    int plane_min_points = 5;        // points a cell must have seen before it has a plane
+    int plane_max_points = 32;       // points whose moments define the plane; later ones don't
+    double plane_threshold_m = 0.1;  // a stored point of the cell farther from it: no plane
 };
 
 struct UpdateConfig {

@@ -26,8 +26,10 @@ class PointToPlane {
   public:
     PointToPlane(const UpdateConfig& config, std::size_t max_points);
 
-    // k-NN and plane fit for every point at iterate `x` (the "re-search" of FAST-LIO2). Points
-    // beyond the capacity given at construction are ignored.
+    // The plane of every point at iterate `x` (the "re-search" of FAST-LIO2), as the map's
+    // matcher says: k-NN and plane fit (knn), the cell's maintained plane (voxel_plane), or
+    // that plane and k-NN where the cell has none (voxel_plane_knn). Points beyond the capacity
+    // given at construction are ignored.
     void search(const NavState& x, const Eigen::Vector3f* points_lidar, std::size_t count,
                 const VoxelMap& map) noexcept;
 

@@ -24,6 +24,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "plumb/core/config.hpp"
@@ -39,6 +40,21 @@ struct Neighbors {
     int count = 0;
     std::array<Eigen::Vector3f, kMaxNeighbors> points;
     std::array<float, kMaxNeighbors> dist2_m2{};
+};
+
+// How a scan point finds its plane (MapConfig::matcher).
+enum class Matcher : std::uint8_t {
+    kKnn,            // k-NN over the nearby cells and a plane fit per query
+    kVoxelPlane,     // the plane maintained by the point's cell
+    kVoxelPlaneKnn,  // that plane; k-NN where the cell has none
+};
+// Parses "knn", "voxel_plane", "voxel_plane_knn"; false for anything else.
+bool parse_matcher(const std::string& name, Matcher* out) noexcept;
+
+// A cell's maintained plane in the world frame: n . p + offset_m = 0, |n| = 1.
+struct CellPlane {
+    Eigen::Vector3d normal_world = Eigen::Vector3d::Zero();
+    double offset_m = 0.0;
 };
 
 class VoxelMap {
@@ -77,6 +93,21 @@ class VoxelMap {
     // order (const, safe from many threads).
     void knn(const Eigen::Vector3f& query_world, int k, float max_dist_m,
              Neighbors* out) const noexcept;
+
+    // With a voxel_plane matcher every cell keeps the moments (count, sum, sum of outer
+    // products) of the first plane_max_points valid points insert() gave it, stored or not
+    // (a point the downsampling drops still refines the plane), and the PCA plane of those
+    // moments: valid once plane_min_points points were seen, the neighbourhood is not
+    // line-like, and every point the cell stores lies within plane_threshold_m of it.
+    // insert() refits, at its end, the cells whose moments or points it changed.
+    // cell_plane() writes the plane of the cell containing `query_world` and returns true when
+    // that cell exists and holds a valid plane; false otherwise (also for a knn map, which
+    // maintains none). One hash probe, const, safe from many threads.
+    bool cell_plane(const Eigen::Vector3f& query_world, CellPlane* out) const noexcept;
+
+    Matcher matcher() const noexcept { return matcher_; }
+    // Cell plane fits done by insert() since clear() (voxel_plane matchers only).
+    std::size_t plane_refits() const noexcept { return plane_refits_; }
 
     std::size_t num_points() const noexcept { return num_points_; }
     std::size_t num_voxels() const noexcept { return num_cells_; }
@@ -131,6 +162,14 @@ class VoxelMap {
     std::uint32_t evict_lru() noexcept;
     // True when a stored point lies in the filter sub-voxel (sx, sy, sz).
     bool sub_voxel_occupied(const std::int64_t sub[3]) const noexcept;
+    // Adds p (in cell `key`) to the moments of `cell` while it has seen fewer than
+    // plane_max_points points, and queues the cell for the plane refit at the end of insert()
+    // when its moments or (p stored) its points changed.
+    void add_to_plane(std::uint32_t cell, const std::int32_t key[3], const Eigen::Vector3f& p,
+                      bool stored) noexcept;
+    void mark_plane_dirty(std::uint32_t cell) noexcept;
+    void fit_cell_plane(std::uint32_t cell) noexcept;
+    void refit_dirty_planes() noexcept;
     void reset_storage() noexcept;
 
     // Configuration, validated in the constructor.
@@ -142,12 +181,31 @@ class VoxelMap {
     int max_points_per_cell_ = 0;
     int nearby_ = 0;
     std::size_t capacity_cells_ = 0;
+    Matcher matcher_ = Matcher::kKnn;
+    int plane_min_points_ = 0;
+    double plane_threshold_m_ = 0.0;
 
     // Storage, sized once.
     std::vector<Slot> table_;  // power of two >= 2 * capacity_cells_
     std::size_t table_mask_ = 0;
     std::vector<CellMeta> cells_;          // capacity_cells_
     std::vector<Eigen::Vector3f> points_;  // capacity_cells_ * max_points_per_cell_
+    // Moments of the points a cell has seen, relative to its lower corner (precision).
+    struct CellMoments {
+        double count;
+        double sum[3];
+        double outer[6];  // xx, xy, xz, yy, yz, zz
+    };
+
+    // voxel_plane matchers only (empty for knn): per cell its moments, its plane, whether it
+    // is valid (bit 0) and queued for a refit (bit 1), and the queue of cells to refit.
+    int plane_max_points_ = 0;
+    std::vector<CellMoments> moments_;
+    std::vector<CellPlane> planes_;
+    std::vector<std::uint8_t> plane_flags_;
+    std::vector<std::uint32_t> dirty_cells_;
+    std::size_t num_dirty_ = 0;
+    std::size_t plane_refits_ = 0;
 
     // State.
     std::size_t num_cells_ = 0;  // cells in use; pool indices [0, num_cells_) until full
