@@ -149,10 +149,12 @@ TEST(PointToPlane, VoxelPlaneMatchersAgreeWithKnnOnAPlane) {
         const PlaneMap pm(name);
         PointToPlane m(cfg, scan.size());
         m.search(x, scan.data(), scan.size(), pm.map);
-        EXPECT_GE(m.planes_found(), 495);
+        // A cell the plane only clips at a corner holds fewer than 5 points: no plane there.
+        const int min_found = std::string(name) == "voxel_plane" ? 480 : 495;
+        EXPECT_GE(m.planes_found(), min_found);
         NormalEquations ne;
         m.accumulate(x, true, &ne);
-        EXPECT_GE(ne.effective, 495);
+        EXPECT_GE(ne.effective, min_found);
         // RMS residual: the 1 cm noise, whichever plane estimate.
         EXPECT_NEAR(std::sqrt(ne.sum_sq_residual_m2 / ne.effective), 0.01, 0.002);
         if (std::string(name) == "knn") {

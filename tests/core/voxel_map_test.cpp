@@ -547,8 +547,13 @@ TEST(VoxelMapPlanes, TooFewPointsOrACornerGiveNoPlane) {
     EXPECT_FALSE(map.cell_plane(Vec(0.5F, 0.5F, 0.5F), &plane));
     map.insert(pts.data() + 4, 1);  // the fifth point: now a plane
     EXPECT_TRUE(map.cell_plane(Vec(0.5F, 0.5F, 0.5F), &plane));
-    // A wall through the same cell (x = 0.875): a corner, 0.1 m test fails, the plane is gone.
-    const std::vector<Vec> wall = {Vec(0.875F, 0.125F, 0.875F), Vec(0.875F, 0.625F, 0.875F)};
+    // A wall through the same cell (x = 0.875, z 0.6 to 0.9): a corner, no plane fits every
+    // stored point within 0.1 m, the plane is gone.
+    std::vector<Vec> wall;
+    for (float y : {0.125F, 0.375F, 0.625F, 0.875F}) {
+        wall.emplace_back(0.875F, y, 0.625F);
+        wall.emplace_back(0.875F, y, 0.875F);
+    }
     map.insert(wall.data(), wall.size());
     EXPECT_FALSE(map.cell_plane(Vec(0.5F, 0.5F, 0.5F), &plane));
 }
@@ -637,11 +642,11 @@ TEST(VoxelMapPlanes, KnnMapsKeepNoPlanesAndBadPlaneConfigsAreRefused) {
 }
 
 TEST(VoxelMapPlanes, InsertAndPlaneQueriesNeverAllocateAndRepeatExactly) {
-    // A tilted ground (z = 0.1 x, 2 cm of noise) so that most cells hold a plane.
-    std::vector<Vec> cloud = random_cloud(21, 20000, 15.0F);
+    // A tilted ground (z = 0.1 x, 5 mm of noise) so that most cells hold a plane.
+    std::vector<Vec> cloud = random_cloud(21, 20000, 5.0F);
     for (Vec& p : cloud) p.z() = 0.1F * p.x() + 0.001F * p.z();
     const auto run_once = [&](std::size_t* allocations) {
-        VoxelMap map(plane_config(300));  // small: evictions happen too
+        VoxelMap map(plane_config(300));
         std::vector<double> out;
         out.reserve(4000);
         CellPlane plane;
