@@ -559,20 +559,6 @@ void VoxelMap::knn(const Eigen::Vector3f& query_world, int k, float max_dist_m,
         cells[static_cast<std::size_t>(num_cells++)] = CellRef{pts, count, box2};
     }
 
-    // Nearest cells first by their bound (insertion sort of at most 27, ties in offset order),
-    // so the k-th distance tightens early and phase 3 stops at the first cell beyond it. The
-    // result does not depend on the visiting order: it is the exact k nearest, ties broken by
-    // coordinates.
-    for (int c = 1; c < num_cells; ++c) {
-        const CellRef moving = cells[static_cast<std::size_t>(c)];
-        int j = c;
-        while (j > 0 && cells[static_cast<std::size_t>(j - 1)].box2 > moving.box2) {
-            cells[static_cast<std::size_t>(j)] = cells[static_cast<std::size_t>(j - 1)];
-            --j;
-        }
-        cells[static_cast<std::size_t>(j)] = moving;
-    }
-
     // Phase 3: exact k nearest over the resolved cells, nearest cells first.
     const float qx = query_world.x();
     const float qy = query_world.y();
@@ -583,7 +569,7 @@ void VoxelMap::knn(const Eigen::Vector3f& query_world, int k, float max_dist_m,
     float worst2 = bound2;  // a candidate must not be farther than this to enter
     for (int c = 0; c < num_cells; ++c) {
         const CellRef& cell = cells[static_cast<std::size_t>(c)];
-        if (cell.box2 > worst2) break;  // so is every later cell
+        if (cell.box2 > worst2) continue;
         for (std::uint32_t i = 0; i < cell.count; ++i) {
             const Eigen::Vector3f& p = cell.points[i];
             const float dx = p.x() - qx;
