@@ -67,3 +67,6 @@ if(PLUMB_BUILD_FUZZ)
   enable_testing()
   add_subdirectory(tests/fuzz ${CMAKE_BINARY_DIR}/fuzz)
 endif()
+
+# Debian package (cpack -G DEB) and its install test: packaging/, run by scripts/package.sh.
+include(${PROJECT_SOURCE_DIR}/packaging/Packaging.cmake)
