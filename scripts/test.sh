@@ -1,11 +1,19 @@
 #!/usr/bin/env bash
 # Installs the Debian packages (idempotent), builds plumb with tests in build-test/ and runs the
-# whole test suite, then builds the fuzz targets in build-fuzz/ (clang) and runs their ctest
-# entries (seed replay plus 10 s of fuzzing each). This is the README's second command and
-# exactly what .ci/run calls.
+# whole test suite (with the amd64 package's install test, packaging/), then builds the fuzz
+# targets in build-fuzz/ (clang) and runs their ctest entries (seed replay plus 10 s of fuzzing
+# each), then cross-builds the fixed arm64 subset in build-arm64/ and runs it under qemu with the
+# x86-64/arm64 trajectory comparison (scripts/cross_arm64.sh ci, scripts/compare_arm64.sh). This
+# is the README's second command and exactly what .ci/run calls. PLUMB_ARM64=0 skips the arm64
+# part (and its packages in setup.sh).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${PLUMB_TEST_BUILD:-$here/build-test}"
 "$here/scripts/setup.sh" "$build"
 ctest --test-dir "$build" --output-on-failure -j "$(nproc)" --timeout 900
 PLUMB_FUZZ_BUILD="${PLUMB_TEST_FUZZ_BUILD:-$here/build-fuzz}" "$here/scripts/fuzz.sh" ci
+if [ "${PLUMB_ARM64:-1}" != 0 ]; then
+    arm64="${PLUMB_TEST_ARM64_BUILD:-$here/build-arm64}"
+    "$here/scripts/cross_arm64.sh" ci "$arm64"
+    "$here/scripts/compare_arm64.sh" "$build" "$arm64"
+fi
