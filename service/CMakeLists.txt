@@ -68,6 +68,8 @@ file(READ ${PROJECT_SOURCE_DIR}/systemd/plumbd.service PLUMB_UNIT)
 string(REPLACE "/usr/local/bin/plumbd" "${CMAKE_INSTALL_FULL_BINDIR}/plumbd" PLUMB_UNIT
   "${PLUMB_UNIT}")
 string(REPLACE "/etc/plumb/" "${CMAKE_INSTALL_FULL_SYSCONFDIR}/plumb/" PLUMB_UNIT "${PLUMB_UNIT}")
+string(REPLACE "/usr/local/share/doc/plumb/" "${CMAKE_INSTALL_FULL_DOCDIR}/" PLUMB_UNIT
+  "${PLUMB_UNIT}")  # Documentation=: the README packaging/ installs there
 file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/plumbd.service CONTENT "${PLUMB_UNIT}")
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/systemd/plumbd.service)
