@@ -66,6 +66,8 @@ set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
   ${PLUMB_DEB_CONTROL}/conffiles ${PLUMB_DEB_CONTROL}/postinst ${PLUMB_DEB_CONTROL}/prerm
   ${PLUMB_DEB_CONTROL}/postrm)
 set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
+# Release binaries without their symbol tables (CMAKE_STRIP: the target's strip when cross).
+set(CPACK_STRIP_FILES ON)
 # Only what `cmake --install` puts in place; no test or benchmark binaries are installed.
 include(CPack)
 
