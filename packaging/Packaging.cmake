@@ -76,9 +76,16 @@ include(CPack)
 if(PLUMB_BUILD_TESTS AND NOT CMAKE_CROSSCOMPILING)
   set(PLUMB_DEB_ROOT_CACHE "/var/cache/plumb/deb_root" CACHE PATH
     "folder with root.tar, the clean Debian root of scripts/setup_deb_root.sh")
+  # A build with prefix /usr (CI's build-test) packs its own plumbd and plumb; any other prefix
+  # gets a package build of its own in BUILD/package-amd64 (a second build of the libraries).
+  if(CMAKE_INSTALL_PREFIX STREQUAL "/usr")
+    set(PLUMB_PKG_BUILD ${PROJECT_BINARY_DIR})
+  else()
+    set(PLUMB_PKG_BUILD ${PROJECT_BINARY_DIR}/package-amd64)
+  endif()
   add_test(NAME package_install_amd64
     COMMAND ${PROJECT_SOURCE_DIR}/packaging/package_install_test.sh
-      --build ${PROJECT_BINARY_DIR}/package-amd64 --root-tar ${PLUMB_DEB_ROOT_CACHE}/root.tar)
+      --build ${PLUMB_PKG_BUILD} --root-tar ${PLUMB_DEB_ROOT_CACHE}/root.tar)
   # It builds the package (scripts/package.sh) and mounts inside a private mount namespace.
   set_tests_properties(package_install_amd64 PROPERTIES RUN_SERIAL TRUE TIMEOUT 1500
     LABELS package)

@@ -76,5 +76,8 @@ build="${1:-$here/build}"
 $SUDO "$here/scripts/setup_can_vm.sh" "${PLUMB_CAN_VM_CACHE:-/var/cache/plumb/can_vm}"
 # The clean Debian root the package test installs into (cached tarball, network once).
 $SUDO "$here/scripts/setup_deb_root.sh" "${PLUMB_DEB_ROOT_CACHE:-/var/cache/plumb/deb_root}"
-cmake -S "$here" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DPython3_EXECUTABLE=/usr/bin/python3
+# PLUMB_CMAKE_ARGS: extra configure options (scripts/test.sh: prefix /usr, for the package test).
+# shellcheck disable=SC2086
+cmake -S "$here" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DPython3_EXECUTABLE=/usr/bin/python3 \
+  ${PLUMB_CMAKE_ARGS:-}
 cmake --build "$build" --parallel "$(nproc)"

@@ -9,7 +9,8 @@
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${PLUMB_TEST_BUILD:-$here/build-test}"
-"$here/scripts/setup.sh" "$build"
+# Prefix /usr: the package test (ctest package_install_amd64) packs this build's own binaries.
+PLUMB_CMAKE_ARGS="-DCMAKE_INSTALL_PREFIX=/usr ${PLUMB_CMAKE_ARGS:-}" "$here/scripts/setup.sh" "$build"
 ctest --test-dir "$build" --output-on-failure -j "$(nproc)" --timeout 900
 PLUMB_FUZZ_BUILD="${PLUMB_TEST_FUZZ_BUILD:-$here/build-fuzz}" "$here/scripts/fuzz.sh" ci
 if [ "${PLUMB_ARM64:-1}" != 0 ]; then
