@@ -31,8 +31,9 @@ jobs="${PLUMB_ARM64_JOBS:-$(nproc)}"
 case "$mode" in
 ci)
     cmake --build "$build" --parallel "$jobs" --target "${ci_tests[@]}" plumbd plumb
-    regex="^($(IFS='|'; echo "${ci_tests[*]}" | sed 's/_test//g'))[A-Za-z]*\."
-    ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 600 -R "$regex"
+    # Each gtest binary's tests carry its name as a label (tests/CMakeLists.txt).
+    labels="^($(IFS='|'; echo "${ci_tests[*]}"))\$"
+    ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 600 -L "$labels"
     ;;
 all)
     cmake --build "$build" --parallel "$jobs"

@@ -18,9 +18,10 @@ function(plumb_test_folder folder)
       PLUMB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       PLUMB_BINARY_DIR="${PROJECT_BINARY_DIR}"
       PLUMB_PYTHON="/usr/bin/python3")
-    # Discovery at ctest time, so building a test does not also run it.
+    # Discovery at ctest time, so building a test does not also run it. The binary's name is a
+    # label, so `ctest -L` picks a subset by binary (scripts/cross_arm64.sh ci).
     gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-      PROPERTIES TIMEOUT 600 WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+      PROPERTIES TIMEOUT 600 LABELS ${name} WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
   endforeach()
 endfunction()
 
