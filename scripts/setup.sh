@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package plumb needs, then configures and builds it.
 # Usage: scripts/setup.sh [build-dir]   (default: build). Run as root or with sudo available.
-# PLUMB_ARM64=0 skips the arm64 cross-build packages (default 1: scripts/test.sh runs the arm64
-# cross build under qemu).
+# PLUMB_ARM64=1 also installs the arm64 cross-build packages and overlay (scripts/cross_arm64.sh;
+# scripts/test.sh asks for them with PLUMB_ARM64_CI=1). Default 0: a fresh machine does not need them.
 set -euo pipefail
 
 packages=(
@@ -69,12 +69,12 @@ arm64_packages=(
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
 export DEBIAN_FRONTEND=noninteractive
-if [ "${PLUMB_ARM64:-1}" != 0 ] && ! dpkg --print-foreign-architectures | grep -qx arm64; then
+if [ "${PLUMB_ARM64:-0}" != 0 ] && ! dpkg --print-foreign-architectures | grep -qx arm64; then
   $SUDO dpkg --add-architecture arm64
 fi
 $SUDO apt-get update
 $SUDO apt-get install -y --no-install-recommends "${packages[@]}"
-if [ "${PLUMB_ARM64:-1}" != 0 ]; then
+if [ "${PLUMB_ARM64:-0}" != 0 ]; then
   $SUDO apt-get install -y --no-install-recommends "${arm64_packages[@]}"
   $SUDO "$(dirname "${BASH_SOURCE[0]}")/setup_arm64_overlay.sh" \
     "${PLUMB_ARM64_OVERLAY:-/var/cache/plumb/arm64_overlay}"

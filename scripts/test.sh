@@ -7,13 +7,14 @@
 # is the README's second command and exactly what .ci/run calls. The arm64 part is opt-in
 # (PLUMB_ARM64_CI=1) until its two-thread tests and the emulated replay finish under qemu: on the
 # loaded 2-core machine SpscRing.TwoThreadStressKeepsOrderAndCompleteness hit ctest's 600 s limit
-# and the arm64 replay ran 20 min without finishing. PLUMB_ARM64=0 also skips setup.sh's arm64
-# packages.
+# and the arm64 replay ran 20 min without finishing. With PLUMB_ARM64_CI=1 setup.sh also
+# installs the arm64 packages (PLUMB_ARM64=1).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${PLUMB_TEST_BUILD:-$here/build-test}"
 # Prefix /usr: the package test (ctest package_install_amd64) packs this build's own binaries.
-PLUMB_CMAKE_ARGS="-DCMAKE_INSTALL_PREFIX=/usr ${PLUMB_CMAKE_ARGS:-}" "$here/scripts/setup.sh" "$build"
+PLUMB_ARM64="${PLUMB_ARM64_CI:-0}" PLUMB_CMAKE_ARGS="-DCMAKE_INSTALL_PREFIX=/usr ${PLUMB_CMAKE_ARGS:-}" \
+    "$here/scripts/setup.sh" "$build"
 ctest --test-dir "$build" --output-on-failure -j "$(nproc)" --timeout 900
 PLUMB_FUZZ_BUILD="${PLUMB_TEST_FUZZ_BUILD:-$here/build-fuzz}" "$here/scripts/fuzz.sh" ci
 if [ "${PLUMB_ARM64_CI:-0}" = 1 ]; then
