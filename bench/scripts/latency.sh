@@ -53,16 +53,18 @@ run_rig() {
         "$PLUMB" sim --lidar "$lidar" --motion "$motion" --scene "$scene" \
             --duration-s "$DURATION_S" --seed 11 --out "$bag" > "$OUT/$name.sim.log"
     fi
-    # The rig's shipped config in field mode, with the per-scan timing CSV.
+    # The rig's shipped config in field mode, with the per-scan timing CSV (included, not
+    # copied: the shipped configs include their parts by relative paths).
     {
-        cat "$SRC/config/$lidar.yaml"
-        printf '\ndds:\n    config_xml: %s\n' "$SRC/config/cyclonedds-loopback.xml"
+        printf 'include: %s\n' "$SRC/config/$lidar.yaml"
+        printf 'dds:\n    config_xml: %s\n    input_best_effort: false\n' \
+            "$SRC/config/cyclonedds-loopback.xml"
         printf 'service:\n    status_period_s: 0\n    timing_path: %s\n' "$OUT/$name.timing.csv"
     } > "$cfg"
     local player=()
     if [[ -n ${PLUMB_LATENCY_KEYSTORE:-} ]]; then
-        printf 'dds:\n    security:\n        enclave: %s\n' \
-            "$PLUMB_LATENCY_KEYSTORE/enclaves/plumbd" >> "$cfg"
+        # Appended under the dds section above (the last section of the file).
+        sed -i "/^dds:/a\\    security:\\n        enclave: $PLUMB_LATENCY_KEYSTORE/enclaves/plumbd" "$cfg"
         player=(--enclave "$PLUMB_LATENCY_KEYSTORE/enclaves/player")
     fi
     "$PLUMBD" --config "$cfg" > "$OUT/$name.plumbd.log" 2>&1 &

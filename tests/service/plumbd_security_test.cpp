@@ -64,7 +64,7 @@ bool binaries_built() {
 // plumbd's config: the simulated rig on loopback, secured by `enclave_dir` ("" for off), poses
 // appended to a TUM file, inputs reliable (a test that counts every sample must not lose one).
 std::string daemon_config(const ScratchDir& d, const std::string& enclave_dir) {
-    std::string dds = "    input_best_effort: false\n";
+    std::string dds;  // write_sim_config already asks for reliable inputs
     if (!enclave_dir.empty()) dds += "    security:\n        enclave: " + enclave_dir + "\n";
     // Margins for a loaded test machine, as in daemon_e2e_test: no scan lost to a busy core.
     return write_sim_config(d / "plumbd.yaml", dds,
@@ -74,7 +74,7 @@ std::string daemon_config(const ScratchDir& d, const std::string& enclave_dir) {
 
 // The peers' config: the same topics and XML, no enclave (each names its own with --enclave).
 std::string peer_config(const ScratchDir& d) {
-    return write_sim_config(d / "peer.yaml", "    input_best_effort: false\n", "");
+    return write_sim_config(d / "peer.yaml", "", "");
 }
 
 // `plumb play` of the fixture's bag with `enclave_arg` ("--enclave DIR" or ""), its output in
