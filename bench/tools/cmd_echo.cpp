@@ -210,13 +210,7 @@ int cmd_echo(int argc, char** argv) {
         }
         config = std::move(loaded).value();
     }
-    if (enclave) {
-        config.dds.security_enclave = *enclave;
-        if (const io::Status st = io::check_dds_enclave(*enclave); !enclave->empty() && !st) {
-            std::fprintf(stderr, "plumb echo: --enclave: %s\n", st.error().c_str());
-            return 1;
-        }
-    }
+    if (!apply_enclave_option("echo", enclave, &config.dds)) return 1;
     const io::DdsTopics topics = io::resolve_dds_topics(config);
     if (topic == "odom") topic = topics.odom;
     if (topic == "health") topic = topics.health;

@@ -627,14 +627,7 @@ int cmd_play(int argc, char** argv) {
         std::fprintf(stderr, "plumb play: %s\n", config.error().c_str());
         return 1;
     }
-    if (opt.enclave) {
-        config->dds.security_enclave = *opt.enclave;
-        if (const io::Status st = io::check_dds_enclave(*opt.enclave);
-            !opt.enclave->empty() && !st) {
-            std::fprintf(stderr, "plumb play: --enclave: %s\n", st.error().c_str());
-            return 1;
-        }
-    }
+    if (!apply_enclave_option("play", opt.enclave, &config->dds)) return 1;
     // rosbag2 CDR is decoded through a participant on the same DDS config as the writers (with
     // the same enclave: an unauthenticated participant would be a refused peer to plumbd).
     io::set_rosbag2_dds_config(config->dds);

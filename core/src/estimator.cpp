@@ -268,34 +268,9 @@ ImuStatus Estimator::add_imu(const ImuSample& sample) noexcept {
 
 void Estimator::initialize(const InitReport& report) noexcept {
     acc_scale_ = report.acc_scale;
-    const double g_norm = config_.init.gravity_magnitude_mps2;
-    const Eigen::Vector3d up_imu = report.mean_acc_mps2.normalized();
-    NavState x0;
-    if (config_.init.gravity_aligned_world) {
-        // Roll and pitch from the specific force at rest, yaw zero: R^T (0,0,|g|) = f.
-        const double roll = std::atan2(up_imu.y(), up_imu.z());
-        const double pitch = std::atan2(-up_imu.x(), std::hypot(up_imu.y(), up_imu.z()));
-        x0.R_world_imu = (Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
-                          Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
-                             .toRotationMatrix();
-        x0.gravity_world_mps2 = Eigen::Vector3d(0.0, 0.0, -g_norm);
-    } else {
-        // World = IMU frame at initialisation; g0 = -mean_acc/|mean_acc| |g|.
-        x0.R_world_imu.setIdentity();
-        x0.gravity_world_mps2 = -up_imu * g_norm;
-    }
-    x0.bias_gyr_radps = report.mean_gyr_radps;
-    x0.bias_acc_mps2 = config_.bias_acc0_mps2;
-    x0.R_imu_lidar = config_.R_imu_lidar;
-    x0.t_imu_lidar_m = config_.t_imu_lidar_m;
-    // The study's initial gravity error (and coupled b_a), applied to the values every layout
-    // starts from; a zero angle leaves x0 as it is.
-    const InitPerturbation perturbation = perturb_initial_gravity(
-        config_.init, x0.R_world_imu, x0.gravity_world_mps2, x0.bias_acc_mps2);
-    if (perturbation.applied) {
-        x0.gravity_world_mps2 = perturbation.gravity1_world_mps2;
-        x0.bias_acc_mps2 = perturbation.bias_acc1_mps2;
-    }
+    // The study's initial gravity error (and coupled b_a) is in x0 already, for every layout.
+    InitPerturbation perturbation;
+    const NavState x0 = initial_state(report, config_, &perturbation);
     initializer_.record_perturbation(perturbation);
     initial_state_ = x0;
     std::visit(

@@ -1,10 +1,40 @@
 #include "plumb/core/initializer.hpp"
 
+#include <Eigen/Geometry>
 #include <cmath>
 
 #include "plumb/core/so3.hpp"
 
 namespace plumb::core {
+
+NavState initial_state(const InitReport& report, const EstimatorConfig& config,
+                       InitPerturbation* perturbation) noexcept {
+    const double g_norm = config.init.gravity_magnitude_mps2;
+    const Eigen::Vector3d up_imu = report.mean_acc_mps2.normalized();
+    NavState x0;
+    if (config.init.gravity_aligned_world) {
+        // Roll and pitch from the specific force at rest, yaw zero: R^T (0,0,|g|) = f.
+        const double roll = std::atan2(up_imu.y(), up_imu.z());
+        const double pitch = std::atan2(-up_imu.x(), std::hypot(up_imu.y(), up_imu.z()));
+        x0.R_world_imu = (Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+                          Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
+                             .toRotationMatrix();
+        x0.gravity_world_mps2 = Eigen::Vector3d(0.0, 0.0, -g_norm);
+    } else {
+        x0.R_world_imu.setIdentity();
+        x0.gravity_world_mps2 = -up_imu * g_norm;
+    }
+    x0.bias_gyr_radps = report.mean_gyr_radps;
+    x0.bias_acc_mps2 = config.bias_acc0_mps2;
+    x0.R_imu_lidar = config.R_imu_lidar;
+    x0.t_imu_lidar_m = config.t_imu_lidar_m;
+    // A zero angle leaves g and b_a as they are.
+    *perturbation = perturb_initial_gravity(config.init, x0.R_world_imu, x0.gravity_world_mps2,
+                                            x0.bias_acc_mps2);
+    x0.gravity_world_mps2 = perturbation->gravity1_world_mps2;
+    x0.bias_acc_mps2 = perturbation->bias_acc1_mps2;
+    return x0;
+}
 
 InitPerturbation perturb_initial_gravity(const InitConfig& config,
                                          const Eigen::Matrix3d& R_world_imu0,

@@ -182,28 +182,9 @@ struct Smoother::Impl {
 
     void initialize(const core::InitReport& report) {
         acc_scale = report.acc_scale;
-        const Eigen::Vector3d up_imu = report.mean_acc_mps2.normalized();
-        NavState x0;
-        if (ecfg.init.gravity_aligned_world) {
-            // As the filter's initialiser: roll and pitch from the specific force, yaw zero.
-            const double roll = std::atan2(up_imu.y(), up_imu.z());
-            const double pitch = std::atan2(-up_imu.x(), std::hypot(up_imu.y(), up_imu.z()));
-            x0.R_world_imu = (Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
-                              Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
-                                 .toRotationMatrix();
-            x0.gravity_world_mps2 = Eigen::Vector3d(0.0, 0.0, -g_norm);
-        } else {
-            x0.gravity_world_mps2 = -up_imu * g_norm;
-        }
-        x0.bias_gyr_radps = report.mean_gyr_radps;
-        x0.bias_acc_mps2 = ecfg.bias_acc0_mps2;
-        const core::InitPerturbation perturbation = core::perturb_initial_gravity(
-            ecfg.init, x0.R_world_imu, x0.gravity_world_mps2, x0.bias_acc_mps2);
-        x0.gravity_world_mps2 = perturbation.gravity1_world_mps2;
-        x0.bias_acc_mps2 = perturbation.bias_acc1_mps2;
+        core::InitPerturbation perturbation;
+        const NavState x0 = core::initial_state(report, ecfg, &perturbation);
         initializer.record_perturbation(perturbation);
-        x0.R_imu_lidar = ecfg.R_imu_lidar;
-        x0.t_imu_lidar_m = ecfg.t_imu_lidar_m;
         prop = x0;
         prop_stamp_s = report.stamp_s;
         prop_imu = scaled(last_imu);

@@ -17,10 +17,10 @@
 #include "fuzz/can_map.hpp"
 #include "fuzz/fuzz_bytes.hpp"
 #include "plumb/io/bag.hpp"
-#include "plumb/io/rosbag2.hpp"
 #include "plumb/io/can_codec.hpp"
 #include "plumb/io/dds.hpp"
 #include "plumb/io/encode.hpp"
+#include "plumb/io/rosbag2.hpp"
 #include "plumb/io/trajectory_io.hpp"
 
 namespace fs = std::filesystem;
@@ -177,9 +177,9 @@ int main(int argc, char** argv) {
             }
             (void)w->write("/points", clouds[0]);
             for (int i = 0; i < 3; ++i) {
-                (void)w->write("/imu", io::encode_imu(imu_sample(100.0 + 0.005 * i),
-                                                      io::Header{0, h.stamp_ns + 5'000'000 * i,
-                                                                 "imu"}));
+                (void)w->write("/imu",
+                               io::encode_imu(imu_sample(100.0 + 0.005 * i),
+                                              io::Header{0, h.stamp_ns + 5'000'000 * i, "imu"}));
             }
             (void)w->close();
         }

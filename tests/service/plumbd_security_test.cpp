@@ -73,9 +73,7 @@ std::string daemon_config(const ScratchDir& d, const std::string& enclave_dir) {
 }
 
 // The peers' config: the same topics and XML, no enclave (each names its own with --enclave).
-std::string peer_config(const ScratchDir& d) {
-    return write_sim_config(d / "peer.yaml", "", "");
-}
+std::string peer_config(const ScratchDir& d) { return write_sim_config(d / "peer.yaml", "", ""); }
 
 // `plumb play` of the fixture's bag with `enclave_arg` ("--enclave DIR" or ""), its output in
 // LOG; waits for `wait_readers` readers per topic first. Returns the exit code.

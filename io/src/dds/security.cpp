@@ -39,7 +39,6 @@ struct SecurityRecord {
     std::array<std::atomic<std::uint64_t>, kDdsRefusalReasons> by_reason{};
     std::mutex mutex;
     std::deque<DdsSecurityEvent> events;  // at most kMaxEvents, oldest dropped
-    std::uint64_t events_lost = 0;
     // Remotes already refused by a logged reason (bounded), so the discovery watch does not
     // refuse them a second time as merely unauthenticated.
     std::set<std::string> named;
@@ -118,7 +117,6 @@ void record_refusal(DdsRefusal reason, std::string remote, std::string detail) {
     const std::lock_guard<std::mutex> lock(r.mutex);
     if (r.events.size() >= kMaxEvents) {
         r.events.pop_front();
-        ++r.events_lost;
     }
     if (reason != DdsRefusal::kNotAuthenticated && !remote.empty() && r.named.size() < 4096) {
         r.named.insert(remote);

@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include "plumb/core/config.hpp"
+#include "plumb/core/state.hpp"
 #include "plumb/core/types.hpp"
 
 namespace plumb::core {
@@ -60,6 +61,14 @@ struct InitReport {
     // Filled by the estimator when it builds the initial state from this report.
     InitPerturbation perturbation;
 };
+
+// The state an estimator starts from once the IMU initialiser is ready (the filter and the
+// smoother alike): roll and pitch from the window's mean specific force with yaw zero (or, with
+// init.gravity_aligned_world off, the IMU frame as world and g0 = -mean_acc/|mean_acc| |g|),
+// b_g the window's mean rate, b_a and the extrinsic from the config, then the study's initial
+// gravity perturbation, which `perturbation` receives.
+NavState initial_state(const InitReport& report, const EstimatorConfig& config,
+                       InitPerturbation* perturbation) noexcept;
 
 class Initializer {
   public:
