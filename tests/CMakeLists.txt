@@ -35,6 +35,11 @@ foreach(lib plumb_io_dds plumb_io_can)
 endforeach()
 plumb_test_folder(io ${PLUMB_IO_TEST_LIBS})
 plumb_test_folder(io/sim plumb_io_sim plumb_io)
+if(TARGET dds_representation_test)
+  # Writes through Cyclone's C API with the generated ROS 2 types, as a foreign writer would.
+  find_package(CycloneDDS REQUIRED)
+  target_link_libraries(dds_representation_test PRIVATE plumb_dds_types CycloneDDS::ddsc)
+endif()
 if(PLUMB_BUILD_BENCH)
   # Bench tests also compare replay with the daemon's pipeline (one driver).
   plumb_test_folder(bench plumb_bench plumb_service)

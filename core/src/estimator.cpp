@@ -94,6 +94,8 @@ const char* to_string(ImuStatus status) noexcept {
             return "imu_buffer_full";
         case ImuStatus::kRejectedNotUsed:
             return "imu_not_used_lidar_only";
+        case ImuStatus::kRejectedOutOfRange:
+            return "imu_out_of_range";
     }
     return "imu_unknown_status";
 }
@@ -239,6 +241,12 @@ ImuStatus Estimator::add_imu(const ImuSample& sample) noexcept {
         return ImuStatus::kRejectedNonFinite;
     }
     if (!uses_imu_) return ImuStatus::kRejectedNotUsed;
+    // Before the initialiser has detected g units the scale is 1: a g-unit stream is then
+    // checked in g, which is looser, never tighter.
+    if (sample.gyr_radps.cwiseAbs().maxCoeff() > config_.imu_max_gyr_radps ||
+        sample.acc_mps2.cwiseAbs().maxCoeff() * acc_scale_ > config_.imu_max_acc_mps2) {
+        return ImuStatus::kRejectedOutOfRange;
+    }
     if (have_last_imu_ && !(sample.stamp_s > last_imu_.stamp_s)) {
         return ImuStatus::kRejectedTimeNotIncreasing;
     }
@@ -828,8 +836,12 @@ bool Estimator::finish_health(UpdateResult* result) noexcept {
     std::uint32_t bits = 0;
     if (verdict.diverged) {
         bits |= divergence_bit(verdict.reason);
-        // One reset per scan: a gap reset before this frame already restarted the filter.
-        if (health_config_.reset_enabled && !result->reset) reset_filter(verdict, result);
+        // Also after a gap reset before this frame: the frame's own IMU can have corrupted
+        // that restart (a fuzzed 1e30 m/s^2 sample right after a clock jump did), and a diverged
+        // state must not stay live until the next scan. Both resets are counted, and both
+        // reasons show in the bits (result->reset_reason becomes this one).
+        if (result->reset) bits |= divergence_bit(result->reset_reason);
+        if (health_config_.reset_enabled) reset_filter(verdict, result);
     } else if (result->status == ScanStatus::kCorrected ||
                result->status == ScanStatus::kMapInitialized) {
         last_healthy_ = state();

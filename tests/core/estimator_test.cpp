@@ -284,6 +284,29 @@ TEST_F(MalformedInput, NonIncreasingAndNonFiniteImuAreRejected) {
     EXPECT_TRUE(state_finite());
 }
 
+TEST_F(MalformedInput, ImuBeyondTheSensorRangeIsRejected) {
+    feed_imu_until(1.45);
+    // One axis beyond the configured range (70 rad/s, 2500 m/s^2 by default) refuses the sample;
+    // the stream goes on with the next one and the scan still corrects.
+    ImuSample huge_acc = rig_.imu(0.005 * next_imu_);
+    huge_acc.acc_mps2.z() = 1e30;
+    EXPECT_EQ(est_->add_imu(huge_acc), ImuStatus::kRejectedOutOfRange);
+    ImuSample huge_gyr = rig_.imu(0.005 * next_imu_);
+    huge_gyr.gyr_radps.y() = -71.0;
+    EXPECT_EQ(est_->add_imu(huge_gyr), ImuStatus::kRejectedOutOfRange);
+    ImuSample at_limit = rig_.imu(0.005 * next_imu_++);
+    at_limit.gyr_radps.y() = 0.1;
+    EXPECT_EQ(est_->add_imu(at_limit), ImuStatus::kAccepted);
+    EXPECT_STREQ(to_string(ImuStatus::kRejectedOutOfRange), "imu_out_of_range");
+    feed_imu_until(1.52);
+    ASSERT_EQ(est_->add_scan(rig_.scan(1.4)), ScanQueueStatus::kQueued);
+    UpdateResult r;
+    ASSERT_TRUE(est_->poll(&r));
+    EXPECT_EQ(r.status, ScanStatus::kCorrected);
+    EXPECT_FALSE(r.reset);
+    EXPECT_TRUE(state_finite());
+}
+
 TEST_F(MalformedInput, ScanGoingBackInTimeIsRejected) {
     EXPECT_EQ(est_->add_scan(rig_.scan(1.25)), ScanQueueStatus::kRejectedTimeBackwards);
 }

@@ -251,6 +251,34 @@ TEST(Divergence, ThirtySecondLidarAbsenceIsAGapDivergenceResetOnce) {
     EXPECT_EQ(f.allocations_after_warmup, 0) << "the propagation or the reset allocated";
 }
 
+TEST(Divergence, ADivergenceRightAfterAGapResetIsResetAgainInTheSameScan) {
+    // Scans from 10 s to 25 s never arrive (a gap reset at the next scan, 25.1 s) and the IMU
+    // just before that scan's end carries a 2000 m/s^2 burst: the restart is corrupted by the
+    // frame's own IMU, and the speed check must reset again instead of leaving it live.
+    const Fed f = feed(
+        320, HealthConfig{},
+        [](double t, ImuSample* s) {
+            if (t >= 24.95 && t < 25.1) s->acc_mps2.x() += 2000.0;
+        },
+        [](int k, Scan*) { return k < 100 || k >= 250; });
+    ASSERT_EQ(f.resets.size(), 2U);
+    EXPECT_EQ(f.resets[0].reason, DivergenceReason::kCorrectionGap);
+    EXPECT_EQ(f.resets[1].reason, DivergenceReason::kSpeed);
+    EXPECT_GT(f.resets[1].value, 70.0);
+    EXPECT_EQ(f.by_reason[static_cast<int>(DivergenceReason::kCorrectionGap)], 1U);
+    EXPECT_EQ(f.by_reason[static_cast<int>(DivergenceReason::kSpeed)], 1U);
+    const UpdateResult* r = first_reset(f);
+    ASSERT_NE(r, nullptr);
+    EXPECT_NEAR(r->stamp_s - kT0, 25.1, 1e-3);
+    EXPECT_TRUE(r->health_bits & divergence_bit(DivergenceReason::kCorrectionGap));
+    EXPECT_TRUE(r->health_bits & divergence_bit(DivergenceReason::kSpeed));
+    // What the scan leaves live is the restart, not the burst's 300 m/s.
+    const std::size_t i = static_cast<std::size_t>(r - f.results.data());
+    EXPECT_LT((f.positions[i] - f.positions[i > 0 ? i - 1 : 0]).norm(), 1.0);
+    expect_healthy_tail(f, rig_distance);
+    EXPECT_EQ(f.allocations_after_warmup, 0) << "the double reset allocated";
+}
+
 TEST(Divergence, ARunOfPointlessScansIsALowPointsDivergence) {
     HealthConfig h;
     // Scans 60..99 arrive with every point NaN: 40 lost scans, the limit is 30.

@@ -212,6 +212,25 @@ TEST_F(DeserializerTest, ReadsRos2CdrAndRefusesDamage) {
     EXPECT_NE(cut.error().find("Cyclone refused"), std::string::npos) << cut.error();
     // The same decoder keeps working after a refusal.
     EXPECT_TRUE(imu_reader->decode(bytes.data(), bytes.size()).ok());
+    // Only plain CDR goes on to Cyclone: the same body under XCDR2 (0x0006/0x0007), a
+    // parameter list (0x0002/0x0003) or a header that is no CDR at all is refused by name.
+    // Cyclone 0.10.2 accepts an XCDR2 header and then reads past the sample (the fuzz
+    // regression dds/cyclone_xcdr2_imu_overread).
+    for (const std::uint16_t id : {0x0007, 0x0006, 0x0003, 0x0002, 0x0101, 0xffff}) {
+        std::vector<std::uint8_t> other = bytes;
+        other[0] = static_cast<std::uint8_t>(id >> 8);
+        other[1] = static_cast<std::uint8_t>(id & 0xff);
+        auto refused = imu_reader->decode(other.data(), other.size());
+        ASSERT_FALSE(refused.ok()) << "encapsulation " << id;
+        EXPECT_NE(refused.error().find("is not plain CDR"), std::string::npos) << refused.error();
+    }
+    EXPECT_FALSE(imu_reader->decode(bytes.data(), 3).ok());
+    std::vector<std::uint8_t> big_endian = bytes;
+    big_endian[1] = 0x00;  // CDR_BE passes the header check; the body is then Cyclone's to judge
+    auto be = imu_reader->decode(big_endian.data(), big_endian.size());
+    if (!be.ok()) {
+        EXPECT_EQ(be.error().find("is not plain CDR"), std::string::npos) << be.error();
+    }
 
     auto cloud_reader = DdsDeserializer<PointCloud2Msg>::create(*participant_);
     ASSERT_TRUE(cloud_reader.ok()) << cloud_reader.error();

@@ -26,7 +26,7 @@ void release_domain(int domain_id);
 void watch_remote_participants(dds_entity_t participant);
 
 // Cyclone QoS for `q` (qos.cpp); the caller deletes it with dds_delete_qos.
-dds_qos_t* make_qos(const DdsQos& q, bool for_writer);
+dds_qos_t* make_qos(const DdsQos& q);
 
 // Participant QoS with the DDS Security properties of cfg.security_enclave (security.cpp);
 // nullptr when security is off. The caller deletes it with dds_delete_qos.

@@ -59,7 +59,7 @@ Status DdsParticipant::Impl::start_graph() {
     if (t < 0) return Error{dds_detail::dds_error("creating the ros_discovery_info topic", t)};
     graph_topic = t;
     // What rmw uses: reliable, transient-local, keep last 1, so late joiners learn the graph.
-    dds_qos_t* q = dds_detail::make_qos(DdsQos{true, true, 1}, true);
+    dds_qos_t* q = dds_detail::make_qos(DdsQos{true, true, 1});
     const dds_entity_t w = dds_create_writer(handle, graph_topic, q, nullptr);
     dds_delete_qos(q);
     if (w < 0) return Error{dds_detail::dds_error("creating the ros_discovery_info writer", w)};

@@ -22,7 +22,7 @@ DdsQos dds_registered_cloud_qos(const DdsConfig& cfg) { return {true, false, cfg
 
 namespace dds_detail {
 
-dds_qos_t* make_qos(const DdsQos& q, bool for_writer) {
+dds_qos_t* make_qos(const DdsQos& q) {
     dds_qos_t* qos = dds_create_qos();
     // max_blocking_time bounds how long a reliable write waits for acknowledgements.
     dds_qset_reliability(qos, q.reliable ? DDS_RELIABILITY_RELIABLE : DDS_RELIABILITY_BEST_EFFORT,
@@ -31,11 +31,11 @@ dds_qos_t* make_qos(const DdsQos& q, bool for_writer) {
                      static_cast<int32_t>(std::min<std::size_t>(q.depth, INT32_MAX)));
     dds_qset_durability(
         qos, q.transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
-    if (for_writer) {
-        // Plain CDR, what ROS 2 (rmw_cyclonedds) writes and reads.
-        const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
-        dds_qset_data_representation(qos, 1, &xcdr1);
-    }
+    // Plain CDR, what ROS 2 (rmw_cyclonedds, rmw_fastrtps) writes and reads. Readers accept
+    // nothing else: a writer offering only XCDR2 does not match (Cyclone 0.10.2's XCDR2 path
+    // reads past a sample given crafted bytes: tests/fuzz/regressions/dds/).
+    const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
+    dds_qset_data_representation(qos, 1, &xcdr1);
     return qos;
 }
 

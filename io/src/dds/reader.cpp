@@ -131,7 +131,7 @@ Expected<DdsReader<Msg>> DdsReader<Msg>::create(const DdsParticipant& participan
         std::memset(w, 0, sizeof(typename Impl::W::Type));  // empty strings and sequences
     }
 
-    dds_qos_t* q = make_qos(qos, false);
+    dds_qos_t* q = make_qos(qos);
     if (impl->participant->ros2_graph) {
         dds_detail::set_type_hash_user_data(q, Impl::W::desc()->m_typename);
     }

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cstdio>
 #include <cstring>
 #include <memory>
 #include <string>
@@ -39,8 +40,8 @@ Expected<ddsi_serdata*> take_serialized(dds_entity_t pp, dds_entity_t topic, con
                                         const char* what) {
     using W = Wire<Msg>;
     const DdsQos qos{true, false, 1};
-    dds_qos_t* wq = make_qos(qos, true);
-    dds_qos_t* rq = make_qos(qos, false);
+    dds_qos_t* wq = make_qos(qos);
+    dds_qos_t* rq = make_qos(qos);
     const dds_entity_t rd = dds_create_reader(pp, topic, rq, nullptr);
     const dds_entity_t wr = dds_create_writer(pp, topic, wq, nullptr);
     dds_delete_qos(wq);
@@ -138,6 +139,15 @@ Expected<Msg> DdsDeserializer<Msg>::decode(const std::uint8_t* data, std::size_t
                                            const DdsReaderLimits& limits) const {
     using W = Wire<Msg>;
     if (!impl_) return Error{"decode on a moved-from DdsDeserializer"};
+    // Only plain CDR (XCDR1, what ROS 2 and plumb's writers use) reaches Cyclone: 0.10.2 accepts
+    // an XCDR2 header (0x0006/0x0007) in from_ser_iov and its to_sample then reads past the
+    // sample (tests/fuzz/regressions/dds/cyclone_xcdr2_imu_overread).
+    if (size < 4) return Error{"shorter than the 4-byte CDR encapsulation header"};
+    if (data[0] != 0x00 || (data[1] != 0x00 && data[1] != 0x01)) {
+        char id[40];
+        std::snprintf(id, sizeof id, "encapsulation 0x%02x%02x", data[0], data[1]);
+        return Error{std::string(id) + " is not plain CDR (0x0000 or 0x0001): refused"};
+    }
     ddsrt_iovec_t iov;
     iov.iov_base = const_cast<std::uint8_t*>(data);  // NOLINT: Cyclone only reads it
     iov.iov_len = static_cast<ddsrt_iov_len_t>(size);

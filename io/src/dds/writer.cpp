@@ -47,7 +47,7 @@ Expected<DdsWriter<Msg>> DdsWriter<Msg>::create(const DdsParticipant& participan
     auto t = make_topic(impl->participant->handle, Impl::W::desc(), topic);
     if (!t) return Error{t.error()};
     impl->topic_handle = *t;
-    dds_qos_t* q = make_qos(qos, true);
+    dds_qos_t* q = make_qos(qos);
     if (impl->participant->ros2_graph) {
         dds_detail::set_type_hash_user_data(q, Impl::W::desc()->m_typename);
     }

@@ -151,8 +151,15 @@ struct EstimatorConfig {
     double init_moving_bias_acc_cov = 1e-4;  // (m/s^2)^2: sigma 0.01 m/s^2
     std::size_t max_scan_points = 200000;    // capacity of per-scan work buffers
     std::size_t imu_buffer_capacity = 4096;  // IMU samples held between two polls
-    double scan_period_s = 0.1;              // sweep length, for the yaw-based time fallback
-    bool deskew_yaw_fallback = false;        // allow scans without per-point time (yaw-based)
+    // An IMU axis beyond these (after the g-unit scale) is refused as a corrupt sample: one
+    // such sample propagated into P can grow it past what double precision keeps positive
+    // definite (a fuzzed 1e30 m/s^2 gave |P| 2e54). The defaults are far above the range of
+    // navigation IMUs (+-2000 deg/s, +-16..50 g), so they never refuse a real measurement; a
+    // burst below them (the tests' 2000 m/s^2) is the speed divergence's to catch.
+    double imu_max_gyr_radps = 70.0;
+    double imu_max_acc_mps2 = 2500.0;
+    double scan_period_s = 0.1;        // sweep length, for the yaw-based time fallback
+    bool deskew_yaw_fallback = false;  // allow scans without per-point time (yaw-based)
     YawFallbackConfig yaw_fallback;
     MotionPriorConfig motion_prior;  // lidar_only only
 };

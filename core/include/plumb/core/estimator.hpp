@@ -35,7 +35,10 @@ enum class ImuStatus : std::uint8_t {
     kRejectedTimeNotIncreasing,
     kRejectedBufferFull,  // the caller did not poll; the sample is refused, not lost silently
     kRejectedNotUsed,     // the layout runs without IMU (lidar_only)
+    kRejectedOutOfRange,  // a gyro or accelerometer axis beyond imu_max_gyr_radps/_acc_mps2
 };
+inline constexpr int kNumImuStatuses = 7;
+static_assert(static_cast<int>(ImuStatus::kRejectedOutOfRange) + 1 == kNumImuStatuses);
 
 enum class ScanQueueStatus : std::uint8_t {
     kQueued = 0,

@@ -33,8 +33,8 @@ struct DriverCounters {
     std::atomic<std::uint64_t> imu_processed{0};
     std::atomic<std::uint64_t> scans_processed{0};
     std::atomic<std::uint64_t> corrected{0};
-    std::atomic<std::uint64_t> heartbeats{0};                // health-only outcomes between scans
-    std::array<std::atomic<std::uint64_t>, 6> imu_status{};  // by core::ImuStatus
+    std::atomic<std::uint64_t> heartbeats{0};  // health-only outcomes between scans
+    std::array<std::atomic<std::uint64_t>, core::kNumImuStatuses> imu_status{};  // by ImuStatus
     std::array<std::atomic<std::uint64_t>, 6> scan_queue_status{};  // by core::ScanQueueStatus
     std::array<std::atomic<std::uint64_t>, 5> scan_status{};        // by core::ScanStatus
     std::atomic<std::uint64_t> points_nonfinite{0};  // removed by preprocessing, all scans
