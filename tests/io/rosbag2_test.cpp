@@ -18,6 +18,7 @@
 #include <utility>
 #include <vector>
 
+#include "../../io/src/bag/rosbag2.hpp"  // bag_detail::crc32_update
 #include "common/netns.hpp"
 #include "plumb/io/bag.hpp"
 #include "plumb/io/bag_source.hpp"
@@ -424,6 +425,44 @@ TEST_F(Rosbag2Test, ShortCdrIsRefusedAndTheMessagesAfterItStillDecode) {
                                       std::vector<std::uint8_t>(sound.begin(), sound.begin() + 40))
                      .as_imu());
     EXPECT_FALSE(BagMessage::from_cdr("/imu", "sensor_msgs/msg/Imu", 1, {}).as_imu());
+}
+
+// MCAP's CRC-32 (zlib's), whatever path computes it (tables, or PCLMULQDQ folding for 64 bytes
+// and more), against a bit-at-a-time reference: every length to 300 at every alignment to 16,
+// long buffers, and a CRC continued across calls.
+TEST(McapCrc32, MatchesABitwiseReferenceAtEveryLengthAlignmentAndSplit) {
+    const auto reference = [](std::uint32_t crc, const std::uint8_t* p, std::size_t n) {
+        crc = ~crc;
+        for (std::size_t i = 0; i < n; ++i) {
+            crc ^= p[i];
+            for (int k = 0; k < 8; ++k) crc = (crc & 1U) != 0 ? 0xEDB88320U ^ (crc >> 1) : crc >> 1;
+        }
+        return ~crc;
+    };
+    const std::uint8_t check[] = {'1', '2', '3', '4', '5', '6', '7', '8', '9'};
+    EXPECT_EQ(bag_detail::crc32(check, sizeof(check)), 0xCBF43926U);  // the CRC's check value
+    std::vector<std::uint8_t> data((1U << 20) + 77);
+    std::uint32_t x = 12345U;
+    for (auto& b : data) {
+        x = x * 1664525U + 1013904223U;
+        b = static_cast<std::uint8_t>(x >> 24);
+    }
+    for (std::size_t at = 0; at < 16; ++at) {
+        for (std::size_t n = 0; n <= 300; ++n) {
+            ASSERT_EQ(bag_detail::crc32(data.data() + at, n), reference(0, data.data() + at, n))
+                << "length " << n << " at offset " << at;
+        }
+    }
+    for (const std::size_t n : {std::size_t{4096}, std::size_t{65537}, data.size() - 3}) {
+        EXPECT_EQ(bag_detail::crc32(data.data() + 3, n), reference(0, data.data() + 3, n)) << n;
+    }
+    const std::uint32_t whole = bag_detail::crc32(data.data(), data.size());
+    EXPECT_EQ(whole, reference(0, data.data(), data.size()));
+    for (const std::size_t split : {std::size_t{1}, std::size_t{63}, std::size_t{100000}}) {
+        const std::uint32_t first = bag_detail::crc32(data.data(), split);
+        EXPECT_EQ(bag_detail::crc32_update(first, data.data() + split, data.size() - split), whole)
+            << "split at " << split;
+    }
 }
 
 }  // namespace

@@ -7,6 +7,10 @@
 #include <lz4frame.h>
 #include <zstd.h>
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 #include <algorithm>
 #include <array>
 #include <cstdint>
@@ -573,8 +577,11 @@ std::string ros1_type_name(const std::string& ros2_type) {
     return ros2_type.substr(0, at) + "/" + ros2_type.substr(at + 5);
 }
 
+namespace {
+
 // Slicing-by-8 over the reflected polynomial 0xEDB88320: eight table lookups per 8 bytes.
-std::uint32_t crc32_update(std::uint32_t crc, const std::uint8_t* data, std::size_t n) {
+// `state` is the running CRC inverted (what the register holds between blocks).
+std::uint32_t crc32_tables(std::uint32_t state, const std::uint8_t* data, std::size_t n) {
     static const auto tables = [] {
         std::array<std::array<std::uint32_t, 256>, 8> t{};
         for (std::uint32_t i = 0; i < 256; ++i) {
@@ -589,7 +596,7 @@ std::uint32_t crc32_update(std::uint32_t crc, const std::uint8_t* data, std::siz
         }
         return t;
     }();
-    crc = ~crc;
+    std::uint32_t crc = state;
     while (n >= 8) {
         std::uint32_t lo = 0;
         std::uint32_t hi = 0;
@@ -603,7 +610,87 @@ std::uint32_t crc32_update(std::uint32_t crc, const std::uint8_t* data, std::siz
         n -= 8;
     }
     for (std::size_t i = 0; i < n; ++i) crc = tables[0][(crc ^ data[i]) & 0xFFU] ^ (crc >> 8);
-    return ~crc;
+    return crc;
+}
+
+#if defined(__x86_64__)
+#define PLUMB_CLMUL __attribute__((target("pclmul,sse4.1")))
+PLUMB_CLMUL inline __m128i load(const std::uint8_t* p) {
+    return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
+}
+// x * k (its low half by k's low constant, its high half by k's high one), plus `next`.
+PLUMB_CLMUL inline __m128i fold(__m128i x, __m128i k, __m128i next) {
+    const __m128i lo = _mm_clmulepi64_si128(x, k, 0x00);
+    const __m128i hi = _mm_clmulepi64_si128(x, k, 0x11);
+    return _mm_xor_si128(_mm_xor_si128(lo, hi), next);
+}
+
+// Carry-less multiplication (PCLMULQDQ) folds the data 16 bytes at a time, four lanes while 64
+// bytes remain, one lane after; then 128 bits fold to 64 and a Barrett reduction gives the 32-bit
+// remainder (Intel's "Fast CRC Computation for Generic Polynomials Using PCLMULQDQ", for the
+// reflected polynomial). The constants are x^k mod P for the fold distances, P and its Barrett
+// quotient. n >= 64 and a multiple of 16; `state` as for crc32_tables.
+PLUMB_CLMUL std::uint32_t crc32_clmul(std::uint32_t state, const std::uint8_t* data,
+                                      std::size_t n) {
+    const __m128i k1k2 = _mm_set_epi64x(0x1c6e41596LL, 0x154442bd4LL);  // fold 512 bits
+    const __m128i k3k4 = _mm_set_epi64x(0x0ccaa009eLL, 0x1751997d0LL);  // fold 128 bits
+    const __m128i k5 = _mm_set_epi64x(0, 0x163cd6124LL);                // 64 -> 32 bits
+    const __m128i poly = _mm_set_epi64x(0x1f7011641LL, 0x1db710641LL);  // Barrett mu, P
+    const __m128i low32 = _mm_setr_epi32(-1, 0, -1, 0);
+    __m128i x1 = _mm_xor_si128(load(data), _mm_cvtsi32_si128(static_cast<int>(state)));
+    __m128i x2 = load(data + 16);
+    __m128i x3 = load(data + 32);
+    __m128i x4 = load(data + 48);
+    data += 64;
+    n -= 64;
+    while (n >= 64) {
+        x1 = fold(x1, k1k2, load(data));
+        x2 = fold(x2, k1k2, load(data + 16));
+        x3 = fold(x3, k1k2, load(data + 32));
+        x4 = fold(x4, k1k2, load(data + 48));
+        data += 64;
+        n -= 64;
+    }
+    x1 = fold(x1, k3k4, x2);
+    x1 = fold(x1, k3k4, x3);
+    x1 = fold(x1, k3k4, x4);
+    while (n >= 16) {
+        x1 = fold(x1, k3k4, load(data));
+        data += 16;
+        n -= 16;
+    }
+    // 128 -> 64 bits, then 64 -> 32 bits.
+    __m128i t = _mm_clmulepi64_si128(x1, k3k4, 0x10);
+    x1 = _mm_xor_si128(_mm_srli_si128(x1, 8), t);
+    t = _mm_srli_si128(x1, 4);
+    x1 = _mm_xor_si128(_mm_clmulepi64_si128(_mm_and_si128(x1, low32), k5, 0x00), t);
+    // Barrett reduction.
+    t = _mm_clmulepi64_si128(_mm_and_si128(x1, low32), poly, 0x10);
+    t = _mm_clmulepi64_si128(_mm_and_si128(t, low32), poly, 0x00);
+    x1 = _mm_xor_si128(x1, t);
+    return static_cast<std::uint32_t>(_mm_extract_epi32(x1, 1));
+}
+
+bool have_clmul() {
+    static const bool yes = __builtin_cpu_supports("pclmul") && __builtin_cpu_supports("sse4.1");
+    return yes;
+}
+#undef PLUMB_CLMUL
+#endif
+
+}  // namespace
+
+std::uint32_t crc32_update(std::uint32_t crc, const std::uint8_t* data, std::size_t n) {
+    std::uint32_t state = ~crc;
+#if defined(__x86_64__)
+    if (n >= 64 && have_clmul()) {
+        const std::size_t blocks = n & ~static_cast<std::size_t>(15);
+        state = crc32_clmul(state, data, blocks);
+        data += blocks;
+        n -= blocks;
+    }
+#endif
+    return ~crc32_tables(state, data, n);
 }
 
 }  // namespace plumb::io::bag_detail
