@@ -23,8 +23,6 @@ REPS=${4:-3}
 SRC=$(realpath "$(dirname "$0")/../..")
 PLUMB=$BUILD/bench/plumb
 CONFIG=$SRC/config/vlp16.yaml
-# The CDR codec's DDS participant stays on loopback.
-export CYCLONEDDS_URI=file://$SRC/config/cyclonedds-loopback.xml
 mkdir -p "$OUT"
 cd "$OUT"
 

@@ -628,9 +628,6 @@ int cmd_play(int argc, char** argv) {
         return 1;
     }
     if (!apply_enclave_option("play", opt.enclave, &config->dds)) return 1;
-    // rosbag2 CDR is decoded through a participant on the same DDS config as the writers (with
-    // the same enclave: an unauthenticated participant would be a refused peer to plumbd).
-    io::set_rosbag2_dds_config(config->dds);
     auto bag = io::BagReader::open(opt.bag_path);
     if (!bag) {
         std::fprintf(stderr, "plumb play: %s\n", bag.error().c_str());

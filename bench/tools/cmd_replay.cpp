@@ -309,8 +309,6 @@ int cmd_replay(int argc, char** argv) {
         const std::string gt = ground_truth_path(opt.input_path);
         if (std::filesystem::exists(gt)) opt.gt_path = gt;
     }
-    // rosbag2 CDR is decoded through a DDS participant: the one this config describes.
-    io::set_rosbag2_dds_config(config->dds);
     auto source = io::BagSource::open(opt.input_path, *config);
     if (!source) {
         std::fprintf(stderr, "plumb replay: %s\n", source.error().c_str());

@@ -5,7 +5,6 @@
 
 #include <string>
 
-#include "common/netns.hpp"
 #include "plumb/bench/replay.hpp"
 #include "plumb/bench/write_bag.hpp"
 #include "plumb/io/bag_source.hpp"
@@ -21,12 +20,7 @@ using test::slurp;
 
 class Rosbag2ReplayTest : public ::testing::Test {
   protected:
-    static void SetUpTestSuite() {
-        io::DdsConfig dds;
-        dds.config_xml = plumb::test::loopback_dds_xml();
-        io::set_rosbag2_dds_config(dds);
-        dir_ = test::fresh_temp_dir("plumb_rosbag2_replay_test");
-    }
+    static void SetUpTestSuite() { dir_ = test::fresh_temp_dir("plumb_rosbag2_replay_test"); }
     static void TearDownTestSuite() { test::remove_dir(dir_); }
 
     // Replays `bag` scored against its /ground_truth topic; the summary, or a failure.

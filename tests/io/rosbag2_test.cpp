@@ -8,12 +8,14 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -22,6 +24,7 @@
 #include "common/netns.hpp"
 #include "plumb/io/bag.hpp"
 #include "plumb/io/bag_source.hpp"
+#include "plumb/io/dds.hpp"
 
 namespace plumb::io {
 namespace {
@@ -37,11 +40,6 @@ bool exists(const std::string& p) {
 
 class Rosbag2Test : public ::testing::Test {
   protected:
-    static void SetUpTestSuite() {
-        DdsConfig cfg;
-        cfg.config_xml = test::loopback_dds_xml();
-        set_rosbag2_dds_config(cfg);
-    }
     void SetUp() override {
         if (!rosbag2_cdr_available()) GTEST_SKIP() << "built without Cyclone DDS: no CDR codec";
         char tmpl[] = "/tmp/plumb_rosbag2_XXXXXX";
@@ -425,6 +423,107 @@ TEST_F(Rosbag2Test, ShortCdrIsRefusedAndTheMessagesAfterItStillDecode) {
                                       std::vector<std::uint8_t>(sound.begin(), sound.begin() + 40))
                      .as_imu());
     EXPECT_FALSE(BagMessage::from_cdr("/imu", "sensor_msgs/msg/Imu", 1, {}).as_imu());
+}
+
+// The sockets this process holds, by inode, from /proc/self/fd.
+std::vector<std::string> own_socket_inodes() {
+    std::vector<std::string> out;
+    for (int fd = 0; fd < 4096; ++fd) {
+        char link[64] = {};
+        const std::string path = "/proc/self/fd/" + std::to_string(fd);
+        const ssize_t n = ::readlink(path.c_str(), link, sizeof(link) - 1);
+        if (n <= 0) continue;
+        const std::string target(link, static_cast<std::size_t>(n));
+        if (target.rfind("socket:[", 0) == 0) out.push_back(target.substr(8, target.size() - 9));
+    }
+    return out;
+}
+
+// For each inode: "proto local remote" from /proc/self/net/{udp,udp6,tcp,tcp6} (hex addresses
+// as the kernel writes them), or "other" for a socket of another family (netlink, unix).
+std::string describe_socket(const std::string& inode) {
+    for (const char* proto : {"udp", "udp6", "tcp", "tcp6"}) {
+        std::ifstream in(std::string("/proc/self/net/") + proto);
+        std::string line;
+        std::getline(in, line);  // header
+        while (std::getline(in, line)) {
+            std::istringstream f(line);
+            std::string sl, local, remote, st, queues, timer, retr, uid, timeout, ino;
+            f >> sl >> local >> remote >> st >> queues >> timer >> retr >> uid >> timeout >> ino;
+            if (ino == inode) return std::string(proto) + " " + local + " " + remote;
+        }
+    }
+    return "other";
+}
+
+// The CDR codec's participant stays off the network whatever the environment says. In a fresh
+// process (a death-test child): CYCLONEDDS_URI names an interface that does not exist, which
+// makes an ordinary participant fail; an MCAP still writes and reads back through the codec;
+// and the sockets the codec opened are UDP only, none connected to a remote address, each bound
+// to 127.0.0.1 or, for Cyclone 0.10.2's unicast receive socket (it has no setting to bind that
+// one to an interface), to the wildcard on an ephemeral port that nothing announces.
+TEST(Rosbag2Codec, IgnoresCycloneddsUriAndOpensNoRemoteOrTcpSocket) {
+    if (!rosbag2_cdr_available()) GTEST_SKIP() << "built without Cyclone DDS: no CDR codec";
+    GTEST_FLAG_SET(death_test_style, "threadsafe");
+    char tmpl[] = "/tmp/plumb_rosbag2_codec_XXXXXX";
+    ASSERT_NE(::mkdtemp(tmpl), nullptr);
+    const std::string dir = tmpl;
+    const auto child = [&dir] {
+        ::setenv("CYCLONEDDS_URI",
+                 "<CycloneDDS><Domain Id=\"any\"><General><Interfaces>"
+                 "<NetworkInterface name=\"plumb_no_such_if0\"/></Interfaces></General>"
+                 "</Domain></CycloneDDS>",
+                 1);
+        std::string problems;
+        const auto before = own_socket_inodes();
+        const std::string path = dir + "/codec.mcap";
+        {
+            auto w = Rosbag2Writer::open(path, BagStorage::kMcap);
+            for (int i = 0; w.ok() && i < 20; ++i) {
+                const Status st = w->write("/imu", imu_at(1'000'000'000LL + i * 10'000'000LL, i));
+                if (!st) problems += "write: " + st.error() + "\n";
+            }
+            if (!w.ok()) problems += "open for writing: " + w.error() + "\n";
+            if (w.ok() && !w->close().ok()) problems += "close failed\n";
+        }
+        auto r = BagReader::open(path);
+        if (!r.ok()) {
+            problems += "read: " + r.error() + "\n";
+        } else {
+            const PassResult pr = read_imu(*r);
+            if (pr.decoded != 20U || pr.failed) {
+                problems += "decoded " + std::to_string(pr.decoded) + " of 20: " + pr.error + "\n";
+            }
+        }
+        std::string sockets;
+        for (const auto& inode : own_socket_inodes()) {
+            if (std::find(before.begin(), before.end(), inode) != before.end()) continue;
+            const std::string d = describe_socket(inode);
+            sockets += d + "; ";
+            std::istringstream f(d);
+            std::string proto, local, remote;
+            f >> proto >> local >> remote;
+            if (proto == "other") continue;  // Cyclone's netlink or wake-up sockets
+            const std::string addr = local.substr(0, local.find(':'));
+            const std::string rem = remote.substr(0, remote.find(':'));
+            const bool loopback = addr == "0100007F" || addr == "00000000000000000000000001000000";
+            const bool wildcard = addr.find_first_not_of('0') == std::string::npos;
+            if (proto != "udp" && proto != "udp6") problems += "not UDP: " + d + "\n";
+            if (rem.find_first_not_of('0') != std::string::npos)
+                problems += "connected: " + d + "\n";
+            if (!loopback && !wildcard) problems += "bound to another interface: " + d + "\n";
+        }
+        if (sockets.empty()) problems += "the codec opened no socket at all (is it the codec?)\n";
+        // The same environment breaks an ordinary participant: it was read, and was hostile.
+        if (DdsParticipant::create(DdsConfig{}).ok()) {
+            problems += "CYCLONEDDS_URI with a missing interface did not stop a participant\n";
+        }
+        std::fprintf(stderr, "%ssockets: %s\n", problems.c_str(), sockets.c_str());
+        std::fflush(stderr);
+        std::_Exit(problems.empty() ? 0 : 1);
+    };
+    EXPECT_EXIT(child(), ::testing::ExitedWithCode(0), "sockets: ");
+    std::system(("rm -rf '" + dir + "'").c_str());
 }
 
 // MCAP's CRC-32 (zlib's), whatever path computes it (tables, or PCLMULQDQ folding for 64 bytes

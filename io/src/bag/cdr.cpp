@@ -1,8 +1,8 @@
 // rosbag2's CDR payloads through the DDS side's generated types: DdsDeserializer<Msg> (Cyclone's
 // own serdata path, which validates the CDR, then the reader's conversion) to read, and
 // dds_serialize (what a DdsWriter puts on the wire) to write. Both need a DDS participant; one
-// is created on first use, on the DdsConfig set with set_rosbag2_dds_config (rosbag2.hpp),
-// and shared. A mutex serialises the codec: a DdsDeserializer reuses one wire sample.
+// is created on first use and shared: DdsParticipant::create_private(), which never goes on
+// the network. A mutex serialises the codec: a DdsDeserializer reuses one wire sample.
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -25,11 +25,6 @@ std::mutex& codec_mutex() {
     return m;
 }
 
-DdsConfig& codec_config() {
-    static DdsConfig c;
-    return c;
-}
-
 #ifdef PLUMB_BAG_HAVE_CDR
 struct Codec {
     DdsParticipant participant;
@@ -47,7 +42,7 @@ Expected<Codec*> codec() {
     static std::string failed;
     if (c != nullptr) return c;
     if (!failed.empty()) return Error{failed};
-    auto p = DdsParticipant::create(codec_config());
+    auto p = DdsParticipant::create_private();
     if (!p) {
         failed = "no DDS participant for the CDR codec: " + p.error();
         return Error{failed};
@@ -74,13 +69,7 @@ bool decode_with(std::optional<DdsDeserializer<Msg>> Codec::*member,
         }
         d.emplace(std::move(made).value());
     }
-    auto m = d->decode(raw.data(), raw.size());
-    if (!m) {
-        *why = m.error();
-        return false;
-    }
-    *out = std::move(m).value();
-    return true;
+    return d->decode_into(raw.data(), raw.size(), out, why);
 }
 
 template <class Msg>
@@ -93,11 +82,6 @@ Expected<std::vector<std::uint8_t>> encode_with(const Msg& msg) {
 #endif
 
 }  // namespace
-
-void set_rosbag2_dds_config(const DdsConfig& cfg) {
-    const std::lock_guard<std::mutex> lock(codec_mutex());
-    codec_config() = cfg;
-}
 
 bool rosbag2_cdr_available() {
 #ifdef PLUMB_BAG_HAVE_CDR

@@ -164,12 +164,18 @@ void watch_remote_participants(dds_entity_t participant) {
     dds_delete_listener(l);
 }
 
-Status acquire_domain(int domain_id, const std::string& config_xml) {
+namespace {
+void install_log_sinks() {
     static std::once_flag sink_once;
     std::call_once(sink_once, [] {
         dds_set_log_sink(&log_sink, nullptr);
         dds_set_trace_sink(&log_sink, nullptr);
     });
+}
+}  // namespace
+
+Status acquire_domain(int domain_id, const std::string& config_xml) {
+    install_log_sinks();
     const std::lock_guard<std::mutex> lock(domain_mutex());
     auto it = domains().find(domain_id);
     if (it != domains().end()) {
@@ -205,6 +211,34 @@ Status acquire_domain(int domain_id, const std::string& config_xml) {
         }
         entry.handle = d;
     }
+    domains().emplace(domain_id, std::move(entry));
+    return Ok{};
+}
+
+Status acquire_domain_from_text(int domain_id, const std::string& name, const std::string& xml) {
+    install_log_sinks();
+    const std::lock_guard<std::mutex> lock(domain_mutex());
+    auto it = domains().find(domain_id);
+    if (it != domains().end()) {
+        if (it->second.config_xml != name) {
+            return Error{"DDS domain " + std::to_string(domain_id) +
+                         " already runs in this process with config_xml \"" +
+                         it->second.config_xml + "\"; " + name + " needs it"};
+        }
+        ++it->second.refs;
+        return Ok{};
+    }
+    // Cyclone takes XML text where it takes a URI; given a config, it does not read
+    // CYCLONEDDS_URI for this domain.
+    const dds_entity_t d = dds_create_domain(static_cast<dds_domainid_t>(domain_id), xml.c_str());
+    if (d < 0) {
+        return Error{dds_error(
+            ("creating DDS domain " + std::to_string(domain_id) + " for " + name).c_str(), d)};
+    }
+    DomainEntry entry;
+    entry.handle = d;
+    entry.config_xml = name;
+    entry.refs = 1;
     domains().emplace(domain_id, std::move(entry));
     return Ok{};
 }

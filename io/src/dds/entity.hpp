@@ -20,6 +20,9 @@ std::string dds_error(const char* what, dds_return_t rc);
 
 // Each participant holds its domain once (domain.cpp): the last one out deletes it.
 Status acquire_domain(int domain_id, const std::string& config_xml);
+// The same for a domain created from Cyclone XML text (not a file); `name` stands for it in
+// the registry and in errors.
+Status acquire_domain_from_text(int domain_id, const std::string& name, const std::string& xml);
 void release_domain(int domain_id);
 // Keeps the remote participants `participant` discovers (names, GUIDs) for the log sink's
 // TypeInformation warning (domain.cpp).

@@ -82,6 +82,41 @@ Expected<DdsParticipant> DdsParticipant::create(const DdsConfig& cfg) {
     return DdsParticipant(std::move(impl));
 }
 
+namespace {
+
+// The private domain's Cyclone config. Only the loopback interface; no multicast and no peers,
+// so SPDP has no destination and nothing is announced; no participant index, so no well-known
+// port is bound. Cyclone's log: warnings and errors, through the sink set in acquire_domain.
+constexpr const char* kPrivateDomainXml =
+    "<CycloneDDS><Domain Id=\"any\">"
+    "<General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces>"
+    "<AllowMulticast>false</AllowMulticast></General>"
+    "<Discovery><ParticipantIndex>none</ParticipantIndex><Peers/></Discovery>"
+    "<Tracing><Verbosity>warning</Verbosity><OutputFile>stderr</OutputFile></Tracing>"
+    "</Domain></CycloneDDS>";
+constexpr const char* kPrivateDomainName = "the built-in loopback-only codec config";
+
+}  // namespace
+
+Expected<DdsParticipant> DdsParticipant::create_private() {
+    const int id = kPrivateDdsDomainId;
+    const Status domain =
+        dds_detail::acquire_domain_from_text(id, kPrivateDomainName, kPrivateDomainXml);
+    if (!domain) return Error{domain.error()};
+    const dds_entity_t pp =
+        dds_create_participant(static_cast<dds_domainid_t>(id), nullptr, nullptr);
+    if (pp < 0) {
+        release_domain(id);
+        return Error{dds_error(
+            ("creating the private DDS participant (domain " + std::to_string(id) + ")").c_str(),
+            pp)};
+    }
+    auto impl = std::make_shared<Impl>();
+    impl->domain_id = id;
+    impl->handle = pp;
+    return DdsParticipant(std::move(impl));
+}
+
 DdsParticipant::DdsParticipant(std::shared_ptr<Impl> impl) : impl_(std::move(impl)) {}
 DdsParticipant::DdsParticipant(DdsParticipant&&) noexcept = default;
 DdsParticipant& DdsParticipant::operator=(DdsParticipant&&) noexcept = default;

@@ -111,8 +111,14 @@ struct DdsDeserializer<Msg>::Impl {
     Impl(const Impl&) = delete;
     Impl& operator=(const Impl&) = delete;
     ~Impl() {
+        reset_wire();
         if (type != nullptr) ddsi_sertype_unref(type);
         if (topic > 0) dds_delete(topic);
+    }
+    // Frees what Cyclone allocated in the wire sample and zeroes it (an empty sample).
+    void reset_wire() const {
+        dds_sample_free(&wire, W::desc(), DDS_FREE_CONTENTS);
+        std::memset(static_cast<void*>(&wire), 0, sizeof(wire));
     }
 };
 
@@ -134,31 +140,46 @@ Expected<DdsDeserializer<Msg>> DdsDeserializer<Msg>::create(const DdsParticipant
 }
 
 template <class Msg>
-Expected<Msg> DdsDeserializer<Msg>::decode(const std::uint8_t* data, std::size_t size,
-                                           const DdsReaderLimits& limits) const {
+bool DdsDeserializer<Msg>::decode_into(const std::uint8_t* data, std::size_t size, Msg* out,
+                                       std::string* why, const DdsReaderLimits& limits) const {
     using W = Wire<Msg>;
-    if (!impl_) return Error{"decode on a moved-from DdsDeserializer"};
+    if (!impl_) {
+        *why = "decode on a moved-from DdsDeserializer";
+        return false;
+    }
     ddsrt_iovec_t iov;
     iov.iov_base = const_cast<std::uint8_t*>(data);  // NOLINT: Cyclone only reads it
     iov.iov_len = static_cast<ddsrt_iov_len_t>(size);
     ddsi_serdata* sd = ddsi_serdata_from_ser_iov(impl_->type, SDK_DATA, 1, &iov, size);
-    if (sd == nullptr) return Error{"Cyclone refused the bytes: not valid CDR for the type"};
+    if (sd == nullptr) {
+        *why = "Cyclone refused the bytes: not valid CDR for the type";
+        return false;
+    }
+    // The wire sample still holds the previous message's sequences and strings: Cyclone reads
+    // into them, growing (reallocating) only what is too small.
     const bool read = ddsi_serdata_to_sample(sd, &impl_->wire, nullptr, nullptr);
     ddsi_serdata_unref(sd);
-    Expected<Msg> result = Error{"Cyclone could not turn the bytes into a sample"};
-    if (read) {
-        Msg out{};
-        Rejection r;
-        if (W::from_wire(impl_->wire, limits, &out, &r)) {
-            result = std::move(out);
-        } else {
-            result =
-                Error{std::string(r.reason != nullptr ? r.reason : "refused") + ": " + r.detail};
-        }
+    if (!read) {
+        // Whatever a failed read left in the sample is released; the next one starts empty.
+        impl_->reset_wire();
+        *why = "Cyclone could not turn the bytes into a sample";
+        return false;
     }
-    dds_sample_free(&impl_->wire, W::desc(), DDS_FREE_CONTENTS);
-    std::memset(static_cast<void*>(&impl_->wire), 0, sizeof(impl_->wire));
-    return result;
+    Rejection r;
+    if (!W::from_wire(impl_->wire, limits, out, &r)) {
+        *why = std::string(r.reason != nullptr ? r.reason : "refused") + ": " + r.detail;
+        return false;
+    }
+    return true;
+}
+
+template <class Msg>
+Expected<Msg> DdsDeserializer<Msg>::decode(const std::uint8_t* data, std::size_t size,
+                                           const DdsReaderLimits& limits) const {
+    Msg out{};
+    std::string why;
+    if (!decode_into(data, size, &out, &why, limits)) return Error{why};
+    return out;
 }
 
 template <class Msg>

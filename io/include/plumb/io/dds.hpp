@@ -103,6 +103,15 @@ class DdsParticipant {
     // unreadable enclave file, or credentials Cyclone refuses, is an error.
     static Expected<DdsParticipant> create(const DdsConfig& cfg);
 
+    // A participant for serialising and deserialising in this process only (the rosbag2 CDR
+    // codec, dds_serialize, DdsDeserializer), which never goes on the network whatever
+    // CYCLONEDDS_URI or any config says: its own domain, kPrivateDdsDomainId, created from a
+    // built-in Cyclone XML (loopback interface, no multicast, no discovery peers, no participant
+    // index), so it announces itself to no one, and no ROS 2 graph. Samples reach its readers by
+    // Cyclone's local delivery. Participants created with create() are not affected.
+    static Expected<DdsParticipant> create_private();
+    static constexpr int kPrivateDdsDomainId = 233;  // one past what dds.domain_id accepts
+
     DdsParticipant(DdsParticipant&&) noexcept;
     DdsParticipant& operator=(DdsParticipant&&) noexcept;
     ~DdsParticipant();
@@ -256,6 +265,11 @@ class DdsDeserializer {
     // reader's conversion (its rejection key and detail).
     Expected<Msg> decode(const std::uint8_t* data, std::size_t size,
                          const DdsReaderLimits& limits = {}) const;
+    // decode() into `out`, reusing its buffers (a cloud's point bytes keep their capacity) and
+    // the wire sample's from the call before, so a loop over similar messages allocates nothing
+    // after the first. False with *why (decode()'s error) and `out` unspecified on refusal.
+    bool decode_into(const std::uint8_t* data, std::size_t size, Msg* out, std::string* why,
+                     const DdsReaderLimits& limits = {}) const;
 
     struct Impl;
 

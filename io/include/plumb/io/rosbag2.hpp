@@ -10,18 +10,15 @@
 #include <vector>
 
 #include "plumb/io/bag.hpp"
-#include "plumb/io/dds_config.hpp"
 #include "plumb/io/expected.hpp"
 #include "plumb/io/messages.hpp"
 
 namespace plumb::io {
 
 // rosbag2 payloads are CDR, decoded and encoded by the DDS side's generated types and Cyclone
-// (plumb_io_dds), through one DDS participant created on first use from this config (default:
-// CYCLONEDDS_URI or Cyclone's defaults, domain 0; it creates private topics only). Set it before
-// the first rosbag2 message is decoded; a process that also talks DDS passes the config its own
-// participants use (Cyclone wants one XML per process).
-void set_rosbag2_dds_config(const DdsConfig& cfg);
+// (plumb_io_dds), through one DDS participant created on first use:
+// DdsParticipant::create_private(), a domain of its own on a built-in loopback-only config that
+// sends nothing and is found by no one, whatever CYCLONEDDS_URI or the process's dds config say.
 // False in a build without Cyclone DDS: rosbag2 files then open and list their topics, but no
 // message decodes and nothing can be written.
 bool rosbag2_cdr_available();
