@@ -90,15 +90,6 @@ class AnyWriter {
     io::Status write(const std::string& topic, const Msg& m) {
         return ros1_ ? ros1_->write(topic, m) : ros2_->write(topic, m);
     }
-    io::Status write_ground_truth(const std::string& topic, const io::PoseStampedMsg& m) {
-        if (ros1_) return ros1_->write(topic, m);
-        io::OdometryMsg o;
-        o.header = m.header;
-        o.child_frame_id = "imu_link";
-        o.position_m = m.position_m;
-        o.orientation = m.orientation;
-        return ros2_->write(topic, o);
-    }
     io::Status close() { return ros1_ ? ros1_->close() : ros2_->close(); }
 
   private:
@@ -139,7 +130,7 @@ io::Expected<sim::SimSummary> simulate_to_bag(const sim::SimSpec& spec, const st
                 m.header = io::Header{seq_gt++, stamp_ns, "world"};
                 m.position_m = ev.ground_truth.pos_world_m;
                 m.orientation = ev.ground_truth.q_world_body;
-                st = writer->write_ground_truth(sim::kGroundTruthTopic, m);
+                st = writer->write(sim::kGroundTruthTopic, m);
                 if (st && !write_gt_line(gt.get(), stamp_ns, ev.ground_truth)) {
                     return io::Error{"write failed on " + gt_path};
                 }

@@ -70,7 +70,16 @@ TEST_F(Rosbag2ReplayTest, BagDb3AndMcapOfOneDriveReplayBitIdentically) {
     const std::string scans = slurp(dir_ + "/run_bag/scans.csv");
     EXPECT_EQ(scans, slurp(dir_ + "/run_db3/scans.csv"));
     EXPECT_EQ(scans, slurp(dir_ + "/run_mcap/scans.csv"));
-    // Ground truth from the topic (PoseStamped in the bag, Odometry in rosbag2): same scores.
+    // Ground truth is PoseStamped in all three storages, and scores the same from the topic.
+    for (const std::string& p : {bag, db3, mcap}) {
+        auto r = io::BagReader::open(p);
+        ASSERT_TRUE(r.ok()) << r.error();
+        const auto gt = r->topic(sim::kGroundTruthTopic);
+        ASSERT_TRUE(gt) << p;
+        EXPECT_EQ(gt->datatype, io::kPoseStampedType) << p;
+        EXPECT_EQ(gt->type,
+                  p == bag ? "geometry_msgs/PoseStamped" : "geometry_msgs/msg/PoseStamped");
+    }
     ASSERT_TRUE(r_bag.has_eval);
     ASSERT_TRUE(r_mcap.has_eval);
     ASSERT_TRUE(r_db3.has_eval);

@@ -79,11 +79,40 @@ TEST(Ros2TypeHash, DescriptionIsPythonJsonOfTheFieldsWithReferencesSorted) {
     EXPECT_EQ(j->find("default_value"), std::string::npos);
 }
 
+// PoseStamped (rosbag2 ground truth) has no recorded hash in the fixtures; its description is
+// the header and Pose parts that PoseWithCovarianceStamped's verified hash also covers.
+TEST(Ros2TypeHash, PoseStampedIsHeaderAndPoseWithTheirReferences) {
+    const auto j = ros2_type_description_json("geometry_msgs/msg/PoseStamped");
+    ASSERT_TRUE(j.ok()) << j.error();
+    EXPECT_EQ(j->rfind("{\"type_description\": {\"type_name\": \"geometry_msgs/msg/PoseStamped\", "
+                       "\"fields\": [{\"name\": \"header\", \"type\": {\"type_id\": 1, "
+                       "\"capacity\": 0, \"string_capacity\": 0, \"nested_type_name\": "
+                       "\"std_msgs/msg/Header\"}}, {\"name\": \"pose\", \"type\": {\"type_id\": 1, "
+                       "\"capacity\": 0, \"string_capacity\": 0, \"nested_type_name\": "
+                       "\"geometry_msgs/msg/Pose\"}}]}, \"referenced_type_descriptions\": [",
+                       0),
+              0U)
+        << *j;
+    for (const char* ref :
+         {"builtin_interfaces/msg/Time", "geometry_msgs/msg/Point", "geometry_msgs/msg/Pose",
+          "geometry_msgs/msg/Quaternion", "std_msgs/msg/Header"}) {
+        EXPECT_NE(j->find(std::string("{\"type_name\": \"") + ref + "\""), std::string::npos)
+            << ref;
+    }
+    EXPECT_EQ(j->find("Covariance"), std::string::npos);
+    const auto h = ros2_type_hash("geometry_msgs/msg/PoseStamped");
+    const auto hc = ros2_type_hash("geometry_msgs/msg/PoseWithCovarianceStamped");
+    ASSERT_TRUE(h.ok() && hc.ok());
+    EXPECT_EQ(h->rfind("RIHS01_", 0), 0U);
+    EXPECT_NE(*h, *hc);
+}
+
 TEST(Ros2TypeHash, EveryTypePlumbPutsOnDdsHasAHash) {
     for (const char* dds :
          {"sensor_msgs::msg::dds_::PointCloud2_", "sensor_msgs::msg::dds_::Imu_",
           "livox_ros_driver2::msg::dds_::CustomMsg_", "nav_msgs::msg::dds_::Odometry_",
-          "tf2_msgs::msg::dds_::TFMessage_", "plumb_msgs::msg::dds_::Health_"}) {
+          "tf2_msgs::msg::dds_::TFMessage_", "plumb_msgs::msg::dds_::Health_",
+          "geometry_msgs::msg::dds_::PoseStamped_"}) {
         const std::string ros = ros2_type_from_dds(dds);
         ASSERT_FALSE(ros.empty()) << dds;
         const auto h = ros2_type_hash(ros);

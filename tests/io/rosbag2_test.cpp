@@ -218,6 +218,69 @@ TEST_F(Rosbag2Test, WrittenMcapAndSqliteReadBackExactly) {
     EXPECT_EQ(slurp(dir_ + "/a.mcap"), slurp(dir_ + "/b.mcap"));
 }
 
+// Ground truth as plumb's ROS1 bags carry it: geometry_msgs/PoseStamped, written and read back
+// through the codec in both storages; Odometry on another topic still reads as Odometry (and
+// not as a pose), so recordings of either type serve as ground truth.
+TEST_F(Rosbag2Test, PoseStampedAndOdometryReadBackInBothStorages) {
+    for (const BagStorage s : {BagStorage::kMcap, BagStorage::kSqlite3}) {
+        const std::string p = dir_ + (s == BagStorage::kMcap ? "/gt.mcap" : "/gt");
+        {
+            auto w = Rosbag2Writer::open(p, s);
+            ASSERT_TRUE(w.ok()) << w.error();
+            for (int i = 0; i < 5; ++i) {
+                PoseStampedMsg m;
+                m.header = Header{0, 2'000'000'000LL + i * 100'000'000LL, "world"};
+                m.position_m = Eigen::Vector3d(1.5 + i, -2.25, 0.125 * i);
+                m.orientation = Eigen::Quaterniond(0.5, 0.5, -0.5, 0.5);
+                ASSERT_TRUE(w->write("/ground_truth", m).ok());
+            }
+            OdometryMsg o;
+            o.header = Header{0, 2'050'000'000LL, "odom"};
+            o.child_frame_id = "imu_link";
+            o.position_m = Eigen::Vector3d(7, 8, 9);
+            ASSERT_TRUE(w->write("/odom", o).ok());
+            ASSERT_TRUE(w->close().ok());
+        }
+        auto r = BagReader::open(p);
+        ASSERT_TRUE(r.ok()) << r.error();
+        const auto gt = r->topic("/ground_truth");
+        ASSERT_TRUE(gt);
+        EXPECT_EQ(gt->type, "geometry_msgs/msg/PoseStamped");
+        EXPECT_EQ(gt->datatype, kPoseStampedType);
+        EXPECT_EQ(gt->count, 5U);
+        int poses = 0;
+        int odoms = 0;
+        const Status st = r->visit({}, [&](const BagMessage& m) {
+            if (m.topic() == "/ground_truth") {
+                const auto pose = m.as_pose_stamped();
+                EXPECT_FALSE(m.as_odometry());
+                if (!pose) return false;
+                EXPECT_EQ(pose->header.stamp_ns, 2'000'000'000LL + poses * 100'000'000LL);
+                EXPECT_EQ(pose->header.frame_id, "world");
+                EXPECT_EQ(pose->position_m, Eigen::Vector3d(1.5 + poses, -2.25, 0.125 * poses));
+                EXPECT_EQ(pose->orientation.coeffs(),
+                          Eigen::Quaterniond(0.5, 0.5, -0.5, 0.5).coeffs());
+                ++poses;
+            } else {
+                const auto odom = m.as_odometry();
+                EXPECT_FALSE(m.as_pose_stamped());
+                if (!odom) return false;
+                EXPECT_EQ(odom->child_frame_id, "imu_link");
+                EXPECT_EQ(odom->position_m, Eigen::Vector3d(7, 8, 9));
+                ++odoms;
+            }
+            return true;
+        });
+        EXPECT_TRUE(st.ok()) << st.error();
+        EXPECT_EQ(poses, 5) << to_string(s);
+        EXPECT_EQ(odoms, 1) << to_string(s);
+    }
+    // A PoseStamped whose CDR is cut short is refused, not misread.
+    auto cut = BagMessage::from_cdr("/gt", "geometry_msgs/msg/PoseStamped", 1,
+                                    {0x00, 0x01, 0x00, 0x00, 0x01, 0x00, 0x00, 0x00});
+    EXPECT_FALSE(cut.as_pose_stamped());
+}
+
 TEST_F(Rosbag2Test, McapChunksInLz4OrUncompressedReadBackExactly) {
     for (const std::string comp : {"lz4", ""}) {
         const std::string p = dir_ + "/c" + comp + ".mcap";

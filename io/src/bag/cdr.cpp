@@ -32,6 +32,7 @@ struct Codec {
     std::optional<DdsDeserializer<LivoxCustomMsg>> livox;
     std::optional<DdsDeserializer<ImuMsg>> imu;
     std::optional<DdsDeserializer<OdometryMsg>> odom;
+    std::optional<DdsDeserializer<PoseStampedMsg>> pose;
 };
 
 // The shared codec, created on first use (caller holds codec_mutex()). Never destroyed: the
@@ -47,7 +48,7 @@ Expected<Codec*> codec() {
         failed = "no DDS participant for the CDR codec: " + p.error();
         return Error{failed};
     }
-    c = new Codec{std::move(p).value(), {}, {}, {}, {}};  // NOLINT: see above
+    c = new Codec{std::move(p).value(), {}, {}, {}, {}, {}};  // NOLINT: see above
     return c;
 }
 
@@ -106,10 +107,14 @@ bool cdr_decode(const std::vector<std::uint8_t>& raw, ImuMsg* out, std::string* 
 bool cdr_decode(const std::vector<std::uint8_t>& raw, OdometryMsg* out, std::string* why) {
     return decode_with(&Codec::odom, raw, out, why);
 }
+bool cdr_decode(const std::vector<std::uint8_t>& raw, PoseStampedMsg* out, std::string* why) {
+    return decode_with(&Codec::pose, raw, out, why);
+}
 Expected<std::vector<std::uint8_t>> cdr_encode(const PointCloud2Msg& m) { return encode_with(m); }
 Expected<std::vector<std::uint8_t>> cdr_encode(const LivoxCustomMsg& m) { return encode_with(m); }
 Expected<std::vector<std::uint8_t>> cdr_encode(const ImuMsg& m) { return encode_with(m); }
 Expected<std::vector<std::uint8_t>> cdr_encode(const OdometryMsg& m) { return encode_with(m); }
+Expected<std::vector<std::uint8_t>> cdr_encode(const PoseStampedMsg& m) { return encode_with(m); }
 #else
 namespace {
 constexpr const char* kNoCdr =
@@ -132,10 +137,14 @@ bool cdr_decode(const std::vector<std::uint8_t>&, ImuMsg* o, std::string* w) {
 bool cdr_decode(const std::vector<std::uint8_t>&, OdometryMsg* o, std::string* w) {
     return no_decode(o, w);
 }
+bool cdr_decode(const std::vector<std::uint8_t>&, PoseStampedMsg* o, std::string* w) {
+    return no_decode(o, w);
+}
 Expected<std::vector<std::uint8_t>> cdr_encode(const PointCloud2Msg&) { return Error{kNoCdr}; }
 Expected<std::vector<std::uint8_t>> cdr_encode(const LivoxCustomMsg&) { return Error{kNoCdr}; }
 Expected<std::vector<std::uint8_t>> cdr_encode(const ImuMsg&) { return Error{kNoCdr}; }
 Expected<std::vector<std::uint8_t>> cdr_encode(const OdometryMsg&) { return Error{kNoCdr}; }
+Expected<std::vector<std::uint8_t>> cdr_encode(const PoseStampedMsg&) { return Error{kNoCdr}; }
 #endif
 
 }  // namespace bag_detail

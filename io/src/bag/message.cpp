@@ -194,7 +194,14 @@ std::optional<ImuMsg> BagMessage::as_imu() const {
 }
 
 std::optional<PoseStampedMsg> BagMessage::as_pose_stamped() const {
-    if (encoding_ == kCdr) return std::nullopt;  // no DdsDeserializer<PoseStampedMsg>
+    if (encoding_ == kCdr) {
+        PoseStampedMsg out;
+        std::string why;
+        if (datatype_ != kPoseStampedType || !bag_detail::cdr_decode(raw_, &out, &why)) {
+            return std::nullopt;
+        }
+        return out;
+    }
     const auto m = read_ros<geometry_msgs::PoseStamped>(*this, kPoseStampedType);
     if (!m) return std::nullopt;
     return from_ros(*m);

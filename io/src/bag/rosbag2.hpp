@@ -71,12 +71,14 @@ bool cdr_decode(const std::vector<std::uint8_t>& raw, PointCloud2Msg* out, std::
 bool cdr_decode(const std::vector<std::uint8_t>& raw, LivoxCustomMsg* out, std::string* why);
 bool cdr_decode(const std::vector<std::uint8_t>& raw, ImuMsg* out, std::string* why);
 bool cdr_decode(const std::vector<std::uint8_t>& raw, OdometryMsg* out, std::string* why);
+bool cdr_decode(const std::vector<std::uint8_t>& raw, PoseStampedMsg* out, std::string* why);
 
 // The same messages serialised as a DdsWriter puts them on the wire (dds_serialize).
 Expected<std::vector<std::uint8_t>> cdr_encode(const PointCloud2Msg& m);
 Expected<std::vector<std::uint8_t>> cdr_encode(const LivoxCustomMsg& m);
 Expected<std::vector<std::uint8_t>> cdr_encode(const ImuMsg& m);
 Expected<std::vector<std::uint8_t>> cdr_encode(const OdometryMsg& m);
+Expected<std::vector<std::uint8_t>> cdr_encode(const PoseStampedMsg& m);
 
 // CRC-32 (ISO-HDLC, zlib's), which MCAP uses; `crc` continues a running value.
 std::uint32_t crc32_update(std::uint32_t crc, const std::uint8_t* data, std::size_t n);

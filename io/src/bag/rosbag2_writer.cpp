@@ -67,6 +67,11 @@ const std::string& definition(const std::string& type) {
              dep("geometry_msgs/Twist",
                  "geometry_msgs/Vector3 linear\ngeometry_msgs/Vector3 angular\n") +
              dep("geometry_msgs/Vector3", kVector3Def)},
+        {"geometry_msgs/msg/PoseStamped",
+         "std_msgs/Header header\ngeometry_msgs/Pose pose\n" + header_deps() +
+             dep("geometry_msgs/Pose",
+                 "geometry_msgs/Point position\ngeometry_msgs/Quaternion orientation\n") +
+             dep("geometry_msgs/Point", kVector3Def) + dep("geometry_msgs/Quaternion", kQuatDef)},
         {"livox_ros_driver2/msg/CustomMsg",
          "std_msgs/Header header\nuint64 timebase\nuint32 point_num\nuint8 lidar_id\n"
          "uint8[3] rsvd\nCustomPoint[] points\n" +
@@ -321,6 +326,12 @@ Status Rosbag2Writer::write(const std::string& topic, const ImuMsg& m,
 Status Rosbag2Writer::write(const std::string& topic, const OdometryMsg& m,
                             std::int64_t record_time_ns) {
     return write_cdr(impl_.get(), topic, "nav_msgs/msg/Odometry", m,
+                     record_time(record_time_ns, m.header));
+}
+
+Status Rosbag2Writer::write(const std::string& topic, const PoseStampedMsg& m,
+                            std::int64_t record_time_ns) {
+    return write_cdr(impl_.get(), topic, "geometry_msgs/msg/PoseStamped", m,
                      record_time(record_time_ns, m.header));
 }
 

@@ -92,6 +92,8 @@ template Expected<std::vector<std::uint8_t>> dds_serialize(const DdsParticipant&
 template Expected<std::vector<std::uint8_t>> dds_serialize(const DdsParticipant&,
                                                            const OdometryMsg&);
 template Expected<std::vector<std::uint8_t>> dds_serialize(const DdsParticipant&,
+                                                           const PoseStampedMsg&);
+template Expected<std::vector<std::uint8_t>> dds_serialize(const DdsParticipant&,
                                                            const HealthSample&);
 template Expected<std::vector<std::uint8_t>> dds_serialize(const DdsParticipant&,
                                                            const TransformSample&);
@@ -195,6 +197,7 @@ template class DdsDeserializer<PointCloud2Msg>;
 template class DdsDeserializer<LivoxCustomMsg>;
 template class DdsDeserializer<ImuMsg>;
 template class DdsDeserializer<OdometryMsg>;
+template class DdsDeserializer<PoseStampedMsg>;
 template class DdsDeserializer<HealthSample>;
 
 }  // namespace plumb::io

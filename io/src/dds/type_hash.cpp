@@ -58,6 +58,8 @@ const std::map<std::string, Fields>& descriptions() {
         {"geometry_msgs/msg/Pose",
          {nested("position", "geometry_msgs/msg/Point"),
           nested("orientation", "geometry_msgs/msg/Quaternion")}},
+        {"geometry_msgs/msg/PoseStamped",
+         {nested("header", "std_msgs/msg/Header"), nested("pose", "geometry_msgs/msg/Pose")}},
         {"geometry_msgs/msg/PoseWithCovariance",
          {nested("pose", "geometry_msgs/msg/Pose"), {"covariance", kDouble + kArray, 36, ""}}},
         {"geometry_msgs/msg/PoseWithCovarianceStamped",

@@ -148,6 +148,20 @@ struct Wire<OdometryMsg> {
 };
 
 template <>
+struct Wire<PoseStampedMsg> {
+    using Type = geometry_msgs_msg_dds__PoseStamped_;
+    static const dds_topic_descriptor_t* desc() {
+        return &geometry_msgs_msg_dds__PoseStamped__desc;
+    }
+    struct Scratch {};
+
+    static Status to_wire(const PoseStampedMsg& m, Type* w, Scratch* /*s*/);
+
+    static bool from_wire(const Type& w, const DdsReaderLimits& /*limits*/, PoseStampedMsg* out,
+                          Rejection* /*r*/);
+};
+
+template <>
 struct Wire<HealthSample> {
     using Type = plumb_msgs_msg_dds__Health_;
     static const dds_topic_descriptor_t* desc() { return &plumb_msgs_msg_dds__Health__desc; }

@@ -1,4 +1,5 @@
-// Motion on the wire: Imu in, Odometry and TFMessage out (and back, for tools and tests).
+// Motion on the wire: Imu in, Odometry and TFMessage out (and back, for tools and tests);
+// PoseStamped both ways for the rosbag2 codec (ground truth).
 #include <algorithm>
 
 #include "wire.hpp"
@@ -58,6 +59,22 @@ bool Wire<OdometryMsg>::from_wire(const Type& w, const DdsReaderLimits& /*limits
     out->linear_velocity_mps = vec_from_wire(w.twist.twist.linear);
     out->angular_velocity_radps = vec_from_wire(w.twist.twist.angular);
     std::copy(w.twist.covariance, w.twist.covariance + 36, out->twist_covariance.begin());
+    return true;
+}
+
+Status Wire<PoseStampedMsg>::to_wire(const PoseStampedMsg& m, Type* w, Scratch* /*s*/) {
+    const Status h = header_to_wire(m.header.stamp_ns, m.header.frame_id, &w->header);
+    if (!h) return h;
+    point_to_wire(m.position_m, &w->pose.position);
+    quat_to_wire(m.orientation, &w->pose.orientation);
+    return Ok{};
+}
+
+bool Wire<PoseStampedMsg>::from_wire(const Type& w, const DdsReaderLimits& /*limits*/,
+                                     PoseStampedMsg* out, Rejection* /*r*/) {
+    header_from_wire(w.header, &out->header);
+    out->position_m = vec_from_wire(w.pose.position);
+    out->orientation = quat_from_wire(w.pose.orientation);
     return true;
 }
 

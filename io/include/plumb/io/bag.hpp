@@ -88,7 +88,7 @@ class BagMessage {
     const std::vector<std::uint8_t>& raw() const { return raw_; }
     // "ros1" or "cdr": which deserialiser the typed accessors use. CDR goes through the DDS
     // side's generated types and Cyclone's deserialiser (plumb_io_dds); without Cyclone DDS in
-    // the build, or for a type that has no DdsDeserializer (PoseStamped), they refuse it.
+    // the build they refuse it (as_string always: std_msgs/String has no DDS type here).
     const std::string& encoding() const { return encoding_; }
 
     std::optional<PointCloud2Msg> as_pointcloud2() const;

@@ -243,7 +243,7 @@ std::uint64_t dds_type_information_drops();
 // `msg` serialised exactly as a DdsWriter<Msg> puts it on the wire: the 4-byte encapsulation
 // header (00 01 00 00: plain CDR, little endian) then the CDR body. Goes through a writer and a
 // reader of a private topic of `participant`, so it is slow: for wire-compatibility tests and
-// tools, not for the data path. Msg is any type DdsWriter takes.
+// tools, not for the data path. Msg is any type DdsWriter takes, or PoseStampedMsg.
 template <class Msg>
 Expected<std::vector<std::uint8_t>> dds_serialize(const DdsParticipant& participant,
                                                   const Msg& msg);
@@ -251,7 +251,8 @@ Expected<std::vector<std::uint8_t>> dds_serialize(const DdsParticipant& particip
 // The reverse of dds_serialize: wire bytes (the encapsulation header, then CDR) through
 // Cyclone's own deserialiser for Msg's IDL type, which validates the CDR first, then the same
 // conversion and limits a DdsReader<Msg> applies. For fuzzing and tools: the per-sample path
-// without a network. Msg is PointCloud2Msg, LivoxCustomMsg, ImuMsg, OdometryMsg or HealthSample.
+// without a network. Msg is PointCloud2Msg, LivoxCustomMsg, ImuMsg, OdometryMsg, PoseStampedMsg
+// or HealthSample.
 template <class Msg>
 class DdsDeserializer {
   public:
@@ -282,6 +283,7 @@ extern template class DdsDeserializer<PointCloud2Msg>;
 extern template class DdsDeserializer<LivoxCustomMsg>;
 extern template class DdsDeserializer<ImuMsg>;
 extern template class DdsDeserializer<OdometryMsg>;
+extern template class DdsDeserializer<PoseStampedMsg>;
 extern template class DdsDeserializer<HealthSample>;
 
 extern template class DdsReader<PointCloud2Msg>;

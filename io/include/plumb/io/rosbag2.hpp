@@ -27,8 +27,7 @@ bool rosbag2_cdr_available();
 // metadata.yaml (version 5, written when closed); kMcap writes the file `path` (profile ros2,
 // ros2msg schemas, cdr channels, zstd chunks, message indexes, a summary with statistics and
 // chunk indexes). Record time is the header stamp unless record_time_ns > 0. Same messages,
-// same bytes. PoseStamped is not offered: plumb's IDL has no DdsDeserializer for it, so
-// ground truth goes as nav_msgs/Odometry (the pose part is what BagSource reads).
+// same bytes. Ground truth goes as geometry_msgs/PoseStamped, as in plumb's ROS1 bags.
 class Rosbag2Writer {
   public:
     // mcap_chunk_bytes: a chunk is closed once its uncompressed records reach it (rosbag2's
@@ -49,8 +48,11 @@ class Rosbag2Writer {
                  std::int64_t record_time_ns = 0);
     Status write(const std::string& topic, const ImuMsg& m, std::int64_t record_time_ns = 0);
     Status write(const std::string& topic, const OdometryMsg& m, std::int64_t record_time_ns = 0);
+    Status write(const std::string& topic, const PoseStampedMsg& m,
+                 std::int64_t record_time_ns = 0);
     // Bytes as they are (CDR with its encapsulation header) under a "pkg/msg/Type" that has a
-    // schema here (PointCloud2, Imu, Odometry, Livox CustomMsg); for tests and tools.
+    // schema here (PointCloud2, Imu, Odometry, PoseStamped, Livox CustomMsg); for tests and
+    // tools.
     Status write_raw(const std::string& topic, const std::string& ros2_type,
                      std::int64_t record_time_ns, const std::vector<std::uint8_t>& cdr);
     // Finishes the file (MCAP summary and footer; sqlite metadata.yaml); unreadable before.
