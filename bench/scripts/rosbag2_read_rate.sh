@@ -4,8 +4,9 @@
 # `plumb bag info --read` (every message read and decoded once: MB/s of serialized messages and
 # x real time), then `plumb replay` wall and CPU time of the ROS1 bag and of the MCAP,
 # interleaved (issue 14: MCAP replay must not be slower than the ROS1 bag path) and whether
-# their trajectories are identical. Each measurement runs REPS times; the tables have medians. `uptime` is printed first: on a
-# shared machine the numbers move with the load.
+# their trajectories are identical. Each measurement runs REPS times; the tables have medians.
+# `uptime` is printed first and each replay notes the load average before it: on a shared
+# machine the numbers move with the load.
 #
 # usage: bench/scripts/rosbag2_read_rate.sh BUILD OUT [DURATION_S=120] [REPS=3]
 #   BUILD  build folder with bench/plumb
@@ -13,7 +14,7 @@
 set -euo pipefail
 
 if [[ $# -lt 2 ]]; then
-    sed -n '2,13p' "$0"
+    sed -n '2,14p' "$0"
     exit 2
 fi
 BUILD=$(realpath "$1")
@@ -70,19 +71,20 @@ done
 for ((i = 0; i < REPS; i++)); do
     for f in bag mcap; do
         rm -rf "run_$f"
+        load=$(awk '{print $1}' /proc/loadavg)
         /usr/bin/time -f "%e %U %S" -o "time_$f.txt" "$PLUMB" replay "drive.$f" --config "$CONFIG" \
             --out "run_$f" --no-progress --no-timing > "replay_$f.log" 2>&1
-        cat "time_$f.txt" >> "replay_$f.txt"
+        echo "$(cat "time_$f.txt") $load" >> "replay_$f.txt"
     done
 done
 {
     echo
-    echo "| replay | wall s (median) | CPU s (median) | runs: wall/CPU |"
+    echo "| replay | wall s (median) | CPU s (median) | runs: wall/CPU (1-min load before) |"
     echo "|---|---:|---:|---|"
     for f in bag mcap; do
         wall=$(awk '{print $1}' "replay_$f.txt" | median)
         cpu=$(awk '{print $2 + $3}' "replay_$f.txt" | median)
-        runs=$(awk '{printf "%s/%.1f ", $1, $2 + $3}' "replay_$f.txt")
+        runs=$(awk '{printf "%s/%.2f (%s) ", $1, $2 + $3, $4}' "replay_$f.txt")
         echo "| $f | $wall | $cpu | $runs |"
     done
 } >> read_rate.md
