@@ -14,7 +14,7 @@
 set -euo pipefail
 
 if [[ $# -lt 2 ]]; then
-    sed -n '2,14p' "$0"
+    sed -n '2,13p' "$0"
     exit 2
 fi
 BUILD=$(realpath "$1")
