@@ -267,8 +267,9 @@ class DdsDeserializer {
     Expected<Msg> decode(const std::uint8_t* data, std::size_t size,
                          const DdsReaderLimits& limits = {}) const;
     // decode() into `out`, reusing its buffers (a cloud's point bytes keep their capacity) and
-    // the wire sample's from the call before, so a loop over similar messages allocates nothing
-    // after the first. False with *why (decode()'s error) and `out` unspecified on refusal.
+    // the wire sample's from the call before, so a loop over similar messages does not grow or
+    // free them (Cyclone still allocates one serdata per call). False with *why (decode()'s
+    // error) and `out` unspecified on refusal.
     bool decode_into(const std::uint8_t* data, std::size_t size, Msg* out, std::string* why,
                      const DdsReaderLimits& limits = {}) const;
 
