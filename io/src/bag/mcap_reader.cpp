@@ -13,12 +13,16 @@
 
 #include <algorithm>
 #include <array>
+#include <condition_variable>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <map>
 #include <memory>
+#include <mutex>
+#include <new>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -249,11 +253,36 @@ std::string decompress(const std::string& compression, const std::uint8_t* in, s
     return "chunk compression '" + compression + "' is not one of zstd, lz4, none";
 }
 
-// A linear scan of the data section. Calls on_message for every message record (in a chunk:
-// sorted by log time, stable), and keeps `index` up to date with the schemas and channels seen.
+// One record of the data section as the reading thread hands it over: its content and, for a
+// chunk, the chunk's records decompressed and CRC-checked.
+struct Slot {
+    std::uint8_t op = 0;
+    std::uint64_t at = 0;  // the record's byte offset in the file
+    Buffer record;
+    Buffer chunk;
+    std::string error;  // damage: the pass ends here, with this
+    bool end = false;   // end of the data (no record, DataEnd or Footer)
+    bool ready = false;
+};
+
+// A linear scan of the data section. Fills messages in file order (in a chunk: sorted by log
+// time, stable), and keeps `index` up to date with the schemas and channels seen. A thread of
+// its own reads and decompresses the record after the one being delivered (two slots, one
+// ahead), so that zstd overlaps decoding when a core is free; the order of what comes out is
+// the file's either way.
 class DataScan {
   public:
     DataScan(std::string path, McapIndex* index) : path_(std::move(path)), index_(index) {}
+    DataScan(const DataScan&) = delete;
+    DataScan& operator=(const DataScan&) = delete;
+    ~DataScan() {
+        {
+            const std::lock_guard<std::mutex> lock(mutex_);
+            stop_ = true;
+        }
+        changed_.notify_all();
+        if (reader_.joinable()) reader_.join();
+    }
 
     std::string open() {
         in_.open(path_, std::ios::binary | std::ios::ate);
@@ -264,6 +293,7 @@ class DataScan {
         in_.read(reinterpret_cast<char*>(magic), 8);
         if (!in_ || std::memcmp(magic, kMagic, 8) != 0) return "not an MCAP file (no magic)";
         offset_ = 8;
+        reader_ = std::thread([this] { read_ahead(); });
         return "";
     }
 
@@ -275,57 +305,34 @@ class DataScan {
                 *m = pending_[pending_at_++];
                 return true;
             }
-            if (done_) return false;
-            std::uint8_t op = 0;
-            std::uint64_t len = 0;
-            in_.read(reinterpret_cast<char*>(&op), 1);
-            if (in_.gcount() == 0) {  // end of file with no footer: a cut recording
+            if (done_ || !reader_.joinable()) return false;
+            Slot& slot = take_next_slot();
+            if (!slot.error.empty()) return fail(error, slot.error);
+            if (slot.end) {
                 done_ = true;
                 return false;
             }
-            in_.read(reinterpret_cast<char*>(&len), 8);
-            if (in_.gcount() != 8) return fail(error, "record header cut off");
-            if (len > kMaxChunkBytes || len > file_size_ - std::min(file_size_, offset_ + 9)) {
-                return fail(error, "record (opcode " + std::to_string(op) + ") claims " +
-                                       std::to_string(len) +
-                                       " bytes: cut off by the end of file, or corrupt");
-            }
-            record_.resize(static_cast<std::size_t>(len));
-            in_.read(reinterpret_cast<char*>(record_.data()), static_cast<std::streamsize>(len));
-            if (static_cast<std::uint64_t>(in_.gcount()) != len) {
-                return fail(error, "record (opcode " + std::to_string(op) + ", " +
-                                       std::to_string(len) + " bytes) cut off by the end of file");
-            }
-            const std::uint64_t record_at = offset_;
-            offset_ += 9 + len;
-            Cursor c(record_.data(), record_.size());
-            switch (op) {
-                case kOpDataEnd:
-                case kOpFooter:
-                    done_ = true;
-                    return false;
+            Cursor c(slot.record.data(), slot.record.size());
+            switch (slot.op) {
                 case kOpSchema:
-                    if (!read_schema(c, index_)) return fail(error, bad(record_at, "schema"));
+                    if (!read_schema(c, index_)) return fail(error, bad(slot.at, "schema"));
                     break;
                 case kOpChannel:
-                    if (!read_channel(c, index_)) return fail(error, bad(record_at, "channel"));
+                    if (!read_channel(c, index_)) return fail(error, bad(slot.at, "channel"));
                     break;
                 case kOpMessage: {
+                    // Points into the slot, which stays this side's until the next record.
                     McapMessage msg;
-                    if (!read_message(c, &msg)) return fail(error, bad(record_at, "message"));
-                    single_.resize(record_.size());  // outlives the next record read
-                    if (record_.size() > 0) {
-                        std::memcpy(single_.data(), record_.data(), record_.size());
-                    }
-                    msg.data = single_.data() + (msg.data - record_.data());
+                    if (!read_message(c, &msg)) return fail(error, bad(slot.at, "message"));
                     pending_.assign(1, msg);
                     pending_at_ = 0;
                     break;
                 }
                 case kOpChunk: {
-                    const std::string e = read_chunk(c);
-                    if (!e.empty())
-                        return fail(error, "chunk at byte " + std::to_string(record_at) + ": " + e);
+                    const std::string e = split_chunk(slot.chunk);
+                    if (!e.empty()) {
+                        return fail(error, "chunk at byte " + std::to_string(slot.at) + ": " + e);
+                    }
                     break;
                 }
                 default:  // header, indexes, attachments, metadata: not needed for a pass
@@ -344,7 +351,87 @@ class DataScan {
         return std::string(what) + " record at byte " + std::to_string(at) + " is malformed";
     }
 
-    std::string read_chunk(Cursor c) {
+    // Gives the slot this side held back to the reading thread and waits for the next one.
+    Slot& take_next_slot() {
+        std::unique_lock<std::mutex> lock(mutex_);
+        if (held_ >= 0) {
+            slots_[held_].ready = false;
+            changed_.notify_all();
+        }
+        const int want = held_ < 0 ? 0 : 1 - held_;
+        changed_.wait(lock, [&] { return slots_[want].ready; });
+        held_ = want;
+        pending_.clear();
+        pending_at_ = 0;
+        return slots_[want];
+    }
+
+    // The reading thread: fills the slots in turn, each once this side has given it back.
+    void read_ahead() {
+        for (int i = 0;; i = 1 - i) {
+            {
+                std::unique_lock<std::mutex> lock(mutex_);
+                changed_.wait(lock, [&] { return stop_ || !slots_[i].ready; });
+                if (stop_) return;
+            }
+            Slot& slot = slots_[i];  // this thread's until it is marked ready
+            try {
+                read_record(&slot);
+            } catch (const std::bad_alloc&) {  // a record or chunk larger than memory allows
+                slot.error = "no memory for the record at byte " + std::to_string(offset_);
+            }
+            const bool last = slot.end || !slot.error.empty();
+            {
+                const std::lock_guard<std::mutex> lock(mutex_);
+                slot.ready = true;
+            }
+            changed_.notify_all();
+            if (last) return;
+        }
+    }
+
+    // The next record into `slot` (on the reading thread): framing checked against the file
+    // size, a chunk decompressed and its CRC checked.
+    void read_record(Slot* slot) {
+        slot->error.clear();
+        slot->end = false;
+        std::uint8_t op = 0;
+        std::uint64_t len = 0;
+        in_.read(reinterpret_cast<char*>(&op), 1);
+        if (in_.gcount() == 0) {  // end of file with no footer: a cut recording
+            slot->end = true;
+            return;
+        }
+        in_.read(reinterpret_cast<char*>(&len), 8);
+        if (in_.gcount() != 8) {
+            slot->error = "record header cut off";
+            return;
+        }
+        if (len > kMaxChunkBytes || len > file_size_ - std::min(file_size_, offset_ + 9)) {
+            slot->error = "record (opcode " + std::to_string(op) + ") claims " +
+                          std::to_string(len) + " bytes: cut off by the end of file, or corrupt";
+            return;
+        }
+        slot->record.resize(static_cast<std::size_t>(len));
+        in_.read(reinterpret_cast<char*>(slot->record.data()), static_cast<std::streamsize>(len));
+        if (static_cast<std::uint64_t>(in_.gcount()) != len) {
+            slot->error = "record (opcode " + std::to_string(op) + ", " + std::to_string(len) +
+                          " bytes) cut off by the end of file";
+            return;
+        }
+        slot->op = op;
+        slot->at = offset_;
+        offset_ += 9 + len;
+        if (op == kOpDataEnd || op == kOpFooter) {
+            slot->end = true;
+        } else if (op == kOpChunk) {
+            const std::string e = unpack_chunk(slot);
+            if (!e.empty()) slot->error = "chunk at byte " + std::to_string(slot->at) + ": " + e;
+        }
+    }
+
+    static std::string unpack_chunk(Slot* slot) {
+        Cursor c(slot->record.data(), slot->record.size());
         (void)c.num<std::uint64_t>();  // message start time
         (void)c.num<std::uint64_t>();  // message end time
         const auto uncompressed_size = c.num<std::uint64_t>();
@@ -354,18 +441,21 @@ class DataScan {
         if (!c.ok() || c.left() < records_len) return "malformed chunk header";
         const std::string e =
             decompress(compression, c.here(), static_cast<std::size_t>(records_len),
-                       uncompressed_size, &chunk_);
+                       uncompressed_size, &slot->chunk);
         if (!e.empty()) return e;
         if (crc != 0) {
-            const std::uint32_t got = crc32(chunk_.data(), chunk_.size());
+            const std::uint32_t got = crc32(slot->chunk.data(), slot->chunk.size());
             if (got != crc) {
                 return "CRC mismatch (file says " + std::to_string(crc) + ", records give " +
                        std::to_string(got) + ")";
             }
         }
-        pending_.clear();
-        pending_at_ = 0;
-        Cursor r(chunk_.data(), chunk_.size());
+        return "";
+    }
+
+    // A chunk's records (on this side): schemas and channels into the index, messages pending.
+    std::string split_chunk(const Buffer& chunk) {
+        Cursor r(chunk.data(), chunk.size());
         while (r.left() > 0) {
             const auto op = r.num<std::uint8_t>();
             const auto len = r.num<std::uint64_t>();
@@ -389,12 +479,19 @@ class DataScan {
 
     std::string path_;
     McapIndex* index_;
+    // The reading thread's (the file, where it is).
     std::ifstream in_;
     std::uint64_t offset_ = 0;
     std::uint64_t file_size_ = 0;
-    Buffer record_;
-    Buffer single_;
-    Buffer chunk_;
+    // Handed over under mutex_: a slot is the reading thread's while not ready, this side's
+    // (held_) from when it is taken until the next one is.
+    std::array<Slot, 2> slots_;
+    int held_ = -1;
+    bool stop_ = false;
+    std::mutex mutex_;
+    std::condition_variable changed_;
+    std::thread reader_;
+    // This side's.
     std::vector<McapMessage> pending_;
     std::size_t pending_at_ = 0;
     bool done_ = false;
