@@ -5,7 +5,6 @@
 
 #include <string>
 
-#include "common/netns.hpp"
 #include "plumb/bench/replay.hpp"
 #include "plumb/bench/write_bag.hpp"
 #include "plumb/io/bag_source.hpp"
@@ -21,12 +20,7 @@ using test::slurp;
 
 class Rosbag2ReplayTest : public ::testing::Test {
   protected:
-    static void SetUpTestSuite() {
-        io::DdsConfig dds;
-        dds.config_xml = plumb::test::loopback_dds_xml();
-        io::set_rosbag2_dds_config(dds);
-        dir_ = test::fresh_temp_dir("plumb_rosbag2_replay_test");
-    }
+    static void SetUpTestSuite() { dir_ = test::fresh_temp_dir("plumb_rosbag2_replay_test"); }
     static void TearDownTestSuite() { test::remove_dir(dir_); }
 
     // Replays `bag` scored against its /ground_truth topic; the summary, or a failure.
@@ -76,7 +70,16 @@ TEST_F(Rosbag2ReplayTest, BagDb3AndMcapOfOneDriveReplayBitIdentically) {
     const std::string scans = slurp(dir_ + "/run_bag/scans.csv");
     EXPECT_EQ(scans, slurp(dir_ + "/run_db3/scans.csv"));
     EXPECT_EQ(scans, slurp(dir_ + "/run_mcap/scans.csv"));
-    // Ground truth from the topic (PoseStamped in the bag, Odometry in rosbag2): same scores.
+    // Ground truth is PoseStamped in all three storages, and scores the same from the topic.
+    for (const std::string& p : {bag, db3, mcap}) {
+        auto r = io::BagReader::open(p);
+        ASSERT_TRUE(r.ok()) << r.error();
+        const auto gt = r->topic(sim::kGroundTruthTopic);
+        ASSERT_TRUE(gt) << p;
+        EXPECT_EQ(gt->datatype, io::kPoseStampedType) << p;
+        EXPECT_EQ(gt->type,
+                  p == bag ? "geometry_msgs/PoseStamped" : "geometry_msgs/msg/PoseStamped");
+    }
     ASSERT_TRUE(r_bag.has_eval);
     ASSERT_TRUE(r_mcap.has_eval);
     ASSERT_TRUE(r_db3.has_eval);

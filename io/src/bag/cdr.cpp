@@ -1,8 +1,8 @@
 // rosbag2's CDR payloads through the DDS side's generated types: DdsDeserializer<Msg> (Cyclone's
 // own serdata path, which validates the CDR, then the reader's conversion) to read, and
 // dds_serialize (what a DdsWriter puts on the wire) to write. Both need a DDS participant; one
-// is created on first use, on the DdsConfig set with set_rosbag2_dds_config (rosbag2.hpp),
-// and shared. A mutex serialises the codec: a DdsDeserializer reuses one wire sample.
+// is created on first use and shared: DdsParticipant::create_private(), which never goes on
+// the network. A mutex serialises the codec: a DdsDeserializer reuses one wire sample.
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -25,11 +25,6 @@ std::mutex& codec_mutex() {
     return m;
 }
 
-DdsConfig& codec_config() {
-    static DdsConfig c;
-    return c;
-}
-
 #ifdef PLUMB_BAG_HAVE_CDR
 struct Codec {
     DdsParticipant participant;
@@ -37,6 +32,7 @@ struct Codec {
     std::optional<DdsDeserializer<LivoxCustomMsg>> livox;
     std::optional<DdsDeserializer<ImuMsg>> imu;
     std::optional<DdsDeserializer<OdometryMsg>> odom;
+    std::optional<DdsDeserializer<PoseStampedMsg>> pose;
 };
 
 // The shared codec, created on first use (caller holds codec_mutex()). Never destroyed: the
@@ -47,12 +43,12 @@ Expected<Codec*> codec() {
     static std::string failed;
     if (c != nullptr) return c;
     if (!failed.empty()) return Error{failed};
-    auto p = DdsParticipant::create(codec_config());
+    auto p = DdsParticipant::create_private();
     if (!p) {
         failed = "no DDS participant for the CDR codec: " + p.error();
         return Error{failed};
     }
-    c = new Codec{std::move(p).value(), {}, {}, {}, {}};  // NOLINT: see above
+    c = new Codec{std::move(p).value(), {}, {}, {}, {}, {}};  // NOLINT: see above
     return c;
 }
 
@@ -74,13 +70,7 @@ bool decode_with(std::optional<DdsDeserializer<Msg>> Codec::*member,
         }
         d.emplace(std::move(made).value());
     }
-    auto m = d->decode(raw.data(), raw.size());
-    if (!m) {
-        *why = m.error();
-        return false;
-    }
-    *out = std::move(m).value();
-    return true;
+    return d->decode_into(raw.data(), raw.size(), out, why);
 }
 
 template <class Msg>
@@ -93,11 +83,6 @@ Expected<std::vector<std::uint8_t>> encode_with(const Msg& msg) {
 #endif
 
 }  // namespace
-
-void set_rosbag2_dds_config(const DdsConfig& cfg) {
-    const std::lock_guard<std::mutex> lock(codec_mutex());
-    codec_config() = cfg;
-}
 
 bool rosbag2_cdr_available() {
 #ifdef PLUMB_BAG_HAVE_CDR
@@ -122,10 +107,14 @@ bool cdr_decode(const std::vector<std::uint8_t>& raw, ImuMsg* out, std::string* 
 bool cdr_decode(const std::vector<std::uint8_t>& raw, OdometryMsg* out, std::string* why) {
     return decode_with(&Codec::odom, raw, out, why);
 }
+bool cdr_decode(const std::vector<std::uint8_t>& raw, PoseStampedMsg* out, std::string* why) {
+    return decode_with(&Codec::pose, raw, out, why);
+}
 Expected<std::vector<std::uint8_t>> cdr_encode(const PointCloud2Msg& m) { return encode_with(m); }
 Expected<std::vector<std::uint8_t>> cdr_encode(const LivoxCustomMsg& m) { return encode_with(m); }
 Expected<std::vector<std::uint8_t>> cdr_encode(const ImuMsg& m) { return encode_with(m); }
 Expected<std::vector<std::uint8_t>> cdr_encode(const OdometryMsg& m) { return encode_with(m); }
+Expected<std::vector<std::uint8_t>> cdr_encode(const PoseStampedMsg& m) { return encode_with(m); }
 #else
 namespace {
 constexpr const char* kNoCdr =
@@ -148,10 +137,14 @@ bool cdr_decode(const std::vector<std::uint8_t>&, ImuMsg* o, std::string* w) {
 bool cdr_decode(const std::vector<std::uint8_t>&, OdometryMsg* o, std::string* w) {
     return no_decode(o, w);
 }
+bool cdr_decode(const std::vector<std::uint8_t>&, PoseStampedMsg* o, std::string* w) {
+    return no_decode(o, w);
+}
 Expected<std::vector<std::uint8_t>> cdr_encode(const PointCloud2Msg&) { return Error{kNoCdr}; }
 Expected<std::vector<std::uint8_t>> cdr_encode(const LivoxCustomMsg&) { return Error{kNoCdr}; }
 Expected<std::vector<std::uint8_t>> cdr_encode(const ImuMsg&) { return Error{kNoCdr}; }
 Expected<std::vector<std::uint8_t>> cdr_encode(const OdometryMsg&) { return Error{kNoCdr}; }
+Expected<std::vector<std::uint8_t>> cdr_encode(const PoseStampedMsg&) { return Error{kNoCdr}; }
 #endif
 
 }  // namespace bag_detail

@@ -2,19 +2,28 @@
 // records, chunks compressed with zstd, lz4 (frame format) or not at all, the summary section
 // (Schema, Channel, Statistics) when the footer points to a sound one, a linear scan of the data
 // section when it does not. CRCs are checked where the file has them (non-zero): each chunk's
-// uncompressed records, the summary. A pass reads the data section linearly, one chunk at a
-// time, so memory stays one chunk; message indexes are not needed for that and are skipped.
+// uncompressed records, the summary. A pass reads the data section linearly, one chunk
+// delivered while the next is read and decompressed, so memory stays two chunks; message
+// indexes are not needed for that and are skipped.
 #include <lz4frame.h>
 #include <zstd.h>
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 #include <algorithm>
 #include <array>
+#include <condition_variable>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <map>
 #include <memory>
+#include <mutex>
+#include <new>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -245,11 +254,36 @@ std::string decompress(const std::string& compression, const std::uint8_t* in, s
     return "chunk compression '" + compression + "' is not one of zstd, lz4, none";
 }
 
-// A linear scan of the data section. Calls on_message for every message record (in a chunk:
-// sorted by log time, stable), and keeps `index` up to date with the schemas and channels seen.
+// One record of the data section as the reading thread hands it over: its content and, for a
+// chunk, the chunk's records decompressed and CRC-checked.
+struct Slot {
+    std::uint8_t op = 0;
+    std::uint64_t at = 0;  // the record's byte offset in the file
+    Buffer record;
+    Buffer chunk;
+    std::string error;  // damage: the pass ends here, with this
+    bool end = false;   // end of the data (no record, DataEnd or Footer)
+    bool ready = false;
+};
+
+// A linear scan of the data section. Fills messages in file order (in a chunk: sorted by log
+// time, stable), and keeps `index` up to date with the schemas and channels seen. A thread of
+// its own reads and decompresses the record after the one being delivered (two slots, one
+// ahead), so that zstd overlaps decoding when a core is free; the order of what comes out is
+// the file's either way.
 class DataScan {
   public:
     DataScan(std::string path, McapIndex* index) : path_(std::move(path)), index_(index) {}
+    DataScan(const DataScan&) = delete;
+    DataScan& operator=(const DataScan&) = delete;
+    ~DataScan() {
+        {
+            const std::lock_guard<std::mutex> lock(mutex_);
+            stop_ = true;
+        }
+        changed_.notify_all();
+        if (reader_.joinable()) reader_.join();
+    }
 
     std::string open() {
         in_.open(path_, std::ios::binary | std::ios::ate);
@@ -260,6 +294,7 @@ class DataScan {
         in_.read(reinterpret_cast<char*>(magic), 8);
         if (!in_ || std::memcmp(magic, kMagic, 8) != 0) return "not an MCAP file (no magic)";
         offset_ = 8;
+        reader_ = std::thread([this] { read_ahead(); });
         return "";
     }
 
@@ -271,57 +306,34 @@ class DataScan {
                 *m = pending_[pending_at_++];
                 return true;
             }
-            if (done_) return false;
-            std::uint8_t op = 0;
-            std::uint64_t len = 0;
-            in_.read(reinterpret_cast<char*>(&op), 1);
-            if (in_.gcount() == 0) {  // end of file with no footer: a cut recording
+            if (done_ || !reader_.joinable()) return false;
+            Slot& slot = take_next_slot();
+            if (!slot.error.empty()) return fail(error, slot.error);
+            if (slot.end) {
                 done_ = true;
                 return false;
             }
-            in_.read(reinterpret_cast<char*>(&len), 8);
-            if (in_.gcount() != 8) return fail(error, "record header cut off");
-            if (len > kMaxChunkBytes || len > file_size_ - std::min(file_size_, offset_ + 9)) {
-                return fail(error, "record (opcode " + std::to_string(op) + ") claims " +
-                                       std::to_string(len) +
-                                       " bytes: cut off by the end of file, or corrupt");
-            }
-            record_.resize(static_cast<std::size_t>(len));
-            in_.read(reinterpret_cast<char*>(record_.data()), static_cast<std::streamsize>(len));
-            if (static_cast<std::uint64_t>(in_.gcount()) != len) {
-                return fail(error, "record (opcode " + std::to_string(op) + ", " +
-                                       std::to_string(len) + " bytes) cut off by the end of file");
-            }
-            const std::uint64_t record_at = offset_;
-            offset_ += 9 + len;
-            Cursor c(record_.data(), record_.size());
-            switch (op) {
-                case kOpDataEnd:
-                case kOpFooter:
-                    done_ = true;
-                    return false;
+            Cursor c(slot.record.data(), slot.record.size());
+            switch (slot.op) {
                 case kOpSchema:
-                    if (!read_schema(c, index_)) return fail(error, bad(record_at, "schema"));
+                    if (!read_schema(c, index_)) return fail(error, bad(slot.at, "schema"));
                     break;
                 case kOpChannel:
-                    if (!read_channel(c, index_)) return fail(error, bad(record_at, "channel"));
+                    if (!read_channel(c, index_)) return fail(error, bad(slot.at, "channel"));
                     break;
                 case kOpMessage: {
+                    // Points into the slot, which stays this side's until the next record.
                     McapMessage msg;
-                    if (!read_message(c, &msg)) return fail(error, bad(record_at, "message"));
-                    single_.resize(record_.size());  // outlives the next record read
-                    if (record_.size() > 0) {
-                        std::memcpy(single_.data(), record_.data(), record_.size());
-                    }
-                    msg.data = single_.data() + (msg.data - record_.data());
+                    if (!read_message(c, &msg)) return fail(error, bad(slot.at, "message"));
                     pending_.assign(1, msg);
                     pending_at_ = 0;
                     break;
                 }
                 case kOpChunk: {
-                    const std::string e = read_chunk(c);
-                    if (!e.empty())
-                        return fail(error, "chunk at byte " + std::to_string(record_at) + ": " + e);
+                    const std::string e = split_chunk(slot.chunk);
+                    if (!e.empty()) {
+                        return fail(error, "chunk at byte " + std::to_string(slot.at) + ": " + e);
+                    }
                     break;
                 }
                 default:  // header, indexes, attachments, metadata: not needed for a pass
@@ -340,7 +352,87 @@ class DataScan {
         return std::string(what) + " record at byte " + std::to_string(at) + " is malformed";
     }
 
-    std::string read_chunk(Cursor c) {
+    // Gives the slot this side held back to the reading thread and waits for the next one.
+    Slot& take_next_slot() {
+        std::unique_lock<std::mutex> lock(mutex_);
+        if (held_ >= 0) {
+            slots_[held_].ready = false;
+            changed_.notify_all();
+        }
+        const int want = held_ < 0 ? 0 : 1 - held_;
+        changed_.wait(lock, [&] { return slots_[want].ready; });
+        held_ = want;
+        pending_.clear();
+        pending_at_ = 0;
+        return slots_[want];
+    }
+
+    // The reading thread: fills the slots in turn, each once this side has given it back.
+    void read_ahead() {
+        for (int i = 0;; i = 1 - i) {
+            {
+                std::unique_lock<std::mutex> lock(mutex_);
+                changed_.wait(lock, [&] { return stop_ || !slots_[i].ready; });
+                if (stop_) return;
+            }
+            Slot& slot = slots_[i];  // this thread's until it is marked ready
+            try {
+                read_record(&slot);
+            } catch (const std::bad_alloc&) {  // a record or chunk larger than memory allows
+                slot.error = "no memory for the record at byte " + std::to_string(offset_);
+            }
+            const bool last = slot.end || !slot.error.empty();
+            {
+                const std::lock_guard<std::mutex> lock(mutex_);
+                slot.ready = true;
+            }
+            changed_.notify_all();
+            if (last) return;
+        }
+    }
+
+    // The next record into `slot` (on the reading thread): framing checked against the file
+    // size, a chunk decompressed and its CRC checked.
+    void read_record(Slot* slot) {
+        slot->error.clear();
+        slot->end = false;
+        std::uint8_t op = 0;
+        std::uint64_t len = 0;
+        in_.read(reinterpret_cast<char*>(&op), 1);
+        if (in_.gcount() == 0) {  // end of file with no footer: a cut recording
+            slot->end = true;
+            return;
+        }
+        in_.read(reinterpret_cast<char*>(&len), 8);
+        if (in_.gcount() != 8) {
+            slot->error = "record header cut off";
+            return;
+        }
+        if (len > kMaxChunkBytes || len > file_size_ - std::min(file_size_, offset_ + 9)) {
+            slot->error = "record (opcode " + std::to_string(op) + ") claims " +
+                          std::to_string(len) + " bytes: cut off by the end of file, or corrupt";
+            return;
+        }
+        slot->record.resize(static_cast<std::size_t>(len));
+        in_.read(reinterpret_cast<char*>(slot->record.data()), static_cast<std::streamsize>(len));
+        if (static_cast<std::uint64_t>(in_.gcount()) != len) {
+            slot->error = "record (opcode " + std::to_string(op) + ", " + std::to_string(len) +
+                          " bytes) cut off by the end of file";
+            return;
+        }
+        slot->op = op;
+        slot->at = offset_;
+        offset_ += 9 + len;
+        if (op == kOpDataEnd || op == kOpFooter) {
+            slot->end = true;
+        } else if (op == kOpChunk) {
+            const std::string e = unpack_chunk(slot);
+            if (!e.empty()) slot->error = "chunk at byte " + std::to_string(slot->at) + ": " + e;
+        }
+    }
+
+    static std::string unpack_chunk(Slot* slot) {
+        Cursor c(slot->record.data(), slot->record.size());
         (void)c.num<std::uint64_t>();  // message start time
         (void)c.num<std::uint64_t>();  // message end time
         const auto uncompressed_size = c.num<std::uint64_t>();
@@ -350,18 +442,21 @@ class DataScan {
         if (!c.ok() || c.left() < records_len) return "malformed chunk header";
         const std::string e =
             decompress(compression, c.here(), static_cast<std::size_t>(records_len),
-                       uncompressed_size, &chunk_);
+                       uncompressed_size, &slot->chunk);
         if (!e.empty()) return e;
         if (crc != 0) {
-            const std::uint32_t got = crc32(chunk_.data(), chunk_.size());
+            const std::uint32_t got = crc32(slot->chunk.data(), slot->chunk.size());
             if (got != crc) {
                 return "CRC mismatch (file says " + std::to_string(crc) + ", records give " +
                        std::to_string(got) + ")";
             }
         }
-        pending_.clear();
-        pending_at_ = 0;
-        Cursor r(chunk_.data(), chunk_.size());
+        return "";
+    }
+
+    // A chunk's records (on this side): schemas and channels into the index, messages pending.
+    std::string split_chunk(const Buffer& chunk) {
+        Cursor r(chunk.data(), chunk.size());
         while (r.left() > 0) {
             const auto op = r.num<std::uint8_t>();
             const auto len = r.num<std::uint64_t>();
@@ -385,12 +480,19 @@ class DataScan {
 
     std::string path_;
     McapIndex* index_;
+    // The reading thread's (the file, where it is).
     std::ifstream in_;
     std::uint64_t offset_ = 0;
     std::uint64_t file_size_ = 0;
-    Buffer record_;
-    Buffer single_;
-    Buffer chunk_;
+    // Handed over under mutex_: a slot is the reading thread's while not ready, this side's
+    // (held_) from when it is taken until the next one is.
+    std::array<Slot, 2> slots_;
+    int held_ = -1;
+    bool stop_ = false;
+    std::mutex mutex_;
+    std::condition_variable changed_;
+    std::thread reader_;
+    // This side's.
     std::vector<McapMessage> pending_;
     std::size_t pending_at_ = 0;
     bool done_ = false;
@@ -573,8 +675,11 @@ std::string ros1_type_name(const std::string& ros2_type) {
     return ros2_type.substr(0, at) + "/" + ros2_type.substr(at + 5);
 }
 
+namespace {
+
 // Slicing-by-8 over the reflected polynomial 0xEDB88320: eight table lookups per 8 bytes.
-std::uint32_t crc32_update(std::uint32_t crc, const std::uint8_t* data, std::size_t n) {
+// `state` is the running CRC inverted (what the register holds between blocks).
+std::uint32_t crc32_tables(std::uint32_t state, const std::uint8_t* data, std::size_t n) {
     static const auto tables = [] {
         std::array<std::array<std::uint32_t, 256>, 8> t{};
         for (std::uint32_t i = 0; i < 256; ++i) {
@@ -589,7 +694,7 @@ std::uint32_t crc32_update(std::uint32_t crc, const std::uint8_t* data, std::siz
         }
         return t;
     }();
-    crc = ~crc;
+    std::uint32_t crc = state;
     while (n >= 8) {
         std::uint32_t lo = 0;
         std::uint32_t hi = 0;
@@ -603,7 +708,87 @@ std::uint32_t crc32_update(std::uint32_t crc, const std::uint8_t* data, std::siz
         n -= 8;
     }
     for (std::size_t i = 0; i < n; ++i) crc = tables[0][(crc ^ data[i]) & 0xFFU] ^ (crc >> 8);
-    return ~crc;
+    return crc;
+}
+
+#if defined(__x86_64__)
+#define PLUMB_CLMUL __attribute__((target("pclmul,sse4.1")))
+PLUMB_CLMUL inline __m128i load(const std::uint8_t* p) {
+    return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
+}
+// x * k (its low half by k's low constant, its high half by k's high one), plus `next`.
+PLUMB_CLMUL inline __m128i fold(__m128i x, __m128i k, __m128i next) {
+    const __m128i lo = _mm_clmulepi64_si128(x, k, 0x00);
+    const __m128i hi = _mm_clmulepi64_si128(x, k, 0x11);
+    return _mm_xor_si128(_mm_xor_si128(lo, hi), next);
+}
+
+// Carry-less multiplication (PCLMULQDQ) folds the data 16 bytes at a time, four lanes while 64
+// bytes remain, one lane after; then 128 bits fold to 64 and a Barrett reduction gives the 32-bit
+// remainder (Intel's "Fast CRC Computation for Generic Polynomials Using PCLMULQDQ", for the
+// reflected polynomial). The constants are x^k mod P for the fold distances, P and its Barrett
+// quotient. n >= 64 and a multiple of 16; `state` as for crc32_tables.
+PLUMB_CLMUL std::uint32_t crc32_clmul(std::uint32_t state, const std::uint8_t* data,
+                                      std::size_t n) {
+    const __m128i k1k2 = _mm_set_epi64x(0x1c6e41596LL, 0x154442bd4LL);  // fold 512 bits
+    const __m128i k3k4 = _mm_set_epi64x(0x0ccaa009eLL, 0x1751997d0LL);  // fold 128 bits
+    const __m128i k5 = _mm_set_epi64x(0, 0x163cd6124LL);                // 64 -> 32 bits
+    const __m128i poly = _mm_set_epi64x(0x1f7011641LL, 0x1db710641LL);  // Barrett mu, P
+    const __m128i low32 = _mm_setr_epi32(-1, 0, -1, 0);
+    __m128i x1 = _mm_xor_si128(load(data), _mm_cvtsi32_si128(static_cast<int>(state)));
+    __m128i x2 = load(data + 16);
+    __m128i x3 = load(data + 32);
+    __m128i x4 = load(data + 48);
+    data += 64;
+    n -= 64;
+    while (n >= 64) {
+        x1 = fold(x1, k1k2, load(data));
+        x2 = fold(x2, k1k2, load(data + 16));
+        x3 = fold(x3, k1k2, load(data + 32));
+        x4 = fold(x4, k1k2, load(data + 48));
+        data += 64;
+        n -= 64;
+    }
+    x1 = fold(x1, k3k4, x2);
+    x1 = fold(x1, k3k4, x3);
+    x1 = fold(x1, k3k4, x4);
+    while (n >= 16) {
+        x1 = fold(x1, k3k4, load(data));
+        data += 16;
+        n -= 16;
+    }
+    // 128 -> 64 bits, then 64 -> 32 bits.
+    __m128i t = _mm_clmulepi64_si128(x1, k3k4, 0x10);
+    x1 = _mm_xor_si128(_mm_srli_si128(x1, 8), t);
+    t = _mm_srli_si128(x1, 4);
+    x1 = _mm_xor_si128(_mm_clmulepi64_si128(_mm_and_si128(x1, low32), k5, 0x00), t);
+    // Barrett reduction.
+    t = _mm_clmulepi64_si128(_mm_and_si128(x1, low32), poly, 0x10);
+    t = _mm_clmulepi64_si128(_mm_and_si128(t, low32), poly, 0x00);
+    x1 = _mm_xor_si128(x1, t);
+    return static_cast<std::uint32_t>(_mm_extract_epi32(x1, 1));
+}
+
+bool have_clmul() {
+    static const bool yes = __builtin_cpu_supports("pclmul") && __builtin_cpu_supports("sse4.1");
+    return yes;
+}
+#undef PLUMB_CLMUL
+#endif
+
+}  // namespace
+
+std::uint32_t crc32_update(std::uint32_t crc, const std::uint8_t* data, std::size_t n) {
+    std::uint32_t state = ~crc;
+#if defined(__x86_64__)
+    if (n >= 64 && have_clmul()) {
+        const std::size_t blocks = n & ~static_cast<std::size_t>(15);
+        state = crc32_clmul(state, data, blocks);
+        data += blocks;
+        n -= blocks;
+    }
+#endif
+    return ~crc32_tables(state, data, n);
 }
 
 }  // namespace plumb::io::bag_detail

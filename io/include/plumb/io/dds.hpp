@@ -103,6 +103,15 @@ class DdsParticipant {
     // unreadable enclave file, or credentials Cyclone refuses, is an error.
     static Expected<DdsParticipant> create(const DdsConfig& cfg);
 
+    // A participant for serialising and deserialising in this process only (the rosbag2 CDR
+    // codec, dds_serialize, DdsDeserializer), which never goes on the network whatever
+    // CYCLONEDDS_URI or any config says: its own domain, kPrivateDdsDomainId, created from a
+    // built-in Cyclone XML (loopback interface, no multicast, no discovery peers, no participant
+    // index), so it announces itself to no one, and no ROS 2 graph. Samples reach its readers by
+    // Cyclone's local delivery. Participants created with create() are not affected.
+    static Expected<DdsParticipant> create_private();
+    static constexpr int kPrivateDdsDomainId = 233;  // one past what dds.domain_id accepts
+
     DdsParticipant(DdsParticipant&&) noexcept;
     DdsParticipant& operator=(DdsParticipant&&) noexcept;
     ~DdsParticipant();
@@ -234,7 +243,7 @@ std::uint64_t dds_type_information_drops();
 // `msg` serialised exactly as a DdsWriter<Msg> puts it on the wire: the 4-byte encapsulation
 // header (00 01 00 00: plain CDR, little endian) then the CDR body. Goes through a writer and a
 // reader of a private topic of `participant`, so it is slow: for wire-compatibility tests and
-// tools, not for the data path. Msg is any type DdsWriter takes.
+// tools, not for the data path. Msg is any type DdsWriter takes, or PoseStampedMsg.
 template <class Msg>
 Expected<std::vector<std::uint8_t>> dds_serialize(const DdsParticipant& participant,
                                                   const Msg& msg);
@@ -242,7 +251,8 @@ Expected<std::vector<std::uint8_t>> dds_serialize(const DdsParticipant& particip
 // The reverse of dds_serialize: wire bytes (the encapsulation header, then CDR) through
 // Cyclone's own deserialiser for Msg's IDL type, which validates the CDR first, then the same
 // conversion and limits a DdsReader<Msg> applies. For fuzzing and tools: the per-sample path
-// without a network. Msg is PointCloud2Msg, LivoxCustomMsg, ImuMsg, OdometryMsg or HealthSample.
+// without a network. Msg is PointCloud2Msg, LivoxCustomMsg, ImuMsg, OdometryMsg, PoseStampedMsg
+// or HealthSample.
 template <class Msg>
 class DdsDeserializer {
   public:
@@ -256,6 +266,12 @@ class DdsDeserializer {
     // reader's conversion (its rejection key and detail).
     Expected<Msg> decode(const std::uint8_t* data, std::size_t size,
                          const DdsReaderLimits& limits = {}) const;
+    // decode() into `out`, reusing its buffers (a cloud's point bytes keep their capacity) and
+    // the wire sample's from the call before, so a loop over similar messages does not grow or
+    // free them (Cyclone still allocates one serdata per call). False with *why (decode()'s
+    // error) and `out` unspecified on refusal.
+    bool decode_into(const std::uint8_t* data, std::size_t size, Msg* out, std::string* why,
+                     const DdsReaderLimits& limits = {}) const;
 
     struct Impl;
 
@@ -268,6 +284,7 @@ extern template class DdsDeserializer<PointCloud2Msg>;
 extern template class DdsDeserializer<LivoxCustomMsg>;
 extern template class DdsDeserializer<ImuMsg>;
 extern template class DdsDeserializer<OdometryMsg>;
+extern template class DdsDeserializer<PoseStampedMsg>;
 extern template class DdsDeserializer<HealthSample>;
 
 extern template class DdsReader<PointCloud2Msg>;
