@@ -15,7 +15,7 @@ find_package(Boost REQUIRED COMPONENTS filesystem)
 file(GLOB PLUMB_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/common/*.cpp)
 add_library(plumb_io STATIC ${PLUMB_IO_SOURCES})
 target_include_directories(plumb_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(plumb_io PUBLIC plumb_core Threads::Threads
+target_link_libraries(plumb_io PUBLIC plumb_core plumb_smoother_config Threads::Threads
   PRIVATE plumb_warnings yaml-cpp ${PCL_LIBRARIES})
 # PCL headers are needed by voxel_downsample.cpp only; its definitions stay private.
 target_include_directories(plumb_io SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})

@@ -1,9 +1,10 @@
 # service/: the one estimator driver (plumb_driver, no threads, no middleware: plumbd and
 # `plumb replay` both run it) and the plumbd daemon around it (plumb_service: rings, threads,
 # DDS and CAN adapters, logging, systemd notify).
-add_library(plumb_driver STATIC ${CMAKE_CURRENT_SOURCE_DIR}/src/driver.cpp)
+add_library(plumb_driver STATIC ${CMAKE_CURRENT_SOURCE_DIR}/src/driver.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/any_estimator.cpp)
 target_include_directories(plumb_driver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(plumb_driver PUBLIC plumb_io plumb_core PRIVATE plumb_warnings)
+target_link_libraries(plumb_driver PUBLIC plumb_io plumb_core plumb_smoother PRIVATE plumb_warnings)
 
 set(PLUMB_SERVICE_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/src/doorbell.cpp

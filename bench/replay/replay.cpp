@@ -139,7 +139,7 @@ class ReplayRecorder final : public service::DriverSink {
         gt_from_source_.push_back(pose);
     }
 
-    void on_result(const core::Estimator& est, const service::ScanOutcome& o) override {
+    void on_result(const service::AnyEstimator& est, const service::ScanOutcome& o) override {
         const core::UpdateResult& r = o.result;
         ++summary_->scans_processed;
         ++summary_->scan_status[core::to_string(r.status)];
@@ -152,6 +152,10 @@ class ReplayRecorder final : public service::DriverSink {
         io::write_tum_line(traj_, pose);
         estimate_.push_back(pose);
         if (r.status == core::ScanStatus::kCorrected) core_ms_.push_back(o.core_ms());
+        // The smoother's keyframe solve (its solve phase runs at keyframes only).
+        if (est.is_smoother() && o.timer != nullptr && o.timer->ms(core::Phase::kSolve) > 0.0) {
+            solve_ms_.push_back(o.timer->ms(core::Phase::kSolve));
+        }
         write_csv_row(est, o);
     }
 
@@ -173,6 +177,12 @@ class ReplayRecorder final : public service::DriverSink {
         if (core_ms_.size() > 200) core_ms_.erase(core_ms_.begin(), core_ms_.begin() + 100);
         summary_->core_ms_p50 = io::percentile(core_ms_, 0.5);
         summary_->core_ms_p99 = io::percentile(core_ms_, 0.99);
+        summary_->keyframe_solves = solve_ms_.size();
+        if (!solve_ms_.empty()) {
+            summary_->solve_ms_p50 = io::percentile(solve_ms_, 0.5);
+            summary_->solve_ms_p99 = io::percentile(solve_ms_, 0.99);
+            summary_->solve_ms_max = *std::max_element(solve_ms_.begin(), solve_ms_.end());
+        }
     }
     void final_progress() {
         progress_.update(events_, summary_->sensor_duration_s, summary_->wall_s, true);
@@ -193,7 +203,7 @@ class ReplayRecorder final : public service::DriverSink {
         }
     }
 
-    void write_csv_row(const core::Estimator& est, const service::ScanOutcome& o) {
+    void write_csv_row(const service::AnyEstimator& est, const service::ScanOutcome& o) {
         const core::UpdateResult& r = o.result;
         const service::PhaseTimer& timer = *o.timer;
         // gap_s: T_k for a correction (or the map's initialisation), the current gap for a
@@ -238,6 +248,7 @@ class ReplayRecorder final : public service::DriverSink {
     io::Trajectory estimate_;
     io::Trajectory gt_from_source_;
     std::vector<double> core_ms_;
+    std::vector<double> solve_ms_;
     std::uint64_t events_ = 0;
     double first_stamp_ = std::nan("");
     double last_stamp_ = 0.0;
@@ -254,7 +265,8 @@ double init_tilt_deg(const core::InitReport& init) {
 namespace {
 
 // Outcome and estimator facts of the finished run.
-void summarize_estimator(const core::Estimator& est, ReplaySummary* s) {
+void summarize_estimator(const service::AnyEstimator& est, ReplaySummary* s) {
+    s->estimator_kind = est.kind_name();
     const core::InitReport& init = est.init_report();
     s->imu_g_units = init.g_units;
     s->acc_scale = init.acc_scale;
@@ -285,8 +297,9 @@ void summarize_estimator(const core::Estimator& est, ReplaySummary* s) {
 
 // Scores the in-memory estimate against `gt` (the study's protocol); a run with a reset is a
 // stability outcome and has no accuracy value.
-EvalResult score(const io::Trajectory& gt, const io::Trajectory& estimate, ReplaySummary* s) {
-    EvalResult eval = evaluate(gt, estimate, EvalOptions{});
+EvalResult score(const io::Trajectory& gt, const io::Trajectory& estimate,
+                 const EvalOptions& options, ReplaySummary* s) {
+    EvalResult eval = evaluate(gt, estimate, options);
     s->has_eval = eval.ok() && s->resets == 0;
     s->ate_rmse_m = eval.ate_rmse_m;
     s->rmse_z_m = eval.rmse_z_m;
@@ -363,7 +376,7 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
         if (colon != std::string::npos)
             summary.rejection_first_message.emplace(line.substr(0, colon), line);
     }
-    const core::Estimator& estimator = driver.estimator();
+    const service::AnyEstimator& estimator = driver.estimator();
     summarize_estimator(estimator, &summary);
 
     if (!options.save_map_pcd.empty() && !write_pcd(options.save_map_pcd, estimator.map())) {
@@ -375,14 +388,14 @@ io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig
     std::string gt_used = options.gt_path;
     if (!gt_used.empty()) {
         if (auto gt = io::read_trajectory(gt_used, io::TrajectoryFormat::kTum)) {
-            eval = score(*gt, recorder.estimate(), &summary);
+            eval = score(*gt, recorder.estimate(), options.eval, &summary);
         }
     } else if (!recorder.gt_from_source().empty()) {
         gt_used = options.out_dir + "/gt_from_source.tum";
         if (!io::write_tum(gt_used, recorder.gt_from_source()).ok()) {
             return io::Error{"cannot write " + gt_used};
         }
-        eval = score(recorder.gt_from_source(), recorder.estimate(), &summary);
+        eval = score(recorder.gt_from_source(), recorder.estimate(), options.eval, &summary);
     }
 
     ManifestInputs m;

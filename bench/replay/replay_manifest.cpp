@@ -29,6 +29,7 @@ void write_identity(JsonWriter* j, const ManifestInputs& in) {
     j->field("input", o.input_path);
     j->field("input_hash", file_hash(o.input_path));
     j->field("source", in.source);
+    j->field("estimator_kind", std::string(in.estimator->kind_name()));
     j->field("layout", std::string(core::layout_name(in.estimator->layout())));
     j->field("dim", in.estimator->dim());
     j->field("proxy", in.config->estimator.proxy.enabled);
@@ -113,11 +114,17 @@ void write_final_state(JsonWriter* j, const ManifestInputs& in) {
     j->field("realtime_factor", s.realtime_factor);
     j->field("core_ms_p50", s.core_ms_p50);
     j->field("core_ms_p99", s.core_ms_p99);
+    if (in.estimator->is_smoother()) {
+        j->field("keyframe_solves", s.keyframe_solves);
+        j->field("solve_ms_p50", s.solve_ms_p50);
+        j->field("solve_ms_p99", s.solve_ms_p99);
+        j->field("solve_ms_max", s.solve_ms_max);
+    }
     j->end_object();
     j->field("longest_gap_s", s.longest_gap_s);
 }
 
-void write_resets(JsonWriter* j, const core::Estimator& est) {
+void write_resets(JsonWriter* j, const service::AnyEstimator& est) {
     j->key("resets_by_reason").begin_object();
     for (int i = 0; i < core::kNumDivergenceReasons; ++i) {
         const auto reason = static_cast<core::DivergenceReason>(i);
@@ -140,7 +147,7 @@ void write_resets(JsonWriter* j, const core::Estimator& est) {
     j->end_array();
 }
 
-void write_switches(JsonWriter* j, const core::Estimator& est) {
+void write_switches(JsonWriter* j, const service::AnyEstimator& est) {
     j->key("switch_events").begin_array();
     for (const core::SwitchEvent& e : est.switch_events()) {
         j->begin_object();
@@ -164,7 +171,7 @@ void write_switches(JsonWriter* j, const core::Estimator& est) {
     j->end_array();
 }
 
-void write_corrections(JsonWriter* j, const core::Estimator& est) {
+void write_corrections(JsonWriter* j, const service::AnyEstimator& est) {
     const core::CorrectionStats& c = est.corrections();
     j->key("corrections").begin_object();
     j->field("accepted", c.corrections);
@@ -188,7 +195,7 @@ void write_corrections(JsonWriter* j, const core::Estimator& est) {
 }
 
 // The health monitor's accounting and events (docs/design.md, "Health").
-void write_health(JsonWriter* j, const core::Estimator& est, const core::HealthConfig& cfg) {
+void write_health(JsonWriter* j, const service::AnyEstimator& est, const core::HealthConfig& cfg) {
     const core::HealthStatus h = est.health();
     j->key("health").begin_object();
     j->field("switch_trigger", cfg.switch_trigger);
@@ -199,6 +206,28 @@ void write_health(JsonWriter* j, const core::Estimator& est, const core::HealthC
     write_resets(j, est);
     write_switches(j, est);
     write_corrections(j, est);
+    j->end_object();
+}
+
+// The smoother's own counts (the filter has no equivalent block).
+void write_smoother(JsonWriter* j, const smoother::Smoother& sm) {
+    const smoother::SmootherStats& st = sm.stats();
+    j->key("smoother").begin_object();
+    j->field("keyframes", st.keyframes);
+    j->field("solves", st.solves);
+    j->field("solves_hit_limit", st.solves_hit_limit);
+    j->field("marginalisations", st.marginalisations);
+    j->field("imu_rejected", st.imu_rejected);
+    j->field("scans_rejected", st.scans_rejected);
+    j->field("points_nonfinite", st.points_nonfinite);
+    j->key("resets").begin_object();
+    for (int i = 0; i < smoother::kNumSmootherResets; ++i) {
+        j->field(smoother::to_string(static_cast<smoother::SmootherReset>(i)),
+                 st.resets[static_cast<std::size_t>(i)]);
+    }
+    j->end_object();
+    j->field("window_keyframes", sm.window_size());
+    j->field("solver_dim", sm.solver_dim());
     j->end_object();
 }
 
@@ -227,6 +256,8 @@ void write_eval(JsonWriter* j, const ManifestInputs& in) {
     const EvalResult& eval = *in.eval;
     j->key("eval").begin_object();
     j->field("gt", in.gt_used);
+    j->field("prefix_time_s", in.options->eval.prefix_time_s);
+    j->field("prefix_length_m", in.options->eval.prefix_length_m);
     j->field("pairs", eval.pairs);
     j->field("rmse_z_m", eval.rmse_z_m);
     j->field("ate_rmse_m", eval.ate_rmse_m);
@@ -247,6 +278,7 @@ std::string manifest_json(const ManifestInputs& in) {
     write_init(&j, in);
     write_final_state(&j, in);
     write_health(&j, *in.estimator, in.config->health);
+    if (const smoother::Smoother* sm = in.estimator->smoother()) write_smoother(&j, *sm);
     write_modifiers(&j, in.options->modifiers);
     j.field("map_points", in.estimator->map().num_points());
     if (in.summary->has_eval && in.eval != nullptr) write_eval(&j, in);

@@ -58,6 +58,9 @@ constexpr const char* kUsage =
     "  --save-map FILE    write the final map as a binary PCD\n"
     "  --no-progress      no progress output\n"
     "  --no-timing        write timing columns as 0 (byte-identical CSV across runs)\n"
+    "  --align-prefix-time-s T    the scoring's alignment prefix ends after T s (10) ...\n"
+    "  --align-prefix-length-m L  ... or L m of ground-truth path, whichever is later (30;\n"
+    "                     0: by time only, as the LIO-SAM transfer campaign)\n"
     "\n"
     "health monitor (override the config's health section):\n"
     "  --switch SPEC      matched 23D->21D switch: never | at_time_s=T | first_correction_gap_s=G\n"
@@ -160,6 +163,15 @@ int parse_replay_args(int argc, char** argv, ReplayArgs* args) {
                 std::fprintf(stderr, "plumb replay: --rate needs a number >= 0, got '%s'\n", v);
                 return 2;
             }
+        } else if (a == "--align-prefix-time-s" || a == "--align-prefix-length-m") {
+            const char* v = value(a.c_str());
+            double x = 0.0;
+            if (!parse_number(v, &x) || x < 0.0) {
+                std::fprintf(stderr, "plumb replay: %s needs a number >= 0, got '%s'\n", a.c_str(),
+                             v);
+                return 2;
+            }
+            (a == "--align-prefix-time-s" ? opt.eval.prefix_time_s : opt.eval.prefix_length_m) = x;
         } else if (a == "--no-progress") {
             opt.progress = false;
         } else if (a == "--no-timing") {
@@ -221,6 +233,21 @@ int replay_config(const ReplayArgs& args, io::PlumbConfig* out) {
     }
     if (!args.conditioning.empty()) config->health.switch_conditioning = args.conditioning;
     if (args.no_reset) config->health.reset_enabled = false;
+    // The flags above come after the loader's checks: the smoother's are repeated here.
+    if (config->uses_smoother()) {
+        if (!core::layout_uses_imu(config->estimator.layout)) {
+            std::fprintf(stderr,
+                         "plumb replay: estimator.kind smoother needs an IMU layout (online, "
+                         "fix_g, fix_ba, fix_g_ba); got lidar_only\n");
+            return 2;
+        }
+        if (config->health.switch_trigger != "never") {
+            std::fprintf(stderr,
+                         "plumb replay: --switch: the matched switch is the filter's; the "
+                         "smoother (estimator.kind smoother) has none\n");
+            return 2;
+        }
+    }
     *out = std::move(*config);
     return 0;
 }
@@ -268,6 +295,11 @@ void print_summary(const ReplaySummary& s, const ReplayOptions& opt, const io::P
                 s.sensor_duration_s, s.wall_s, s.realtime_factor);
     std::printf("%-22s p50 %.2f ms, p99 %.2f ms\n", "per-scan core time", s.core_ms_p50,
                 s.core_ms_p99);
+    if (s.estimator_kind == "smoother") {
+        std::printf("%-22s %llu solves: p50 %.2f ms, p99 %.2f ms, max %.2f ms\n",
+                    "keyframe solve time", static_cast<unsigned long long>(s.keyframe_solves),
+                    s.solve_ms_p50, s.solve_ms_p99, s.solve_ms_max);
+    }
     std::printf("%-22s %.2f s\n", "longest gap", s.longest_gap_s);
     if (s.switch_events > 0) {
         if (s.switched) {
@@ -325,9 +357,10 @@ int cmd_replay(int argc, char** argv) {
     io::PrefetchSource prefetched(std::move(staged), 16, config->estimator.max_scan_points);
 
     std::printf(
-        "plumb replay\n  input   %s\n  source  %s\n  config  %s\n  layout  %s (%dD)\n"
-        "  out     %s\n  rate    %s\n  gt      %s\n",
+        "plumb replay\n  input   %s\n  source  %s\n  config  %s\n  estimator %s\n"
+        "  layout  %s (%dD)\n  out     %s\n  rate    %s\n  gt      %s\n",
         opt.input_path.c_str(), chain.describe().c_str(), opt.config_path.c_str(),
+        config->estimator_kind.c_str(),
         std::string(core::layout_name(config->estimator.layout)).c_str(),
         core::layout_dim(config->estimator.layout), opt.out_dir.c_str(),
         opt.rate > 0.0 ? (std::to_string(opt.rate) + "x real time").c_str() : "as fast as possible",

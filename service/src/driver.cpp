@@ -40,7 +40,7 @@ double PhaseTimer::total_ms() const noexcept {
 
 Driver::Driver(const io::PlumbConfig& config, const DriverOptions& options, DriverSink* sink,
                DriverCounters* counters)
-    : estimator_(config.estimator, config.health),
+    : estimator_(config),
       options_(options),
       sink_(sink),
       counters_(counters != nullptr ? counters : &own_counters_),

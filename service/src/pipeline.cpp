@@ -270,16 +270,16 @@ void Pipeline::on_imu(const core::ImuSample& imu, core::ImuStatus status) {
     builder_.on_imu(imu, status);
 }
 
-void Pipeline::on_initialized(const core::Estimator& est) {
+void Pipeline::on_initialized(const AnyEstimator& est) {
     log_queue_.post(LogLevel::kInfo, "estimator initialised at t=%.3f s (%s, %dD)",
                     est.init_report().stamp_s, core::layout_name(est.layout()).data(), est.dim());
 }
 
-void Pipeline::on_result(const core::Estimator& est, const ScanOutcome& outcome) {
+void Pipeline::on_result(const AnyEstimator& est, const ScanOutcome& outcome) {
     forward(builder_.result(est, outcome));
 }
 
-void Pipeline::on_heartbeat(const core::Estimator& est, const HeartbeatOutcome& beat) {
+void Pipeline::on_heartbeat(const AnyEstimator& est, const HeartbeatOutcome& beat) {
     forward(builder_.heartbeat(est, beat));
 }
 
@@ -318,7 +318,7 @@ bool Pipeline::push_cloud(const OutputRecord& record) noexcept {
     corrected_since_cloud_ = 0;
     // Called from the estimator's result callback, right after the scan was processed, so the
     // estimator's last scan and state belong to this record. p_world = R (R_IL p + t_IL) + p.
-    const core::Estimator& est = driver_.estimator();
+    const AnyEstimator& est = driver_.estimator();
     const core::NavState& x = est.state();
     const Eigen::Matrix3f R_world_lidar = (x.R_world_imu * x.R_imu_lidar).cast<float>();
     const Eigen::Vector3f t_world_lidar =

@@ -10,7 +10,7 @@ void RecordBuilder::on_imu(const core::ImuSample& imu, core::ImuStatus status) n
     }
 }
 
-const OutputRecord& RecordBuilder::result(const core::Estimator& est,
+const OutputRecord& RecordBuilder::result(const AnyEstimator& est,
                                           const ScanOutcome& outcome) noexcept {
     const core::UpdateResult& r = outcome.result;
     OutputRecord& o = out_;
@@ -34,7 +34,7 @@ const OutputRecord& RecordBuilder::result(const core::Estimator& est,
     return o;
 }
 
-const OutputRecord& RecordBuilder::heartbeat(const core::Estimator& est,
+const OutputRecord& RecordBuilder::heartbeat(const AnyEstimator& est,
                                              const HeartbeatOutcome& beat) noexcept {
     OutputRecord& o = out_;
     fill_state(est);
@@ -54,7 +54,7 @@ const OutputRecord& RecordBuilder::heartbeat(const core::Estimator& est,
     return o;
 }
 
-void RecordBuilder::fill_state(const core::Estimator& est) noexcept {
+void RecordBuilder::fill_state(const AnyEstimator& est) noexcept {
     OutputRecord& o = out_;
     const core::NavState& x = est.state();
     o.layout = est.layout();

@@ -122,11 +122,24 @@ struct Smoother::Impl {
 
     SmootherStats stats;
 
+    // Health, as the filter books it.
+    core::HealthConfig hcfg;
+    core::CorrectionAccounting accounting;
+    core::EventLog<core::ResetEvent, 32> reset_events;
+    std::array<std::uint64_t, core::kNumDivergenceReasons> resets_by_reason{};
+    std::uint32_t last_bits = 0;
+    Eigen::Matrix<double, 6, 6> pose_cov = Eigen::Matrix<double, 6, 6>::Zero();
+
     std::vector<Eigen::Vector3f> points;  // deskewed, LiDAR frame at scan end
     std::vector<Eigen::Vector3f> world;   // the same in the world, for the map insert
 
-    Impl(const core::EstimatorConfig& e, const SmootherConfig& c)
-        : ecfg(e), cfg(c), initializer(e.init), map(e.map), matcher(e.update, e.max_scan_points) {
+    Impl(const core::EstimatorConfig& e, const SmootherConfig& c, const core::HealthConfig& h)
+        : ecfg(e),
+          cfg(c),
+          initializer(e.init),
+          map(e.map),
+          matcher(e.update, e.max_scan_points),
+          hcfg(h) {
         switch (e.layout) {
             case core::LayoutId::kOnline:
             case core::LayoutId::kOnlineNoExt:
@@ -582,8 +595,49 @@ struct Smoother::Impl {
         return false;
     }
 
-    void reset(SmootherReset why, const NavState& at, double stamp_s, core::UpdateResult* r) {
+    // The filter's reason for a smoother reset, with the offending value and its limit.
+    void reason_of(SmootherReset why, const NavState& x, double gap_s,
+                   core::DivergenceReason* reason, double* value, double* limit) const {
+        *value = 0.0;
+        *limit = 0.0;
+        switch (why) {
+            case SmootherReset::kSpeed:
+                *reason = core::DivergenceReason::kSpeed;
+                *value = x.vel_world_mps.norm();
+                *limit = cfg.max_speed_mps;
+                return;
+            case SmootherReset::kBias: {
+                const bool acc = x.bias_acc_mps2.norm() > cfg.max_bias_norm;
+                *reason = acc ? core::DivergenceReason::kBiasAcc : core::DivergenceReason::kBiasGyr;
+                *value = acc ? x.bias_acc_mps2.norm() : x.bias_gyr_radps.norm();
+                *limit = cfg.max_bias_norm;
+                return;
+            }
+            case SmootherReset::kNonFinite:
+                *reason = core::DivergenceReason::kNonFinite;
+                return;
+            case SmootherReset::kImuGap:
+                *reason = core::DivergenceReason::kCorrectionGap;
+                *value = gap_s;
+                *limit = cfg.max_imu_gap_s;
+                return;
+        }
+    }
+
+    // `bad` is the state that failed the check (or the state at an IMU gap).
+    void reset(SmootherReset why, const NavState& bad, double gap_s, const NavState& at,
+               double stamp_s, core::UpdateResult* r) {
         ++stats.resets[static_cast<int>(why)];
+        core::ResetEvent e;
+        reason_of(why, bad, gap_s, &e.reason, &e.value, &e.limit);
+        ++resets_by_reason[static_cast<std::size_t>(e.reason)];
+        e.stamp_s = stamp_s;
+        e.map_cleared = false;
+        e.healthy_stamp_s = state_stamp_s;
+        e.pos_world_m = at.pos_world_m.allFinite() ? at.pos_world_m : state.pos_world_m;
+        e.layout = ecfg.layout;
+        reset_events.push(e);
+        r->reset_reason = e.reason;
         NavState x = at;
         if (!x.pos_world_m.allFinite() || !x.R_world_imu.allFinite()) x = state;
         x.vel_world_mps.setZero();
@@ -599,16 +653,75 @@ struct Smoother::Impl {
         r->reset = true;
     }
 
-    void process(const core::Scan& scan, core::UpdateResult* r) {
+    // One scan, then the filter's health bookkeeping of it.
+    void process(const core::Scan& scan, core::UpdateResult* r, core::PhaseObserver* obs) {
+        process_scan(scan, r, obs);
+        finish_health(r);
+    }
+
+    void finish_health(core::UpdateResult* r) {
+        const double t = r->stamp_s;
+        switch (r->status) {
+            case core::ScanStatus::kCorrected:
+                r->gap_s = accounting.on_correction(t, r->converged);
+                break;
+            case core::ScanStatus::kMapInitialized:
+                r->gap_s = accounting.on_map_initialized(t);
+                break;
+            case core::ScanStatus::kRejectedTooFewPoints:
+                r->gap_s = accounting.on_rejection(t, core::RejectReason::kTooFewPoints);
+                break;
+            case core::ScanStatus::kRejectedNonFinite:
+                r->gap_s = accounting.on_rejection(t, core::RejectReason::kNonFinite);
+                break;
+            case core::ScanStatus::kRejectedNoPoints:
+                r->gap_s = accounting.on_rejection(t, core::RejectReason::kNoPoints);
+                break;
+        }
+        std::uint32_t bits = 0;
+        if (r->reset) bits |= core::kHealthReset | core::divergence_bit(r->reset_reason);
+        const bool anchored = r->status == core::ScanStatus::kCorrected ||
+                              r->status == core::ScanStatus::kMapInitialized;
+        if (!anchored && r->gap_s > hcfg.warn_gap_s) bits |= core::kHealthCorrectionGap;
+        if (r->status != core::ScanStatus::kCorrected) bits |= core::kHealthRejected;
+        if (r->status == core::ScanStatus::kCorrected && !r->converged) {
+            bits |= core::kHealthNotConverged;
+        }
+        r->dim = state_dim();
+        r->health_bits = bits;
+        r->health_level = core::level_of(bits);
+        last_bits = bits;
+    }
+
+    int state_dim() const { return 12 + (has_ba ? 3 : 0) + (has_g ? 2 : 0); }
+
+    // The pose covariance of a registration: the LiDAR factor's information (world position,
+    // body rotation), inverted.
+    void set_pose_covariance(const Eigen::Matrix<double, 6, 6>& hess) {
+        const Eigen::Matrix<double, 6, 6> info = hess * cfg.lidar_info_scale;
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> ei(0.5 *
+                                                                      (info + info.transpose()));
+        const Eigen::Matrix<double, 6, 1> ev =
+            ei.eigenvalues().cwiseMax(1e-6).cwiseMin(cfg.lidar_info_max);
+        pose_cov =
+            ei.eigenvectors() * ev.cwiseInverse().asDiagonal() * ei.eigenvectors().transpose();
+    }
+
+    void process_scan(const core::Scan& scan, core::UpdateResult* r, core::PhaseObserver* obs) {
         ++stats.scans;
         *r = core::UpdateResult{};
         r->stamp_s = scan.end_stamp_s();
         r->points_in = static_cast<int>(scan.points.size());
-        r->dim = solver_dim;
         NavState x_start;
-        const double gap = propagate_to(scan.end_stamp_s(), scan.start_stamp_s, &x_start);
-        r->gap_s = gap;
-        deskew(scan, x_start, prop);
+        double gap = 0.0;
+        {
+            core::PhaseScope scope(obs, core::Phase::kPropagate);
+            gap = propagate_to(scan.end_stamp_s(), scan.start_stamp_s, &x_start);
+        }
+        {
+            core::PhaseScope scope(obs, core::Phase::kDeskew);
+            deskew(scan, x_start, prop);
+        }
         r->points_used = static_cast<int>(points.size());
         if (points.empty()) {
             r->status = core::ScanStatus::kRejectedNoPoints;
@@ -616,6 +729,7 @@ struct Smoother::Impl {
             return;
         }
         if (!map_started) {
+            core::PhaseScope scope(obs, core::Phase::kMapUpdate);
             insert_scan(prop);
             map_started = true;
             start_window(prop, scan.end_stamp_s());
@@ -628,13 +742,17 @@ struct Smoother::Impl {
         if (gap > cfg.max_imu_gap_s) {
             // Too long without IMU: the preintegration would not mean anything.
             gap_reported_from_s = last_real_imu_s;
-            reset(SmootherReset::kImuGap, prop, scan.end_stamp_s(), r);
-            r->reset_reason = core::DivergenceReason::kCorrectionGap;
+            reset(SmootherReset::kImuGap, prop, gap, prop, scan.end_stamp_s(), r);
         }
         NavState x_reg;
         Eigen::Matrix<double, 6, 6> hess;
         int effective = 0;
-        if (!register_scan(prop, &x_reg, &hess, &effective)) {
+        bool registered = false;
+        {
+            core::PhaseScope scope(obs, core::Phase::kMatch);
+            registered = register_scan(prop, &x_reg, &hess, &effective);
+        }
+        if (!registered) {
             r->effective_points = effective;
             r->status = core::ScanStatus::kRejectedTooFewPoints;
             ++stats.scans_rejected;
@@ -643,6 +761,7 @@ struct Smoother::Impl {
             return;
         }
         r->effective_points = effective;
+        set_pose_covariance(hess);
         const Keyframe& last = window.back();
         const Eigen::Matrix3d dR = last.R_reg.transpose() * x_reg.R_world_imu;
         const Eigen::Vector3d dp = last.R_reg.transpose() * (x_reg.pos_world_m - last.p_reg);
@@ -687,19 +806,16 @@ struct Smoother::Impl {
         }
         window.push_back(std::move(kf));
         ++stats.keyframes;
-        if (static_cast<int>(window.size()) > cfg.window_keyframes) marginalise();
-        solve();
+        {
+            core::PhaseScope scope(obs, core::Phase::kSolve);
+            if (static_cast<int>(window.size()) > cfg.window_keyframes) marginalise();
+            solve();
+        }
         const Keyframe& newest = window.back();
         NavState x = keyframe_state(newest);
         SmootherReset why;
         if (diverged(x, &why)) {
-            reset(why, x_reg, scan.end_stamp_s(), r);
-            r->reset_reason = why == SmootherReset::kSpeed ? core::DivergenceReason::kSpeed
-                              : why == SmootherReset::kBias
-                                  ? (x.bias_acc_mps2.norm() > cfg.max_bias_norm
-                                         ? core::DivergenceReason::kBiasAcc
-                                         : core::DivergenceReason::kBiasGyr)
-                                  : core::DivergenceReason::kNonFinite;
+            reset(why, x, 0.0, x_reg, scan.end_stamp_s(), r);
             x = prop;
         } else {
             prop = x;
@@ -712,13 +828,15 @@ struct Smoother::Impl {
             r->direction_residual_after_deg = stats.last_direction_residual_deg;
             r->direction_applied = true;
         }
-        insert_scan(x);
+        {
+            core::PhaseScope scope(obs, core::Phase::kMapUpdate);
+            insert_scan(x);
+        }
         state = x;
         state_stamp_s = scan.end_stamp_s();
         r->status = core::ScanStatus::kCorrected;
         r->converged = true;
         r->iterations = stats.last_solve_iterations;
-        r->dim = solver_dim;
         r->map_points = map.num_points();
     }
 
@@ -741,8 +859,9 @@ struct Smoother::Impl {
     }
 };
 
-Smoother::Smoother(const core::EstimatorConfig& estimator, const SmootherConfig& config)
-    : impl_(std::make_unique<Impl>(estimator, config)) {}
+Smoother::Smoother(const core::EstimatorConfig& estimator, const SmootherConfig& config,
+                   const core::HealthConfig& health)
+    : impl_(std::make_unique<Impl>(estimator, config, health)) {}
 Smoother::~Smoother() = default;
 
 core::ImuStatus Smoother::add_imu(const core::ImuSample& sample) noexcept {
@@ -801,22 +920,22 @@ core::ScanQueueStatus Smoother::add_scan(const core::Scan& scan) noexcept {
     return st;
 }
 
-bool Smoother::poll(core::UpdateResult* result) noexcept {
+bool Smoother::poll(core::UpdateResult* result, core::PhaseObserver* observer) noexcept {
     Impl& m = *impl_;
     if (m.pending.empty() || !m.have_last_imu ||
         m.last_imu.stamp_s < m.pending.front().end_stamp_s()) {
         return false;
     }
-    m.process(m.pending.front(), result);
+    m.process(m.pending.front(), result, observer);
     m.pending.pop_front();
     m.update_imu_out();
     return true;
 }
 
-bool Smoother::flush(core::UpdateResult* result) noexcept {
+bool Smoother::flush(core::UpdateResult* result, core::PhaseObserver* observer) noexcept {
     Impl& m = *impl_;
     if (m.pending.empty()) return false;
-    m.process(m.pending.front(), result);
+    m.process(m.pending.front(), result, observer);
     m.pending.pop_front();
     m.update_imu_out();
     return true;
@@ -839,5 +958,43 @@ const core::InitReport& Smoother::init_report() const noexcept {
     return impl_->initializer.report();
 }
 const core::VoxelMap& Smoother::map() const noexcept { return impl_->map; }
+const core::Ahrs& Smoother::ahrs() const noexcept { return impl_->ahrs; }
+core::LayoutId Smoother::layout() const noexcept { return impl_->ecfg.layout; }
+int Smoother::state_dim() const noexcept { return impl_->state_dim(); }
+const std::vector<Eigen::Vector3f>& Smoother::last_scan_lidar() const noexcept {
+    return impl_->points;
+}
+const Eigen::Matrix<double, 6, 6>& Smoother::pose_covariance() const noexcept {
+    return impl_->pose_cov;
+}
+const core::HealthConfig& Smoother::health_config() const noexcept { return impl_->hcfg; }
+const core::CorrectionStats& Smoother::corrections() const noexcept {
+    return impl_->accounting.stats();
+}
+core::HealthStatus Smoother::health() const noexcept {
+    const Impl& m = *impl_;
+    core::HealthStatus h;
+    h.bits = m.last_bits;
+    if (!m.initialized) h.bits |= core::kHealthNotInitialized;
+    h.current_gap_s = m.have_last_imu ? m.accounting.current_gap_s(m.last_imu.stamp_s) : 0.0;
+    if (h.current_gap_s > m.hcfg.warn_gap_s) h.bits |= core::kHealthCorrectionGap;
+    h.level = core::level_of(h.bits);
+    h.layout = m.ecfg.layout;
+    h.dim = m.state_dim();
+    h.switched = false;
+    h.resets = m.reset_events.total();
+    h.switch_events = 0;
+    h.longest_gap_s = m.accounting.stats().longest_gap_s;
+    h.corrections = m.accounting.stats().corrections;
+    h.rejections = m.accounting.stats().rejections_total;
+    return h;
+}
+const core::EventLog<core::ResetEvent, 32>& Smoother::reset_events() const noexcept {
+    return impl_->reset_events;
+}
+const std::array<std::uint64_t, core::kNumDivergenceReasons>& Smoother::resets_by_reason()
+    const noexcept {
+    return impl_->resets_by_reason;
+}
 
 }  // namespace plumb::smoother

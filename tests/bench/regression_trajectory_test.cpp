@@ -34,7 +34,7 @@ struct PoseRow {
 
 class Collect final : public service::DriverSink {
   public:
-    void on_result(const core::Estimator& est, const service::ScanOutcome& o) override {
+    void on_result(const service::AnyEstimator& est, const service::ScanOutcome& o) override {
         const core::NavState& x = est.state();
         const Eigen::Quaterniond q(x.R_world_imu);
         PoseRow r;

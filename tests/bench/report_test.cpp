@@ -531,10 +531,17 @@ TEST_F(ReportTest, ShippedCampaignFilesParseAndExpandOnTheCoreSuite) {
         write_file(suite + "/" + e.name + ".gt.tum", "x");
     }
     write_file(suite + "/suite.csv", csv);
-    const std::map<std::string, std::size_t> want_jobs = {
-        {"factorial", 14 * 4},      {"dropout", 14 * 5 * 2},      {"range_fov", 14 * 3 * 2},
-        {"matched_switch", 14 * 6}, {"runtime", 2 * 2 * 4},       {"direction_factor", 2 * 4 * 2},
-        {"init_error", 2 * 7 * 2},  {"imu_weighting", 2 * 8 * 2}, {"dynamic_starts", 3 * 4 * 4}};
+    const std::map<std::string, std::size_t> want_jobs = {{"factorial", 14 * 4},
+                                                          {"dropout", 14 * 5 * 2},
+                                                          {"range_fov", 14 * 3 * 2},
+                                                          {"matched_switch", 14 * 6},
+                                                          {"runtime", 2 * 2 * 4},
+                                                          {"direction_factor", 2 * 4 * 2},
+                                                          {"init_error", 2 * 7 * 2},
+                                                          {"imu_weighting", 2 * 8 * 2},
+                                                          {"dynamic_starts", 3 * 4 * 4},
+                                                          {"lio_sam_transfer", 14 * 4 * 2},
+                                                          {"direction_factor_smoother", 2 * 4 * 2}};
     std::size_t seen = 0;
     for (const auto& entry :
          fs::directory_iterator(std::string(PLUMB_SOURCE_DIR) + "/bench/campaigns")) {

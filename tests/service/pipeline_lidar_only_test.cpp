@@ -47,7 +47,7 @@ class Collecting final : public OutputSink {
 
 class DirectHandler final : public DriverSink {
   public:
-    void on_result(const core::Estimator& est, const ScanOutcome& o) override {
+    void on_result(const AnyEstimator& est, const ScanOutcome& o) override {
         const core::NavState& x = est.state();
         poses.push_back({o.result.stamp_s, x.pos_world_m,
                          Eigen::Quaterniond(x.R_world_imu).normalized(), o.result.status});

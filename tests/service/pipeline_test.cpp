@@ -41,7 +41,7 @@ bool same(const Pose& a, const Pose& b) {
 
 class CollectingHandler final : public DriverSink {
   public:
-    void on_result(const core::Estimator& est, const ScanOutcome& o) override {
+    void on_result(const AnyEstimator& est, const ScanOutcome& o) override {
         const core::NavState& x = est.state();
         poses.push_back({o.result.stamp_s, x.pos_world_m,
                          Eigen::Quaterniond(x.R_world_imu).normalized(), o.result.status});
@@ -132,6 +132,38 @@ TEST(Pipeline, SameTrajectoryAsTheEstimatorCalledDirectly) {
     EXPECT_EQ(c.scan_in, rec.scans.size());
     EXPECT_EQ(c.published, direct.size());
     EXPECT_EQ(c.scans_processed, direct.size());
+}
+
+// estimator.kind smoother behind the same rings and threads: the pipeline publishes what the
+// driver gives when called directly (bit for bit with the solver's time limit lifted, the one
+// input that could make two runs differ), with the smoother's health in every record.
+TEST(Pipeline, SmootherPublishesTheDirectTrajectory) {
+    io::PlumbConfig config = rig_config();
+    config.estimator_kind = "smoother";
+    config.estimator.layout = core::LayoutId::kFixG;
+    config.smoother.max_solve_time_s = 10.0;
+    const Recording rec = make_recording(8.0);
+    const std::vector<Pose> direct = run_direct(config, rec);
+    ASSERT_GE(direct.size(), 60U);
+
+    Pipeline p(config);
+    EXPECT_TRUE(p.estimator().is_smoother());
+    CollectingSink sink(1000);
+    p.add_sink(&sink);
+    test_support::run_through(p, rec);
+
+    ASSERT_EQ(sink.poses.size(), direct.size());
+    std::size_t corrected = 0;
+    for (std::size_t i = 0; i < direct.size(); ++i) {
+        EXPECT_TRUE(same(sink.poses[i], direct[i]))
+            << "pose " << i << " at " << direct[i].stamp_s << ": " << sink.poses[i].p.transpose()
+            << " vs " << direct[i].p.transpose();
+        if (direct[i].status == core::ScanStatus::kCorrected) ++corrected;
+    }
+    EXPECT_GE(corrected, direct.size() - 12);
+    EXPECT_EQ(p.estimator().resets(), 0U);
+    EXPECT_EQ(p.estimator().health().corrections, corrected);
+    EXPECT_EQ(sink.final_counters.published, direct.size());
 }
 
 // The health monitor runs inside the daemon's estimator: a corrupted IMU burst arriving through

@@ -388,6 +388,7 @@ const std::vector<KeySpec>& schema() {
         std::vector<KeySpec> rows;
         append_fastlio_rows(&rows);
         append_estimator_rows(&rows);
+        append_smoother_rows(&rows);
         append_health_rows(&rows);
         append_dds_rows(&rows);
         append_service_rows(&rows);
@@ -865,7 +866,7 @@ bool check_cross(const PlumbConfig& c, const std::map<std::string, KeyLocation>&
                        err);
     }
     return check_health(c, cc, err) && check_dds(c, cc, err) && check_service(c, cc, err) &&
-           check_can(c, cc, err);
+           check_can(c, cc, err) && check_smoother(c, cc, err);
 }
 
 // Sections in first-appearance order (the table's), for dump_config.

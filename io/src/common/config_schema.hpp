@@ -118,9 +118,11 @@ void append_health_rows(std::vector<KeySpec>* rows);
 void append_dds_rows(std::vector<KeySpec>* rows);
 void append_service_rows(std::vector<KeySpec>* rows);
 void append_can_rows(std::vector<KeySpec>* rows);
+void append_smoother_rows(std::vector<KeySpec>* rows);
 bool check_health(const PlumbConfig& c, const CrossCheck& cc, ConfigError* err);
 bool check_dds(const PlumbConfig& c, const CrossCheck& cc, ConfigError* err);
 bool check_service(const PlumbConfig& c, const CrossCheck& cc, ConfigError* err);
 bool check_can(const PlumbConfig& c, const CrossCheck& cc, ConfigError* err);
+bool check_smoother(const PlumbConfig& c, const CrossCheck& cc, ConfigError* err);
 
 }  // namespace plumb::io::config_detail

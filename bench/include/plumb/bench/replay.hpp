@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "plumb/bench/eval.hpp"
 #include "plumb/core/initializer.hpp"
 #include "plumb/io/config.hpp"
 #include "plumb/io/expected.hpp"
@@ -28,6 +29,9 @@ struct ReplayOptions {
     std::uint64_t expected_events = 0;  // messages the source will deliver (progress), 0: unknown
     // The stream modifiers wrapped around the source (for the manifest); null when none.
     const io::ModifierChain* modifiers = nullptr;
+    // The scoring against ground truth (the study's protocol by default; the LIO-SAM transfer
+    // campaign ends the alignment prefix by time only: prefix_length_m 0).
+    EvalOptions eval;
 };
 
 struct ReplaySummary {
@@ -72,6 +76,13 @@ struct ReplaySummary {
     double switch_stamp_s = 0.0;  // frame start of the accepted switch
     std::uint64_t switch_events = 0;
     bool arc_warning = false;  // est/gt path length ratio outside [0.6, 1.6]
+    // estimator.kind: "iekf" or "smoother". The smoother's keyframe solves (marginalisation and
+    // Ceres, the scans' solve phase when one ran), wall ms over the whole run, and its counts.
+    std::string estimator_kind = "iekf";
+    std::uint64_t keyframe_solves = 0;
+    double solve_ms_p50 = 0.0;
+    double solve_ms_p99 = 0.0;
+    double solve_ms_max = 0.0;
 };
 
 // Angle in degrees between the initialiser's mean specific force and the IMU z axis (the

@@ -10,12 +10,13 @@
 #include "plumb/bench/replay.hpp"
 #include "plumb/core/estimator.hpp"
 #include "plumb/io/config.hpp"
+#include "plumb/service/any_estimator.hpp"
 
 namespace plumb::bench {
 
 struct ManifestInputs {
     const ReplaySummary* summary = nullptr;
-    const core::Estimator* estimator = nullptr;  // after the run
+    const service::AnyEstimator* estimator = nullptr;  // after the run
     const io::PlumbConfig* config = nullptr;
     const ReplayOptions* options = nullptr;
     std::string source;  // the source's describe()

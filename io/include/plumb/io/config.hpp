@@ -13,6 +13,7 @@
 #include "plumb/io/dds_config.hpp"
 #include "plumb/io/expected.hpp"
 #include "plumb/io/service_config.hpp"
+#include "plumb/smoother/smoother_config.hpp"
 
 namespace plumb::io {
 
@@ -80,10 +81,16 @@ struct PlumbConfig {
     CommonConfig common;
     PreprocessConfig preprocess;
     core::EstimatorConfig estimator;
+    // estimator.kind: "iekf" (the filter) or "smoother" (the keyframe smoother, which reads
+    // `estimator` too and `smoother` for its own settings).
+    std::string estimator_kind = "iekf";
+    smoother::SmootherConfig smoother;
     core::HealthConfig health;
     DdsConfig dds;
     ServiceConfig service;
     CanConfig can;
+
+    bool uses_smoother() const { return estimator_kind == "smoother"; }
 };
 
 // Loads and validates a config file. An unknown key, a wrong type, an out-of-range value or a

@@ -1,9 +1,10 @@
 // The one estimator driver (docs/design.md, "The driver"): it takes events from an io::Source,
-// feeds core::Estimator (add_imu, add_scan, poll after every event, flush at the end of the
-// stream), keeps the facts of every scan the estimator holds, times the core's phases and hands
-// each result to a DriverSink. plumbd's estimator thread runs it behind the rings (RingSource);
-// `plumb replay` runs it behind the bag's read stages. What the daemon publishes and what replay
-// writes therefore come from the same loop, and replay benchmarks the field code.
+// feeds the estimator `estimator.kind` chose (AnyEstimator: the filter or the smoother; add_imu,
+// add_scan, poll after every event, flush at the end of the stream), keeps the facts of every scan
+// the estimator holds, times the core's phases and hands each result to a DriverSink. plumbd's
+// estimator thread runs it behind the rings (RingSource); `plumb replay` runs it behind the bag's
+// read stages. What the daemon publishes and what replay writes therefore come from the same loop,
+// and replay benchmarks the field code.
 //
 // It owns no threads and speaks no middleware. It reads the steady clock only through the
 // phase timer. After construction it allocates nothing itself; a sink may (replay's writes
@@ -25,6 +26,7 @@
 #include "plumb/io/config.hpp"
 #include "plumb/io/preprocess.hpp"
 #include "plumb/io/source.hpp"
+#include "plumb/service/any_estimator.hpp"
 
 namespace plumb::service {
 
@@ -89,10 +91,10 @@ class DriverSink {
     // A ground-truth pose recorded with the input; never input to the estimator.
     virtual void on_ground_truth(const io::GroundTruthPose& pose) { static_cast<void>(pose); }
     // Once, after the event that finished the IMU initialisation.
-    virtual void on_initialized(const core::Estimator& estimator) { static_cast<void>(estimator); }
+    virtual void on_initialized(const AnyEstimator& estimator) { static_cast<void>(estimator); }
     // Every processed scan. The estimator's state, map and last scan belong to this outcome.
-    virtual void on_result(const core::Estimator& estimator, const ScanOutcome& outcome) = 0;
-    virtual void on_heartbeat(const core::Estimator& estimator, const HeartbeatOutcome& beat) {
+    virtual void on_result(const AnyEstimator& estimator, const ScanOutcome& outcome) = 0;
+    virtual void on_heartbeat(const AnyEstimator& estimator, const HeartbeatOutcome& beat) {
         static_cast<void>(estimator);
         static_cast<void>(beat);
     }
@@ -123,8 +125,8 @@ class Driver {
     // End of the stream: processes every pending scan.
     void finish();
 
-    const core::Estimator& estimator() const noexcept { return estimator_; }
-    core::Estimator& estimator() noexcept { return estimator_; }
+    const AnyEstimator& estimator() const noexcept { return estimator_; }
+    AnyEstimator& estimator() noexcept { return estimator_; }
     const DriverCounters& counters() const noexcept { return *counters_; }
     // Stamp of the last accepted correction (or map initialisation), NaN before any.
     double last_correction_s() const noexcept { return last_correction_s_; }
@@ -136,7 +138,7 @@ class Driver {
     void emit(const core::UpdateResult& r);
     void maybe_heartbeat();
 
-    core::Estimator estimator_;
+    AnyEstimator estimator_;
     DriverOptions options_;
     DriverSink* sink_;
     DriverCounters own_counters_;

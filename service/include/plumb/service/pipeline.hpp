@@ -144,16 +144,16 @@ class Pipeline final : private DriverSink {
     LatencyStats latency(bool whole_run = false) const;
     // The last result published (for the status line), false before any.
     bool last_output(OutputRecord* out) const;
-    const core::Estimator& estimator() const { return driver_.estimator(); }
+    const AnyEstimator& estimator() const { return driver_.estimator(); }
     std::size_t max_raw_points() const { return max_raw_points_; }
 
   private:
     // DriverSink, on the estimator thread.
     void on_event(const io::SourceEvent& event) override;
     void on_imu(const core::ImuSample& imu, core::ImuStatus status) override;
-    void on_initialized(const core::Estimator& estimator) override;
-    void on_result(const core::Estimator& estimator, const ScanOutcome& outcome) override;
-    void on_heartbeat(const core::Estimator& estimator, const HeartbeatOutcome& beat) override;
+    void on_initialized(const AnyEstimator& estimator) override;
+    void on_result(const AnyEstimator& estimator, const ScanOutcome& outcome) override;
+    void on_heartbeat(const AnyEstimator& estimator, const HeartbeatOutcome& beat) override;
     // Hands a record to the publisher through the output ring (never blocks).
     void forward(const OutputRecord& record) noexcept;
     // A scan into a ring slot that `fill` writes (counted: in, oversized, ring full).

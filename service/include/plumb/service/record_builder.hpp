@@ -8,6 +8,7 @@
 #include <cstdint>
 
 #include "plumb/core/estimator.hpp"
+#include "plumb/service/any_estimator.hpp"
 #include "plumb/service/driver.hpp"
 #include "plumb/service/records.hpp"
 
@@ -28,13 +29,12 @@ class RecordBuilder {
     }
 
     // The record of one processed scan; valid until the next call.
-    const OutputRecord& result(const core::Estimator& est, const ScanOutcome& outcome) noexcept;
+    const OutputRecord& result(const AnyEstimator& est, const ScanOutcome& outcome) noexcept;
     // A health-only record between scans; valid until the next call.
-    const OutputRecord& heartbeat(const core::Estimator& est,
-                                  const HeartbeatOutcome& beat) noexcept;
+    const OutputRecord& heartbeat(const AnyEstimator& est, const HeartbeatOutcome& beat) noexcept;
 
   private:
-    void fill_state(const core::Estimator& est) noexcept;
+    void fill_state(const AnyEstimator& est) noexcept;
 
     double gyr_cov_;
     core::ImuSample last_imu_;

@@ -17,6 +17,9 @@
 // blocks, so the solver's dimension changes (no tight prior).
 // Divergence: LIO-SAM's rule, |v| > max_speed_mps or |b_g| or |b_a| > max_bias_norm, resets the
 // window at the current registered pose (the map is kept), counted per reason.
+// Health: the filter's correction accounting (core::CorrectionAccounting), reset events and
+// status bits, so the driver, replay and the daemon report both estimators the same way; the
+// smoother has no matched switch (its switch log stays empty).
 //
 // Thread contract: one thread calls everything. No threads, logs or files; Ceres reads a clock
 // only for its own time limit. Ceres types stay in smoother.cpp (pimpl).
@@ -29,39 +32,17 @@
 #include <memory>
 #include <vector>
 
+#include "plumb/core/ahrs.hpp"
 #include "plumb/core/config.hpp"
 #include "plumb/core/estimator.hpp"
+#include "plumb/core/health.hpp"
+#include "plumb/core/health_config.hpp"
+#include "plumb/core/phase.hpp"
 #include "plumb/core/state.hpp"
 #include "plumb/core/types.hpp"
+#include "plumb/smoother/smoother_config.hpp"
 
 namespace plumb::smoother {
-
-struct SmootherConfig {
-    int window_keyframes = 10;             // keyframes kept in the fixed-lag window
-    double keyframe_dist_m = 1.0;          // LIO-SAM surroundingkeyframeAddingDistThreshold
-    double keyframe_angle_rad = 0.2;       // LIO-SAM surroundingkeyframeAddingAngleThreshold
-    double keyframe_max_interval_s = 1.0;  // a keyframe at least this often (bounded preint.)
-    int max_iterations = 10;               // Ceres iterations per keyframe solve
-    double max_solve_time_s = 0.05;        // Ceres wall-clock limit per keyframe solve
-    int registration_iterations = 4;       // Gauss-Newton steps of the scan-to-map registration
-    // Weak prior of the registration toward the IMU prediction, 1/sigma^2 (sigma 0.3 m, 0.1 rad).
-    double registration_prior_pos_info = 11.0;
-    double registration_prior_rot_info = 100.0;
-    // The relative-pose information is the registration's H^T R^-1 H times this, with its
-    // eigenvalues capped at lidar_info_max (a Hessian of 10^4 points claims sub-mm accuracy).
-    double lidar_info_scale = 0.01;
-    double lidar_info_max = 1e6;
-    double max_speed_mps = 30.0;  // LIO-SAM divergence rule
-    double max_bias_norm = 1.0;   // LIO-SAM divergence rule (either bias)
-    double max_imu_gap_s = 0.5;   // a larger gap before a scan end resets the window
-    // Anchor of the first keyframe (and after a reset), sigmas.
-    double anchor_pos_sigma_m = 1e-3;
-    double anchor_rot_sigma_rad = 1e-3;
-    double anchor_vel_sigma_mps = 0.1;
-    double anchor_bias_gyr_sigma_radps = 0.01;
-    double anchor_bias_acc_sigma_mps2 = 0.1;
-    double anchor_gravity_sigma_rad = 0.003;  // sqrt(init_gravity_cov 1e-5), online layouts
-};
 
 // Why a smoother reset (LIO-SAM's rule, plus the input checks).
 enum class SmootherReset : std::uint8_t { kSpeed = 0, kBias, kNonFinite, kImuGap };
@@ -88,17 +69,22 @@ class Smoother {
     // `estimator` supplies layout, noise, init, map, update, AHRS, direction factor and the
     // extrinsic (the same keys as the filter). Throws std::invalid_argument for a layout the
     // smoother has no equivalent of (lidar_only) or a bad window.
-    Smoother(const core::EstimatorConfig& estimator, const SmootherConfig& config);
+    // `health` supplies warn_gap_s (the correction-gap warning); its divergence limits are the
+    // filter's, the smoother's are LIO-SAM's (SmootherConfig).
+    Smoother(const core::EstimatorConfig& estimator, const SmootherConfig& config,
+             const core::HealthConfig& health = core::HealthConfig{});
     ~Smoother();
     Smoother(const Smoother&) = delete;
     Smoother& operator=(const Smoother&) = delete;
 
     core::ImuStatus add_imu(const core::ImuSample& sample) noexcept;
     core::ScanQueueStatus add_scan(const core::Scan& scan) noexcept;
-    // Processes the oldest pending scan once the IMU covers its end.
-    bool poll(core::UpdateResult* result) noexcept;
+    // Processes the oldest pending scan once the IMU covers its end. `observer` (may be null)
+    // receives the phase boundaries: propagate, deskew, match (the registration), solve (the
+    // keyframe's marginalisation and Ceres solve), map update.
+    bool poll(core::UpdateResult* result, core::PhaseObserver* observer = nullptr) noexcept;
     // Processes pending scans regardless of IMU coverage (end of a recording).
-    bool flush(core::UpdateResult* result) noexcept;
+    bool flush(core::UpdateResult* result, core::PhaseObserver* observer = nullptr) noexcept;
 
     bool initialized() const noexcept;
     // The estimate at state_stamp_s(): the newest scan's corrected state.
@@ -110,10 +96,35 @@ class Smoother {
     const SmootherStats& stats() const noexcept;
     std::uint64_t resets() const noexcept;
     int window_size() const noexcept;  // keyframes in the window now
+    core::LayoutId layout() const noexcept;
+    // Tangent dof of one keyframe's state that the solver varies (p, theta, v, b_g and b_a when
+    // estimated) plus 2 for the online gravity direction: 17 online, 15 fix_g, 14 fix_ba,
+    // 12 fix_g_ba. The health record's `dim` for the smoother.
+    int state_dim() const noexcept;
     // Solver dimension of the newest solve (tangent dof of the variable blocks).
     int solver_dim() const noexcept;
     const core::InitReport& init_report() const noexcept;
     const core::VoxelMap& map() const noexcept;
+    // The direction factor's AHRS (the filter's, fed the same samples).
+    const core::Ahrs& ahrs() const noexcept;
+    // The last processed scan's finite points deskewed to its end, LiDAR frame (as the filter's
+    // last_scan_lidar()); valid until the next poll or flush.
+    const std::vector<Eigen::Vector3f>& last_scan_lidar() const noexcept;
+    // Covariance of the newest scan's pose, (p world, theta body) as the filter's error state:
+    // the inverse of the information its registration gave the LiDAR factor (scaled and capped
+    // as the factor's). Velocity and bias marginals are not computed (the window's full
+    // marginal covariance would cost a solve per scan).
+    const Eigen::Matrix<double, 6, 6>& pose_covariance() const noexcept;
+
+    // --- health, as the filter's (docs/design.md section 6) ---
+    const core::HealthConfig& health_config() const noexcept;
+    const core::CorrectionStats& corrections() const noexcept;
+    // Status now: the correction gap is measured to the newest IMU sample.
+    core::HealthStatus health() const noexcept;
+    const core::EventLog<core::ResetEvent, 32>& reset_events() const noexcept;
+    // By core::DivergenceReason: speed, bias_acc / bias_gyr, non_finite, and an IMU gap as
+    // correction_gap (the gap the preintegration cannot bridge).
+    const std::array<std::uint64_t, core::kNumDivergenceReasons>& resets_by_reason() const noexcept;
 
   private:
     struct Impl;

@@ -1,0 +1,21 @@
+#include "plumb/service/any_estimator.hpp"
+
+namespace plumb::service {
+
+AnyEstimator::AnyEstimator(const io::PlumbConfig& config) {
+    if (config.uses_smoother()) {
+        smoother_ =
+            std::make_unique<smoother::Smoother>(config.estimator, config.smoother, config.health);
+    } else {
+        iekf_.emplace(config.estimator, config.health);
+    }
+}
+
+Eigen::Matrix<double, 23, 23> AnyEstimator::covariance_full() const noexcept {
+    if (!smoother_) return iekf_->covariance_full();
+    Eigen::Matrix<double, 23, 23> p = Eigen::Matrix<double, 23, 23>::Zero();
+    p.topLeftCorner<6, 6>() = smoother_->pose_covariance();
+    return p;
+}
+
+}  // namespace plumb::service
