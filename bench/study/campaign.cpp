@@ -112,14 +112,16 @@ void check_replay_args(const std::vector<std::string>& args, const YAML::Node& a
         if (a == "--dropout-legacy" || a == "--no-reset" || a == "--no-timing") continue;
         const bool takes_value = a == "--dropout" || a == "--range-cap" || a == "--fov-deg" ||
                                  a == "--switch" || a == "--conditioning" || a == "--set" ||
-                                 a == "--start-offset-s";
+                                 a == "--start-offset-s" || a == "--align-prefix-time-s" ||
+                                 a == "--align-prefix-length-m";
         if (!takes_value) {
             fail(
                 at, key,
                 "'" + a +
                     "' is not a campaign replay flag (--dropout G/P[@O], --dropout-legacy, "
                     "--range-cap R, --fov-deg D, --switch SPEC, --conditioning M, --set KEY=VALUE, "
-                    "--start-offset-s T, --no-reset, --no-timing)");
+                    "--start-offset-s T, --align-prefix-time-s T, --align-prefix-length-m L, "
+                    "--no-reset, --no-timing)");
         }
         if (i + 1 >= args.size()) fail(at, key, a + " needs a value");
         const std::string& v = args[++i];
@@ -128,12 +130,13 @@ void check_replay_args(const std::vector<std::string>& args, const YAML::Node& a
             if (!d) fail(at, key, "--dropout " + d.error());
         } else if (a == "--range-cap" || a == "--fov-deg") {
             if (!is_number_above_zero(v)) fail(at, key, a + " needs a number > 0, got '" + v + "'");
-        } else if (a == "--start-offset-s") {
-            // A dynamic start: the replay begins T s into the bag.
+        } else if (a == "--start-offset-s" || a == "--align-prefix-time-s" ||
+                   a == "--align-prefix-length-m") {
+            // A dynamic start (the replay begins T s into the bag), or the scoring's prefix.
             char* end = nullptr;
             const double t = std::strtod(v.c_str(), &end);
             if (v.empty() || *end != '\0' || !std::isfinite(t) || t < 0.0) {
-                fail(at, key, "--start-offset-s needs a number >= 0, got '" + v + "'");
+                fail(at, key, a + " needs a number >= 0, got '" + v + "'");
             }
         } else if (a == "--set") {
             // The key must be in the config schema; its value is checked when the job loads it.

@@ -23,10 +23,12 @@
 namespace plumb::bench {
 namespace {
 
-// Measured on this bag (see the test's output); the limits leave margin for the solver's time
-// limit binding on a loaded machine.
-constexpr double kAteLimitM = 0.08;    // measured 0.020-0.026 m (plumb replay, four layouts)
-constexpr double kRmseZLimitM = 0.06;  // measured 0.017-0.022 m
+// The limits leave margin for the solver's time limit binding on a loaded machine (it did here:
+// a keyframe solve p99 of 116 ms at load 8 on 2 cores), which changes the solution slightly.
+// Measured: ATE 0.018 (fix_g, online), 0.026 (fix_ba), 0.028 m (fix_g_ba); RMSE_z 0.011, 0.020,
+// 0.023 m; the filter's fix_g 0.017 / 0.006 m.
+constexpr double kAteLimitM = 0.08;
+constexpr double kRmseZLimitM = 0.06;
 
 int count_lines(const std::string& text, bool skip_comments) {
     std::stringstream ss(text);
@@ -108,7 +110,7 @@ TEST_P(SmootherReplayLayouts, NoResetAndBoundedAte) {
     EXPECT_EQ(s.estimator_kind, "smoother");
     EXPECT_EQ(s.outcome, "ok");
     EXPECT_EQ(s.resets, 0U);
-    EXPECT_GE(s.scans_processed, 95U);  // 10 s at 10 Hz, the first ones before init rejected
+    EXPECT_GE(s.scans_processed, 85U);  // 100 scans in 10 s; the 10 before the init rejected
     EXPECT_GE(s.corrected + 1, s.scans_processed);  // all but the map's first scan
     EXPECT_GE(s.keyframe_solves, 8U);               // at least one a second while driving
     ASSERT_TRUE(s.has_eval);

@@ -39,6 +39,10 @@ TEST(ConfigSmoother, EveryKeyIsApplied) {
         "  registration_iterations: 3\n"
         "  lidar_info_scale: 0.05\n"
         "  lidar_info_max: 1e5\n"
+        "  anchor:\n"
+        "    vel_sigma_mps: 5\n"
+        "    bias_acc_sigma_mps2: 0.2\n"
+        "    bias_gyr_sigma_radps: 0.02\n"
         "  divergence:\n"
         "    max_speed_mps: 40\n"
         "    max_bias_norm: 2\n"
@@ -56,6 +60,9 @@ TEST(ConfigSmoother, EveryKeyIsApplied) {
     EXPECT_EQ(s.registration_iterations, 3);
     EXPECT_EQ(s.lidar_info_scale, 0.05);
     EXPECT_EQ(s.lidar_info_max, 1e5);
+    EXPECT_EQ(s.anchor_vel_sigma_mps, 5.0);
+    EXPECT_EQ(s.anchor_bias_acc_sigma_mps2, 0.2);
+    EXPECT_EQ(s.anchor_bias_gyr_sigma_radps, 0.02);
     EXPECT_EQ(s.max_speed_mps, 40.0);
     EXPECT_EQ(s.max_bias_norm, 2.0);
     EXPECT_EQ(s.max_imu_gap_s, 0.3);
@@ -81,9 +88,9 @@ TEST(ConfigSmoother, BadValuesNameKeyAndLine) {
     test::expect_config_error("test.yaml", "estimator:\n  kind: ekf\n", "estimator.kind", 2,
                               "one of iekf,smoother");
     test::expect_config_error("test.yaml", "smoother:\n  window_keyframes: 1\n",
-                              "smoother.window_keyframes", 2, ">= 2");
+                              "smoother.window_keyframes", 2, "in [2, 1000]");
     test::expect_config_error("test.yaml", "smoother:\n  max_solve_time_s: 0\n",
-                              "smoother.max_solve_time_s", 2, "> 0");
+                              "smoother.max_solve_time_s", 2, "in (0, 10]");
     test::expect_config_error("test.yaml", "smoother:\n  divergence:\n    max_speed: 3\n",
                               "smoother.divergence.max_speed", 3, "max_speed_mps");
 }
