@@ -56,7 +56,7 @@ TEST(Config, UnknownKeyNamesPathLineAndKnownKeys) {
 TEST(Config, UnknownSectionListsTheKnownOnes) {
     expect_error("common:\n  lid_topic: /a\nhelth:\n  enabled: true\n", "", 3,
                  "unknown section 'helth'; known sections: common, mapping, preprocess, "
-                 "publish, pcd_save, estimator, health, dds, service, can");
+                 "publish, pcd_save, estimator, smoother, health, dds, service, can");
     expect_error("ros:\n  domain: 0\n", "", 1, "point_filter_num");
 }
 
