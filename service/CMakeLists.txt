@@ -4,7 +4,15 @@
 add_library(plumb_driver STATIC ${CMAKE_CURRENT_SOURCE_DIR}/src/driver.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/any_estimator.cpp)
 target_include_directories(plumb_driver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(plumb_driver PUBLIC plumb_io plumb_core plumb_smoother PRIVATE plumb_warnings)
+target_link_libraries(plumb_driver PUBLIC plumb_io plumb_core PRIVATE plumb_warnings)
+# The smoother when it is built (PLUMB_BUILD_SMOOTHER, Ceres); without it the driver runs the
+# filter only and refuses `estimator.kind: smoother`.
+if(TARGET plumb_smoother)
+  target_sources(plumb_driver PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/any_estimator_smoother.cpp)
+  target_link_libraries(plumb_driver PRIVATE plumb_smoother)
+else()
+  target_sources(plumb_driver PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/any_estimator_no_smoother.cpp)
+endif()
 
 set(PLUMB_SERVICE_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/src/doorbell.cpp

@@ -5,6 +5,12 @@
 # config loader holds.
 add_library(plumb_smoother_config INTERFACE)
 target_include_directories(plumb_smoother_config INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# Without Ceres (PLUMB_BUILD_SMOOTHER=OFF, e.g. the arm64 cross build: Debian 12's libceres3:arm64
+# needs glog and gflags :arm64, which cannot be installed beside their amd64 twins) only the
+# settings header exists; the driver then refuses `estimator.kind: smoother`.
+if(NOT PLUMB_BUILD_SMOOTHER)
+  return()
+endif()
 find_package(Ceres 2.0 REQUIRED)
 file(GLOB PLUMB_SMOOTHER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(plumb_smoother STATIC ${PLUMB_SMOOTHER_SOURCES})

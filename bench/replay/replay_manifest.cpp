@@ -210,8 +210,7 @@ void write_health(JsonWriter* j, const service::AnyEstimator& est, const core::H
 }
 
 // The smoother's own counts (the filter has no equivalent block).
-void write_smoother(JsonWriter* j, const smoother::Smoother& sm) {
-    const smoother::SmootherStats& st = sm.stats();
+void write_smoother(JsonWriter* j, const service::SmootherSummary& st) {
     j->key("smoother").begin_object();
     j->field("keyframes", st.keyframes);
     j->field("solves", st.solves);
@@ -221,13 +220,10 @@ void write_smoother(JsonWriter* j, const smoother::Smoother& sm) {
     j->field("scans_rejected", st.scans_rejected);
     j->field("points_nonfinite", st.points_nonfinite);
     j->key("resets").begin_object();
-    for (int i = 0; i < smoother::kNumSmootherResets; ++i) {
-        j->field(smoother::to_string(static_cast<smoother::SmootherReset>(i)),
-                 st.resets[static_cast<std::size_t>(i)]);
-    }
+    for (const auto& [reason, count] : st.resets) j->field(reason, count);
     j->end_object();
-    j->field("window_keyframes", sm.window_size());
-    j->field("solver_dim", sm.solver_dim());
+    j->field("window_keyframes", st.window_keyframes);
+    j->field("solver_dim", st.solver_dim);
     j->end_object();
 }
 
@@ -278,7 +274,7 @@ std::string manifest_json(const ManifestInputs& in) {
     write_init(&j, in);
     write_final_state(&j, in);
     write_health(&j, *in.estimator, in.config->health);
-    if (const smoother::Smoother* sm = in.estimator->smoother()) write_smoother(&j, *sm);
+    if (const auto sm = in.estimator->smoother_summary()) write_smoother(&j, *sm);
     write_modifiers(&j, in.options->modifiers);
     j.field("map_points", in.estimator->map().num_points());
     if (in.summary->has_eval && in.eval != nullptr) write_eval(&j, in);

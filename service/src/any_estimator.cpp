@@ -4,8 +4,7 @@ namespace plumb::service {
 
 AnyEstimator::AnyEstimator(const io::PlumbConfig& config) {
     if (config.uses_smoother()) {
-        smoother_ =
-            std::make_unique<smoother::Smoother>(config.estimator, config.smoother, config.health);
+        smoother_ = make_smoother_port(config);
     } else {
         iekf_.emplace(config.estimator, config.health);
     }

@@ -16,6 +16,7 @@
 #include "plumb/bench/replay.hpp"
 #include "plumb/io/bag_source.hpp"
 #include "plumb/io/config.hpp"
+#include "plumb/service/any_estimator.hpp"
 #include "support/bench_files.hpp"
 #include "support/bench_sim_bag.hpp"
 #include "support/sim_fixture.hpp"
@@ -57,6 +58,9 @@ const JsonValue* at(const JsonValue& root, const std::string& path) {
 
 class SmootherReplay : public ::testing::Test {
   protected:
+    void SetUp() override {
+        if (!service::smoother_built()) GTEST_SKIP() << "this build has no smoother (no Ceres)";
+    }
     static void SetUpTestSuite() {
         sim::SimSpec spec = sim::test::short_spec(sim::LidarKind::kVlp16, 10.0);
         spec.start = sim::StartKind::kStatic;  // the initialiser's static window

@@ -138,6 +138,7 @@ TEST(Pipeline, SameTrajectoryAsTheEstimatorCalledDirectly) {
 // driver gives when called directly (bit for bit with the solver's time limit lifted, the one
 // input that could make two runs differ), with the smoother's health in every record.
 TEST(Pipeline, SmootherPublishesTheDirectTrajectory) {
+    if (!service::smoother_built()) GTEST_SKIP() << "this build has no smoother (no Ceres)";
     io::PlumbConfig config = rig_config();
     config.estimator_kind = "smoother";
     config.estimator.layout = core::LayoutId::kFixG;

@@ -13,13 +13,64 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "plumb/core/estimator.hpp"
 #include "plumb/io/config.hpp"
-#include "plumb/smoother/smoother.hpp"
 
 namespace plumb::service {
+
+// The smoother's own counts, for the replay manifest (the filter has no equivalent block).
+struct SmootherSummary {
+    std::uint64_t keyframes = 0;
+    std::uint64_t solves = 0;
+    std::uint64_t solves_hit_limit = 0;
+    std::uint64_t marginalisations = 0;
+    std::uint64_t imu_rejected = 0;
+    std::uint64_t scans_rejected = 0;
+    std::uint64_t points_nonfinite = 0;
+    std::vector<std::pair<std::string, std::uint64_t>> resets;  // by LIO-SAM reason
+    int window_keyframes = 0;
+    int solver_dim = 0;
+};
+
+// What AnyEstimator asks of the smoother, with smoother::Smoother's names. The one
+// implementation wraps smoother::Smoother (any_estimator_smoother.cpp); a build without the
+// smoother (PLUMB_BUILD_SMOOTHER=OFF: no Ceres, e.g. the arm64 cross build) has none and refuses
+// `estimator.kind: smoother` (any_estimator_no_smoother.cpp). The smoother's cost per call is
+// far above a virtual call's; the filter is not behind this.
+class SmootherPort {
+  public:
+    virtual ~SmootherPort() = default;
+    virtual core::ImuStatus add_imu(const core::ImuSample& sample) noexcept = 0;
+    virtual core::ScanQueueStatus add_scan(const core::Scan& scan) noexcept = 0;
+    virtual bool poll(core::UpdateResult* result, core::PhaseObserver* observer) noexcept = 0;
+    virtual bool flush(core::UpdateResult* result, core::PhaseObserver* observer) noexcept = 0;
+    virtual bool initialized() const noexcept = 0;
+    virtual const core::InitReport& init_report() const noexcept = 0;
+    virtual core::LayoutId layout() const noexcept = 0;
+    virtual int state_dim() const noexcept = 0;
+    virtual const core::NavState& state() const noexcept = 0;
+    virtual const Eigen::Matrix<double, 6, 6>& pose_covariance() const noexcept = 0;
+    virtual const core::VoxelMap& map() const noexcept = 0;
+    virtual const std::vector<Eigen::Vector3f>& last_scan_lidar() const noexcept = 0;
+    virtual const core::Ahrs& ahrs() const noexcept = 0;
+    virtual const core::HealthConfig& health_config() const noexcept = 0;
+    virtual const core::CorrectionStats& corrections() const noexcept = 0;
+    virtual core::HealthStatus health() const noexcept = 0;
+    virtual const core::EventLog<core::ResetEvent, 32>& reset_events() const noexcept = 0;
+    virtual const std::array<std::uint64_t, core::kNumDivergenceReasons>& resets_by_reason()
+        const noexcept = 0;
+    virtual SmootherSummary summary() const = 0;
+};
+
+// The smoother for `config`; throws std::invalid_argument as its constructor does, or when this
+// build has no smoother.
+std::unique_ptr<SmootherPort> make_smoother_port(const io::PlumbConfig& config);
+// Whether this build has the smoother (a test skips the smoother's cases without it).
+bool smoother_built() noexcept;
 
 class AnyEstimator {
   public:
@@ -34,7 +85,11 @@ class AnyEstimator {
     // The one that runs; the other is null.
     core::Estimator* iekf() noexcept { return iekf_ ? &*iekf_ : nullptr; }
     const core::Estimator* iekf() const noexcept { return iekf_ ? &*iekf_ : nullptr; }
-    const smoother::Smoother* smoother() const noexcept { return smoother_.get(); }
+    // The smoother's counts; empty for the filter.
+    std::optional<SmootherSummary> smoother_summary() const {
+        if (!smoother_) return std::nullopt;
+        return smoother_->summary();
+    }
 
     core::ImuStatus add_imu(const core::ImuSample& sample) noexcept {
         return smoother_ ? smoother_->add_imu(sample) : iekf_->add_imu(sample);
@@ -106,7 +161,7 @@ class AnyEstimator {
 
   private:
     std::optional<core::Estimator> iekf_;
-    std::unique_ptr<smoother::Smoother> smoother_;
+    std::unique_ptr<SmootherPort> smoother_;
     core::EventLog<core::SwitchEvent, 8> no_switches_;
 };
 
