@@ -20,6 +20,7 @@
 #include "plumb/io/prefetch_source.hpp"
 #include "plumb/io/preprocess.hpp"
 #include "plumb/io/rosbag2.hpp"
+#include "plumb/service/any_estimator.hpp"
 
 namespace plumb::bench {
 namespace {
@@ -234,6 +235,10 @@ int replay_config(const ReplayArgs& args, io::PlumbConfig* out) {
     if (!args.conditioning.empty()) config->health.switch_conditioning = args.conditioning;
     if (args.no_reset) config->health.reset_enabled = false;
     // The flags above come after the loader's checks: the smoother's are repeated here.
+    if (const std::string e = service::estimator_kind_error(*config); !e.empty()) {
+        std::fprintf(stderr, "plumb replay: %s\n", e.c_str());
+        return 2;
+    }
     if (config->uses_smoother()) {
         if (!core::layout_uses_imu(config->estimator.layout)) {
             std::fprintf(stderr,

@@ -10,6 +10,12 @@ AnyEstimator::AnyEstimator(const io::PlumbConfig& config) {
     }
 }
 
+std::string estimator_kind_error(const io::PlumbConfig& config) {
+    if (!config.uses_smoother() || smoother_built()) return {};
+    return "estimator.kind: smoother: this build has no smoother (configured with "
+           "PLUMB_BUILD_SMOOTHER=OFF, without Ceres); use estimator.kind: iekf";
+}
+
 Eigen::Matrix<double, 23, 23> AnyEstimator::covariance_full() const noexcept {
     if (!smoother_) return iekf_->covariance_full();
     Eigen::Matrix<double, 23, 23> p = Eigen::Matrix<double, 23, 23>::Zero();

@@ -7,10 +7,7 @@
 namespace plumb::service {
 
 std::unique_ptr<SmootherPort> make_smoother_port(const io::PlumbConfig& config) {
-    static_cast<void>(config);
-    throw std::invalid_argument(
-        "estimator.kind: smoother: this build has no smoother (configured with "
-        "PLUMB_BUILD_SMOOTHER=OFF, without Ceres); use estimator.kind: iekf");
+    throw std::invalid_argument(estimator_kind_error(config));
 }
 
 bool smoother_built() noexcept { return false; }

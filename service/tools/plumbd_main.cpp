@@ -27,6 +27,7 @@
 #include "plumb/io/config.hpp"
 #include "plumb/io/modifier_flags.hpp"
 #include "plumb/io/sim/simulator.hpp"
+#include "plumb/service/any_estimator.hpp"
 #include "plumb/service/edge.hpp"
 #include "plumb/service/log.hpp"
 #include "plumb/service/pipeline.hpp"
@@ -236,6 +237,10 @@ int build(Daemon& d) {
         return 2;
     }
     d.config = std::move(loaded.value());
+    if (const std::string e = plumb::service::estimator_kind_error(d.config); !e.empty()) {
+        std::fprintf(stderr, "plumbd: %s: %s\n", d.args.config_path.c_str(), e.c_str());
+        return 2;
+    }
     if (d.args.demo && d.config.can.enabled) {
         std::fprintf(stderr,
                      "plumbd: can.enabled: the demo sends its IMU over DDS; disable can for "

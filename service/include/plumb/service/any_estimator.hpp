@@ -71,6 +71,9 @@ class SmootherPort {
 std::unique_ptr<SmootherPort> make_smoother_port(const io::PlumbConfig& config);
 // Whether this build has the smoother (a test skips the smoother's cases without it).
 bool smoother_built() noexcept;
+// Empty when this build can run `config`'s estimator.kind, else the error to print before
+// constructing anything (plumbd, plumb replay): `estimator.kind: smoother` without the smoother.
+std::string estimator_kind_error(const io::PlumbConfig& config);
 
 class AnyEstimator {
   public:
