@@ -871,6 +871,12 @@ core::ImuStatus Smoother::add_imu(const core::ImuSample& sample) noexcept {
         ++m.stats.imu_rejected;
         return core::ImuStatus::kRejectedNonFinite;
     }
+    // The filter's sensor-range check (core::EstimatorConfig::imu_max_*), on the scaled axes.
+    if (sample.gyr_radps.cwiseAbs().maxCoeff() > m.ecfg.imu_max_gyr_radps ||
+        sample.acc_mps2.cwiseAbs().maxCoeff() * m.acc_scale > m.ecfg.imu_max_acc_mps2) {
+        ++m.stats.imu_rejected;
+        return core::ImuStatus::kRejectedOutOfRange;
+    }
     if (m.have_last_imu && sample.stamp_s <= m.last_imu.stamp_s) {
         ++m.stats.imu_rejected;
         return core::ImuStatus::kRejectedTimeNotIncreasing;

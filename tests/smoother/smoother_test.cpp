@@ -184,6 +184,12 @@ TEST(Smoother, BadInputIsCountedNotACrash) {
         ImuSample s = imu_at(tr, t, &rng);
         if (k == 300) s.acc_mps2.x() = std::nan("");
         EXPECT_NE(sm.add_imu(s), plumb::core::ImuStatus::kRejectedBufferFull);
+        if (k == 305) {
+            ImuSample huge = s;
+            huge.stamp_s += 0.001;
+            huge.acc_mps2.z() = 1e30;  // beyond imu_max_acc_mps2: refused, the stream goes on
+            EXPECT_EQ(sm.add_imu(huge), plumb::core::ImuStatus::kRejectedOutOfRange);
+        }
         if (k == 310) {
             ImuSample back = s;
             back.stamp_s -= 0.5;
@@ -210,7 +216,7 @@ TEST(Smoother, BadInputIsCountedNotACrash) {
     while (sm.flush(&r)) ++polled;
     EXPECT_GT(polled, 20);
     EXPECT_TRUE(saw_gap_reset);
-    EXPECT_GE(sm.stats().imu_rejected, 2U);
+    EXPECT_GE(sm.stats().imu_rejected, 3U);
     EXPECT_GE(sm.stats().scans_rejected, 1U);
     EXPECT_GT(sm.stats().points_nonfinite, 1000U);
     EXPECT_EQ(sm.stats().resets[static_cast<int>(plumb::smoother::SmootherReset::kImuGap)], 1U);

@@ -55,7 +55,7 @@ struct SmootherStats {
     std::uint64_t solves = 0;
     std::uint64_t solves_hit_limit = 0;  // stopped by the iteration or time limit
     std::uint64_t marginalisations = 0;
-    std::uint64_t imu_rejected = 0;      // non-finite or not increasing
+    std::uint64_t imu_rejected = 0;      // non-finite, beyond the sensor range, not increasing
     std::uint64_t scans_rejected = 0;    // too few matches, time backwards, empty
     std::uint64_t points_nonfinite = 0;  // dropped before registration
     std::array<std::uint64_t, kNumSmootherResets> resets{};
