@@ -28,5 +28,12 @@ set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY ONLY)
 set(CMAKE_FIND_ROOT_PATH_MODE_INCLUDE BOTH)
 set(CMAKE_FIND_ROOT_PATH_MODE_PACKAGE BOTH)
 list(APPEND CMAKE_PREFIX_PATH ${PLUMB_ARM64_OVERLAY}/usr)
-# Tests run under qemu's user emulation with the multiarch loader and libraries.
-set(CMAKE_CROSSCOMPILING_EMULATOR qemu-aarch64-static;-L;/usr/aarch64-linux-gnu)
+# Tests run under qemu's user emulation with the multiarch root's own loader
+# (/lib/ld-linux-aarch64.so.1 of libc6:arm64). Not -L /usr/aarch64-linux-gnu: that prefix
+# gives qemu the loader of libc6-arm64-cross (2.36-8cross1), while the loader, reading the
+# build machine's /etc/ld.so.cache, maps libc.so.6 of libc6:arm64 (2.36-9+deb12u15). The two
+# disagree on the private layout of ld.so's _rtld_global: pthread_create walks a stack-cache
+# list head that the other loader never initialised and loops for ever, so every program
+# that starts a thread hangs under emulation (the SPSC and Doorbell tests, plumb replay).
+set(PLUMB_ARM64_QEMU_LD_PREFIX / CACHE PATH "qemu-aarch64-static -L prefix (the arm64 loader's root)")
+set(CMAKE_CROSSCOMPILING_EMULATOR qemu-aarch64-static;-L;${PLUMB_ARM64_QEMU_LD_PREFIX})

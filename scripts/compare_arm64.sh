@@ -24,7 +24,8 @@ mkdir -p "$out"
     --seed 1 --out "$out/sim.bag" >"$out/sim.log" 2>&1 || { cat "$out/sim.log" >&2; exit 1; }
 "$x86/bench/plumb" replay "$out/sim.bag" --config "$here/config/vlp16.yaml" --out "$out/x86_64" \
     >"$out/x86_64.log" 2>&1 || { cat "$out/x86_64.log" >&2; exit 1; }
-qemu-aarch64-static -L /usr/aarch64-linux-gnu "$arm/bench/plumb" replay "$out/sim.bag" \
+# The multiarch root's loader, as the cross build's ctest entries (cmake/aarch64-linux-gnu.cmake).
+qemu-aarch64-static -L "${PLUMB_ARM64_QEMU_LD_PREFIX:-/}" "$arm/bench/plumb" replay "$out/sim.bag" \
     --config "$here/config/vlp16.yaml" --out "$out/arm64" >"$out/arm64.log" 2>&1 ||
     { cat "$out/arm64.log" >&2; exit 1; }
 /usr/bin/python3 - "$out/x86_64/trajectory.tum" "$out/arm64/trajectory.tum" <<'PY'

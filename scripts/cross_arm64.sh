@@ -20,12 +20,17 @@ command -v aarch64-linux-gnu-g++ >/dev/null ||
     { echo "cross_arm64: aarch64-linux-gnu-g++ missing (PLUMB_ARM64=1 scripts/setup.sh)" >&2; exit 1; }
 command -v qemu-aarch64-static >/dev/null ||
     { echo "cross_arm64: qemu-aarch64-static missing (PLUMB_ARM64=1 scripts/setup.sh)" >&2; exit 1; }
+# The emulated tests run with the loader of libc6:arm64 (the multiarch root), never the one of
+# libc6-arm64-cross: see cmake/aarch64-linux-gnu.cmake for why a mixed pair hangs.
+[ -e "${PLUMB_ARM64_QEMU_LD_PREFIX:-}/lib/ld-linux-aarch64.so.1" ] ||
+    { echo "cross_arm64: ${PLUMB_ARM64_QEMU_LD_PREFIX:-}/lib/ld-linux-aarch64.so.1 missing (libc6:arm64; PLUMB_ARM64=1 scripts/setup.sh)" >&2; exit 1; }
 
 mkdir -p "$build"
 # shellcheck disable=SC2086
 cmake -S "$here" -B "$build" -G Ninja -DCMAKE_TOOLCHAIN_FILE="$here/cmake/aarch64-linux-gnu.cmake" \
     -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX=/usr -DPLUMB_BUILD_BENCHMARKS=OFF \
-    -DPython3_EXECUTABLE=/usr/bin/python3 ${PLUMB_ARM64_CMAKE_ARGS:-} >"$build/plumb-configure.log" 2>&1 ||
+    -DPython3_EXECUTABLE=/usr/bin/python3 -DPLUMB_ARM64_QEMU_LD_PREFIX="${PLUMB_ARM64_QEMU_LD_PREFIX:-/}" \
+    ${PLUMB_ARM64_CMAKE_ARGS:-} >"$build/plumb-configure.log" 2>&1 ||
     { cat "$build/plumb-configure.log" >&2; exit 1; }
 jobs="${PLUMB_ARM64_JOBS:-$(nproc)}"
 case "$mode" in
