@@ -15,6 +15,10 @@ option(PLUMB_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PLUMB_BUILD_BENCH "Build bench/: the plumb CLI, study tools and benchmarks" ON)
 option(PLUMB_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(PLUMB_WERROR "Treat warnings as errors" OFF)
+# OFF: no smoother/ (Ceres). The arm64 cross build needs it off: Debian 12's libceres3:arm64
+# depends on libgoogle-glog0v6:arm64 and libgflags2.2:arm64, which have no `Multi-Arch: same`
+# and would remove their amd64 twins (scripts/cross_arm64.sh).
+option(PLUMB_BUILD_SMOOTHER "Build smoother/ (the keyframe smoother, needs Ceres)" ON)
 # libFuzzer targets (tests/fuzz): needs clang; instruments the whole build with coverage, ASan
 # and UBSan, so use a build folder of its own (scripts/fuzz.sh build).
 option(PLUMB_BUILD_FUZZ "Build the libFuzzer targets (clang)" OFF)
@@ -54,7 +58,9 @@ find_package(Threads REQUIRED)
 
 add_subdirectory(core)
 # The keyframe smoother (issue 20): plumb_core + Ceres, kept out of core/ (Eigen only).
-add_subdirectory(smoother)
+if(PLUMB_BUILD_SMOOTHER)
+  add_subdirectory(smoother)
+endif()
 add_subdirectory(io)
 add_subdirectory(service)
 if(PLUMB_BUILD_BENCH)

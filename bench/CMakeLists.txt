@@ -92,7 +92,9 @@ if(PLUMB_BUILD_BENCHMARKS)
   endforeach()
   # The keyframe smoother beside the filter on a simulated drive (a plain timing program; it
   # shares the tests' room simulator).
-  add_executable(bench_smoother benchmarks/bench_smoother.cpp)
-  target_include_directories(bench_smoother PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-  target_link_libraries(bench_smoother PRIVATE plumb_smoother plumb_core plumb_warnings)
+  if(PLUMB_BUILD_SMOOTHER)
+    add_executable(bench_smoother benchmarks/bench_smoother.cpp)
+    target_include_directories(bench_smoother PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+    target_link_libraries(bench_smoother PRIVATE plumb_smoother plumb_core plumb_warnings)
+  endif()
 endif()

@@ -28,7 +28,7 @@ command -v qemu-aarch64-static >/dev/null ||
 mkdir -p "$build"
 # shellcheck disable=SC2086
 cmake -S "$here" -B "$build" -G Ninja -DCMAKE_TOOLCHAIN_FILE="$here/cmake/aarch64-linux-gnu.cmake" \
-    -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX=/usr -DPLUMB_BUILD_BENCHMARKS=OFF \
+    -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX=/usr -DPLUMB_BUILD_BENCHMARKS=OFF -DPLUMB_BUILD_SMOOTHER=OFF \
     -DPython3_EXECUTABLE=/usr/bin/python3 -DPLUMB_ARM64_QEMU_LD_PREFIX="${PLUMB_ARM64_QEMU_LD_PREFIX:-/}" \
     ${PLUMB_ARM64_CMAKE_ARGS:-} >"$build/plumb-configure.log" 2>&1 ||
     { cat "$build/plumb-configure.log" >&2; exit 1; }

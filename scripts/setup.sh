@@ -52,11 +52,16 @@ packages=(
 # libflann-dev: no Multi-Arch: same; librosbag-storage-dev: needs the Architecture: all
 # pluginlib-dev, which is not Multi-Arch: foreign) get only their arm64 runtime libraries here;
 # scripts/setup_arm64_overlay.sh unpacks their development files into an overlay folder.
+# smoother/ is not cross-built (PLUMB_BUILD_SMOOTHER=OFF): libceres3:arm64 needs
+# libgoogle-glog0v6:arm64 and libgflags2.2:arm64, which are not Multi-Arch: same either and
+# would remove the amd64 glog and gflags that the amd64 build's Ceres needs.
 arm64_packages=(
   crossbuild-essential-arm64 qemu-user-static
   libspdlog-dev:arm64 libfmt-dev:arm64 libgtest-dev:arm64 libgmock-dev:arm64
   cyclonedds-dev:arm64 libroslz4-dev:arm64 libroscpp-core-dev:arm64 libconsole-bridge-dev:arm64
   liblz4-dev:arm64 libbenchmark-dev:arm64
+  # io/: rosbag2 sqlite3 and MCAP (zstd, lz4), SHA-256 of the DDS type descriptions (libcrypto)
+  libsqlite3-dev:arm64 libzstd-dev:arm64 libssl-dev:arm64
   libboost-dev:arm64 libboost-filesystem-dev:arm64 libboost-date-time-dev:arm64
   libboost-iostreams-dev:arm64 libboost-serialization-dev:arm64
   libboost-program-options-dev:arm64 libboost-regex-dev:arm64
