@@ -2,8 +2,8 @@
 # The estimator on arm64 against x86-64: simulates one short bag with the x86-64 `plumb sim`,
 # replays it with the x86-64 `plumb replay` and with the arm64 one under qemu user emulation,
 # and compares the two trajectories pose by pose. Prints the largest position difference and how
-# many poses are bit-identical; fails when the largest difference exceeds 1e-6 m or the pose
-# counts differ.
+# many poses are written identically (to the TUM file's 9 significant digits); fails when the
+# largest difference exceeds 1e-6 m or the pose counts differ.
 # Usage: scripts/compare_arm64.sh [x86-build] [arm64-build] [out-dir]
 #   defaults: build, build-arm64, a temporary folder (kept when out-dir is given)
 set -euo pipefail
@@ -36,12 +36,13 @@ b = np.loadtxt(sys.argv[2], comments="#", ndmin=2)
 if a.shape != b.shape:
     sys.exit(f"compare_arm64: FAIL: {a.shape[0]} poses on x86-64, {b.shape[0]} on arm64")
 with open(sys.argv[1]) as fa, open(sys.argv[2]) as fb:
+    # TUM lines carry 9 significant digits: equal lines are equal to that precision, not bits.
     same = sum(1 for la, lb in zip(fa, fb) if la == lb and not la.startswith("#"))
 dp = np.linalg.norm(a[:, 1:4] - b[:, 1:4], axis=1)
 dq = np.abs(a[:, 4:8] - b[:, 4:8]).max(axis=1)
 dt = np.abs(a[:, 0] - b[:, 0]).max()
 i = int(dp.argmax())
-print(f"compare_arm64: {a.shape[0]} poses, {same} bit-identical lines; largest position "
+print(f"compare_arm64: {a.shape[0]} poses, {same} identical lines (9 significant digits); largest position "
       f"difference {dp.max():.3e} m (pose {i}, t={a[i, 0]:.3f}), largest quaternion component "
       f"difference {dq.max():.3e}, largest stamp difference {dt:.3e} s")
 if dp.max() > 1e-6:

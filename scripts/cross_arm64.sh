@@ -38,7 +38,11 @@ ci)
     cmake --build "$build" --parallel "$jobs" --target "${ci_tests[@]}" plumbd plumb
     # Each gtest binary's tests carry its name as a label (tests/CMakeLists.txt).
     labels="^($(IFS='|'; echo "${ci_tests[*]}"))\$"
-    ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 600 -L "$labels"
+    # estimator_test's two closed-loop tests run for each of the eight state layouts; under qemu
+    # each instance takes 25-150 s (measured on the loaded 2-core machine), so the CI subset runs
+    # the default layout (online) and leaves the other seven to `all`. 104 tests remain.
+    ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 600 -L "$labels" \
+        -E 'AllLayouts/.*/(fix_|online_noext)'
     ;;
 all)
     cmake --build "$build" --parallel "$jobs"
