@@ -5,10 +5,11 @@
 # each), then cross-builds the fixed arm64 subset in build-arm64/ and runs it under qemu with the
 # x86-64/arm64 trajectory comparison (scripts/cross_arm64.sh ci, scripts/compare_arm64.sh). This
 # is the README's second command and exactly what .ci/run calls. The arm64 part is opt-in
-# (PLUMB_ARM64_CI=1) until its two-thread tests and the emulated replay finish under qemu: on the
-# loaded 2-core machine SpscRing.TwoThreadStressKeepsOrderAndCompleteness hit ctest's 600 s limit
-# and the arm64 replay ran 20 min without finishing. With PLUMB_ARM64_CI=1 setup.sh also
-# installs the arm64 packages (PLUMB_ARM64=1).
+# (PLUMB_ARM64_CI=1) because it does not fit the CI budget cold: about 190 MB of arm64 packages
+# to install, a cold cross build of 116 objects and ~6 min of emulated tests, estimated at
+# 20-28 min on 2 cores on top of the ~26 min the rest takes (limit ~45 min). It passes when run
+# (the earlier qemu hang was the loader/libc mismatch fixed in cmake/aarch64-linux-gnu.cmake).
+# With PLUMB_ARM64_CI=1 setup.sh also installs the arm64 packages (PLUMB_ARM64=1).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${PLUMB_TEST_BUILD:-$here/build-test}"
