@@ -5,9 +5,10 @@
 # each), then cross-builds the fixed arm64 subset in build-arm64/ and runs it under qemu with the
 # x86-64/arm64 trajectory comparison (scripts/cross_arm64.sh ci, scripts/compare_arm64.sh). This
 # is the README's second command and exactly what .ci/run calls. The arm64 part is opt-in
-# (PLUMB_ARM64_CI=1) because it does not fit the CI budget cold: about 190 MB of arm64 packages
-# to install, a cold cross build of 116 objects and ~6 min of emulated tests, estimated at
-# 20-28 min on 2 cores on top of the ~26 min the rest takes (limit ~45 min). It passes when run
+# (PLUMB_ARM64_CI=1) because cold it leaves no margin in the CI budget: about 190 MB of arm64
+# packages to install (3-5 min, estimated), a cold cross build of the CI targets (1031 s wall and
+# 1053 CPU-s measured on the shared 2-core machine) and 205 s of emulated tests plus 30 s of
+# comparison, 16-26 min on top of the ~26 min the rest takes (limit ~45 min). It passes when run
 # (the earlier qemu hang was the loader/libc mismatch fixed in cmake/aarch64-linux-gnu.cmake).
 # With PLUMB_ARM64_CI=1 setup.sh also installs the arm64 packages (PLUMB_ARM64=1).
 set -euo pipefail
