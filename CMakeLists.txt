@@ -58,6 +58,8 @@ find_package(Threads REQUIRED)
 
 add_subdirectory(core)
 # The keyframe smoother (issue 20): plumb_core + Ceres, kept out of core/ (Eigen only).
+# Always entered: plumb_smoother_config (the settings, no Ceres) is the config loader's; the
+# smoother itself only with PLUMB_BUILD_SMOOTHER (smoother/CMakeLists.txt).
 add_subdirectory(smoother)
 add_subdirectory(io)
 add_subdirectory(service)
