@@ -59,7 +59,10 @@ add_custom_command(OUTPUT ${_to_srcs}
   COMMAND ${CMAKE_COMMAND} -E make_directory ${_gen_to}
   COMMAND ${PLUMB_FASTDDSGEN} -typeobject -replace -d ${_gen_to} -I ${PROJECT_SOURCE_DIR}/io/idl
     ${_to_idl} > ${_gen_to}/fastddsgen.log
-  DEPENDS ${_to_idl}
+  # After the plain run, never beside it: two fastddsgen runs at once in this folder clobber
+  # each other's preprocessed IDL ("builtin_interfaces.idl:1:0: mismatched input '<EOF>'", seen
+  # once in a -j2 build).
+  DEPENDS ${_to_idl} ${_gen_srcs}
   COMMENT "fastddsgen -typeobject: Fast DDS types with type objects from io/idl")
 add_executable(fastdds_typeinfo_probe ${CMAKE_CURRENT_LIST_DIR}/typeinfo_probe.cpp ${_to_srcs})
 target_include_directories(fastdds_typeinfo_probe SYSTEM PRIVATE ${_gen_to})
