@@ -2,7 +2,7 @@
 # Installs every Debian 12 package plumb needs, then configures and builds it.
 # Usage: scripts/setup.sh [build-dir]   (default: build). Run as root or with sudo available.
 # PLUMB_ARM64=1 also installs the arm64 cross-build packages and overlay (scripts/cross_arm64.sh;
-# scripts/test.sh asks for them with PLUMB_ARM64_CI=1). Default 0: a fresh machine does not need them.
+# scripts/test.sh asks for them unless PLUMB_ARM64_CI=0). Default 0: a user's machine does not need them.
 set -euo pipefail
 
 packages=(

@@ -21,6 +21,8 @@ include=(
     libpcl-sample-consensus1.13 libpcl-search1.13
     librosbag-storage4d libroslz4-1d librostime1d libcpp-common0d libroscpp-serialization0d
     libconsole-bridge1.0 libboost-filesystem1.74.0 libboost-program-options1.74.0
+    # the smoother (Ceres) behind the driver; ATLAS is the lapack the build machine links
+    libceres3 libatlas3-base
 )
 stamp="$suite $(printf '%s,' "${include[@]}")"
 
