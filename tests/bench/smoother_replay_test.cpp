@@ -75,18 +75,7 @@ class SmootherReplay : public ::testing::Test {
             io::load_config(config_path, {"estimator.kind=" + kind, "estimator.layout=" + layout});
         EXPECT_TRUE(config.ok()) << config.error();
         if (!config.ok()) return {};
-        auto source = io::BagSource::open(bag_.bag, *config);
-        EXPECT_TRUE(source.ok()) << source.error();
-        if (!source.ok()) return {};
-        ReplayOptions opt;
-        opt.input_path = bag_.bag;
-        opt.config_path = config_path;
-        opt.out_dir = bag_.dir + "/" + name;
-        opt.gt_path = bag_.gt;
-        opt.progress = false;
-        auto result = run_replay(**source, *config, opt);
-        EXPECT_TRUE(result.ok()) << result.error();
-        return result.ok() ? *result : ReplaySummary{};
+        return test::replay_simulated(bag_, *config, config_path, name);
     }
 
     static void print(const char* what, const ReplaySummary& s) {

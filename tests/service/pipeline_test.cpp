@@ -104,6 +104,19 @@ std::vector<Pose> run_direct(const io::PlumbConfig& config, const Recording& rec
     return handler.poses;
 }
 
+// Each published pose equals the direct run's (same(): bit for bit); the number of corrected
+// scans among them.
+std::size_t expect_same_poses(const std::vector<Pose>& published, const std::vector<Pose>& direct) {
+    std::size_t corrected = 0;
+    for (std::size_t i = 0; i < direct.size() && i < published.size(); ++i) {
+        EXPECT_TRUE(same(published[i], direct[i]))
+            << "pose " << i << " at " << direct[i].stamp_s << ": " << published[i].p.transpose()
+            << " vs " << direct[i].p.transpose();
+        if (direct[i].status == core::ScanStatus::kCorrected) ++corrected;
+    }
+    return corrected;
+}
+
 TEST(Pipeline, SameTrajectoryAsTheEstimatorCalledDirectly) {
     const io::PlumbConfig config = rig_config();
     const Recording rec = make_recording(8.0);
@@ -116,13 +129,7 @@ TEST(Pipeline, SameTrajectoryAsTheEstimatorCalledDirectly) {
     test_support::run_through(p, rec);
 
     ASSERT_EQ(sink.poses.size(), direct.size());
-    std::size_t corrected = 0;
-    for (std::size_t i = 0; i < direct.size(); ++i) {
-        EXPECT_TRUE(same(sink.poses[i], direct[i]))
-            << "pose " << i << " at " << direct[i].stamp_s << ": " << sink.poses[i].p.transpose()
-            << " vs " << direct[i].p.transpose();
-        if (direct[i].status == core::ScanStatus::kCorrected) ++corrected;
-    }
+    const std::size_t corrected = expect_same_poses(sink.poses, direct);
     EXPECT_GE(corrected, direct.size() - 12);  // the rig is well conditioned after init
     const CountersSnapshot c = sink.final_counters;
     EXPECT_TRUE(sink.finished);
@@ -154,13 +161,7 @@ TEST(Pipeline, SmootherPublishesTheDirectTrajectory) {
     test_support::run_through(p, rec);
 
     ASSERT_EQ(sink.poses.size(), direct.size());
-    std::size_t corrected = 0;
-    for (std::size_t i = 0; i < direct.size(); ++i) {
-        EXPECT_TRUE(same(sink.poses[i], direct[i]))
-            << "pose " << i << " at " << direct[i].stamp_s << ": " << sink.poses[i].p.transpose()
-            << " vs " << direct[i].p.transpose();
-        if (direct[i].status == core::ScanStatus::kCorrected) ++corrected;
-    }
+    const std::size_t corrected = expect_same_poses(sink.poses, direct);
     EXPECT_GE(corrected, direct.size() - 12);
     EXPECT_EQ(p.estimator().resets(), 0U);
     EXPECT_EQ(p.estimator().health().corrections, corrected);

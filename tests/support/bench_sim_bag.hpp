@@ -6,7 +6,10 @@
 
 #include <string>
 
+#include "plumb/bench/replay.hpp"
 #include "plumb/bench/write_bag.hpp"
+#include "plumb/io/bag_source.hpp"
+#include "plumb/io/config.hpp"
 #include "support/bench_files.hpp"
 
 namespace plumb::bench::test {
@@ -29,6 +32,24 @@ inline SimulatedBag simulated_bag(const std::string& dir_name, const std::string
     if (summary) s.summary = *summary;
     s.gt = ground_truth_path(s.bag);
     return s;
+}
+
+// Replays `bag` with `config` (loaded from `config_path`) into bag.dir/<name>, scored against its
+// ground truth; a failure is a test failure and gives an empty summary.
+inline ReplaySummary replay_simulated(const SimulatedBag& bag, const io::PlumbConfig& config,
+                                      const std::string& config_path, const std::string& name) {
+    auto source = io::BagSource::open(bag.bag, config);
+    EXPECT_TRUE(source.ok()) << source.error();
+    if (!source.ok()) return {};
+    ReplayOptions opt;
+    opt.input_path = bag.bag;
+    opt.config_path = config_path;
+    opt.out_dir = bag.dir + "/" + name;
+    opt.gt_path = bag.gt;
+    opt.progress = false;
+    auto result = run_replay(**source, config, opt);
+    EXPECT_TRUE(result.ok()) << result.error();
+    return result.ok() ? *result : ReplaySummary{};
 }
 
 }  // namespace plumb::bench::test
