@@ -8,7 +8,16 @@
 #                                      at once as there are CPUs, keeping each target's corpus
 #                                      in build-fuzz/campaign/T between runs; prints a table
 #                                      of executions, coverage (edges), features and crashes
-# PLUMB_FUZZ_BUILD overrides the build folder.
+#   scripts/fuzz.sh run-cpu CPU_SECONDS [T..]
+#                                      the same, but each target runs at nice 19 until its
+#                                      process has used CPU_SECONDS of CPU time (user + system),
+#                                      so a campaign can share the machine and still count
+#                                      CPU-hours; each run appends a line to
+#                                      build-fuzz/campaign/T/ledger.tsv
+#   scripts/fuzz.sh ledger [T..]       per target: runs, CPU seconds, executions and crashes
+#                                      summed over its ledger, and its latest coverage
+# PLUMB_FUZZ_BUILD overrides the build folder; PLUMB_FUZZ_SKIP_BUILD=1 uses the targets already
+# built there (a copy of the binaries, so that a rebuild cannot replace them mid-campaign).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${PLUMB_FUZZ_BUILD:-$here/build-fuzz}"
@@ -20,6 +29,7 @@ targets_all=(pointcloud2 livox imu can bag mcap config dds trajectory estimator)
 export CCACHE_NOHASHDIR=true
 
 configure_and_build() {
+  if [ "${PLUMB_FUZZ_SKIP_BUILD:-0}" = 1 ]; then return 0; fi
   # -O1: what libFuzzer recommends, and Eigen-heavy files compile in a fraction of -O2 time.
   cmake -S "$here" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g" \
@@ -76,8 +86,67 @@ case "${1:-}" in
         "${ft:-?}" "$crashes"
     done
     ;;
+  run-cpu)
+    budget="${2:?usage: scripts/fuzz.sh run-cpu CPU_SECONDS [TARGET...]}"
+    shift 2
+    targets=("$@")
+    [ ${#targets[@]} -gt 0 ] || targets=("${targets_all[@]}")
+    configure_and_build
+    mkdir -p "$build/campaign"
+    ticks="$(getconf CLK_TCK)"
+    commit="$(git -C "$here" rev-parse --short HEAD 2>/dev/null || echo unknown)"
+    run_one_cpu() {
+      local t="$1" dir="$build/campaign/$1" pid used=0 start_s
+      mkdir -p "$dir/corpus" "$dir/artifacts"
+      start_s=$(date +%s)
+      (cd "$dir" && exec nice -n 19 "$build/fuzz/${t}_fuzz" -max_total_time=1000000 -timeout=20 \
+        -rss_limit_mb=2560 -max_len=262144 -print_final_stats=1 \
+        -artifact_prefix="$dir/artifacts/" "$dir/corpus" "$here/tests/fuzz/corpus/$t" \
+        $( [ -d "$here/tests/fuzz/regressions/$t" ] && echo "$here/tests/fuzz/regressions/$t" ) \
+        > "$dir/last.log" 2>&1) &
+      pid=$!
+      # The subshell execs the fuzzer, so $pid is the fuzzer itself: fields 14 and 15 of its
+      # /proc stat are its user and system time in clock ticks.
+      while kill -0 "$pid" 2> /dev/null; do
+        used=$(awk -v tck="$ticks" '{print int(($14 + $15) / tck)}' "/proc/$pid/stat" 2> /dev/null \
+          || echo "$used")
+        if [ "$used" -ge "$budget" ]; then kill -INT "$pid" 2> /dev/null || true; break; fi
+        sleep 5
+      done
+      wait "$pid" 2> /dev/null || true
+      local execs cov ft crashes
+      execs=$(grep -m1 '^stat::number_of_executed_units' "$dir/last.log" | awk '{print $2}')
+      cov=$(grep -oE 'cov: [0-9]+' "$dir/last.log" | tail -1 | awk '{print $2}')
+      ft=$(grep -oE 'ft: [0-9]+' "$dir/last.log" | tail -1 | awk '{print $2}')
+      crashes=$(grep -cE 'Test unit written to .*/(crash|timeout|oom|leak)-' "$dir/last.log" || true)
+      [ -f "$dir/ledger.tsv" ] || printf "date\tcommit\tcpu_s\twall_s\texecs\tcov\tft\tcrashes\n" > "$dir/ledger.tsv"
+      printf "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n" "$(date -u +%FT%TZ)" "$commit" "$used" \
+        "$(( $(date +%s) - start_s ))" "${execs:-0}" "${cov:-?}" "${ft:-?}" "${crashes:-0}" \
+        >> "$dir/ledger.tsv"
+    }
+    running=0
+    for t in "${targets[@]}"; do
+      run_one_cpu "$t" &
+      running=$((running + 1))
+      if [ "$running" -ge "$(nproc)" ]; then wait -n; running=$((running - 1)); fi
+    done
+    wait
+    "$0" ledger "${targets[@]}"
+    ;;
+  ledger)
+    shift
+    targets=("$@")
+    [ ${#targets[@]} -gt 0 ] || targets=("${targets_all[@]}")
+    printf "%-12s %5s %9s %8s %13s %8s %8s %7s\n" target runs cpu_s cpu_h execs edges features crashes
+    for t in "${targets[@]}"; do
+      f="$build/campaign/$t/ledger.tsv"
+      [ -f "$f" ] || { printf "%-12s %5s\n" "$t" 0; continue; }
+      awk -F'\t' -v t="$t" 'NR > 1 { runs++; cpu += $3; ex += $5; cr += $8; cov = $6; ft = $7 }
+        END { printf "%-12s %5d %9d %8.2f %13d %8s %8s %7d\n", t, runs, cpu, cpu / 3600, ex, cov, ft, cr }' "$f"
+    done
+    ;;
   *)
-    sed -n 2,12p "${BASH_SOURCE[0]}"
+    sed -n 2,21p "${BASH_SOURCE[0]}"
     exit 2
     ;;
 esac
