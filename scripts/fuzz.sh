@@ -94,7 +94,8 @@ case "${1:-}" in
     configure_and_build
     mkdir -p "$build/campaign"
     ticks="$(getconf CLK_TCK)"
-    commit="$(git -C "$here" rev-parse --short HEAD 2>/dev/null || echo unknown)"
+    # PLUMB_FUZZ_COMMIT names the commit the targets were built from when it is not HEAD.
+    commit="${PLUMB_FUZZ_COMMIT:-$(git -C "$here" rev-parse --short HEAD 2>/dev/null || echo unknown)}"
     run_one_cpu() {
       local t="$1" dir="$build/campaign/$1" pid used=0 start_s
       mkdir -p "$dir/corpus" "$dir/artifacts"
