@@ -2,12 +2,17 @@
 // writer here, as another DDS vendor's or a hostile peer's could) does not match them: Cyclone
 // reports the data representation as the incompatible QoS and no sample reaches plumb, while the
 // same writer with XCDR1 feeds the reader. This keeps senders of XCDR2 away from Cyclone 0.10.2's
-// XCDR2 sample path, which reads past a crafted sample (tests/fuzz/regressions/dds/).
+// XCDR2 sample path, which reads past a crafted sample (tests/fuzz/regressions/dds/). A writer
+// that announces XCDR1 and then sends XCDR2 bytes anyway (a lying or hostile peer) is matched,
+// but its samples are refused by their encapsulation header, counted, and never deserialised.
 #include <dds/dds.h>
+#include <dds/ddsi/ddsi_serdata.h>
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <condition_variable>
+#include <fstream>
+#include <iterator>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -115,6 +120,87 @@ TEST(DdsDataRepresentation, AWriterOfferingOnlyXcdr2IsNotMatchedAndFeedsNothing)
     ASSERT_EQ(s.size(), 1U);
     EXPECT_EQ(s[0].angular_velocity_radps.x(), 1.0);
     EXPECT_EQ(s[0].header.frame_id, "imu");
+    dds_delete(pp);
+}
+
+// The fuzz finding's bytes, written by a matched XCDR1 writer as raw serialised data.
+TEST(DdsDataRepresentation, Xcdr2BytesFromAWriterThatAnnouncedXcdr1AreRefusedAndCounted) {
+    std::ifstream in(
+        std::string(PLUMB_SOURCE_DIR) + "/tests/fuzz/regressions/dds/cyclone_xcdr2_imu_overread",
+        std::ios::binary);
+    ASSERT_TRUE(in) << "regression input missing";
+    const std::vector<std::uint8_t> file((std::istreambuf_iterator<char>(in)),
+                                         std::istreambuf_iterator<char>());
+    // The fuzz target's input is one type-selector byte, then the wire bytes.
+    ASSERT_GT(file.size(), 5U);
+    std::vector<std::uint8_t> payload(file.begin() + 1, file.end());
+    ASSERT_EQ(payload[0], 0x00);
+    ASSERT_EQ(payload[1], 0x07);  // XCDR2 little endian
+
+    DdsConfig cfg;
+    cfg.config_xml = test::loopback_dds_xml();
+    cfg.input_best_effort = false;
+    auto sub = DdsParticipant::create(cfg);
+    ASSERT_TRUE(sub.ok()) << sub.error();
+    Collector got;
+    const std::string topic_name = "rt/imu/lying_writer";
+    auto reader = DdsReader<ImuMsg>::create(*sub, topic_name, dds_imu_qos(cfg), got.callback());
+    ASSERT_TRUE(reader.ok()) << reader.error();
+
+    const dds_entity_t pp =
+        dds_create_participant(static_cast<dds_domainid_t>(cfg.domain_id), nullptr, nullptr);
+    ASSERT_GT(pp, 0) << dds_strretcode(pp);
+    const dds_entity_t topic =
+        dds_create_topic(pp, &sensor_msgs_msg_dds__Imu__desc, topic_name.c_str(), nullptr, nullptr);
+    ASSERT_GT(topic, 0) << dds_strretcode(topic);
+    const dds_entity_t liar = raw_writer(pp, topic, DDS_DATA_REPRESENTATION_XCDR1);
+    ASSERT_GT(liar, 0) << dds_strretcode(liar);
+    // The writer's own reader gives the topic's serialised type (the serdata of a good sample).
+    const dds_entity_t own = dds_create_reader(pp, topic, nullptr, nullptr);
+    ASSERT_GT(own, 0) << dds_strretcode(own);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (matched(liar) < 2 && std::chrono::steady_clock::now() < deadline) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    ASSERT_EQ(matched(liar), 2) << "the writer never matched plumb's reader and its own";
+    ASSERT_EQ(write_imu(liar, 1.0), DDS_RETCODE_OK);
+    ASSERT_TRUE(got.wait_for(1, 10.0));
+    ddsi_serdata* good = nullptr;
+    dds_sample_info_t info;
+    for (int i = 0; i < 500 && good == nullptr; ++i) {
+        if (dds_takecdr(own, &good, 1, &info, DDS_ANY_STATE) != 1) {
+            good = nullptr;
+            std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        }
+    }
+    ASSERT_NE(good, nullptr);
+
+    ddsrt_iovec_t iov;
+    iov.iov_base = payload.data();
+    iov.iov_len = static_cast<ddsrt_iov_len_t>(payload.size());
+    for (int i = 0; i < 3; ++i) {
+        ddsi_serdata* bad =
+            ddsi_serdata_from_ser_iov(good->type, SDK_DATA, 1, &iov, payload.size());
+        ASSERT_NE(bad, nullptr) << "Cyclone refused the bytes on the writer side";
+        ASSERT_EQ(dds_writecdr(liar, bad), DDS_RETCODE_OK);  // takes the reference
+    }
+    ddsi_serdata_unref(good);
+    ASSERT_EQ(write_imu(liar, 3.0), DDS_RETCODE_OK);
+    ASSERT_TRUE(got.wait_for(2, 10.0));
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+
+    const std::vector<ImuMsg> s = got.samples();
+    ASSERT_EQ(s.size(), 2U);
+    EXPECT_EQ(s[0].angular_velocity_radps.x(), 1.0);
+    EXPECT_EQ(s[1].angular_velocity_radps.x(), 3.0);
+    const DdsReaderStats st = reader->stats();
+    EXPECT_EQ(st.received, 5U);
+    EXPECT_EQ(st.delivered, 2U);
+    EXPECT_EQ(st.dropped, 3U);
+    ASSERT_EQ(st.rejected.count("encapsulation"), 1U);
+    EXPECT_EQ(st.rejected.at("encapsulation"), 3U);
+    EXPECT_NE(st.last_rejection.find("encapsulation 0x0007"), std::string::npos)
+        << st.last_rejection;
     dds_delete(pp);
 }
 

@@ -1,5 +1,7 @@
 // DdsReader: a Cyclone reader whose listener takes samples into reused wire buffers, converts
 // them and hands them to the callback.
+#include <dds/ddsi/ddsi_serdata.h>
+
 #include <cstring>
 #include <mutex>
 #include <string>
@@ -93,20 +95,53 @@ struct DdsReader<Msg>::Impl {
         }
     }
 
+    void count_rejection(const char* reason, const std::string& detail) {
+        const std::lock_guard<std::mutex> lock(stats_mutex);
+        ++stats.received;
+        ++stats.dropped;
+        ++stats.rejected[reason];
+        stats.last_rejection = topic + ": " + reason + ": " + detail;
+        if (limits.dropped_counter != nullptr) {
+            limits.dropped_counter->fetch_add(1, std::memory_order_relaxed);
+        }
+    }
+
+    // Takes the serialised samples and turns them into wire samples here instead of in
+    // dds_take, so that a sample whose encapsulation is not plain CDR never reaches Cyclone's
+    // to_sample (a writer may announce XCDR1 and send XCDR2 bytes; see plain_cdr_header).
     void take_all(dds_entity_t rd) {
         const std::lock_guard<std::mutex> lock(take_mutex);
         dds_sample_info_t infos[kBatch];
+        ddsi_serdata* sds[kBatch];
         for (;;) {
-            const dds_return_t n = dds_take(rd, wire, infos, kBatch, kBatch);
+            const dds_return_t n = dds_takecdr(rd, sds, kBatch, infos, DDS_ANY_STATE);
             if (n <= 0) break;
             for (dds_return_t i = 0; i < n; ++i) {
-                if (!infos[i].valid_data) continue;
-                if (!deliver(*static_cast<const typename W::Type*>(wire[i]))) {
-                    // A refused sample (an oversized cloud, say) does not keep its buffers.
-                    dds_sample_free(wire[i], W::desc(), DDS_FREE_CONTENTS);
-                    std::memset(wire[i], 0, sizeof(typename W::Type));
-                }
+                ddsi_serdata* sd = sds[i];
+                if (sd == nullptr) continue;
+                if (infos[i].valid_data) take_one(sd, wire[i]);
+                ddsi_serdata_unref(sd);
             }
+        }
+    }
+
+    void take_one(ddsi_serdata* sd, void* w) {
+        std::uint8_t header[4] = {};
+        const std::size_t size = ddsi_serdata_size(sd);
+        if (size >= sizeof header) ddsi_serdata_to_ser(sd, 0, sizeof header, header);
+        std::string why;
+        if (!dds_detail::plain_cdr_header(header, size, &why)) {
+            count_rejection("encapsulation", why);
+            return;
+        }
+        // Cyclone reads into the wire sample's sequences and strings, growing only what is
+        // too small (as dds_take with our own buffers does).
+        const bool read = ddsi_serdata_to_sample(sd, w, nullptr, nullptr);
+        if (!read || !deliver(*static_cast<const typename W::Type*>(w))) {
+            if (!read) count_rejection("cdr", "Cyclone could not turn the bytes into a sample");
+            // A refused sample (an oversized cloud, say) does not keep its buffers.
+            dds_sample_free(w, W::desc(), DDS_FREE_CONTENTS);
+            std::memset(w, 0, sizeof(typename W::Type));
         }
     }
 };

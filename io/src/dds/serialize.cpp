@@ -142,17 +142,9 @@ Expected<DdsDeserializer<Msg>> DdsDeserializer<Msg>::create(const DdsParticipant
     return DdsDeserializer(std::move(impl));
 }
 
-template <class Msg>
-bool DdsDeserializer<Msg>::decode_into(const std::uint8_t* data, std::size_t size, Msg* out,
-                                       std::string* why, const DdsReaderLimits& limits) const {
-    using W = Wire<Msg>;
-    if (!impl_) {
-        *why = "decode on a moved-from DdsDeserializer";
-        return false;
-    }
-    // Only plain CDR (XCDR1, what ROS 2 and plumb's writers use) reaches Cyclone: 0.10.2 accepts
-    // an XCDR2 header (0x0006/0x0007) in from_ser_iov and its to_sample then reads past the
-    // sample (tests/fuzz/regressions/dds/cyclone_xcdr2_imu_overread).
+namespace dds_detail {
+
+bool plain_cdr_header(const std::uint8_t* data, std::size_t size, std::string* why) {
     if (size < 4) {
         *why = "shorter than the 4-byte CDR encapsulation header";
         return false;
@@ -163,6 +155,20 @@ bool DdsDeserializer<Msg>::decode_into(const std::uint8_t* data, std::size_t siz
         *why = std::string(id) + " is not plain CDR (0x0000 or 0x0001): refused";
         return false;
     }
+    return true;
+}
+
+}  // namespace dds_detail
+
+template <class Msg>
+bool DdsDeserializer<Msg>::decode_into(const std::uint8_t* data, std::size_t size, Msg* out,
+                                       std::string* why, const DdsReaderLimits& limits) const {
+    using W = Wire<Msg>;
+    if (!impl_) {
+        *why = "decode on a moved-from DdsDeserializer";
+        return false;
+    }
+    if (!dds_detail::plain_cdr_header(data, size, why)) return false;
     ddsrt_iovec_t iov;
     iov.iov_base = const_cast<std::uint8_t*>(data);  // NOLINT: Cyclone only reads it
     iov.iov_len = static_cast<ddsrt_iov_len_t>(size);

@@ -71,6 +71,13 @@ struct Rejection {
     std::string detail;
 };
 
+// True when the first bytes of a serialised sample are a plain CDR (XCDR1) encapsulation
+// header, 0x0000 (big endian) or 0x0001 (little endian); otherwise false with *why. Only such
+// samples reach Cyclone's to_sample: 0.10.2 accepts an XCDR2 header (0x0006/0x0007) and then
+// reads past the sample (tests/fuzz/regressions/dds/cyclone_xcdr2_imu_overread), and plumb and
+// ROS 2 write plain CDR only.
+bool plain_cdr_header(const std::uint8_t* data, std::size_t size, std::string* why);
+
 // ---------------------------------------------------------------------------------------------
 // One traits struct per plain type.
 
