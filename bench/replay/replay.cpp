@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <thread>
+#include <vector>
 
 #include "plumb/bench/csv.hpp"
 #include "plumb/bench/eval.hpp"
@@ -321,17 +322,39 @@ bool arc_ratio_ok(double est_path_length_m, double gt_path_length_m) {
 }
 
 std::string file_hash(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) return "";
-    std::uint64_t h = 1469598103934665603ULL;
-    std::array<char, 1 << 16> buf{};
-    while (in) {
-        in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
-        const std::streamsize n = in.gcount();
-        for (std::streamsize i = 0; i < n; ++i) {
-            h ^= static_cast<unsigned char>(buf[static_cast<std::size_t>(i)]);
-            h *= 1099511628211ULL;
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    if (f == nullptr) return "";
+    // Four FNV-1a 64 lanes over little-endian 64-bit words (lane = word index mod 4), the tail
+    // bytes into lane 0 one at a time, then the lanes and the length folded into one FNV-1a 64.
+    // A word per multiply and four independent multiplies in flight: a 700 MB bag hashes in a
+    // fraction of a second instead of the ~2 s a byte at a time took at the end of every replay.
+    constexpr std::uint64_t kPrime = 1099511628211ULL;
+    std::array<std::uint64_t, 4> lane = {1469598103934665603ULL, 1469598103934665603ULL ^ 1U,
+                                         1469598103934665603ULL ^ 2U, 1469598103934665603ULL ^ 3U};
+    std::uint64_t total = 0;
+    std::vector<unsigned char> buf(std::size_t{1} << 20);  // a multiple of 32 bytes
+    for (;;) {
+        const std::size_t n = std::fread(buf.data(), 1, buf.size(), f);
+        total += n;
+        std::size_t i = 0;
+        for (; i + 32 <= n; i += 32) {
+            for (std::size_t k = 0; k < 4; ++k) {
+                std::uint64_t w = 0;
+                for (std::size_t b = 0; b < 8; ++b) {
+                    w |= static_cast<std::uint64_t>(buf[i + 8 * k + b]) << (8 * b);
+                }
+                lane[k] = (lane[k] ^ w) * kPrime;
+            }
         }
+        for (; i < n; ++i) lane[0] = (lane[0] ^ buf[i]) * kPrime;
+        if (n < buf.size()) break;
+    }
+    const bool failed = std::ferror(f) != 0;
+    std::fclose(f);
+    if (failed) return "";
+    std::uint64_t h = 1469598103934665603ULL;
+    for (const std::uint64_t v : {lane[0], lane[1], lane[2], lane[3], total}) {
+        for (std::size_t b = 0; b < 8; ++b) h = (h ^ ((v >> (8 * b)) & 0xFFU)) * kPrime;
     }
     char hex[17];
     std::snprintf(hex, sizeof(hex), "%016llx", static_cast<unsigned long long>(h));

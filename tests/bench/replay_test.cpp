@@ -8,7 +8,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
+#include <string>
 
 #include "plumb/bench/eval.hpp"
 #include "plumb/bench/json.hpp"
@@ -218,6 +220,38 @@ TEST_F(ReplayTest, TruncatedBagIsAClearErrorNotACrash) {
     auto source = io::BagSource::open(cut, *config);
     ASSERT_FALSE(source.ok());
     EXPECT_NE(source.error().find("cut.bag"), std::string::npos) << source.error();
+}
+
+// The manifest's file hash: the same bytes give the same digits, and one changed, added or
+// removed byte anywhere (word lanes, the byte tail, the length) gives other digits.
+TEST(FileHash, SameBytesSameDigitsAnyChangeOtherDigits) {
+    const fs::path dir =
+        fs::temp_directory_path() / ("plumb_file_hash_" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+    auto write = [&](const std::string& name, const std::string& bytes) {
+        std::ofstream(dir / name, std::ios::binary) << bytes;
+        return (dir / name).string();
+    };
+    std::string big((1 << 20) + 37, '\0');
+    for (std::size_t i = 0; i < big.size(); ++i) big[i] = static_cast<char>((i * 131U) >> 3);
+    const std::string h = file_hash(write("a", big));
+    ASSERT_EQ(h.size(), 16U);
+    EXPECT_EQ(file_hash(write("copy", big)), h);
+    std::set<std::string> seen{h};
+    for (const std::size_t at :
+         {std::size_t{0}, std::size_t{9}, std::size_t{31}, std::size_t{1} << 20, big.size() - 1}) {
+        std::string changed = big;
+        changed[at] = static_cast<char>(changed[at] ^ 0x10);
+        EXPECT_TRUE(seen.insert(file_hash(write("c" + std::to_string(at), changed))).second) << at;
+    }
+    EXPECT_TRUE(seen.insert(file_hash(write("longer", big + '\0'))).second);
+    EXPECT_TRUE(seen.insert(file_hash(write("shorter", big.substr(0, big.size() - 1)))).second);
+    // Zero bytes of two lengths differ only through the length.
+    EXPECT_NE(file_hash(write("z32", std::string(32, '\0'))),
+              file_hash(write("z64", std::string(64, '\0'))));
+    EXPECT_EQ(file_hash(write("empty", "")).size(), 16U);
+    EXPECT_EQ(file_hash((dir / "missing").string()), "");
+    fs::remove_all(dir);
 }
 
 }  // namespace

@@ -96,8 +96,10 @@ bool arc_ratio_ok(double est_path_length_m, double gt_path_length_m);
 io::Expected<ReplaySummary> run_replay(io::Source& source, const io::PlumbConfig& config,
                                        const ReplayOptions& options);
 
-// FNV-1a 64 of a file's bytes as 16 hex digits ("" when unreadable). Used for the manifest's
-// binary, config and input hashes: an identity check for admission, not a security measure.
+// A 64-bit hash of a file's bytes as 16 hex digits ("" when unreadable): four FNV-1a 64 lanes
+// over 64-bit words, folded with the length (the same bytes give the same digits on any host).
+// Used for the manifest's binary, config and input hashes: an identity check for admission,
+// not a security measure.
 std::string file_hash(const std::string& path);
 
 }  // namespace plumb::bench
