@@ -352,12 +352,15 @@ int cmd_replay(int argc, char** argv) {
         return 1;
     }
     opt.expected_events = (*source)->total_messages();
-    // Bag reading, decoding, the modifiers and preprocessing run a few events ahead on their
+    // Bag reading, decoding, the modifiers and preprocessing run a few scans ahead on their
     // own thread (same order, same outputs); the estimator keeps the replay thread to itself.
     auto staged = std::make_unique<ReadStages>(std::move(*source), mods, *config);
     const io::ModifierChain& chain = staged->chain;
     if (!mods.empty()) opt.modifiers = &chain;
-    io::PrefetchSource prefetched(std::move(staged), 16, config->estimator.max_scan_points);
+    // Up to 3 scans ahead (and 1024 events: a scan period at 10 Hz holds 20 IMU and 20
+    // ground-truth events at 200 Hz), so the next scan is decoded while the estimator runs this
+    // one; 16 events, less than a period, made the estimator wait for each scan's decoding.
+    io::PrefetchSource prefetched(std::move(staged), 1024, 3, config->estimator.max_scan_points);
 
     std::printf(
         "plumb replay\n  input   %s\n  source  %s\n  config  %s\n  estimator %s\n"

@@ -22,8 +22,14 @@ namespace plumb::io {
 
 class PrefetchSource final : public Source {
   public:
-    // `depth` events are buffered (at least 2); each slot's scan reserves `max_scan_points`.
-    PrefetchSource(std::unique_ptr<Source> inner, std::size_t depth, std::size_t max_scan_points);
+    // At most `depth` events are buffered (at least 2), of which at most `scans` are scans (at
+    // least 1). The look-ahead is counted in scans because a scan period holds tens of IMU and
+    // ground-truth events: an event count below one period (the 16 replay had) keeps the
+    // worker from decoding the next scan while the estimator runs the current one. The scans
+    // live in `scans` buffers of their own, each reserving `max_scan_points`; IMU and
+    // ground-truth slots hold no point buffer.
+    PrefetchSource(std::unique_ptr<Source> inner, std::size_t depth, std::size_t scans,
+                   std::size_t max_scan_points);
     ~PrefetchSource() override;
     PrefetchSource(const PrefetchSource&) = delete;
     PrefetchSource& operator=(const PrefetchSource&) = delete;
@@ -37,7 +43,11 @@ class PrefetchSource final : public Source {
 
     std::unique_ptr<Source> inner_;
     std::string description_;
-    std::vector<SourceEvent> slots_;
+    std::vector<SourceEvent> slots_;  // a ring; a slot's own `scan` stays empty
+    std::vector<int> slot_scan_;      // per slot: its scan's buffer in scans_, or -1
+    std::vector<core::Scan> scans_;   // the queued scans' point buffers
+    std::vector<int> free_scans_;     // buffers of scans_ not queued
+    std::size_t max_scan_points_ = 0;
     std::size_t head_ = 0;   // next slot the consumer takes
     std::size_t count_ = 0;  // filled slots
     bool done_ = false;      // the inner source ended
