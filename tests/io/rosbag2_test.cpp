@@ -346,6 +346,75 @@ TEST_F(Rosbag2Test, McapCutInsideALaterChunkDeliversTheChunksBeforeIt) {
     EXPECT_NE(pr.error.find("cut off"), std::string::npos) << pr.error;
 }
 
+// PLUMB_MCAP_READ_AHEAD set for one scope (the MCAP reader reads it at each pass).
+class ReadAheadEnv {
+  public:
+    explicit ReadAheadEnv(const char* value) {
+        if (const char* old = std::getenv(kName)) old_ = old;
+        ::setenv(kName, value, 1);
+    }
+    ReadAheadEnv(const ReadAheadEnv&) = delete;
+    ReadAheadEnv& operator=(const ReadAheadEnv&) = delete;
+    ~ReadAheadEnv() {
+        if (old_.empty()) {
+            ::unsetenv(kName);
+        } else {
+            ::setenv(kName, old_.c_str(), 1);
+        }
+    }
+
+  private:
+    static constexpr const char* kName = "PLUMB_MCAP_READ_AHEAD";
+    std::string old_;
+};
+
+// Every message of a pass (time and bytes), and how the pass ended.
+struct Messages {
+    std::vector<std::pair<std::int64_t, std::vector<std::uint8_t>>> all;
+    std::string error;
+};
+Messages read_all(const std::string& path) {
+    Messages out;
+    auto r = BagReader::open(path);
+    EXPECT_TRUE(r.ok()) << r.error();
+    if (!r) return out;
+    BagCursor c = r->read({});
+    BagMessage m;
+    while (c.next(&m)) out.all.emplace_back(m.time_ns(), m.raw());
+    out.error = c.error();
+    return out;
+}
+
+// The chunk after the one being delivered is decompressed on a thread of its own, or on the
+// caller's when it needs it (PLUMB_MCAP_READ_AHEAD, by default by the cores available): the
+// same messages in the same order either way, and the same error at the same place on damage.
+TEST_F(Rosbag2Test, McapReadsTheSameWithAndWithoutReadAhead) {
+    write_imu(dir_ + "/a.mcap", BagStorage::kMcap, 200, 3000);  // about 20 chunks
+    const std::vector<std::uint8_t> whole = slurp(dir_ + "/a.mcap");
+    std::vector<std::uint8_t> cut(whole.begin(),
+                                  whole.begin() + static_cast<long>(whole.size() / 2));
+    spit(dir_ + "/cut.mcap", cut);
+    Messages runs[2][2];
+    for (const int ahead : {0, 1}) {
+        const ReadAheadEnv env(ahead == 1 ? "1" : "0");
+        EXPECT_EQ(bag_detail::mcap_read_ahead(), ahead == 1);
+        runs[ahead][0] = read_all(dir_ + "/a.mcap");
+        runs[ahead][1] = read_all(dir_ + "/cut.mcap");
+    }
+    ASSERT_EQ(runs[0][0].all.size(), 200U);
+    EXPECT_TRUE(runs[0][0].error.empty()) << runs[0][0].error;
+    EXPECT_EQ(runs[0][0].all, runs[1][0].all);
+    EXPECT_EQ(runs[0][0].error, runs[1][0].error);
+    EXPECT_GT(runs[0][1].all.size(), 50U);
+    EXPECT_LT(runs[0][1].all.size(), 150U);
+    EXPECT_NE(runs[0][1].error.find("cut off"), std::string::npos) << runs[0][1].error;
+    EXPECT_EQ(runs[0][1].all, runs[1][1].all);
+    EXPECT_EQ(runs[0][1].error, runs[1][1].error);
+    for (std::size_t i = 1; i < runs[0][0].all.size(); ++i) {
+        EXPECT_GT(runs[0][0].all[i].first, runs[0][0].all[i - 1].first) << i;
+    }
+}
+
 TEST_F(Rosbag2Test, McapCutInsideTheSummaryOrWithoutFooterIsReadByLinearScan) {
     write_imu(dir_ + "/a.mcap", BagStorage::kMcap, 50);
     const std::vector<std::uint8_t> whole = slurp(dir_ + "/a.mcap");

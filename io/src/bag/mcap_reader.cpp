@@ -12,10 +12,13 @@
 #include <immintrin.h>
 #endif
 
+#include <sched.h>
+
 #include <algorithm>
 #include <array>
 #include <condition_variable>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -189,9 +192,20 @@ class Buffer {
     std::size_t size_ = 0;
 };
 
-// Decompresses one chunk's records into `out`; "" or what is wrong.
+// One zstd decompression context per pass, reused for every chunk (ZSTD_decompress would
+// create and free one per call).
+struct ZstdContext {
+    ZstdContext() : dctx(ZSTD_createDCtx()) {}
+    ZstdContext(const ZstdContext&) = delete;
+    ZstdContext& operator=(const ZstdContext&) = delete;
+    ~ZstdContext() { ZSTD_freeDCtx(dctx); }
+    ZSTD_DCtx* dctx;
+};
+
+// Decompresses one chunk's records into `out`, sized from the chunk's uncompressed_size; "" or
+// what is wrong.
 std::string decompress(const std::string& compression, const std::uint8_t* in, std::size_t n,
-                       std::uint64_t uncompressed_size, Buffer* out) {
+                       std::uint64_t uncompressed_size, ZstdContext* zstd, Buffer* out) {
     if (uncompressed_size > kMaxChunkBytes) {
         return "chunk claims " + std::to_string(uncompressed_size) + " bytes uncompressed";
     }
@@ -213,7 +227,8 @@ std::string decompress(const std::string& compression, const std::uint8_t* in, s
         return "";
     }
     if (compression == "zstd") {
-        const std::size_t got = ZSTD_decompress(out->data(), out->size(), in, n);
+        if (zstd->dctx == nullptr) return "zstd: no decompression context";
+        const std::size_t got = ZSTD_decompressDCtx(zstd->dctx, out->data(), out->size(), in, n);
         if (ZSTD_isError(got) != 0U) {
             return std::string("zstd chunk does not decompress: ") + ZSTD_getErrorName(got);
         }
@@ -266,14 +281,33 @@ struct Slot {
     bool ready = false;
 };
 
+}  // namespace
+
+// Whether a pass reads ahead on a thread of its own: PLUMB_MCAP_READ_AHEAD=1 or 0 when set,
+// otherwise only when this process may run on three cores or more (on two, replay's estimator
+// and reading threads already fill them, and a third thread only preempts the estimator).
+bool mcap_read_ahead() {
+    if (const char* v = std::getenv("PLUMB_MCAP_READ_AHEAD"); v != nullptr && *v != '\0') {
+        return std::strcmp(v, "0") != 0;
+    }
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    if (sched_getaffinity(0, sizeof(set), &set) == 0) return CPU_COUNT(&set) >= 3;
+    return std::thread::hardware_concurrency() >= 3;
+}
+
+namespace {
+
 // A linear scan of the data section. Fills messages in file order (in a chunk: sorted by log
-// time, stable), and keeps `index` up to date with the schemas and channels seen. A thread of
-// its own reads and decompresses the record after the one being delivered (two slots, one
-// ahead), so that zstd overlaps decoding when a core is free; the order of what comes out is
-// the file's either way.
+// time, stable), and keeps `index` up to date with the schemas and channels seen. With
+// `read_ahead`, a thread of its own reads and decompresses the record after the one being
+// delivered (two slots, one ahead), so that zstd overlaps decoding when a core is free;
+// without, the caller's thread reads each record when it needs it (one slot). The order of
+// what comes out is the file's either way.
 class DataScan {
   public:
-    DataScan(std::string path, McapIndex* index) : path_(std::move(path)), index_(index) {}
+    DataScan(std::string path, McapIndex* index, bool read_ahead)
+        : path_(std::move(path)), index_(index), read_ahead_(read_ahead) {}
     DataScan(const DataScan&) = delete;
     DataScan& operator=(const DataScan&) = delete;
     ~DataScan() {
@@ -294,7 +328,8 @@ class DataScan {
         in_.read(reinterpret_cast<char*>(magic), 8);
         if (!in_ || std::memcmp(magic, kMagic, 8) != 0) return "not an MCAP file (no magic)";
         offset_ = 8;
-        reader_ = std::thread([this] { read_ahead(); });
+        opened_ = true;
+        if (read_ahead_) reader_ = std::thread([this] { read_ahead(); });
         return "";
     }
 
@@ -306,7 +341,7 @@ class DataScan {
                 *m = pending_[pending_at_++];
                 return true;
             }
-            if (done_ || !reader_.joinable()) return false;
+            if (done_ || !opened_) return false;
             Slot& slot = take_next_slot();
             if (!slot.error.empty()) return fail(error, slot.error);
             if (slot.end) {
@@ -352,8 +387,15 @@ class DataScan {
         return std::string(what) + " record at byte " + std::to_string(at) + " is malformed";
     }
 
-    // Gives the slot this side held back to the reading thread and waits for the next one.
+    // Gives the slot this side held back to the reading thread and waits for the next one;
+    // without read-ahead, reads the next record into the one slot here.
     Slot& take_next_slot() {
+        if (!read_ahead_) {
+            pending_.clear();
+            pending_at_ = 0;
+            fill(&slots_[0]);
+            return slots_[0];
+        }
         std::unique_lock<std::mutex> lock(mutex_);
         if (held_ >= 0) {
             slots_[held_].ready = false;
@@ -376,11 +418,7 @@ class DataScan {
                 if (stop_) return;
             }
             Slot& slot = slots_[i];  // this thread's until it is marked ready
-            try {
-                read_record(&slot);
-            } catch (const std::bad_alloc&) {  // a record or chunk larger than memory allows
-                slot.error = "no memory for the record at byte " + std::to_string(offset_);
-            }
+            fill(&slot);
             const bool last = slot.end || !slot.error.empty();
             {
                 const std::lock_guard<std::mutex> lock(mutex_);
@@ -391,8 +429,16 @@ class DataScan {
         }
     }
 
-    // The next record into `slot` (on the reading thread): framing checked against the file
-    // size, a chunk decompressed and its CRC checked.
+    void fill(Slot* slot) {
+        try {
+            read_record(slot);
+        } catch (const std::bad_alloc&) {  // a record or chunk larger than memory allows
+            slot->error = "no memory for the record at byte " + std::to_string(offset_);
+        }
+    }
+
+    // The next record into `slot` (on the reading thread, or the caller's without read-ahead):
+    // framing checked against the file size, a chunk decompressed and its CRC checked.
     void read_record(Slot* slot) {
         slot->error.clear();
         slot->end = false;
@@ -426,12 +472,12 @@ class DataScan {
         if (op == kOpDataEnd || op == kOpFooter) {
             slot->end = true;
         } else if (op == kOpChunk) {
-            const std::string e = unpack_chunk(slot);
+            const std::string e = unpack_chunk(slot, &zstd_);
             if (!e.empty()) slot->error = "chunk at byte " + std::to_string(slot->at) + ": " + e;
         }
     }
 
-    static std::string unpack_chunk(Slot* slot) {
+    static std::string unpack_chunk(Slot* slot, ZstdContext* zstd) {
         Cursor c(slot->record.data(), slot->record.size());
         (void)c.num<std::uint64_t>();  // message start time
         (void)c.num<std::uint64_t>();  // message end time
@@ -442,7 +488,7 @@ class DataScan {
         if (!c.ok() || c.left() < records_len) return "malformed chunk header";
         const std::string e =
             decompress(compression, c.here(), static_cast<std::size_t>(records_len),
-                       uncompressed_size, &slot->chunk);
+                       uncompressed_size, zstd, &slot->chunk);
         if (!e.empty()) return e;
         if (crc != 0) {
             const std::uint32_t got = crc32(slot->chunk.data(), slot->chunk.size());
@@ -480,8 +526,11 @@ class DataScan {
 
     std::string path_;
     McapIndex* index_;
-    // The reading thread's (the file, where it is).
+    bool read_ahead_;
+    bool opened_ = false;
+    // The reading thread's (the file, where it is, the zstd context).
     std::ifstream in_;
+    ZstdContext zstd_;
     std::uint64_t offset_ = 0;
     std::uint64_t file_size_ = 0;
     // Handed over under mutex_: a slot is the reading thread's while not ready, this side's
@@ -516,7 +565,7 @@ class McapStorage;
 class McapPass : public Rosbag2Pass {
   public:
     McapPass(const std::string& path, std::vector<std::string> topics)
-        : scan_(path, &index_), topics_(std::move(topics)) {}
+        : scan_(path, &index_, mcap_read_ahead()), topics_(std::move(topics)) {}
     std::string open() { return scan_.open(); }
     bool next(BagMessage* out, std::string* error) override {
         McapMessage m;
@@ -636,7 +685,7 @@ Expected<std::unique_ptr<Rosbag2Storage>> open_mcap(const std::string& path) {
         counts.clear();
         start_ns = 0;
         end_ns = 0;
-        DataScan scan(path, &index);
+        DataScan scan(path, &index, mcap_read_ahead());
         const std::string e = scan.open();
         if (!e.empty()) return Error{where + e};
         McapMessage m;

@@ -80,6 +80,10 @@ Expected<std::vector<std::uint8_t>> cdr_encode(const ImuMsg& m);
 Expected<std::vector<std::uint8_t>> cdr_encode(const OdometryMsg& m);
 Expected<std::vector<std::uint8_t>> cdr_encode(const PoseStampedMsg& m);
 
+// Whether MCAP passes decompress the next chunk on a thread of their own (mcap_reader.cpp):
+// PLUMB_MCAP_READ_AHEAD=1 or 0 when set, otherwise only with three cores or more to run on.
+bool mcap_read_ahead();
+
 // CRC-32 (ISO-HDLC, zlib's), which MCAP uses; `crc` continues a running value.
 std::uint32_t crc32_update(std::uint32_t crc, const std::uint8_t* data, std::size_t n);
 inline std::uint32_t crc32(const std::uint8_t* data, std::size_t n) {
