@@ -171,13 +171,16 @@ bool read_message(Cursor c, McapMessage* m) {
 }
 
 // A byte buffer that keeps its capacity and does not zero what it grows into (a chunk of
-// megabytes per call otherwise costs a memset before every read).
+// megabytes per call otherwise costs a memset before every read). It grows by half again at
+// least: chunks close at a size plus one message, so their sizes creep upwards, and each new
+// maximum meant fresh pages from the kernel (10,000 page faults in a 120 s VLP-16 drive).
 class Buffer {
   public:
     void resize(std::size_t n) {
         if (n > cap_) {
-            data_.reset(new std::uint8_t[n]);  // NOLINT: uninitialised on purpose
-            cap_ = n;
+            const std::size_t cap = std::max(n, cap_ + cap_ / 2);
+            data_.reset(new std::uint8_t[cap]);  // NOLINT: uninitialised on purpose
+            cap_ = cap;
         }
         size_ = n;
     }
