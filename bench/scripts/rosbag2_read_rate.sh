@@ -6,7 +6,9 @@
 # interleaved (issue 14: MCAP replay must not be slower than the ROS1 bag path) and whether
 # their trajectories are identical. Each measurement runs REPS times; the tables have medians.
 # `uptime` is printed first and each replay notes the load average before it: on a shared
-# machine the numbers move with the load.
+# machine the numbers move with the load. The MCAP reader decompresses on a read-ahead thread
+# only with three cores or more; PLUMB_MCAP_READ_AHEAD=0|1 in the environment picks it for
+# every run here (read_rate.md says which was in effect).
 #
 # usage: bench/scripts/rosbag2_read_rate.sh BUILD OUT [DURATION_S=120] [REPS=3]
 #   BUILD  build folder with bench/plumb
@@ -14,7 +16,7 @@
 set -euo pipefail
 
 if [[ $# -lt 2 ]]; then
-    sed -n '2,13p' "$0"
+    sed -n '2,16p' "$0"
     exit 2
 fi
 BUILD=$(realpath "$1")
@@ -46,6 +48,8 @@ field() { /usr/bin/python3 -c "import json,sys; print(json.load(sys.stdin)['$1']
     echo "# rosbag2 read rate: ${DURATION_S} s VLP-16 vehicle drive, seed 1, median of ${REPS}"
     echo
     echo "load: $(uptime)"
+    echo
+    echo "cores: $(nproc); PLUMB_MCAP_READ_AHEAD=${PLUMB_MCAP_READ_AHEAD:-(unset: read-ahead iff 3+ cores)}"
     echo
     echo "| storage | file MB | read MB | read s | MB/s | x real time |"
     echo "|---|---:|---:|---:|---:|---:|"

@@ -357,10 +357,11 @@ int cmd_replay(int argc, char** argv) {
     auto staged = std::make_unique<ReadStages>(std::move(*source), mods, *config);
     const io::ModifierChain& chain = staged->chain;
     if (!mods.empty()) opt.modifiers = &chain;
-    // Up to 3 scans ahead (and 1024 events: a scan period at 10 Hz holds 20 IMU and 20
-    // ground-truth events at 200 Hz), so the next scan is decoded while the estimator runs this
-    // one; 16 events, less than a period, made the estimator wait for each scan's decoding.
-    io::PrefetchSource prefetched(std::move(staged), 1024, 3, config->estimator.max_scan_points);
+    // Up to 8 scans ahead (and 1024 events: a scan period at 10 Hz holds 20 IMU and 20
+    // ground-truth events at 200 Hz), so the next scans are decoded while the estimator runs
+    // this one, also across an MCAP chunk (4 MiB, about 7 VLP-16 clouds) decompressed at once;
+    // 16 events, less than a period, made the estimator wait for each scan's decoding.
+    io::PrefetchSource prefetched(std::move(staged), 1024, 8, config->estimator.max_scan_points);
 
     std::printf(
         "plumb replay\n  input   %s\n  source  %s\n  config  %s\n  estimator %s\n"
