@@ -2,9 +2,9 @@
 // records, chunks compressed with zstd, lz4 (frame format) or not at all, the summary section
 // (Schema, Channel, Statistics) when the footer points to a sound one, a linear scan of the data
 // section when it does not. CRCs are checked where the file has them (non-zero): each chunk's
-// uncompressed records, the summary. A pass reads the data section linearly, one chunk
-// delivered while the next is read and decompressed, so memory stays two chunks; message
-// indexes are not needed for that and are skipped.
+// uncompressed records, the summary. A pass reads the data section linearly, one chunk at a
+// time (with read-ahead: one delivered while a thread reads and decompresses the next, so memory
+// stays two chunks); message indexes are not needed for that and are skipped.
 #include <lz4frame.h>
 #include <zstd.h>
 
