@@ -173,7 +173,8 @@ bool read_message(Cursor c, McapMessage* m) {
 // A byte buffer that keeps its capacity and does not zero what it grows into (a chunk of
 // megabytes per call otherwise costs a memset before every read). It grows by half again at
 // least: chunks close at a size plus one message, so their sizes creep upwards, and each new
-// maximum meant fresh pages from the kernel (10,000 page faults in a 120 s VLP-16 drive).
+// maximum meant fresh pages from the kernel (8,700 page faults of 15,136 reading a 120 s
+// VLP-16 drive).
 class Buffer {
   public:
     void resize(std::size_t n) {
