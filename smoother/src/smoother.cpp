@@ -110,6 +110,22 @@ struct Smoother::Impl {
 
     NavState state;
     double state_stamp_s = 0.0;
+    bool moving_start = false;  // the initialiser gave up waiting for rest
+
+    // The newest registered positions (world), oldest first: the velocity a reset restarts
+    // with is their finite difference, a LiDAR measurement independent of the state that
+    // failed its check.
+    struct Registered {
+        double stamp_s;
+        Eigen::Vector3d pos_world_m;
+    };
+    static constexpr std::size_t kRegisteredKept = 16;
+    std::array<Registered, kRegisteredKept> registered{};
+    std::size_t registered_head = 0;  // next slot to write
+    std::size_t registered_count = 0;
+    // The newest keyframe state that passed the divergence check (b_g of a restart).
+    NavState last_healthy;
+    bool have_healthy = false;
 
     // Window.
     std::deque<Keyframe> window;
@@ -206,6 +222,7 @@ struct Smoother::Impl {
         imu_out_stamp_s = report.stamp_s;
         state = x0;
         state_stamp_s = report.stamp_s;
+        moving_start = report.state == core::InitState::kReadyGaveUp;
         g_dir = arr(x0.gravity_world_mps2.normalized());
         pre = Preintegration(x0.bias_gyr_radps, x0.bias_acc_mps2, noise());
         ahrs.reset(report.mean_acc_mps2, report.mean_gyr_radps, prop_imu);
@@ -358,7 +375,23 @@ struct Smoother::Impl {
 
     // --- window ---
 
-    void anchor_prior(const Keyframe& kf) {
+    // Sigmas of the window's anchor. A start that never came to rest (the initialiser gave up)
+    // and every reset restart on a platform that may be moving: their velocity is a guess, so
+    // it gets the filter's moving-start prior (estimator.init_moving_vel_cov, sigma 10 m/s) and
+    // b_a the filter's tight moving-start prior (init_moving_bias_acc_cov, sigma 0.01 m/s^2), so
+    // the first keyframes put the velocity error into v and not into b_a (as the filter does,
+    // and LIO-SAM with its 1e4 m/s velocity and 1e-3 bias priors).
+    struct AnchorSigmas {
+        double vel_mps;
+        double bias_acc_mps2;
+    };
+    AnchorSigmas anchor_sigmas(bool moving) const {
+        if (!moving) return {cfg.anchor_vel_sigma_mps, cfg.anchor_bias_acc_sigma_mps2};
+        return {std::sqrt(ecfg.init_moving_vel_cov), std::sqrt(ecfg.init_moving_bias_acc_cov)};
+    }
+
+    void anchor_prior(const Keyframe& kf, bool moving) {
+        const AnchorSigmas sig = anchor_sigmas(moving);
         prior.kinds = {BlockKind::kPose, BlockKind::kVector3, BlockKind::kVector3,
                        BlockKind::kVector3, BlockKind::kGravityDir};
         prior.x_lin = {Eigen::Map<const Eigen::VectorXd>(kf.pose.data(), 7),
@@ -369,16 +402,16 @@ struct Smoother::Impl {
         Eigen::VectorXd s(17);
         s.segment<3>(0).setConstant(1.0 / cfg.anchor_pos_sigma_m);
         s.segment<3>(3).setConstant(1.0 / cfg.anchor_rot_sigma_rad);
-        s.segment<3>(6).setConstant(1.0 / cfg.anchor_vel_sigma_mps);
+        s.segment<3>(6).setConstant(1.0 / sig.vel_mps);
         s.segment<3>(9).setConstant(1.0 / cfg.anchor_bias_gyr_sigma_radps);
-        s.segment<3>(12).setConstant(has_ba ? 1.0 / cfg.anchor_bias_acc_sigma_mps2 : 0.0);
+        s.segment<3>(12).setConstant(has_ba ? 1.0 / sig.bias_acc_mps2 : 0.0);
         s.segment<2>(15).setConstant(has_g ? 1.0 / cfg.anchor_gravity_sigma_rad : 0.0);
         prior.sqrt_info = s.asDiagonal();
         prior.r0 = Eigen::VectorXd::Zero(17);
         prior_factor = make_marginal_prior_factor(prior);
     }
 
-    void start_window(const NavState& x, double stamp_s) {
+    void start_window(const NavState& x, double stamp_s, bool moving) {
         window.clear();
         Keyframe kf;
         kf.stamp_s = stamp_s;
@@ -389,7 +422,7 @@ struct Smoother::Impl {
         kf.R_reg = x.R_world_imu;
         kf.p_reg = x.pos_world_m;
         g_dir = arr(x.gravity_world_mps2.normalized());
-        anchor_prior(kf);
+        anchor_prior(kf, moving);
         window.push_back(std::move(kf));
         pre.reset(x.bias_gyr_radps, x.bias_acc_mps2);
         ++stats.keyframes;
@@ -624,6 +657,31 @@ struct Smoother::Impl {
         }
     }
 
+    void note_registered(double stamp_s, const Eigen::Vector3d& p) {
+        registered[registered_head] = {stamp_s, p};
+        registered_head = (registered_head + 1) % kRegisteredKept;
+        registered_count = std::min(registered_count + 1, kRegisteredKept);
+    }
+
+    // World velocity from the registered positions: the newest one against the oldest kept
+    // within the last second (at least 0.15 s apart, so one scan's registration noise is not
+    // divided by 0.1 s). False when there are not two such registrations.
+    bool lidar_velocity(Eigen::Vector3d* v) const {
+        if (registered_count < 2) return false;
+        const Registered& newest =
+            registered[(registered_head + kRegisteredKept - 1) % kRegisteredKept];
+        for (std::size_t k = registered_count; k >= 2; --k) {
+            const Registered& old =
+                registered[(registered_head + kRegisteredKept - k) % kRegisteredKept];
+            const double dt = newest.stamp_s - old.stamp_s;
+            if (dt > 1.0) continue;
+            if (!(dt >= 0.15)) return false;
+            *v = (newest.pos_world_m - old.pos_world_m) / dt;
+            return v->allFinite() && v->norm() <= cfg.max_speed_mps;
+        }
+        return false;
+    }
+
     // `bad` is the state that failed the check (or the state at an IMU gap).
     void reset(SmootherReset why, const NavState& bad, double gap_s, const NavState& at,
                double stamp_s, core::UpdateResult* r) {
@@ -638,16 +696,27 @@ struct Smoother::Impl {
         e.layout = ecfg.layout;
         reset_events.push(e);
         r->reset_reason = e.reason;
+        // The restart state: the pose at `at` (the registration), the velocity the LiDAR
+        // measured (not v = 0: the platform is usually moving when a drive diverges), b_g of the
+        // last healthy keyframe (well observed), b_a back to its initial value b_a0, as LIO-SAM
+        // restarts its biases at zero; the anchor is the moving-start one (loose v, tight b_a).
         NavState x = at;
         if (!x.pos_world_m.allFinite() || !x.R_world_imu.allFinite()) x = state;
-        x.vel_world_mps.setZero();
+        Eigen::Vector3d v = Eigen::Vector3d::Zero();
+        if (lidar_velocity(&v)) {
+            x.vel_world_mps = v;
+        } else if (have_healthy && last_healthy.vel_world_mps.allFinite() &&
+                   last_healthy.vel_world_mps.norm() <= cfg.max_speed_mps) {
+            x.vel_world_mps = last_healthy.vel_world_mps;
+        } else {
+            x.vel_world_mps.setZero();
+        }
+        x.bias_gyr_radps = have_healthy ? last_healthy.bias_gyr_radps : x.bias_gyr_radps;
         if (!x.bias_gyr_radps.allFinite() || x.bias_gyr_radps.norm() > cfg.max_bias_norm) {
             x.bias_gyr_radps.setZero();
         }
-        if (!x.bias_acc_mps2.allFinite() || x.bias_acc_mps2.norm() > cfg.max_bias_norm) {
-            x.bias_acc_mps2 = ecfg.bias_acc0_mps2;
-        }
-        start_window(x, stamp_s);
+        x.bias_acc_mps2 = ecfg.bias_acc0_mps2;
+        start_window(x, stamp_s, true);
         prop = x;
         prop_stamp_s = stamp_s;
         r->reset = true;
@@ -732,7 +801,7 @@ struct Smoother::Impl {
             core::PhaseScope scope(obs, core::Phase::kMapUpdate);
             insert_scan(prop);
             map_started = true;
-            start_window(prop, scan.end_stamp_s());
+            start_window(prop, scan.end_stamp_s(), moving_start);
             state = prop;
             state_stamp_s = scan.end_stamp_s();
             r->status = core::ScanStatus::kMapInitialized;
@@ -761,6 +830,7 @@ struct Smoother::Impl {
             return;
         }
         r->effective_points = effective;
+        note_registered(scan.end_stamp_s(), x_reg.pos_world_m);
         set_pose_covariance(hess);
         const Keyframe& last = window.back();
         const Eigen::Matrix3d dR = last.R_reg.transpose() * x_reg.R_world_imu;
@@ -813,6 +883,14 @@ struct Smoother::Impl {
         }
         const Keyframe& newest = window.back();
         NavState x = keyframe_state(newest);
+        // LIO-SAM's split: the pose of the scan (output and map) is its scan-to-map
+        // registration; the window supplies velocity, biases and gravity. The window's own pose
+        // estimate balances the LiDAR factors against the IMU, so any IMU model error (a tilt
+        // from a moving initialisation under fixed g) moves it off the registration; scans
+        // inserted there smeared the map (effective points fell from ~2000 to ~400 on
+        // vehicle_campus_vlp16_dynamic) and the registration degraded with it.
+        x.pos_world_m = x_reg.pos_world_m;
+        x.R_world_imu = x_reg.R_world_imu;
         SmootherReset why;
         if (diverged(x, &why)) {
             reset(why, x, 0.0, x_reg, scan.end_stamp_s(), r);
@@ -821,6 +899,8 @@ struct Smoother::Impl {
             prop = x;
             prop_stamp_s = scan.end_stamp_s();
             pre.reset(x.bias_gyr_radps, x.bias_acc_mps2);
+            last_healthy = x;
+            have_healthy = true;
         }
         if (use_direction) {
             stats.last_direction_residual_deg = core::direction_angle_deg(
