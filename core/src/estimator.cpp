@@ -8,6 +8,7 @@
 #include <string>
 
 #include "plumb/core/conditioning.hpp"
+#include "plumb/core/imu_range.hpp"
 
 namespace plumb::core {
 
@@ -243,10 +244,7 @@ ImuStatus Estimator::add_imu(const ImuSample& sample) noexcept {
     if (!uses_imu_) return ImuStatus::kRejectedNotUsed;
     // Before the initialiser has detected g units the scale is 1: a g-unit stream is then
     // checked in g, which is looser, never tighter.
-    if (sample.gyr_radps.cwiseAbs().maxCoeff() > config_.imu_max_gyr_radps ||
-        sample.acc_mps2.cwiseAbs().maxCoeff() * acc_scale_ > config_.imu_max_acc_mps2) {
-        return ImuStatus::kRejectedOutOfRange;
-    }
+    if (!imu_within_range(sample, acc_scale_, config_)) return ImuStatus::kRejectedOutOfRange;
     if (have_last_imu_ && !(sample.stamp_s > last_imu_.stamp_s)) {
         return ImuStatus::kRejectedTimeNotIncreasing;
     }

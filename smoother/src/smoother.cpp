@@ -19,6 +19,7 @@
 #include "plumb/core/ahrs.hpp"
 #include "plumb/core/direction_factor.hpp"
 #include "plumb/core/imu_propagation.hpp"
+#include "plumb/core/imu_range.hpp"
 #include "plumb/core/initializer.hpp"
 #include "plumb/core/point_to_plane.hpp"
 #include "plumb/core/so3.hpp"
@@ -663,18 +664,27 @@ struct Smoother::Impl {
         registered_count = std::min(registered_count + 1, kRegisteredKept);
     }
 
-    // World velocity from the registered positions: the newest one against the oldest kept
-    // within the last second (at least 0.15 s apart, so one scan's registration noise is not
-    // divided by 0.1 s). False when there are not two such registrations.
-    bool lidar_velocity(Eigen::Vector3d* v) const {
-        if (registered_count < 2) return false;
+    // World velocity from the registered positions before the current scan (whose registration
+    // started from the state that is failing its check and may be off): the newest of them
+    // against the oldest kept within 0.35 s of it, at least 0.15 s apart (one scan's
+    // registration noise is not divided by 0.1 s; a longer span lags an accelerating
+    // platform). False when there are no two such registrations.
+    bool lidar_velocity(double current_stamp_s, Eigen::Vector3d* v) const {
+        std::size_t k_newest = 1;  // registrations back from the newest
+        while (
+            k_newest <= registered_count &&
+            registered[(registered_head + kRegisteredKept - k_newest) % kRegisteredKept].stamp_s >=
+                current_stamp_s) {
+            ++k_newest;
+        }
+        if (k_newest + 1 > registered_count) return false;
         const Registered& newest =
-            registered[(registered_head + kRegisteredKept - 1) % kRegisteredKept];
-        for (std::size_t k = registered_count; k >= 2; --k) {
+            registered[(registered_head + kRegisteredKept - k_newest) % kRegisteredKept];
+        for (std::size_t k = registered_count; k > k_newest; --k) {
             const Registered& old =
                 registered[(registered_head + kRegisteredKept - k) % kRegisteredKept];
             const double dt = newest.stamp_s - old.stamp_s;
-            if (dt > 1.0) continue;
+            if (dt > 0.35) continue;
             if (!(dt >= 0.15)) return false;
             *v = (newest.pos_world_m - old.pos_world_m) / dt;
             return v->allFinite() && v->norm() <= cfg.max_speed_mps;
@@ -703,7 +713,7 @@ struct Smoother::Impl {
         NavState x = at;
         if (!x.pos_world_m.allFinite() || !x.R_world_imu.allFinite()) x = state;
         Eigen::Vector3d v = Eigen::Vector3d::Zero();
-        if (lidar_velocity(&v)) {
+        if (lidar_velocity(stamp_s, &v)) {
             x.vel_world_mps = v;
         } else if (have_healthy && last_healthy.vel_world_mps.allFinite() &&
                    last_healthy.vel_world_mps.norm() <= cfg.max_speed_mps) {
@@ -951,9 +961,8 @@ core::ImuStatus Smoother::add_imu(const core::ImuSample& sample) noexcept {
         ++m.stats.imu_rejected;
         return core::ImuStatus::kRejectedNonFinite;
     }
-    // The filter's sensor-range check (core::EstimatorConfig::imu_max_*), on the scaled axes.
-    if (sample.gyr_radps.cwiseAbs().maxCoeff() > m.ecfg.imu_max_gyr_radps ||
-        sample.acc_mps2.cwiseAbs().maxCoeff() * m.acc_scale > m.ecfg.imu_max_acc_mps2) {
+    // The filter's sensor-range check (core/imu_range.hpp), on the scaled axes.
+    if (!core::imu_within_range(sample, m.acc_scale, m.ecfg)) {
         ++m.stats.imu_rejected;
         return core::ImuStatus::kRejectedOutOfRange;
     }

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "core/synthetic_rig.hpp"
+#include "plumb/core/imu_range.hpp"
 
 // A counting global operator new: the hot path must not allocate after warm-up.
 #include "common/counting_new.hpp"
@@ -305,6 +306,29 @@ TEST_F(MalformedInput, ImuBeyondTheSensorRangeIsRejected) {
     EXPECT_EQ(r.status, ScanStatus::kCorrected);
     EXPECT_FALSE(r.reset);
     EXPECT_TRUE(state_finite());
+}
+
+// The range check both estimators call (core/imu_range.hpp): each axis against its limit, the
+// accelerometer after the g-unit scale, a value at the limit inside.
+TEST(ImuRange, EachAxisAgainstItsLimitAfterTheAccScale) {
+    EstimatorConfig c;
+    c.imu_max_gyr_radps = 10.0;
+    c.imu_max_acc_mps2 = 100.0;
+    ImuSample s;
+    s.gyr_radps = Eigen::Vector3d(0.0, -10.0, 1.0);
+    s.acc_mps2 = Eigen::Vector3d(0.0, 0.0, 100.0);
+    EXPECT_TRUE(plumb::core::imu_within_range(s, 1.0, c));
+    s.gyr_radps.y() = -10.001;
+    EXPECT_FALSE(plumb::core::imu_within_range(s, 1.0, c));
+    s.gyr_radps.y() = 0.0;
+    s.acc_mps2.x() = -100.5;
+    EXPECT_FALSE(plumb::core::imu_within_range(s, 1.0, c));
+    // 11 g in g units is 107.9 m/s^2 after the 9.809 scale: beyond; 10 g (98.09) is not.
+    s.acc_mps2 = Eigen::Vector3d(0.0, 0.0, 11.0);
+    EXPECT_TRUE(plumb::core::imu_within_range(s, 1.0, c));
+    EXPECT_FALSE(plumb::core::imu_within_range(s, 9.809, c));
+    s.acc_mps2.z() = 10.0;
+    EXPECT_TRUE(plumb::core::imu_within_range(s, 9.809, c));
 }
 
 TEST_F(MalformedInput, ScanGoingBackInTimeIsRejected) {

@@ -222,6 +222,96 @@ TEST(Smoother, BadInputIsCountedNotACrash) {
     EXPECT_EQ(sm.stats().resets[static_cast<int>(plumb::smoother::SmootherReset::kImuGap)], 1U);
 }
 
+// The truth's world velocity (central difference of the analytic position).
+Eigen::Vector3d true_vel(const Trajectory& tr, double t) {
+    const double h = 1e-4;
+    return (tr.pos(t + h) - tr.pos(t - h)) / (2.0 * h);
+}
+
+// A divergence reset on a moving platform restarts from the velocity the LiDAR measured, not
+// from rest (a restart at v = 0 while moving diverged again: 98 resets in a row on a simulated
+// vehicle drive). At 3 s a 0.04 s burst of 2000 m/s^2 on the accelerometer's x axis (inside
+// the sensor range, so accepted) takes the window's velocity past LIO-SAM's 30 m/s.
+TEST(Smoother, ResetRestartsFromTheMeasuredVelocityNotFromRest) {
+    EstimatorConfig ec;
+    ec.layout = LayoutId::kFixG;
+    ec.max_scan_points = 10000;
+    Smoother sm(ec, SmootherConfig{});
+    Trajectory tr;
+    std::mt19937 rng(11);
+    UpdateResult r;
+    int next_scan = 1;
+    int resets = 0;
+    double worst_restart_err = 0.0, slowest_truth = 1e9;
+    for (int k = 0; k * 0.005 <= 6.0 + 1e-9; ++k) {
+        const double t = 0.005 * k;
+        ImuSample s = imu_at(tr, t, &rng);
+        if (t >= 3.0 && t < 3.04) s.acc_mps2.x() += 2000.0;
+        sm.add_imu(s);
+        if (t + 1e-9 >= 0.1 * next_scan) {
+            sm.add_scan(scan_at(tr, 0.1 * next_scan));
+            ++next_scan;
+        }
+        while (sm.poll(&r)) {
+            if (!r.reset) continue;
+            ++resets;
+            const Eigen::Vector3d v_true = true_vel(tr, r.stamp_s);
+            worst_restart_err =
+                std::max(worst_restart_err, (sm.state().vel_world_mps - v_true).norm());
+            slowest_truth = std::min(slowest_truth, v_true.norm());
+        }
+    }
+    std::printf("%d resets; restart velocity error at most %.3f m/s (truth at least %.2f m/s)\n",
+                resets, worst_restart_err, slowest_truth);
+    ASSERT_GE(resets, 1);
+    EXPECT_GT(slowest_truth, 1.0);  // the platform moves at every reset: v = 0 would be off by it
+    // The restart velocity is the registrations' finite difference over 0.15-0.35 s before the
+    // burst, so it lags the truth's acceleration (at most 1.9 m/s^2 here) by up to ~0.3 m/s.
+    EXPECT_LT(worst_restart_err, 0.5);
+}
+
+// A start in motion (the initialiser gives up waiting for rest after 1 s, at ~1.7 m/s): the
+// moving-start anchor (the filter's: sigma 10 m/s on v, 0.01 m/s^2 on b_a) lets the first
+// keyframes find the velocity instead of putting the error into b_a; no reset, bounded error.
+// The speed is compared: the world is tilted by the accelerating window's ~10 deg tilt error,
+// which a velocity vector would show.
+TEST(Smoother, MovingStartFindsItsVelocityWithoutReset) {
+    EstimatorConfig ec;
+    ec.layout = LayoutId::kFixG;
+    ec.max_scan_points = 10000;
+    ec.init.give_up_s = 1.0;
+    Smoother sm(ec, SmootherConfig{});
+    Trajectory tr;
+    tr.t0 = 0.0;  // accelerating from the first sample
+    std::mt19937 rng(13);
+    UpdateResult r;
+    int next_scan = 1;
+    double last_vel_err = 1e9, max_ba = 0.0;
+    for (int k = 0; k * 0.005 <= 5.0 + 1e-9; ++k) {
+        const double t = 0.005 * k;
+        sm.add_imu(imu_at(tr, t, &rng));
+        if (t + 1e-9 >= 0.1 * next_scan) {
+            sm.add_scan(scan_at(tr, 0.1 * next_scan));
+            ++next_scan;
+        }
+        while (sm.poll(&r)) {
+            if (r.status != plumb::core::ScanStatus::kCorrected) continue;
+            last_vel_err =
+                std::abs(sm.state().vel_world_mps.norm() - true_vel(tr, r.stamp_s).norm());
+            max_ba = std::max(max_ba, sm.state().bias_acc_mps2.norm());
+        }
+    }
+    ASSERT_TRUE(sm.initialized());
+    EXPECT_EQ(sm.init_report().state, plumb::core::InitState::kReadyGaveUp);
+    std::printf("speed error at the end %.3f m/s, |b_a| at most %.3f m/s^2\n", last_vel_err,
+                max_ba);
+    EXPECT_EQ(sm.resets(), 0U);
+    // The accelerating window leaves a ~10 deg tilt error that fixed g keeps as a model error
+    // (1.7 m/s^2 of gravity seen as horizontal), which bounds the speed's accuracy here.
+    EXPECT_LT(last_vel_err, 1.0);
+    EXPECT_LT(max_ba, 0.3);
+}
+
 // Memory and allocations stay bounded on a longer drive: the window holds its size, and the
 // allocations per keyframe (Ceres builds its problem per solve, the factors are new objects)
 // do not grow with the drive's length.
