@@ -14,9 +14,14 @@ struct SmootherConfig {
     int max_iterations = 10;               // Ceres iterations per keyframe solve
     double max_solve_time_s = 0.05;        // Ceres wall-clock limit per keyframe solve
     int registration_iterations = 4;       // Gauss-Newton steps of the scan-to-map registration
-    // Weak prior of the registration toward the IMU prediction, 1/sigma^2 (sigma 0.3 m, 0.1 rad).
-    double registration_prior_pos_info = 11.0;
-    double registration_prior_rot_info = 100.0;
+    // Prior of the registration toward the IMU prediction, 1/sigma^2: sigma 1 cm and 3.2 mrad,
+    // what the IMU predicts over one 0.1 s scan from the window's velocity. It holds the
+    // directions the scan does not constrain (a corridor, a narrow-FOV Avia); the observed ones
+    // are the LiDAR's (thousands of points at 1/lidar_meas_cov each). The first version's weak
+    // 0.3 m / 0.1 rad let those directions wander: 9 cm RMS scan-to-scan error on
+    // quadruped_corridor_avia_static against the filter's 1.3 cm (docs/smoother_results.md).
+    double registration_prior_pos_info = 1e4;
+    double registration_prior_rot_info = 1e5;
     // The relative-pose information is the registration's H^T R^-1 H times this, with its
     // eigenvalues capped at lidar_info_max (a Hessian of 10^4 points claims sub-mm accuracy).
     double lidar_info_scale = 0.01;
