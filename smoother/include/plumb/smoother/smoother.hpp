@@ -10,13 +10,15 @@
 //     against the AHRS down direction. The window keeps `window_keyframes`; the oldest one is
 //     marginalised into a prior (Schur complement of the linearised factors touching it).
 //   - The Ceres solve is bounded by max_iterations and max_solve_time_s.
-//   - Between keyframes the pose output is the IMU propagation from the newest estimate
-//     (imu_state(), at IMU rate), corrected by each scan's registration.
+//   - Every scan's output pose, and a keyframe's map pose, is its registration (LIO-SAM's split);
+//     the window's solve supplies velocity, biases and gravity. Between scans the output is the
+//     IMU propagation from the newest estimate (imu_state(), at IMU rate).
 // Layouts: fix_g (g fixed, b_a estimated), fix_g_ba, online (g direction on S2 shared by the
 // window, |g| fixed), fix_ba; b_g always estimated. Removed quantities are constant parameter
 // blocks, so the solver's dimension changes (no tight prior).
 // Divergence: LIO-SAM's rule, |v| > max_speed_mps or |b_g| or |b_a| > max_bias_norm, resets the
-// window at the current registered pose (the map is kept), counted per reason.
+// window at the current registered pose (the map is kept), counted per reason, with the velocity
+// the registrations measured, the last healthy b_g and b_a0 (not at rest).
 // Health: the filter's correction accounting (core::CorrectionAccounting), reset events and
 // status bits, so the driver, replay and the daemon report both estimators the same way; the
 // smoother has no matched switch (its switch log stays empty).

@@ -29,7 +29,9 @@ struct SmootherConfig {
     double max_speed_mps = 30.0;  // LIO-SAM divergence rule
     double max_bias_norm = 1.0;   // LIO-SAM divergence rule (either bias)
     double max_imu_gap_s = 0.5;   // a larger gap before a scan end resets the window
-    // Anchor of the first keyframe (and after a reset), sigmas.
+    // Anchor of the first keyframe, sigmas. A start the initialiser gave up on (never at rest)
+    // and every reset use the filter's moving-start values for v and b_a instead
+    // (estimator.init_moving_vel_cov, init_moving_bias_acc_cov).
     double anchor_pos_sigma_m = 1e-3;
     double anchor_rot_sigma_rad = 1e-3;
     double anchor_vel_sigma_mps = 0.1;
