@@ -2,9 +2,12 @@
 # `plumb replay` both run it) and the plumbd daemon around it (plumb_service: rings, threads,
 # DDS and CAN adapters, logging, systemd notify).
 add_library(plumb_driver STATIC ${CMAKE_CURRENT_SOURCE_DIR}/src/driver.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/any_estimator.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/any_estimator.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/worker_pool.cpp)
 target_include_directories(plumb_driver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(plumb_driver PUBLIC plumb_io plumb_core PRIVATE plumb_warnings)
+# Threads: the WorkerPool the filter's matching may borrow (estimator.threads).
+target_link_libraries(plumb_driver PUBLIC plumb_io plumb_core Threads::Threads
+  PRIVATE plumb_warnings)
 # The smoother when it is built (PLUMB_BUILD_SMOOTHER, Ceres); without it the driver runs the
 # filter only and refuses `estimator.kind: smoother`.
 if(TARGET plumb_smoother)

@@ -66,6 +66,12 @@ static_assert(layout_id_of<LayoutFixGBa>() == LayoutId::kFixGBa);
 static_assert(layout_id_of<LayoutFixGNoExt>() == LayoutId::kFixGNoExt);
 static_assert(layout_id_of<LayoutFixBaNoExt>() == LayoutId::kFixBaNoExt);
 
+// A point the deskew can use: finite coordinates and time.
+bool point_finite(const LidarPoint& pt) {
+    return std::isfinite(pt.x_m) && std::isfinite(pt.y_m) && std::isfinite(pt.z_m) &&
+           std::isfinite(pt.time_s);
+}
+
 // Wraps an angle into [0, 2 pi).
 double wrap_two_pi(double a) {
     constexpr double kTwoPi = 2.0 * M_PI;
@@ -484,11 +490,8 @@ void Estimator::propagate_to(double stamp_s, UpdateResult* result) noexcept {
 
 void Estimator::deskew(const Scan& scan, UpdateResult* result) noexcept {
     points_lidar_.clear();
-    const NavState& x = state();
     const PoseRecord& end = poses_.back();
     const Eigen::Matrix3d r_end_t = end.R_world_imu.transpose();
-    const Eigen::Matrix3d& r_il = x.R_imu_lidar;
-    const Eigen::Vector3d& t_il = x.t_imu_lidar_m;
     const bool use_yaw = !scan.has_point_time;
     if (use_yaw) result->flags |= kFlagNoDeskew;
     const YawFallbackConfig& yf = config_.yaw_fallback;
@@ -501,35 +504,70 @@ void Estimator::deskew(const Scan& scan, UpdateResult* result) noexcept {
             }
         }
     }
+    // The motion correction of a point depends on that point alone, so it runs in the fixed
+    // chunks of core/parallel.hpp (through the lent executor, if any) into the point's own slot
+    // of points_world_ (free until insert_into_map); the finite points are then gathered in
+    // input order. Same bits for any thread count.
+    struct Pass {
+        const Estimator* self;
+        const Scan* scan;
+        Eigen::Matrix3d r_end_t;
+        bool use_yaw;
+        double yaw0;
+        std::size_t count;
+        Eigen::Vector3f* out;  // one slot per scan point
+    };
+    const std::size_t n = std::min(scan.points.size(), points_world_.capacity());
+    points_world_.resize(n);
+    Pass pass{this, &scan, r_end_t, use_yaw, yaw0, n, points_world_.data()};
+    const ChunkExecutor::ChunkFn deskew_chunk = [](void* context, int chunk) noexcept {
+        const Pass& ps = *static_cast<const Pass*>(context);
+        const Estimator& e = *ps.self;
+        const Scan& sc = *ps.scan;
+        const std::vector<PoseRecord>& poses = e.poses_;
+        const PoseRecord& end = poses.back();
+        const Eigen::Matrix3d& r_il = e.state().R_imu_lidar;
+        const Eigen::Vector3d& t_il = e.state().t_imu_lidar_m;
+        const YawFallbackConfig& yf = e.config_.yaw_fallback;
+        const std::size_t count = ps.count;
+        const auto c = static_cast<std::size_t>(chunk);
+        const std::size_t begin = count * c / kMatchChunks;
+        const std::size_t stop = count * (c + 1) / kMatchChunks;
+        for (std::size_t i = begin; i < stop; ++i) {
+            const LidarPoint& pt = sc.points[i];
+            if (!point_finite(pt)) continue;
+            double offset_s = pt.time_s;
+            if (ps.use_yaw && !yf.deskew) {
+                offset_s = sc.duration_s;  // every point at the scan end: no motion correction
+            } else if (ps.use_yaw) {
+                // Velodyne-style clockwise sweep: time grows as the azimuth decreases.
+                const double yaw = std::atan2(pt.y_m, pt.x_m);
+                offset_s = wrap_two_pi(yf.clockwise ? ps.yaw0 - yaw : yaw - ps.yaw0) /
+                           (2.0 * M_PI) * e.config_.scan_period_s;
+            }
+            const double t = sc.start_stamp_s + offset_s;
+            // Last record at or before t (the first one extrapolates backwards).
+            auto it = std::upper_bound(poses.begin(), poses.end(), t,
+                                       [](double v, const PoseRecord& r) { return v < r.stamp_s; });
+            const PoseRecord& r = it == poses.begin() ? poses.front() : *(it - 1);
+            const double dt = t - r.stamp_s;
+            const Eigen::Matrix3d r_t = r.R_world_imu * so3_exp(r.gyr_imu_radps * dt);
+            const Eigen::Vector3d p_t =
+                r.pos_world_m + r.vel_world_mps * dt + 0.5 * dt * dt * r.acc_world_mps2;
+            const Eigen::Vector3d p_lidar(pt.x_m, pt.y_m, pt.z_m);
+            const Eigen::Vector3d p_world = r_t * (r_il * p_lidar + t_il) + p_t;
+            const Eigen::Vector3d p_imu_end = ps.r_end_t * (p_world - end.pos_world_m);
+            ps.out[i] = (r_il.transpose() * (p_imu_end - t_il)).cast<float>();
+        }
+    };
+    run_chunks(executor_, kMatchChunks, deskew_chunk, &pass);
     int nonfinite = 0;
-    for (const LidarPoint& pt : scan.points) {
-        if (!std::isfinite(pt.x_m) || !std::isfinite(pt.y_m) || !std::isfinite(pt.z_m) ||
-            !std::isfinite(pt.time_s)) {
+    for (std::size_t i = 0; i < n; ++i) {
+        if (!point_finite(scan.points[i])) {
             ++nonfinite;
             continue;
         }
-        double offset_s = pt.time_s;
-        if (use_yaw && !yf.deskew) {
-            offset_s = scan.duration_s;  // every point at the scan end: no motion correction
-        } else if (use_yaw) {
-            // Velodyne-style clockwise sweep: time grows as the azimuth decreases.
-            const double yaw = std::atan2(pt.y_m, pt.x_m);
-            offset_s = wrap_two_pi(yf.clockwise ? yaw0 - yaw : yaw - yaw0) / (2.0 * M_PI) *
-                       config_.scan_period_s;
-        }
-        const double t = scan.start_stamp_s + offset_s;
-        // Last record at or before t (the first one extrapolates backwards).
-        auto it = std::upper_bound(poses_.begin(), poses_.end(), t,
-                                   [](double v, const PoseRecord& r) { return v < r.stamp_s; });
-        const PoseRecord& r = it == poses_.begin() ? poses_.front() : *(it - 1);
-        const double dt = t - r.stamp_s;
-        const Eigen::Matrix3d r_t = r.R_world_imu * so3_exp(r.gyr_imu_radps * dt);
-        const Eigen::Vector3d p_t =
-            r.pos_world_m + r.vel_world_mps * dt + 0.5 * dt * dt * r.acc_world_mps2;
-        const Eigen::Vector3d p_lidar(pt.x_m, pt.y_m, pt.z_m);
-        const Eigen::Vector3d p_world = r_t * (r_il * p_lidar + t_il) + p_t;
-        const Eigen::Vector3d p_imu_end = r_end_t * (p_world - end.pos_world_m);
-        points_lidar_.push_back((r_il.transpose() * (p_imu_end - t_il)).cast<float>());
+        points_lidar_.push_back(points_world_[i]);
     }
     if (nonfinite > 0) result->flags |= kFlagNonFinitePointsDropped;
     result->points_used = static_cast<int>(points_lidar_.size());
@@ -585,6 +623,7 @@ void Estimator::process(const Scan& scan, UpdateResult* result, PhaseObserver* o
     in.config = &config_.update;
     in.proxy = &config_.proxy;
     in.observer = observer;
+    in.executor = executor_;
     const bool use_direction = config_.direction_factor.enabled && ahrs_.valid();
     if (use_direction) {
         // d at the scan end: the AHRS stepped through the same samples as the filter.

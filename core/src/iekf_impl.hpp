@@ -81,7 +81,7 @@ IekfUpdateResult Iekf<L>::update(const UpdateInputs& in) noexcept {
         result.iterations = it + 1;
         if (search) {
             PhaseScope scope(in.observer, Phase::kMatch);
-            in.matcher->search(xk, in.points_lidar, in.count, *in.map);
+            in.matcher->search(xk, in.points_lidar, in.count, *in.map, in.executor);
         }
         NormalEquations ne;
         {

@@ -38,29 +38,52 @@ PointToPlane::PointToPlane(const UpdateConfig& config, std::size_t max_points)
     : config_(config), planes_(max_points) {}
 
 void PointToPlane::search(const NavState& x, const Eigen::Vector3f* points_lidar, std::size_t count,
-                          const VoxelMap& map) noexcept {
+                          const VoxelMap& map, ChunkExecutor* executor) noexcept {
     points_ = points_lidar;
     count_ = std::min(count, planes_.size());
     planes_found_ = 0;
+    SearchPass pass;
+    pass.self = this;
+    pass.map = &map;
+    pass.r_world_lidar = x.R_world_imu * x.R_imu_lidar;
+    pass.t_world_lidar = x.R_world_imu * x.t_imu_lidar_m + x.pos_world_m;
+    // Every point's plane depends on that point alone, so the chunks may run on any threads in
+    // any order: the planes, and their count (integer), are the same bits as one serial pass.
+    run_chunks(executor, kMatchChunks, &PointToPlane::search_chunk, &pass);
+    for (int c = 0; c < kMatchChunks; ++c) planes_found_ += pass.found[static_cast<std::size_t>(c)];
+}
+
+void PointToPlane::search_chunk(void* context, int chunk) noexcept {
+    auto* pass = static_cast<SearchPass*>(context);
+    const std::size_t n = pass->self->count_;
+    const auto c = static_cast<std::size_t>(chunk);
+    const std::size_t begin = n * c / kMatchChunks;
+    const std::size_t end = n * (c + 1) / kMatchChunks;
+    pass->found[c] = pass->self->search_range(*pass, begin, end);
+}
+
+int PointToPlane::search_range(const SearchPass& pass, std::size_t begin,
+                               std::size_t end) noexcept {
+    const VoxelMap& map = *pass.map;
     const int k = std::min(config_.num_match_points, kMaxNeighbors);
     const auto max_dist = static_cast<float>(config_.max_match_dist_m);
-    const Eigen::Matrix3d r_world_lidar = x.R_world_imu * x.R_imu_lidar;
-    const Eigen::Vector3d t_world_lidar = x.R_world_imu * x.t_imu_lidar_m + x.pos_world_m;
+    const Eigen::Matrix3d& r_world_lidar = pass.r_world_lidar;
+    const Eigen::Vector3d& t_world_lidar = pass.t_world_lidar;
     const Matcher matcher = map.matcher();
+    int found = 0;
     Neighbors nb;
     CellPlane cell;
-    for (std::size_t i = 0; i < count_; ++i) {
+    for (std::size_t i = begin; i < end; ++i) {
         Plane& plane = planes_[i];
         plane.valid = false;
-        const Eigen::Vector3d p_world =
-            r_world_lidar * points_lidar[i].cast<double>() + t_world_lidar;
+        const Eigen::Vector3d p_world = r_world_lidar * points_[i].cast<double>() + t_world_lidar;
         if (matcher != Matcher::kKnn) {
             // The plane the point's cell maintains: one probe, no search, no fit.
             if (map.cell_plane(p_world.cast<float>(), &cell)) {
                 plane.normal_world = cell.normal_world;
                 plane.offset_m = cell.offset_m;
                 plane.valid = true;
-                ++planes_found_;
+                ++found;
                 continue;
             }
             if (matcher == Matcher::kVoxelPlane) continue;
@@ -74,8 +97,9 @@ void PointToPlane::search(const NavState& x, const Eigen::Vector3f* points_lidar
         }
         plane.valid = fit_plane(nb.points.data(), nb.count, config_.plane_threshold_m,
                                 &plane.normal_world, &plane.offset_m);
-        planes_found_ += plane.valid ? 1 : 0;
+        found += plane.valid ? 1 : 0;
     }
+    return found;
 }
 
 void PointToPlane::accumulate(const NavState& x, bool with_extrinsic,

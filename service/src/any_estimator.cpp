@@ -7,6 +7,10 @@ AnyEstimator::AnyEstimator(const io::PlumbConfig& config) {
         smoother_ = make_smoother_port(config);
     } else {
         iekf_.emplace(config.estimator, config.health);
+        if (config.estimator.threads > 1) {
+            pool_ = std::make_unique<WorkerPool>(config.estimator.threads);
+            iekf_->set_executor(pool_.get());
+        }
     }
 }
 

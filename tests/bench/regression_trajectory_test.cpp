@@ -48,8 +48,8 @@ class Collect final : public service::DriverSink {
     std::vector<PoseRow> rows;
 };
 
-std::vector<PoseRow> run_sequence() {
-    auto config = io::load_config(PLUMB_SOURCE_DIR "/config/sim.yaml");
+std::vector<PoseRow> run_sequence(const std::vector<std::string>& overrides = {}) {
+    auto config = io::load_config(PLUMB_SOURCE_DIR "/config/sim.yaml", overrides);
     EXPECT_TRUE(config.ok()) << (config.ok() ? "" : config.error());
     sim::SimSpec spec;
     spec.duration_s = 10.0;
@@ -127,6 +127,24 @@ TEST(RegressionTrajectory, RerunIsBitIdentical) {
     const std::vector<PoseRow> b = run_sequence();
     ASSERT_EQ(a.size(), b.size());
     for (std::size_t i = 0; i < a.size(); ++i) {
+        for (int k = 0; k < 7; ++k) ASSERT_EQ(a[i].v[k], b[i].v[k]) << "scan " << i;
+    }
+}
+
+}  // namespace
+}  // namespace plumb::bench
+
+namespace plumb::bench {
+namespace {
+
+// estimator.threads (issue 19): the matching split over a worker pool gives the same bits as one
+// thread, because the core cuts every scan into the same fixed chunks whatever runs them.
+TEST(RegressionTrajectory, TwoMatchingThreadsAreBitIdentical) {
+    const std::vector<PoseRow>& a = first_run();
+    const std::vector<PoseRow> b = run_sequence({"estimator.threads=2"});
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        ASSERT_EQ(a[i].status, b[i].status) << "scan " << i;
         for (int k = 0; k < 7; ++k) ASSERT_EQ(a[i].v[k], b[i].v[k]) << "scan " << i;
     }
 }

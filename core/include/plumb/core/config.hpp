@@ -150,6 +150,10 @@ struct EstimatorConfig {
     double init_moving_vel_cov = 100.0;      // (m/s)^2: sigma 10 m/s
     double init_moving_bias_acc_cov = 1e-4;  // (m/s^2)^2: sigma 0.01 m/s^2
     std::size_t max_scan_points = 200000;    // capacity of per-scan work buffers
+    // Threads that run the matching (issue 19), the estimator thread included. The core owns
+    // none: the driver lends it an executor with threads - 1 workers (core/parallel.hpp).
+    // Results are the same bits for any value.
+    int threads = 1;
     std::size_t imu_buffer_capacity = 4096;  // IMU samples held between two polls
     // An IMU axis beyond these (after the g-unit scale) is refused as a corrupt sample: one
     // such sample propagated into P can grow it past what double precision keeps positive

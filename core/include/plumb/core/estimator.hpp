@@ -4,6 +4,9 @@
 //
 // Thread contract: one thread calls everything (the estimator thread). The core owns no
 // threads, clocks or logs; statuses say what happened and the caller decides how to report it.
+// An executor lent with set_executor() runs matching chunks on its own threads, inside poll()
+// and flush() only; they read the map and write disjoint per-point slots, and the call returns
+// after every chunk did.
 #pragma once
 
 #include <Eigen/Core>
@@ -21,6 +24,7 @@
 #include "plumb/core/health_config.hpp"
 #include "plumb/core/iekf.hpp"
 #include "plumb/core/initializer.hpp"
+#include "plumb/core/parallel.hpp"
 #include "plumb/core/phase.hpp"
 #include "plumb/core/point_to_plane.hpp"
 #include "plumb/core/types.hpp"
@@ -112,6 +116,11 @@ class Estimator {
     // Processes every pending scan regardless of IMU coverage (end of a recording): the last
     // IMU sample is held to the scan end.
     bool flush(UpdateResult* result, PhaseObserver* observer = nullptr) noexcept;
+    // Lends the matching an executor (parallel.hpp; it must stay valid while set); null (the
+    // default) runs the matching on the calling thread. The trajectory is the same bits either
+    // way: the executor only changes which threads do the work.
+    void set_executor(ChunkExecutor* executor) noexcept { executor_ = executor; }
+    ChunkExecutor* executor() const noexcept { return executor_; }
 
     bool initialized() const noexcept { return initialized_; }
     // The IMU initialiser's report; in lidar_only one made at the first scan (kReady, its start
@@ -213,6 +222,7 @@ class Estimator {
     Filter filter_;
     VoxelMap map_;
     PointToPlane matcher_;
+    ChunkExecutor* executor_ = nullptr;  // not owned
     Initializer initializer_;
     bool initialized_ = false;
     Ahrs ahrs_;

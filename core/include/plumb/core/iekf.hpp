@@ -10,6 +10,7 @@
 #include "plumb/core/direction_factor.hpp"
 #include "plumb/core/imu_propagation.hpp"
 #include "plumb/core/motion_prior.hpp"
+#include "plumb/core/parallel.hpp"
 #include "plumb/core/phase.hpp"
 #include "plumb/core/point_to_plane.hpp"
 #include "plumb/core/state.hpp"
@@ -28,6 +29,8 @@ struct UpdateInputs {
     PhaseObserver* observer = nullptr;
     // The gravity-direction factor's two rows, re-linearised at every iterate; null when off.
     const DirectionMeasurement* direction = nullptr;
+    // Runs the matching chunks (parallel.hpp); null: this thread. Never changes the result.
+    ChunkExecutor* executor = nullptr;
 };
 
 struct IekfUpdateResult {

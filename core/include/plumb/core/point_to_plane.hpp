@@ -5,11 +5,13 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
 
 #include "plumb/core/config.hpp"
+#include "plumb/core/parallel.hpp"
 #include "plumb/core/state.hpp"
 #include "plumb/core/voxel_map.hpp"
 
@@ -29,9 +31,11 @@ class PointToPlane {
     // The plane of every point at iterate `x` (the "re-search" of FAST-LIO2), as the map's
     // matcher says: k-NN and plane fit (knn), the cell's maintained plane (voxel_plane), or
     // that plane and k-NN where the cell has none (voxel_plane_knn). Points beyond the capacity
-    // given at construction are ignored.
+    // given at construction are ignored. The points are split into kMatchChunks fixed chunks run
+    // through `executor` (null: in order on this thread); each point's plane depends on that
+    // point alone, so the result is the same bits for any executor and thread count.
     void search(const NavState& x, const Eigen::Vector3f* points_lidar, std::size_t count,
-                const VoxelMap& map) noexcept;
+                const VoxelMap& map, ChunkExecutor* executor = nullptr) noexcept;
 
     // Residuals at iterate `x` of the points whose last search found a valid plane; keeps those
     // with score s = 1 - 0.9 |d| / sqrt(|p_L|) above min_score. Extrinsic columns stay zero
@@ -47,6 +51,18 @@ class PointToPlane {
         double offset_m;               // n . p + offset = 0 on the plane
         bool valid;
     };
+
+    // One search pass: what every chunk reads, and the planes each chunk found.
+    struct SearchPass {
+        PointToPlane* self = nullptr;
+        const VoxelMap* map = nullptr;
+        Eigen::Matrix3d r_world_lidar;
+        Eigen::Vector3d t_world_lidar;
+        std::array<int, kMatchChunks> found{};
+    };
+    static void search_chunk(void* context, int chunk) noexcept;
+    // Searches points [begin, end); writes only their planes. Returns the valid ones.
+    int search_range(const SearchPass& pass, std::size_t begin, std::size_t end) noexcept;
 
     UpdateConfig config_;
     std::vector<Plane> planes_;

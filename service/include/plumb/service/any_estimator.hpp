@@ -3,7 +3,8 @@
 // narrow surface: input, poll/flush, the state and its covariance, the map and last scan, the
 // initialiser's and the AHRS's reports, and the health accounting. Dispatch is one branch per
 // call (no virtual call per IMU sample); the filter is held in place, so the iekf path allocates
-// nothing after construction, as before.
+// nothing after construction, as before. With `estimator.threads` > 1 it owns the WorkerPool
+// that it lends the filter's matching (same results, more threads).
 //
 // Thread contract: as the estimator's (one thread calls everything).
 #pragma once
@@ -19,6 +20,7 @@
 
 #include "plumb/core/estimator.hpp"
 #include "plumb/io/config.hpp"
+#include "plumb/service/worker_pool.hpp"
 
 namespace plumb::service {
 
@@ -162,7 +164,11 @@ class AnyEstimator {
         return smoother_ ? smoother_->resets_by_reason() : iekf_->resets_by_reason();
     }
 
+    // The filter's matching threads (estimator.threads; null for 1 and for the smoother).
+    const WorkerPool* worker_pool() const noexcept { return pool_.get(); }
+
   private:
+    std::unique_ptr<WorkerPool> pool_;  // lent to iekf_, so it outlives it
     std::optional<core::Estimator> iekf_;
     std::unique_ptr<SmootherPort> smoother_;
     core::EventLog<core::SwitchEvent, 8> no_switches_;
