@@ -20,6 +20,7 @@ estimator:
     gravity_mps2: 9.809                # m/s^2; |g| (the study's value, which the simulator uses)
     bias_acc0: [0.0, 0.0, 0.0]         # m/s^2; b_a used only by the fix_ba layouts
     deskew_yaw_fallback: false         # the rigs have per-point time, so no fallback is needed
+    threads: 2                         # matching and deskew on 2 threads (same bits as 1); 1 with a SCHED_FIFO, CPU-pinned plumbd
     init:
         window_s: 1.0                  # s; static averaging window, the start must stand still longer
         gravity_aligned_world: true    # world z against g0

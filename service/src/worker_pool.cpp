@@ -1,8 +1,17 @@
 #include "plumb/service/worker_pool.hpp"
 
+#include <chrono>
 #include <stdexcept>
 
 namespace plumb::service {
+namespace {
+
+// The workers run at normal priority on any CPU. With a SCHED_FIFO, CPU-pinned estimator thread
+// (service.sched_fifo_priority, service.cpu_affinity) keep estimator.threads at 1 unless another
+// CPU is free for them: a worker preempted mid-chunk makes the estimator wait for it.
+constexpr int kYieldsBeforeSleep = 2000;
+
+}  // namespace
 
 WorkerPool::WorkerPool(int threads) {
     if (threads < 1) throw std::invalid_argument("WorkerPool: threads must be >= 1");
@@ -59,8 +68,16 @@ void WorkerPool::run(int num_chunks, ChunkFn fn, void* context) noexcept {
     }
     wake_.notify_all();
     take_chunks(num_chunks, fn, context);
-    // Only chunks a worker is running are left: wait for them (short, so yield, not sleep).
-    while (done_chunks_.load(std::memory_order_acquire) != num_chunks) std::this_thread::yield();
+    // Only chunks a worker is running are left: wait for them. Usually short, so yield first;
+    // then sleep, because a caller under SCHED_FIFO that only yielded would never let a
+    // normal-priority worker preempted on the caller's CPU finish its chunk.
+    for (int spins = 0; done_chunks_.load(std::memory_order_acquire) != num_chunks; ++spins) {
+        if (spins < kYieldsBeforeSleep) {
+            std::this_thread::yield();
+        } else {
+            std::this_thread::sleep_for(std::chrono::microseconds(20));
+        }
+    }
 }
 
 void WorkerPool::worker_loop() noexcept {

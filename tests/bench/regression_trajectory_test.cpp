@@ -139,9 +139,13 @@ namespace {
 
 // estimator.threads (issue 19): the matching split over a worker pool gives the same bits as one
 // thread, because the core cuts every scan into the same fixed chunks whatever runs them.
-TEST(RegressionTrajectory, TwoMatchingThreadsAreBitIdentical) {
+// The committed run uses config/sim.yaml's thread count; this one the other of 1 and 2.
+TEST(RegressionTrajectory, OneAndTwoMatchingThreadsAreBitIdentical) {
+    auto config = io::load_config(PLUMB_SOURCE_DIR "/config/sim.yaml");
+    ASSERT_TRUE(config.ok()) << config.error();
+    const int other = config->estimator.threads == 1 ? 2 : 1;
     const std::vector<PoseRow>& a = first_run();
-    const std::vector<PoseRow> b = run_sequence({"estimator.threads=2"});
+    const std::vector<PoseRow> b = run_sequence({"estimator.threads=" + std::to_string(other)});
     ASSERT_EQ(a.size(), b.size());
     for (std::size_t i = 0; i < a.size(); ++i) {
         ASSERT_EQ(a[i].status, b[i].status) << "scan " << i;

@@ -5,8 +5,8 @@
 // afterwards, in chunk order.
 //
 // Workers sleep on a condition variable between runs (no busy polling: on a 2-core machine the
-// replay's reader thread wants the other core); the caller spins, yielding, only while the last
-// chunks it could not take itself finish. run() neither allocates nor throws.
+// replay's reader thread wants the other core); the caller yields, then sleeps (worker_pool.cpp)
+// only while the last chunks it could not take itself finish. run() neither allocates nor throws.
 //
 // Thread contract: one thread calls run() at a time (the estimator thread).
 #pragma once
