@@ -38,7 +38,10 @@ TEST(ShippedConfigs, ReplayAndSimConfigsResolveAsBefore) {
     for (const char* name : {"vlp16.yaml", "os1-64.yaml", "avia.yaml", "sim.yaml"}) {
         SCOPED_TRACE(name);
         const PlumbConfig now = load_ok(kConfig + name);
-        const PlumbConfig before = load_ok(kBefore + name);
+        PlumbConfig before = load_ok(kBefore + name);
+        // The one addition since: matching on 2 threads (issue 19), the same bits as 1.
+        EXPECT_EQ(now.estimator.threads, 2);
+        before.estimator.threads = 2;
         EXPECT_EQ(dump_config(now), dump_config(before));
         EXPECT_EQ(now.estimator.scan_period_s, before.estimator.scan_period_s);
     }
@@ -53,6 +56,7 @@ TEST(ShippedConfigs, FieldConfigDiffersFromTheSimulatorOnlyWhereIntended) {
     expected.preprocess.blind_m = 2.0;                           // vehicle and mount returns
     expected.estimator.t_imu_lidar_m = Eigen::Vector3d::Zero();  // a placeholder mount
     expected.estimator.R_imu_lidar = Eigen::Matrix3d::Identity();
+    expected.estimator.threads = 2;  // matching on 2 threads (issue 19), the same bits as 1
     EXPECT_EQ(dump_config(field), dump_config(expected));
     EXPECT_EQ(field.service.status_period_s, 10.0);
     EXPECT_TRUE(field.service.watchdog);
