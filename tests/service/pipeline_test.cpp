@@ -365,6 +365,17 @@ TEST(Pipeline, NoAllocationAfterWarmUp) {
     EXPECT_EQ(clouds, 0U);
 }
 
+// With the matching lent a WorkerPool (estimator.threads 2, as the shipped configs): the pool's
+// threads exist before the scans, and a pass allocates nothing.
+TEST(Pipeline, NoAllocationAfterWarmUpWithTwoMatchingThreads) {
+    io::PlumbConfig config = rig_config();
+    config.estimator.threads = 2;
+    std::size_t allocations = 1;
+    std::size_t clouds = 1;
+    run_counting_allocations(config, &allocations, &clouds);
+    EXPECT_EQ(allocations, 0U) << "allocations while the scans went through the pipeline";
+}
+
 // The registered cloud is copied into a reserved ring slot on the estimator thread: still
 // nothing allocated, with a cloud for every corrected scan.
 TEST(Pipeline, NoAllocationAfterWarmUpWithRegisteredClouds) {
