@@ -8,8 +8,8 @@
 
 namespace plumb::core {
 
-// Chunks per matching pass (PointToPlane::search). Fixed, so results never depend on the
-// thread count; 16 leaves room for up to 16 threads and makes a late chunk of a descheduled
+// Chunks per pass (PointToPlane::search, Estimator::deskew). Fixed, so results never depend on
+// the thread count; 16 leaves room for up to 16 threads and makes a late chunk of a descheduled
 // thread cost at most a sixteenth of the pass.
 inline constexpr int kMatchChunks = 16;
 
