@@ -14,6 +14,7 @@
 #include <fstream>
 #include <iterator>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -76,24 +77,40 @@ int write_imu(dds_entity_t writer, double gyr_x_radps) {
     return dds_write(writer, &m);
 }
 
-TEST(DdsDataRepresentation, AWriterOfferingOnlyXcdr2IsNotMatchedAndFeedsNothing) {
-    DdsConfig cfg;
-    cfg.config_xml = test::loopback_dds_xml();
-    cfg.input_best_effort = false;
-    auto sub = DdsParticipant::create(cfg);
-    ASSERT_TRUE(sub.ok()) << sub.error();
-    Collector got;
-    const std::string topic_name = "rt/imu/representation";
-    auto reader = DdsReader<ImuMsg>::create(*sub, topic_name, dds_imu_qos(cfg), got.callback());
-    ASSERT_TRUE(reader.ok()) << reader.error();
+// plumb's IMU reader on `topic_name` (reliable, loopback) and a raw Cyclone participant with the
+// same topic in the same domain, as a foreign writer would have.
+class DdsDataRepresentation : public ::testing::Test {
+  protected:
+    void open(const std::string& topic_name) {
+        cfg.config_xml = test::loopback_dds_xml();
+        cfg.input_best_effort = false;
+        auto p = DdsParticipant::create(cfg);
+        ASSERT_TRUE(p.ok()) << p.error();
+        sub.emplace(std::move(*p));
+        auto r = DdsReader<ImuMsg>::create(*sub, topic_name, dds_imu_qos(cfg), got.callback());
+        ASSERT_TRUE(r.ok()) << r.error();
+        reader.emplace(std::move(*r));
+        // The raw participant joins the domain the DdsParticipant created (loopback XML).
+        pp = dds_create_participant(static_cast<dds_domainid_t>(cfg.domain_id), nullptr, nullptr);
+        ASSERT_GT(pp, 0) << dds_strretcode(pp);
+        topic = dds_create_topic(pp, &sensor_msgs_msg_dds__Imu__desc, topic_name.c_str(), nullptr,
+                                 nullptr);
+        ASSERT_GT(topic, 0) << dds_strretcode(topic);
+    }
+    void TearDown() override {
+        if (pp > 0) dds_delete(pp);
+    }
 
-    // The raw participant joins the domain the DdsParticipant created (loopback XML).
-    const dds_entity_t pp =
-        dds_create_participant(static_cast<dds_domainid_t>(cfg.domain_id), nullptr, nullptr);
-    ASSERT_GT(pp, 0) << dds_strretcode(pp);
-    const dds_entity_t topic =
-        dds_create_topic(pp, &sensor_msgs_msg_dds__Imu__desc, topic_name.c_str(), nullptr, nullptr);
-    ASSERT_GT(topic, 0) << dds_strretcode(topic);
+    DdsConfig cfg;
+    std::optional<DdsParticipant> sub;
+    Collector got;
+    std::optional<DdsReader<ImuMsg>> reader;
+    dds_entity_t pp = 0;
+    dds_entity_t topic = 0;
+};
+
+TEST_F(DdsDataRepresentation, AWriterOfferingOnlyXcdr2IsNotMatchedAndFeedsNothing) {
+    ASSERT_NO_FATAL_FAILURE(open("rt/imu/representation"));
     const dds_entity_t xcdr2 = raw_writer(pp, topic, DDS_DATA_REPRESENTATION_XCDR2);
     const dds_entity_t xcdr1 = raw_writer(pp, topic, DDS_DATA_REPRESENTATION_XCDR1);
     ASSERT_GT(xcdr2, 0) << dds_strretcode(xcdr2);
@@ -120,11 +137,10 @@ TEST(DdsDataRepresentation, AWriterOfferingOnlyXcdr2IsNotMatchedAndFeedsNothing)
     ASSERT_EQ(s.size(), 1U);
     EXPECT_EQ(s[0].angular_velocity_radps.x(), 1.0);
     EXPECT_EQ(s[0].header.frame_id, "imu");
-    dds_delete(pp);
 }
 
 // The fuzz finding's bytes, written by a matched XCDR1 writer as raw serialised data.
-TEST(DdsDataRepresentation, Xcdr2BytesFromAWriterThatAnnouncedXcdr1AreRefusedAndCounted) {
+TEST_F(DdsDataRepresentation, Xcdr2BytesFromAWriterThatAnnouncedXcdr1AreRefusedAndCounted) {
     std::ifstream in(
         std::string(PLUMB_SOURCE_DIR) + "/tests/fuzz/regressions/dds/cyclone_xcdr2_imu_overread",
         std::ios::binary);
@@ -137,22 +153,7 @@ TEST(DdsDataRepresentation, Xcdr2BytesFromAWriterThatAnnouncedXcdr1AreRefusedAnd
     ASSERT_EQ(payload[0], 0x00);
     ASSERT_EQ(payload[1], 0x07);  // XCDR2 little endian
 
-    DdsConfig cfg;
-    cfg.config_xml = test::loopback_dds_xml();
-    cfg.input_best_effort = false;
-    auto sub = DdsParticipant::create(cfg);
-    ASSERT_TRUE(sub.ok()) << sub.error();
-    Collector got;
-    const std::string topic_name = "rt/imu/lying_writer";
-    auto reader = DdsReader<ImuMsg>::create(*sub, topic_name, dds_imu_qos(cfg), got.callback());
-    ASSERT_TRUE(reader.ok()) << reader.error();
-
-    const dds_entity_t pp =
-        dds_create_participant(static_cast<dds_domainid_t>(cfg.domain_id), nullptr, nullptr);
-    ASSERT_GT(pp, 0) << dds_strretcode(pp);
-    const dds_entity_t topic =
-        dds_create_topic(pp, &sensor_msgs_msg_dds__Imu__desc, topic_name.c_str(), nullptr, nullptr);
-    ASSERT_GT(topic, 0) << dds_strretcode(topic);
+    ASSERT_NO_FATAL_FAILURE(open("rt/imu/lying_writer"));
     const dds_entity_t liar = raw_writer(pp, topic, DDS_DATA_REPRESENTATION_XCDR1);
     ASSERT_GT(liar, 0) << dds_strretcode(liar);
     // The writer's own reader gives the topic's serialised type (the serdata of a good sample).
@@ -201,7 +202,6 @@ TEST(DdsDataRepresentation, Xcdr2BytesFromAWriterThatAnnouncedXcdr1AreRefusedAnd
     EXPECT_EQ(st.rejected.at("encapsulation"), 3U);
     EXPECT_NE(st.last_rejection.find("encapsulation 0x0007"), std::string::npos)
         << st.last_rejection;
-    dds_delete(pp);
 }
 
 }  // namespace
