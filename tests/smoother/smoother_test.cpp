@@ -40,6 +40,31 @@ struct RunResult {
     Eigen::Vector3d bias_gyr = Eigen::Vector3d::Zero();
 };
 
+// Feeds `sm` the truth's IMU at 200 Hz for `duration_s` (`edit(t, &sample)` may change a sample
+// before it goes in) and a scan every 0.1 s, calling `after(t)` after each sample: the tests poll
+// there.
+template <class Edit, class After>
+void drive(Smoother& sm, const Trajectory& tr, std::mt19937* rng, double duration_s, Edit edit,
+           After after) {
+    int next_scan = 1;
+    for (int k = 0; k * 0.005 <= duration_s + 1e-9; ++k) {
+        const double t = 0.005 * k;
+        ImuSample s = imu_at(tr, t, rng);
+        edit(t, &s);
+        sm.add_imu(s);
+        if (t + 1e-9 >= 0.1 * next_scan) {
+            sm.add_scan(scan_at(tr, 0.1 * next_scan));
+            ++next_scan;
+        }
+        after(t);
+    }
+}
+template <class After>
+void drive(Smoother& sm, const Trajectory& tr, std::mt19937* rng, double duration_s, After after) {
+    drive(
+        sm, tr, rng, duration_s, [](double, ImuSample*) {}, after);
+}
+
 RunResult run(LayoutId layout, double duration_s, const Trajectory& tr,
               const SmootherConfig& sc = SmootherConfig{}) {
     EstimatorConfig ec;
@@ -49,16 +74,8 @@ RunResult run(LayoutId layout, double duration_s, const Trajectory& tr,
     std::mt19937 rng(7);
     RunResult out;
     double sq = 0.0;
-    const double imu_dt = 0.005;
-    int next_scan = 1;
     UpdateResult r;
-    for (int k = 0; k * imu_dt <= duration_s + 1e-9; ++k) {
-        const double t = k * imu_dt;
-        sm.add_imu(imu_at(tr, t, &rng));
-        if (t + 1e-9 >= 0.1 * next_scan) {
-            sm.add_scan(scan_at(tr, 0.1 * next_scan));
-            ++next_scan;
-        }
+    drive(sm, tr, &rng, duration_s, [&](double) {
         while (sm.poll(&r)) {
             if (r.status == plumb::core::ScanStatus::kCorrected) {
                 ++out.corrected;
@@ -68,7 +85,7 @@ RunResult run(LayoutId layout, double duration_s, const Trajectory& tr,
             }
             out.max_solve_s = std::max(out.max_solve_s, sm.stats().last_solve_s);
         }
-    }
+    });
     out.ate_rmse_m = out.corrected > 0 ? std::sqrt(sq / out.corrected) : 1e9;
     out.resets = sm.resets();
     out.keyframes = sm.stats().keyframes;
@@ -240,18 +257,12 @@ TEST(Smoother, ResetRestartsFromTheMeasuredVelocityNotFromRest) {
     Trajectory tr;
     std::mt19937 rng(11);
     UpdateResult r;
-    int next_scan = 1;
     int resets = 0;
     double worst_restart_err = 0.0, slowest_truth = 1e9;
-    for (int k = 0; k * 0.005 <= 6.0 + 1e-9; ++k) {
-        const double t = 0.005 * k;
-        ImuSample s = imu_at(tr, t, &rng);
-        if (t >= 3.0 && t < 3.04) s.acc_mps2.x() += 2000.0;
-        sm.add_imu(s);
-        if (t + 1e-9 >= 0.1 * next_scan) {
-            sm.add_scan(scan_at(tr, 0.1 * next_scan));
-            ++next_scan;
-        }
+    const auto burst = [](double t, ImuSample* s) {
+        if (t >= 3.0 && t < 3.04) s->acc_mps2.x() += 2000.0;
+    };
+    drive(sm, tr, &rng, 6.0, burst, [&](double) {
         while (sm.poll(&r)) {
             if (!r.reset) continue;
             ++resets;
@@ -260,7 +271,7 @@ TEST(Smoother, ResetRestartsFromTheMeasuredVelocityNotFromRest) {
                 std::max(worst_restart_err, (sm.state().vel_world_mps - v_true).norm());
             slowest_truth = std::min(slowest_truth, v_true.norm());
         }
-    }
+    });
     std::printf("%d resets; restart velocity error at most %.3f m/s (truth at least %.2f m/s)\n",
                 resets, worst_restart_err, slowest_truth);
     ASSERT_GE(resets, 1);
@@ -285,22 +296,15 @@ TEST(Smoother, MovingStartFindsItsVelocityWithoutReset) {
     tr.t0 = 0.0;  // accelerating from the first sample
     std::mt19937 rng(13);
     UpdateResult r;
-    int next_scan = 1;
     double last_vel_err = 1e9, max_ba = 0.0;
-    for (int k = 0; k * 0.005 <= 5.0 + 1e-9; ++k) {
-        const double t = 0.005 * k;
-        sm.add_imu(imu_at(tr, t, &rng));
-        if (t + 1e-9 >= 0.1 * next_scan) {
-            sm.add_scan(scan_at(tr, 0.1 * next_scan));
-            ++next_scan;
-        }
+    drive(sm, tr, &rng, 5.0, [&](double) {
         while (sm.poll(&r)) {
             if (r.status != plumb::core::ScanStatus::kCorrected) continue;
             last_vel_err =
                 std::abs(sm.state().vel_world_mps.norm() - true_vel(tr, r.stamp_s).norm());
             max_ba = std::max(max_ba, sm.state().bias_acc_mps2.norm());
         }
-    }
+    });
     ASSERT_TRUE(sm.initialized());
     EXPECT_EQ(sm.init_report().state, plumb::core::InitState::kReadyGaveUp);
     std::printf("speed error at the end %.3f m/s, |b_a| at most %.3f m/s^2\n", last_vel_err,
@@ -328,14 +332,7 @@ TEST(Smoother, AllocationsPerKeyframeDoNotGrowWithTheDrive) {
     UpdateResult r;
     std::vector<double> per_keyframe;
     std::size_t max_scan_allocs = 0;
-    int next_scan = 1;
-    for (int k = 0; k * 0.005 <= 9.0 + 1e-9; ++k) {
-        const double t = 0.005 * k;
-        sm.add_imu(imu_at(tr, t, &rng));
-        if (t + 1e-9 >= 0.1 * next_scan) {
-            sm.add_scan(scan_at(tr, 0.1 * next_scan));
-            ++next_scan;
-        }
+    drive(sm, tr, &rng, 9.0, [&](double) {
         for (;;) {
             const std::uint64_t kf = sm.stats().keyframes;
             const std::size_t a0 = plumb::test_support::g_allocations.load();
@@ -345,7 +342,7 @@ TEST(Smoother, AllocationsPerKeyframeDoNotGrowWithTheDrive) {
             max_scan_allocs = std::max(max_scan_allocs, n);
         }
         EXPECT_LE(sm.window_size(), 5);
-    }
+    });
     ASSERT_GE(per_keyframe.size(), 18U);
     const std::size_t third = per_keyframe.size() / 3;
     double mid = 0.0, last = 0.0;
@@ -381,14 +378,7 @@ TEST(Smoother, DirectionFactorIsAppliedAndItsResidualLoggedInDegrees) {
         double max_deg = 0.0;
         double sq = 0.0;
         int corrected = 0;
-        int next_scan = 1;
-        for (int k = 0; k * 0.005 <= 5.0 + 1e-9; ++k) {
-            const double t = 0.005 * k;
-            sm.add_imu(imu_at(tr, t, &rng));
-            if (t + 1e-9 >= 0.1 * next_scan) {
-                sm.add_scan(scan_at(tr, 0.1 * next_scan));
-                ++next_scan;
-            }
+        drive(sm, tr, &rng, 5.0, [&](double) {
             while (sm.poll(&r)) {
                 if (r.status == plumb::core::ScanStatus::kCorrected) {
                     ++corrected;
@@ -400,7 +390,7 @@ TEST(Smoother, DirectionFactorIsAppliedAndItsResidualLoggedInDegrees) {
                     max_deg = std::max(max_deg, r.direction_residual_after_deg);
                 }
             }
-        }
+        });
         const double ate = std::sqrt(sq / std::max(1, corrected));
         std::printf(
             "direction factor, layout %d: %d keyframes with it, max residual %.3f deg, "
@@ -431,16 +421,9 @@ TEST(Smoother, ReplaysAreBitIdenticalWhenTheTimeLimitDoesNotBind) {
         Trajectory tr;
         std::mt19937 rng(21);
         UpdateResult r;
-        int next_scan = 1;
-        for (int k = 0; k * 0.005 <= 4.0 + 1e-9; ++k) {
-            const double t = 0.005 * k;
-            sm.add_imu(imu_at(tr, t, &rng));
-            if (t + 1e-9 >= 0.1 * next_scan) {
-                sm.add_scan(scan_at(tr, 0.1 * next_scan));
-                ++next_scan;
-            }
+        drive(sm, tr, &rng, 4.0, [&](double) {
             while (sm.poll(&r)) positions.push_back(sm.state().pos_world_m);
-        }
+        });
         EXPECT_GE(sm.stats().marginalisations, 1U);
     }
     ASSERT_EQ(runs[0].size(), runs[1].size());
@@ -460,16 +443,9 @@ TEST(Smoother, ImuRateOutputFollowsTheTruthBetweenScans) {
     Trajectory tr;
     std::mt19937 rng(13);
     UpdateResult r;
-    int next_scan = 1;
     int checked = 0;
     double max_err = 0.0;
-    for (int k = 0; k * 0.005 <= 4.0 + 1e-9; ++k) {
-        const double t = 0.005 * k;
-        sm.add_imu(imu_at(tr, t, &rng));
-        if (t + 1e-9 >= 0.1 * next_scan) {
-            sm.add_scan(scan_at(tr, 0.1 * next_scan));
-            ++next_scan;
-        }
+    drive(sm, tr, &rng, 4.0, [&](double t) {
         while (sm.poll(&r)) {
         }
         if (sm.initialized() && t > 2.0) {
@@ -477,7 +453,7 @@ TEST(Smoother, ImuRateOutputFollowsTheTruthBetweenScans) {
             max_err = std::max(max_err, (sm.imu_state().pos_world_m - tr.pos(t)).norm());
             ++checked;
         }
-    }
+    });
     EXPECT_GT(checked, 300);
     EXPECT_LT(max_err, 0.15) << max_err;
 }
