@@ -13,7 +13,9 @@
 #                                      process has used CPU_SECONDS of CPU time (user + system),
 #                                      so a campaign can share the machine and still count
 #                                      CPU-hours; each run appends a line to
-#                                      build-fuzz/campaign/T/ledger.tsv
+#                                      build-fuzz/campaign/T/ledger.tsv. Stop it, never pause
+#                                      it (SIGSTOP): libFuzzer's -timeout is wall clock, and a
+#                                      paused unit comes back as a false timeout
 #   scripts/fuzz.sh ledger [T..]       per target: runs, CPU seconds, executions and crashes
 #                                      summed over its ledger, and its latest coverage
 # PLUMB_FUZZ_BUILD overrides the build folder; PLUMB_FUZZ_SKIP_BUILD=1 uses the targets already
@@ -40,6 +42,26 @@ configure_and_build() {
   cmake --build "$build" --parallel "$(nproc)" --target plumb_fuzz
 }
 
+# FUZZ_ARGS: the options and corpus folders of target $1 whose campaign folder is $2 (its own
+# corpus first, where new units go, then the committed seeds and regressions).
+fuzz_args() {
+  local t="$1" dir="$2"
+  mkdir -p "$dir/corpus" "$dir/artifacts"
+  FUZZ_ARGS=(-timeout=20 -rss_limit_mb=2560 -max_len=262144 -print_final_stats=1
+    -artifact_prefix="$dir/artifacts/" "$dir/corpus" "$here/tests/fuzz/corpus/$t")
+  if [ -d "$here/tests/fuzz/regressions/$t" ]; then
+    FUZZ_ARGS+=("$here/tests/fuzz/regressions/$t")
+  fi
+}
+
+# EXECS, RATE, COV, FT: executions, executions per second, edges and features in libFuzzer log $1.
+log_stats() {
+  EXECS=$(grep -m1 '^stat::number_of_executed_units' "$1" | awk '{print $2}')
+  RATE=$(grep -m1 '^stat::average_exec_per_sec' "$1" | awk '{print $2}')
+  COV=$(grep -oE 'cov: [0-9]+' "$1" | tail -1 | awk '{print $2}')
+  FT=$(grep -oE 'ft: [0-9]+' "$1" | tail -1 | awk '{print $2}')
+}
+
 case "${1:-}" in
   build) configure_and_build ;;
   ci)
@@ -60,11 +82,8 @@ case "${1:-}" in
     mkdir -p "$build/campaign"
     run_one() {
       local t="$1" dir="$build/campaign/$1"
-      mkdir -p "$dir/corpus" "$dir/artifacts"
-      (cd "$dir" && "$build/fuzz/${t}_fuzz" -max_total_time="$seconds" -timeout=20 \
-        -rss_limit_mb=2560 -max_len=262144 -print_final_stats=1 \
-        -artifact_prefix="$dir/artifacts/" "$dir/corpus" "$here/tests/fuzz/corpus/$t" \
-        $( [ -d "$here/tests/fuzz/regressions/$t" ] && echo "$here/tests/fuzz/regressions/$t" ) \
+      fuzz_args "$t" "$dir"
+      (cd "$dir" && "$build/fuzz/${t}_fuzz" -max_total_time="$seconds" "${FUZZ_ARGS[@]}" \
         > "$dir/last.log" 2>&1) || true
     }
     running=0
@@ -77,13 +96,10 @@ case "${1:-}" in
     printf "%-12s %12s %8s %8s %8s %7s\n" target execs exec/s edges features crashes
     for t in "${targets[@]}"; do
       dir="$build/campaign/$t"
-      execs=$(grep -m1 '^stat::number_of_executed_units' "$dir/last.log" | awk '{print $2}')
-      rate=$(grep -m1 '^stat::average_exec_per_sec' "$dir/last.log" | awk '{print $2}')
-      cov=$(grep -oE 'cov: [0-9]+' "$dir/last.log" | tail -1 | awk '{print $2}')
-      ft=$(grep -oE 'ft: [0-9]+' "$dir/last.log" | tail -1 | awk '{print $2}')
+      log_stats "$dir/last.log"
       crashes=$(find "$dir/artifacts" -type f | wc -l)
-      printf "%-12s %12s %8s %8s %8s %7s\n" "$t" "${execs:-?}" "${rate:-?}" "${cov:-?}" \
-        "${ft:-?}" "$crashes"
+      printf "%-12s %12s %8s %8s %8s %7s\n" "$t" "${EXECS:-?}" "${RATE:-?}" "${COV:-?}" \
+        "${FT:-?}" "$crashes"
     done
     ;;
   run-cpu)
@@ -98,13 +114,10 @@ case "${1:-}" in
     commit="${PLUMB_FUZZ_COMMIT:-$(git -C "$here" rev-parse --short HEAD 2>/dev/null || echo unknown)}"
     run_one_cpu() {
       local t="$1" dir="$build/campaign/$1" pid used=0 start_s
-      mkdir -p "$dir/corpus" "$dir/artifacts"
+      fuzz_args "$t" "$dir"
       start_s=$(date +%s)
-      (cd "$dir" && exec nice -n 19 "$build/fuzz/${t}_fuzz" -max_total_time=1000000 -timeout=20 \
-        -rss_limit_mb=2560 -max_len=262144 -print_final_stats=1 \
-        -artifact_prefix="$dir/artifacts/" "$dir/corpus" "$here/tests/fuzz/corpus/$t" \
-        $( [ -d "$here/tests/fuzz/regressions/$t" ] && echo "$here/tests/fuzz/regressions/$t" ) \
-        > "$dir/last.log" 2>&1) &
+      (cd "$dir" && exec nice -n 19 "$build/fuzz/${t}_fuzz" -max_total_time=1000000 \
+        "${FUZZ_ARGS[@]}" > "$dir/last.log" 2>&1) &
       pid=$!
       # The subshell execs the fuzzer, so $pid is the fuzzer itself: fields 14 and 15 of its
       # /proc stat are its user and system time in clock ticks.
@@ -115,14 +128,12 @@ case "${1:-}" in
         sleep 5
       done
       wait "$pid" 2> /dev/null || true
-      local execs cov ft crashes
-      execs=$(grep -m1 '^stat::number_of_executed_units' "$dir/last.log" | awk '{print $2}')
-      cov=$(grep -oE 'cov: [0-9]+' "$dir/last.log" | tail -1 | awk '{print $2}')
-      ft=$(grep -oE 'ft: [0-9]+' "$dir/last.log" | tail -1 | awk '{print $2}')
+      local crashes
+      log_stats "$dir/last.log"
       crashes=$(grep -cE 'Test unit written to .*/(crash|timeout|oom|leak)-' "$dir/last.log" || true)
       [ -f "$dir/ledger.tsv" ] || printf "date\tcommit\tcpu_s\twall_s\texecs\tcov\tft\tcrashes\n" > "$dir/ledger.tsv"
       printf "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n" "$(date -u +%FT%TZ)" "$commit" "$used" \
-        "$(( $(date +%s) - start_s ))" "${execs:-0}" "${cov:-?}" "${ft:-?}" "${crashes:-0}" \
+        "$(( $(date +%s) - start_s ))" "${EXECS:-0}" "${COV:-?}" "${FT:-?}" "${crashes:-0}" \
         >> "$dir/ledger.tsv"
     }
     running=0
@@ -147,7 +158,7 @@ case "${1:-}" in
     done
     ;;
   *)
-    sed -n 2,21p "${BASH_SOURCE[0]}"
+    sed -n 2,22p "${BASH_SOURCE[0]}"
     exit 2
     ;;
 esac
