@@ -155,6 +155,34 @@ TEST(TrajectoryIo, MalformedKittiAndEurocLines) {
     EXPECT_NE(euroc.error().find("mem.txt:2: stamp"), std::string::npos);
 }
 
+// Found by fuzz_trajectory: a quaternion whose squared norm overflows (a coefficient of 6e264)
+// was divided by an infinite norm into (0, 0, 0, 0); a NUL byte ended a field early, so
+// "06451115e258\0" read as a number. Huge but finite coefficients keep their direction; a
+// field with a NUL in it is not a number, and the message shows the byte.
+TEST(TrajectoryIo, OverflowingQuaternionKeepsItsDirectionAndNulIsNotANumber) {
+    auto t = read_text("3040,0,0.97,0.16,5222,6e264,0,1e264\n", TrajectoryFormat::kEuroc);
+    ASSERT_TRUE(t.ok()) << t.error();
+    ASSERT_EQ(t->size(), 1U);
+    const Eigen::Quaterniond& q = (*t)[0].q;
+    EXPECT_NEAR(q.norm(), 1.0, 1e-15);
+    EXPECT_NEAR(q.x(), 6.0 / std::sqrt(37.0), 1e-15);
+    EXPECT_NEAR(q.z(), 1.0 / std::sqrt(37.0), 1e-15);
+    EXPECT_NEAR(q.w() * 1e264, 5222.0 / std::sqrt(37.0), 1e-9);
+    t = read_text("1 0 0 0 1e300 1e300 1e300 1e300\n", TrajectoryFormat::kTum);
+    ASSERT_TRUE(t.ok()) << t.error();
+    EXPECT_NEAR((*t)[0].q.w(), 0.5, 1e-15);
+
+    const std::string nul_field("3040,0,0.97,0.16,5222,6e258\0,0,1,0\n", 35);
+    t = read_text(nul_field, TrajectoryFormat::kEuroc);
+    ASSERT_FALSE(t.ok());
+    EXPECT_EQ(t.error(), "mem.txt:1: column 6: '6e258\\x00' is not a number");
+    const std::string nul_stamp("30\0 40,0,0,0,1,0,0,0\n", 21);
+    t = read_text(nul_stamp, TrajectoryFormat::kEuroc);
+    ASSERT_FALSE(t.ok());
+    EXPECT_NE(t.error().find("column 1: '30\\x00' is not a timestamp"), std::string::npos)
+        << t.error();
+}
+
 TEST(TrajectoryIo, GarbageGivesErrorsNotCrashes) {
     // Random printable noise with separators: every reader either parses it or says where not.
     std::mt19937 rng(5);

@@ -40,16 +40,34 @@ bool is_comment_or_blank(const std::string& line) {
     return true;
 }
 
+// A field as it can be shown in a message: control and non-ASCII bytes as \xNN, so a NUL or an
+// escape sequence in a damaged file neither cuts the message short nor reaches the terminal.
+std::string printable(const std::string& field) {
+    std::string shown;
+    for (const char c : field) {
+        const auto byte = static_cast<unsigned char>(c);
+        if (byte >= 0x20 && byte < 0x7f) {
+            shown.push_back(c);
+        } else {
+            char hex[5];
+            std::snprintf(hex, sizeof(hex), "\\x%02x", byte);
+            shown += hex;
+        }
+    }
+    return shown;
+}
+
 // Parses a whole field as a double; an empty error means success.
 std::string parse_double(const std::string& field, std::size_t column, double* value) {
     errno = 0;
     char* end = nullptr;
     const double v = std::strtod(field.c_str(), &end);
-    if (end == field.c_str() || *end != '\0') {
-        return "column " + std::to_string(column) + ": '" + field + "' is not a number";
+    // The whole field, not up to a NUL byte inside it: "1.5\0junk" is not a number.
+    if (end == field.c_str() || end != field.c_str() + field.size()) {
+        return "column " + std::to_string(column) + ": '" + printable(field) + "' is not a number";
     }
     if (!std::isfinite(v) || errno == ERANGE) {
-        return "column " + std::to_string(column) + ": non-finite value '" + field + "'";
+        return "column " + std::to_string(column) + ": non-finite value '" + printable(field) + "'";
     }
     *value = v;
     return {};
@@ -71,11 +89,20 @@ ParsedLine parse_numbers(const std::vector<std::string>& fields, std::size_t fir
     return parsed;
 }
 
-// Normalises q in place; false when it has (almost) no norm and so no direction.
+// Normalises q in place; false when it has (almost) no norm and so no direction. Finite
+// coefficients whose squares overflow (|q| above 1e154) are scaled by the largest first, so
+// the direction survives instead of becoming 0/inf.
 bool normalise(Eigen::Quaterniond* q) {
     const double norm = q->norm();
-    if (!(norm >= kMinQuaternionNorm)) return false;
-    q->coeffs() /= norm;
+    if (std::isfinite(norm)) {
+        if (!(norm >= kMinQuaternionNorm)) return false;
+        q->coeffs() /= norm;
+        return true;
+    }
+    const double largest = q->coeffs().cwiseAbs().maxCoeff();
+    if (!std::isfinite(largest)) return false;
+    q->coeffs() /= largest;
+    q->coeffs() /= q->norm();
     return true;
 }
 
@@ -156,8 +183,9 @@ std::string parse_euroc_fields(const std::vector<std::string>& fields, std::size
     errno = 0;
     char* end = nullptr;
     const long long stamp_ns = std::strtoll(fields[0].c_str(), &end, 10);
-    if (end == fields[0].c_str() || *end != '\0' || errno == ERANGE || stamp_ns < 0) {
-        return "column 1: '" + fields[0] + "' is not a timestamp in integer nanoseconds";
+    if (end == fields[0].c_str() || end != fields[0].c_str() + fields[0].size() ||
+        errno == ERANGE || stamp_ns < 0) {
+        return "column 1: '" + printable(fields[0]) + "' is not a timestamp in integer nanoseconds";
     }
     const ParsedLine p = parse_numbers(fields, 1);
     if (!p.error.empty()) return p.error;
