@@ -13,9 +13,14 @@
 #                                      process has used CPU_SECONDS of CPU time (user + system),
 #                                      so a campaign can share the machine and still count
 #                                      CPU-hours; each run appends a line to
-#                                      build-fuzz/campaign/T/ledger.tsv. Stop it, never pause
-#                                      it (SIGSTOP): libFuzzer's -timeout is wall clock, and a
-#                                      paused unit comes back as a false timeout
+#                                      build-fuzz/campaign/T/ledger.tsv. Stop it with
+#                                      `scripts/fuzz.sh stop`, never pause it (SIGSTOP):
+#                                      libFuzzer's -timeout is wall clock, and a paused unit
+#                                      comes back as a false timeout
+#   scripts/fuzz.sh stop               ends a run-cpu campaign within seconds: each running
+#                                      target stops as if its budget were spent and its CPU
+#                                      time so far goes into its ledger; no target starts
+#                                      until build-fuzz/campaign/STOP is removed
 #   scripts/fuzz.sh ledger [T..]       per target: runs, CPU seconds, executions and crashes
 #                                      summed over its ledger, and its latest coverage
 # PLUMB_FUZZ_BUILD overrides the build folder; PLUMB_FUZZ_SKIP_BUILD=1 uses the targets already
@@ -55,11 +60,12 @@ fuzz_args() {
 }
 
 # EXECS, RATE, COV, FT: executions, executions per second, edges and features in libFuzzer log $1.
+# Empty where the log has none (a target that failed to start): never an error under set -e.
 log_stats() {
-  EXECS=$(grep -m1 '^stat::number_of_executed_units' "$1" | awk '{print $2}')
-  RATE=$(grep -m1 '^stat::average_exec_per_sec' "$1" | awk '{print $2}')
-  COV=$(grep -oE 'cov: [0-9]+' "$1" | tail -1 | awk '{print $2}')
-  FT=$(grep -oE 'ft: [0-9]+' "$1" | tail -1 | awk '{print $2}')
+  EXECS=$(grep -m1 '^stat::number_of_executed_units' "$1" | awk '{print $2}' || true)
+  RATE=$(grep -m1 '^stat::average_exec_per_sec' "$1" | awk '{print $2}' || true)
+  COV=$(grep -oE 'cov: [0-9]+' "$1" | tail -1 | awk '{print $2}' || true)
+  FT=$(grep -oE 'ft: [0-9]+' "$1" | tail -1 | awk '{print $2}' || true)
 }
 
 case "${1:-}" in
@@ -109,6 +115,7 @@ case "${1:-}" in
     [ ${#targets[@]} -gt 0 ] || targets=("${targets_all[@]}")
     configure_and_build
     mkdir -p "$build/campaign"
+    stop_file="$build/campaign/STOP"
     ticks="$(getconf CLK_TCK)"
     # PLUMB_FUZZ_COMMIT names the commit the targets were built from when it is not HEAD.
     commit="${PLUMB_FUZZ_COMMIT:-$(git -C "$here" rev-parse --short HEAD 2>/dev/null || echo unknown)}"
@@ -124,7 +131,10 @@ case "${1:-}" in
       while kill -0 "$pid" 2> /dev/null; do
         used=$(awk -v tck="$ticks" '{print int(($14 + $15) / tck)}' "/proc/$pid/stat" 2> /dev/null \
           || echo "$used")
-        if [ "$used" -ge "$budget" ]; then kill -INT "$pid" 2> /dev/null || true; break; fi
+        if [ "$used" -ge "$budget" ] || [ -e "$stop_file" ]; then
+          kill -INT "$pid" 2> /dev/null || true
+          break
+        fi
         sleep 5
       done
       wait "$pid" 2> /dev/null || true
@@ -138,12 +148,22 @@ case "${1:-}" in
     }
     running=0
     for t in "${targets[@]}"; do
+      if [ -e "$stop_file" ]; then
+        echo "fuzz.sh: stop requested ($stop_file); not starting $t"
+        continue
+      fi
       run_one_cpu "$t" &
       running=$((running + 1))
       if [ "$running" -ge "$(nproc)" ]; then wait -n; running=$((running - 1)); fi
     done
     wait
     "$0" ledger "${targets[@]}"
+    ;;
+  stop)
+    mkdir -p "$build/campaign"
+    touch "$build/campaign/STOP"
+    echo "fuzz.sh: running run-cpu targets stop within 5 s and record their CPU time;" \
+      "rm $build/campaign/STOP before the next campaign"
     ;;
   ledger)
     shift
@@ -158,7 +178,7 @@ case "${1:-}" in
     done
     ;;
   *)
-    sed -n 2,22p "${BASH_SOURCE[0]}"
+    sed -n 2,26p "${BASH_SOURCE[0]}"
     exit 2
     ;;
 esac
