@@ -112,8 +112,9 @@ for name in names:
     # The first 100 scans are warm-up (DESIGN.md §6's runtime audit); corrected scans only.
     rows = [r for r in rows if r["status"] == "corrected"][100:]
     lat, core, own = [], [], 0
-    stages = {k: [] for k in ["end -> reader receipt (DDS delivery of the cloud)",
-                              "receipt -> in ring (preprocessing on the reader thread)",
+    stages = {k: [] for k in ["end -> reader receipt (the player's write and DDS delivery)",
+                              "receipt -> decoded (decoding on the reader thread)",
+                              "decoded -> in ring (preprocessing on the reader thread)",
                               "in ring -> taken by the estimator thread",
                               "end -> covering IMU received",
                               "taken/IMU -> estimator start (wait for the later of the two)",
@@ -122,21 +123,23 @@ for name in names:
                               "publisher -> DDS writes returned"]}
     for r in rows:
         end = t0 + (int(r["stamp_ns"]) - b0) / rate
-        g = {k: int(r[k]) for k in ["arrival_ns", "queued_ns", "popped_ns", "trigger_arrival_ns",
-                                    "trigger_ns", "done_ns", "publish_ns", "sent_ns"]}
+        g = {k: int(r[k]) for k in ["arrival_ns", "decoded_ns", "queued_ns", "popped_ns",
+                                    "trigger_arrival_ns", "trigger_ns", "done_ns", "publish_ns",
+                                    "sent_ns"]}
         lat.append((g["sent_ns"] - end) * 1e-6)
         core.append(float(r["core_ms"]))
         own += lat[-1] <= 1.5 * core[-1] + 2.0
         start = max(g["popped_ns"], g["trigger_ns"])
         v = list(stages.values())
         v[0].append((g["arrival_ns"] - end) * 1e-6)
-        v[1].append((g["queued_ns"] - g["arrival_ns"]) * 1e-6)
-        v[2].append((g["popped_ns"] - g["queued_ns"]) * 1e-6)
-        v[3].append((g["trigger_arrival_ns"] - end) * 1e-6)
-        v[4].append((start - max(g["popped_ns"], g["trigger_arrival_ns"])) * 1e-6)
-        v[5].append((g["done_ns"] - start) * 1e-6)
-        v[6].append((g["publish_ns"] - g["done_ns"]) * 1e-6)
-        v[7].append((g["sent_ns"] - g["publish_ns"]) * 1e-6)
+        v[1].append((g["decoded_ns"] - g["arrival_ns"]) * 1e-6)
+        v[2].append((g["queued_ns"] - g["decoded_ns"]) * 1e-6)
+        v[3].append((g["popped_ns"] - g["queued_ns"]) * 1e-6)
+        v[4].append((g["trigger_arrival_ns"] - end) * 1e-6)
+        v[5].append((start - max(g["popped_ns"], g["trigger_arrival_ns"])) * 1e-6)
+        v[6].append((g["done_ns"] - start) * 1e-6)
+        v[7].append((g["publish_ns"] - g["done_ns"]) * 1e-6)
+        v[8].append((g["sent_ns"] - g["publish_ns"]) * 1e-6)
     target = 1.5 * pct(core, 0.99) + 2.0
     p99 = pct(lat, 0.99)
     lines.append(f"| {name} | {len(rows)} | {pct(lat,.5):.2f} / {p99:.2f} / {max(lat):.2f} | "

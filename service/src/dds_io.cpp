@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "plumb/io/decode.hpp"
+#include "plumb/io/steady_clock.hpp"
 #include "plumb/service/health_merge.hpp"
 
 namespace plumb::service {
@@ -87,7 +88,7 @@ void DdsInput::on_imu(const io::ImuMsg& msg) {
 }
 
 void DdsInput::on_cloud(const io::PointCloud2Msg& msg) {
-    take_scan([&] {
+    take_scan(io::steady_now_ns(), [&] {
         io::PointTimeLayout layout;
         const bool ok =
             io::decode_pointcloud2(msg, config_.preprocess, topics_.lidar, &scan_, &diag_,
@@ -109,11 +110,12 @@ std::string DdsInput::point_time_note(std::uint64_t* seen) const {
 }
 
 void DdsInput::on_livox(const io::LivoxCustomMsg& msg) {
-    take_scan([&] { return io::decode_livox(msg, topics_.lidar, &scan_, &diag_); });
+    take_scan(io::steady_now_ns(),
+              [&] { return io::decode_livox(msg, topics_.lidar, &scan_, &diag_); });
 }
 
 template <class Decode>
-void DdsInput::take_scan(Decode&& decode) {
+void DdsInput::take_scan(std::int64_t received_ns, Decode&& decode) {
     bool ok = false;
     {
         std::lock_guard<std::mutex> lock(diag_mutex_);
@@ -125,7 +127,7 @@ void DdsInput::take_scan(Decode&& decode) {
         nonfinite_counted_ = nonfinite;
     }
     if (ok) {
-        deliver_scan(topics_.lidar);
+        deliver_scan(topics_.lidar, received_ns);
     } else {
         refuse_scan();
     }
@@ -135,7 +137,7 @@ void DdsInput::refuse_imu() { pipeline_->count_input_rejected(1, 0); }
 
 void DdsInput::refuse_scan() { pipeline_->count_input_rejected(0, 1); }
 
-void DdsInput::deliver_scan(const std::string& topic) {
+void DdsInput::deliver_scan(const std::string& topic, std::int64_t received_ns) {
     scan_.start_stamp_s += config_.common.time_offset_lidar_to_imu_s;
     {
         std::lock_guard<std::mutex> lock(diag_mutex_);
@@ -149,7 +151,7 @@ void DdsInput::deliver_scan(const std::string& topic) {
         }
         last_scan_stamp_s_ = stamp_s;
     }
-    pipeline_->push_scan(scan_);
+    pipeline_->push_scan(scan_, received_ns);
 }
 
 io::Diagnostics DdsInput::diagnostics() const {

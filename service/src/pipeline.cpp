@@ -169,8 +169,9 @@ bool Pipeline::push_imu(const core::ImuSample& imu) {
     return true;
 }
 
-bool Pipeline::push_scan(const core::Scan& raw) {
-    const std::int64_t arrival = steady_now_ns();
+bool Pipeline::push_scan(const core::Scan& raw, std::int64_t received_ns) {
+    const std::int64_t decoded = steady_now_ns();
+    const std::int64_t arrival = received_ns > 0 ? received_ns : decoded;
     return push_scan_slot(raw.points.size(), max_raw_points_, [&](ScanRecord& slot) {
         const auto t0 = Clock::now();
         const io::PreprocessStats st = preprocessor_.run(raw, &slot.scan);
@@ -178,6 +179,7 @@ bool Pipeline::push_scan(const core::Scan& raw) {
         slot.facts.points_nonfinite = st.nonfinite;
         slot.facts.pre_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
         slot.facts.arrival_ns = arrival;
+        slot.facts.decoded_ns = decoded;
         slot.facts.queued_ns = steady_now_ns();
     });
 }

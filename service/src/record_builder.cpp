@@ -26,6 +26,7 @@ const OutputRecord& RecordBuilder::result(const AnyEstimator& est,
     o.pre_ms = outcome.facts.pre_ms;
     o.points_raw = outcome.facts.points_raw;
     o.scan_arrival_ns = outcome.facts.arrival_ns;
+    o.scan_decoded_ns = outcome.facts.decoded_ns;
     o.scan_queued_ns = outcome.facts.queued_ns;
     o.scan_popped_ns = outcome.facts.popped_ns;
     o.done_ns = io::steady_now_ns();
@@ -48,7 +49,7 @@ const OutputRecord& RecordBuilder::heartbeat(const AnyEstimator& est,
     o.core_ms = 0.0;
     o.pre_ms = 0.0;
     o.points_raw = 0;
-    o.scan_arrival_ns = o.scan_queued_ns = o.scan_popped_ns = 0;
+    o.scan_arrival_ns = o.scan_decoded_ns = o.scan_queued_ns = o.scan_popped_ns = 0;
     o.done_ns = io::steady_now_ns();
     o.scan_index = beat.scans_processed;
     return o;

@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -38,6 +39,48 @@ int run(const std::string& cmd) {
     return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
 
+// service.timing_path's CSV (bench/scripts/latency.sh reads it): one line per pose, and every
+// scan's stage times in pipeline order, with a decoding stage of its own on the reader thread.
+void expect_stages_in_order(const std::string& csv, std::size_t poses) {
+    std::stringstream ss(csv);
+    std::string line;
+    ASSERT_TRUE(std::getline(ss, line));
+    std::vector<std::string> names;
+    {
+        std::stringstream hs(line);
+        for (std::string name; std::getline(hs, name, ',');) names.push_back(name);
+    }
+    const std::vector<std::string> order = {"arrival_ns", "decoded_ns", "queued_ns", "popped_ns",
+                                            "done_ns",    "publish_ns", "sent_ns"};
+    std::vector<std::size_t> column;
+    for (const std::string& name : order) {
+        const auto it = std::find(names.begin(), names.end(), name);
+        ASSERT_NE(it, names.end()) << name << " missing in " << line;
+        column.push_back(static_cast<std::size_t>(it - names.begin()));
+    }
+    std::size_t rows = 0;
+    while (std::getline(ss, line)) {
+        std::vector<std::string> cells;
+        std::stringstream ls(line);
+        for (std::string cell; std::getline(ls, cell, ',');) cells.push_back(cell);
+        ASSERT_EQ(cells.size(), names.size()) << line;
+        ++rows;
+        long long previous = 0;
+        for (std::size_t i = 0; i < order.size(); ++i) {
+            const long long t = std::stoll(cells[column[i]]);
+            // Decoding a cloud of thousands of points takes microseconds: strictly later.
+            if (order[i] == "decoded_ns") {
+                EXPECT_GT(t, previous) << order[i] << ": " << line;
+            } else {
+                EXPECT_GE(t, previous) << order[i] << ": " << line;
+            }
+            EXPECT_GT(t, 0) << order[i] << ": " << line;
+            previous = t;
+        }
+    }
+    EXPECT_EQ(rows, poses);
+}
+
 // plumb sim -> plumb replay and plumb play -> plumbd over DDS, both with `modifiers`; the live
 // TUM file must equal replay's trajectory.tum line for line. Returns plumbd's log.
 std::string expect_live_equals_replay(const std::string& name, const std::string& modifiers,
@@ -52,6 +95,7 @@ std::string expect_live_equals_replay(const std::string& name, const std::string
     EXPECT_EQ(run(plumb + " sim --duration-s 8 --seed 3 --out " + bag + " > " + dir + "/sim.log"),
               0);
     const std::string live_tum = dir + "/live.tum";
+    const std::string timing_csv = dir + "/timing.csv";
     const std::string cfg = dir + "/plumbd.yaml";
     {
         std::ofstream out(cfg);
@@ -61,7 +105,7 @@ std::string expect_live_equals_replay(const std::string& name, const std::string
             << "\n"
             // Reliable inputs: equality with replay needs every sample (README, QoS).
             << "    input_best_effort: false\n"
-            << "service:\n    trajectory_path: " << live_tum
+            << "service:\n    trajectory_path: " << live_tum << "\n    timing_path: " << timing_csv
             << "\n    status_period_s: 0\n"
             // Margins for a loaded test machine: the equality holds only when nothing is
             // dropped, so let the estimator fall 1.6 s behind before a scan is lost.
@@ -109,6 +153,7 @@ std::string expect_live_equals_replay(const std::string& name, const std::string
         }
     }
     EXPECT_EQ(differ, 0U);
+    expect_stages_in_order(slurp(timing_csv), live.size());
     if (!::testing::Test::HasFailure()) std::filesystem::remove_all(dir);
     return log;
 }

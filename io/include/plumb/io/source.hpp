@@ -28,7 +28,8 @@ struct ScanPrepFacts {
     std::size_t points_raw = 0;        // points of the decoded scan
     std::size_t points_nonfinite = 0;  // removed as not finite
     double pre_ms = 0.0;               // wall time of the preprocessing
-    std::int64_t arrival_ns = 0;       // the reader received the raw cloud
+    std::int64_t arrival_ns = 0;       // the reader received the raw cloud (before decoding)
+    std::int64_t decoded_ns = 0;       // the reader had decoded it into points
     std::int64_t queued_ns = 0;        // the preprocessed scan entered its ring
     std::int64_t popped_ns = 0;        // the estimator thread took it
 };

@@ -43,10 +43,11 @@ class DdsInput {
     void on_imu(const io::ImuMsg& msg);
     void on_cloud(const io::PointCloud2Msg& msg);
     void on_livox(const io::LivoxCustomMsg& msg);
-    // Decodes under the diagnostics lock and delivers or refuses the scan (both cloud types).
+    // Decodes under the diagnostics lock and delivers or refuses the scan (both cloud types);
+    // `received_ns`: when the reader's callback got the message (the latency breakdown).
     template <class Decode>
-    void take_scan(Decode&& decode);
-    void deliver_scan(const std::string& topic);
+    void take_scan(std::int64_t received_ns, Decode&& decode);
+    void deliver_scan(const std::string& topic, std::int64_t received_ns);
     // Counts a refusal forward into the pipeline (Health's imu_rejected / scans_rejected): an
     // IMU sample with non-finite values or a stamp not increasing; a cloud refused whole
     // (layout, point_step, missing fields, wrong field type, over capacity, time not

@@ -104,8 +104,10 @@ class Pipeline final : private DriverSink {
 
     // Reader side. push_imu: false when the IMU ring is full (counted). push_scan preprocesses
     // on the calling thread straight into a ring slot; false when dropped (counted).
+    // `received_ns` is when the reader got the message `raw` was decoded from (steady clock);
+    // 0: now, for a caller that has no decoding stage of its own.
     bool push_imu(const core::ImuSample& imu);
-    bool push_scan(const core::Scan& raw);
+    bool push_scan(const core::Scan& raw, std::int64_t received_ns = 0);
     // A scan some other stage already preprocessed (same rules; copied into a reserved slot,
     // so this allocates nothing).
     bool push_preprocessed(const core::Scan& down, const ScanFacts& facts);

@@ -60,9 +60,10 @@ struct OutputRecord {
     double pre_ms = 0.0;
     std::size_t points_raw = 0;
     // Stage times on the steady clock (the latency breakdown): reader receipt of the raw cloud,
-    // preprocessed scan in its ring, scan handed to the estimator, IMU covering the scan end
-    // handed in (the last event before the result), estimator finished.
+    // cloud decoded, preprocessed scan in its ring, scan handed to the estimator, IMU covering
+    // the scan end handed in (the last event before the result), estimator finished.
     std::int64_t scan_arrival_ns = 0;
+    std::int64_t scan_decoded_ns = 0;
     std::int64_t scan_queued_ns = 0;
     std::int64_t scan_popped_ns = 0;
     std::int64_t trigger_ns = 0;

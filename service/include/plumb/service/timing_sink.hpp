@@ -15,7 +15,8 @@ class TimingSink final : public FileSink {
   public:
     // Columns, all times steady-clock ns except stamp_ns (scan end, sensor clock):
     //   scan_index, stamp_ns, status, core_ms, pre_ms, points_raw,
-    //   arrival_ns  reader thread received the raw cloud
+    //   arrival_ns  reader thread received the raw cloud (its DDS callback ran)
+    //   decoded_ns  the cloud was decoded into points (preprocessing starts)
     //   queued_ns   preprocessed scan entered the scan ring
     //   popped_ns   estimator thread took the scan
     //   trigger_arrival_ns  reader received the event that let the scan be processed (usually
