@@ -122,6 +122,8 @@ for name in names:
                               "done -> publisher takes it",
                               "publisher -> DDS writes returned"]}
     for r in rows:
+        # A plumbd older than the decoded_ns column stamped its receipt after decoding.
+        r.setdefault("decoded_ns", r["arrival_ns"])
         end = t0 + (int(r["stamp_ns"]) - b0) / rate
         g = {k: int(r[k]) for k in ["arrival_ns", "decoded_ns", "queued_ns", "popped_ns",
                                     "trigger_arrival_ns", "trigger_ns", "done_ns", "publish_ns",
