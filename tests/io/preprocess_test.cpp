@@ -4,12 +4,17 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <limits>
 #include <random>
 #include <set>
+#include <string>
 #include <tuple>
 
+#include "../../io/src/common/voxel_downsample.hpp"  // private to io/: both grids, side by side
+#include "common/counting_new.hpp"
 #include "support/io_test_source.hpp"
 
 namespace plumb::io {
@@ -342,6 +347,212 @@ TEST(PreprocessSource, GivesThePreprocessorsOutputAndItsFacts) {
     EXPECT_EQ(imu, 3);
     EXPECT_EQ(st.nonfinite, 1U);
     EXPECT_LT(expected.points.size(), 2500U);  // decimated and downsampled
+}
+
+// ---- plumb's voxel grid against PCL's VoxelGrid (preprocess.voxel_impl) ----
+
+// Both downsamplers on the same cloud: same points, same order, same bits, same passes.
+void expect_grids_agree(const std::vector<core::LidarPoint>& cloud, float leaf_m,
+                        const std::string& what) {
+    detail::VoxelDownsampler plumb_grid(cloud.size());
+    detail::PclVoxelDownsampler pcl_grid(cloud.size());
+    std::vector<core::LidarPoint> ours;
+    std::vector<core::LidarPoint> pcl;
+    plumb_grid.run(cloud, leaf_m, &ours);
+    pcl_grid.run(cloud, leaf_m, &pcl);
+    ASSERT_EQ(ours.size(), pcl.size()) << what;
+    EXPECT_EQ(plumb_grid.last_passes(), pcl_grid.last_passes()) << what;
+    for (std::size_t i = 0; i < ours.size(); ++i) {
+        if (std::memcmp(&ours[i], &pcl[i], sizeof(core::LidarPoint)) != 0) {
+            ADD_FAILURE() << what << ": point " << i << " of " << ours.size() << " differs: plumb ("
+                          << ours[i].x_m << ", " << ours[i].y_m << ", " << ours[i].z_m << ", "
+                          << ours[i].intensity << ", " << ours[i].time_s << ") pcl (" << pcl[i].x_m
+                          << ", " << pcl[i].y_m << ", " << pcl[i].z_m << ", " << pcl[i].intensity
+                          << ", " << pcl[i].time_s << ")";
+            return;
+        }
+    }
+}
+
+// Points clustered in a few leaves, so that a leaf holds hundreds and the order inside it (which
+// decides the float sums) matters; some exactly on leaf boundaries, some duplicated.
+std::vector<core::LidarPoint> clustered_cloud(std::size_t n, float leaf_m, float centre_m,
+                                              std::uint32_t seed) {
+    std::mt19937 rng(seed);
+    std::uniform_int_distribution<int> cell(-3, 3);
+    std::uniform_real_distribution<float> in_leaf(0.0F, 1.0F);
+    std::uniform_real_distribution<float> t(0.0F, 0.1F);
+    std::uniform_real_distribution<float> inten(0.0F, 255.0F);
+    std::vector<core::LidarPoint> out;
+    const int base = static_cast<int>(std::floor(centre_m / leaf_m));
+    while (out.size() < n) {
+        const float fx = in_leaf(rng);
+        core::LidarPoint p =
+            make_point(static_cast<float>(base + cell(rng)) * leaf_m + fx * leaf_m,
+                       static_cast<float>(cell(rng)) * leaf_m + in_leaf(rng) * leaf_m,
+                       -static_cast<float>(cell(rng)) * leaf_m, t(rng), inten(rng));
+        if (out.size() % 7 == 0) p.x_m = static_cast<float>(base + cell(rng)) * leaf_m;  // boundary
+        out.push_back(p);
+        if (out.size() % 5 == 0) out.push_back(p);  // an exact duplicate
+    }
+    out.resize(n);
+    return out;
+}
+
+// A spinning 16-ring sensor in a box room with a floor: dense near, sparse far, times by azimuth.
+std::vector<core::LidarPoint> ring_scan(float room_half_m, float sensor_z_m, float yaw0_rad) {
+    std::vector<core::LidarPoint> out;
+    constexpr int kAzimuths = 1800;
+    constexpr float kPi = 3.14159265F;
+    for (int a = 0; a < kAzimuths; ++a) {
+        const float az = yaw0_rad + 2.0F * kPi * static_cast<float>(a) / kAzimuths;
+        for (int ring = 0; ring < 16; ++ring) {
+            const float el = (-15.0F + 2.0F * static_cast<float>(ring)) * kPi / 180.0F;
+            const float dx = std::cos(el) * std::cos(az);
+            const float dy = std::cos(el) * std::sin(az);
+            const float dz = std::sin(el);
+            float r = std::numeric_limits<float>::max();
+            if (dx != 0.0F) r = std::min(r, room_half_m / std::abs(dx));
+            if (dy != 0.0F) r = std::min(r, room_half_m / std::abs(dy));
+            if (dz < 0.0F) r = std::min(r, sensor_z_m / -dz);
+            out.push_back(make_point(
+                r * dx, r * dy, sensor_z_m + r * dz, 0.1F * static_cast<float>(a) / kAzimuths,
+                static_cast<float>((a * 7 + ring * 13) % 256), static_cast<std::uint16_t>(ring)));
+        }
+    }
+    return out;
+}
+
+TEST(VoxelGrid, MatchesPclBitForBitOnRandomClouds) {
+    // Sizes around integer_sort's switch from pdqsort (1000), leaves from 5 cm to 2 m, boxes
+    // from 1 m to 400 m, centred at the origin and far on the negative side.
+    std::uint32_t seed = 100;
+    for (const std::size_t n : {1U, 2U, 17U, 999U, 1000U, 1001U, 6000U, 25000U}) {
+        for (const float leaf : {0.05F, 0.1F, 0.37F, 0.5F, 2.0F}) {
+            for (const float half : {1.0F, 30.0F, 200.0F}) {
+                for (const float offset : {0.0F, -731.3F}) {
+                    core::Scan s = random_scan(n, half, ++seed);
+                    for (auto& p : s.points) {
+                        p.x_m += offset;
+                        p.z_m -= 0.5F * offset;
+                    }
+                    expect_grids_agree(s.points, leaf,
+                                       "random n " + std::to_string(n) + " leaf " +
+                                           std::to_string(leaf) + " half " + std::to_string(half) +
+                                           " offset " + std::to_string(offset));
+                }
+            }
+        }
+    }
+}
+
+TEST(VoxelGrid, MatchesPclBitForBitWithManyPointsPerLeaf) {
+    std::uint32_t seed = 200;
+    for (const std::size_t n : {500U, 3000U, 40000U}) {
+        for (const float leaf : {0.1F, 0.5F, 1.0F}) {
+            for (const float centre : {0.0F, -55.5F, 1234.0F}) {
+                expect_grids_agree(clustered_cloud(n, leaf, centre, ++seed), leaf,
+                                   "clustered n " + std::to_string(n) + " leaf " +
+                                       std::to_string(leaf) + " centre " + std::to_string(centre));
+            }
+        }
+    }
+}
+
+TEST(VoxelGrid, MatchesPclBitForBitOnRingScans) {
+    for (const float leaf : {0.2F, 0.5F, 1.0F}) {
+        for (const float room : {4.0F, 25.0F, 90.0F}) {
+            expect_grids_agree(
+                ring_scan(room, 1.7F, 0.3F), leaf,
+                "ring scan room " + std::to_string(room) + " leaf " + std::to_string(leaf));
+        }
+    }
+}
+
+TEST(VoxelGrid, MatchesPclBitForBitOnExtentsThatNeedBlocks) {
+    // +-50 km at 1 cm, and +-90 m at 1 mm: beyond a 32-bit leaf index, so both cut blocks.
+    std::mt19937 rng(5);
+    for (const auto& [half, leaf] : {std::pair<float, float>{5e4F, 0.01F}, {90.0F, 0.001F}}) {
+        core::Scan s = random_scan(3000, half, 300);
+        // Pairs and clusters inside one leaf, so blocks hold leaves with several points.
+        const std::size_t originals = s.points.size();
+        for (std::size_t i = 0; i < originals; i += 3) {
+            core::LidarPoint p = s.points[i];
+            p.x_m = std::nextafter(p.x_m, 0.0F);
+            p.time_s = 0.5F * p.time_s;
+            s.points.push_back(p);
+            s.points.push_back(s.points[i]);
+        }
+        std::shuffle(s.points.begin(), s.points.end(), rng);
+        detail::VoxelDownsampler grid(s.points.size());
+        std::vector<core::LidarPoint> out;
+        grid.run(s.points, leaf, &out);
+        EXPECT_GT(grid.last_passes(), 1U);
+        expect_grids_agree(s.points, leaf, "blocks half " + std::to_string(half));
+    }
+}
+
+// KITTI HDL-64E frames (../shared/testdata/real/kitti00) through the whole preprocessor with
+// each grid: the same bytes and the same counts. Time is taken from the azimuth as a spinning
+// sensor's would be.
+TEST(VoxelGrid, PreprocessorOutputIsTheSameWithEitherGridOnKittiScans) {
+    const std::string dir = std::string(PLUMB_SHARED_TESTDATA) + "/real/kitti00";
+    if (!std::ifstream(dir + "/000000.bin").good()) {
+        GTEST_SKIP() << "no " << dir << "/000000.bin (real KITTI scans, ../shared/testdata)";
+    }
+    PreprocessConfig cfg = plain_config();
+    cfg.blind_m = 2.5;
+    cfg.point_filter_num = 2;
+    cfg.filter_size_surf_m = 0.5;
+    PreprocessConfig cfg_pcl = cfg;
+    cfg_pcl.voxel_impl = "pcl";
+    for (int frame = 0; frame < 6; frame += 5) {
+        char name[32];
+        std::snprintf(name, sizeof(name), "/%06d.bin", frame);
+        std::ifstream in(dir + name, std::ios::binary);
+        core::Scan scan;
+        scan.start_stamp_s = 100.0;
+        scan.duration_s = 0.1;
+        float xyzi[4];
+        while (in.read(reinterpret_cast<char*>(xyzi), sizeof(xyzi))) {
+            const float az = std::atan2(xyzi[1], xyzi[0]);
+            scan.points.push_back(
+                make_point(xyzi[0], xyzi[1], xyzi[2], 0.05F + 0.05F * az / 3.14159265F, xyzi[3]));
+        }
+        ASSERT_GT(scan.points.size(), 100000U) << dir + name;
+        for (const float leaf : {0.5F, 0.2F}) {
+            cfg.filter_size_surf_m = cfg_pcl.filter_size_surf_m = leaf;
+            Preprocessor ours(cfg, 200000);
+            Preprocessor pcl(cfg_pcl, 200000);
+            core::Scan out_ours;
+            core::Scan out_pcl;
+            const PreprocessStats a = ours.run(scan, &out_ours);
+            const PreprocessStats b = pcl.run(scan, &out_pcl);
+            EXPECT_EQ(a.points_kept, b.points_kept);
+            EXPECT_EQ(a.blind, b.blind);
+            EXPECT_EQ(a.points_down, b.points_down);
+            EXPECT_GT(a.points_down, 5000U);
+            EXPECT_TRUE(same_bits(out_ours, out_pcl)) << name << " leaf " << leaf;
+            expect_grids_agree(scan.points, leaf, std::string("kitti") + name);
+        }
+    }
+}
+
+TEST(VoxelGrid, PreprocessingAllocatesNothingAfterWarmUp) {
+    PreprocessConfig cfg = plain_config();
+    cfg.filter_size_surf_m = 0.5;
+    cfg.point_filter_num = 2;
+    Preprocessor pre(cfg, 40000);
+    std::vector<core::Scan> scans;
+    for (std::uint32_t k = 0; k < 6; ++k) scans.push_back(random_scan(30000, 40.0F, 40 + k));
+    core::Scan out;
+    out.points.reserve(40000);
+    pre.run(scans[0], &out);  // warm-up: integer_sort's bin cache finds its size
+    const std::size_t before = test_support::g_allocations.load();
+    std::size_t down = 0;
+    for (const core::Scan& s : scans) down += pre.run(s, &out).points_down;
+    EXPECT_EQ(test_support::g_allocations.load(), before);
+    EXPECT_GT(down, 6U * 5000U);  // the scans did go through the grid
 }
 
 }  // namespace

@@ -35,7 +35,10 @@ Preprocessor::Preprocessor(const PreprocessConfig& cfg, std::size_t max_points)
       max_points_(max_points),
       det_range_m_(std::isfinite(cfg.det_range_m) ? std::min(cfg.det_range_m, kMaxRangeM)
                                                   : kMaxRangeM),
-      voxel_(std::make_unique<detail::VoxelDownsampler>(max_points)) {
+      voxel_(cfg.voxel_impl == "pcl" ? nullptr
+                                     : std::make_unique<detail::VoxelDownsampler>(max_points)),
+      pcl_voxel_(cfg.voxel_impl == "pcl" ? std::make_unique<detail::PclVoxelDownsampler>(max_points)
+                                         : nullptr) {
     if (cfg.filter_size_surf_m > 0.0) {
         leaf_m_ = std::max(cfg.filter_size_surf_m, det_range_m_ / kMaxLeavesPerRange);
     }
@@ -55,7 +58,9 @@ PreprocessStats Preprocessor::run(const core::Scan& in, core::Scan* out) {
                                   ? static_cast<std::size_t>(cfg_.point_filter_num)
                                   : std::size_t{1};
     kept_.clear();
-    for (std::size_t i = 0; i < in.points.size(); ++i) {
+    // `phase` is i % every, counted instead of divided.
+    std::size_t phase = 0;
+    for (std::size_t i = 0; i < in.points.size(); ++i, phase = phase + 1 == every ? 0 : phase + 1) {
         const core::LidarPoint& p = in.points[i];
         // Every point is classified, so the counts describe the whole scan, not the sample.
         if (!finite_point(p)) {
@@ -73,7 +78,7 @@ PreprocessStats Preprocessor::run(const core::Scan& in, core::Scan* out) {
             continue;
         }
         // FAST-LIO2 decimates on the raw point index (i % point_filter_num == 0).
-        if (i % every != 0) continue;
+        if (phase != 0) continue;
         if (kept_.size() >= max_points_) {
             ++stats.over_capacity;
             continue;
@@ -88,7 +93,11 @@ PreprocessStats Preprocessor::run(const core::Scan& in, core::Scan* out) {
     out->has_point_time = in.has_point_time;
     out->points.reserve(max_points_);
     if (leaf_m_ > 0.0) {
-        voxel_->run(kept_, static_cast<float>(leaf_m_), &out->points);
+        if (voxel_ != nullptr) {
+            voxel_->run(kept_, static_cast<float>(leaf_m_), &out->points);
+        } else {
+            pcl_voxel_->run(kept_, static_cast<float>(leaf_m_), &out->points);
+        }
     } else {
         out->points.assign(kept_.begin(), kept_.end());
     }

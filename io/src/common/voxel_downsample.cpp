@@ -1,33 +1,31 @@
-// The one translation unit that includes PCL (io/CMakeLists.txt keeps its headers private).
-// Time rides in PointXYZINormal::curvature as in FAST-LIO2, so VoxelGrid's all-fields centroid
-// averages it with x, y, z and intensity.
+// plumb's input voxel grid (preprocess.voxel_impl: plumb, the default): PCL 1.13's
+// VoxelGrid::applyFilter with DownsampleAllData, step by step on core::LidarPoint, so that the
+// output has the same bits without PCL's two conversion copies and per-call allocations.
+// tests/io/voxel_downsample_test.cpp compares the two byte for byte.
 #include "voxel_downsample.hpp"
 
-#include <pcl/filters/voxel_grid.h>
-#include <pcl/point_cloud.h>
-#include <pcl/point_types.h>
-
 #include <algorithm>
+#include <boost/sort/pdqsort/pdqsort.hpp>
+#include <boost/sort/spreadsort/integer_sort.hpp>
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <utility>
 
 namespace plumb::io::detail {
 namespace {
 
-using PclPoint = pcl::PointXYZINormal;
-
-// Leaves per block edge when the extent is too large for one pass: PCL counts
-// (extent / leaf + 1) per axis, so a block spans at most ~1026 leaves and 1026^3 < 2^31.
+// Leaves per block edge when the extent is too large for one pass: a block spans at most ~1026
+// leaves per axis and 1026^3 < 2^31 (PclVoxelDownsampler's rule, so both cut the same blocks).
 constexpr std::int64_t kBlockLeaves = 1024;
-// One pass is used while PCL's leaf count stays below this (half of int32 max, for the float
-// rounding of PCL's own extent computation).
+// One pass is used while the leaf count stays below this (half of int32 max, for the float
+// rounding of the extent computation).
 constexpr std::int64_t kMaxLeavesOnePass = std::numeric_limits<std::int32_t>::max() / 2;
 // Block coordinates are packed into 21 bits each.
 constexpr std::int64_t kBlockBias = std::int64_t{1} << 20;
+// integer_sort's bin cache: at most 2^12 bins per level and three levels for 32-bit keys.
+constexpr std::size_t kBinCacheReserve = std::size_t{1} << 14;
 
-// The leaf index exactly as PCL computes it (float product, then floor).
+// The leaf index as PCL computes it (float product, then floor).
 std::int64_t leaf_index(float coord, float inverse_leaf) {
     return static_cast<std::int64_t>(std::floor(coord * inverse_leaf));
 }
@@ -37,70 +35,158 @@ std::int64_t floor_div(std::int64_t a, std::int64_t b) {
     return (a % b != 0 && (a < 0) != (b < 0)) ? q - 1 : q;
 }
 
-}  // namespace
-
-struct VoxelDownsampler::Impl {
-    pcl::PointCloud<PclPoint>::Ptr cloud_in{new pcl::PointCloud<PclPoint>};
-    pcl::PointCloud<PclPoint> cloud_out;
-    pcl::PointCloud<PclPoint> block_out;
-    pcl::IndicesPtr indices{new pcl::Indices};
-    std::vector<std::pair<std::int64_t, int>> keyed;  // (block key, point index)
-    pcl::VoxelGrid<PclPoint> grid;
-
-    explicit Impl(std::size_t max_points) {
-        cloud_in->reserve(max_points);
-        cloud_out.reserve(max_points);
-        block_out.reserve(max_points);
-        indices->reserve(max_points);
-        keyed.reserve(max_points);
-        grid.setDownsampleAllData(true);  // centroid of every field, time (curvature) included
-        grid.setMinimumPointsNumberPerVoxel(0);
-    }
-
-    void filter_indices(pcl::PointCloud<PclPoint>* out) {
-        grid.setInputCloud(cloud_in);
-        grid.setIndices(indices);
-        grid.filter(*out);
+// PCL's right shift functor for integer_sort.
+struct LeafShift {
+    std::uint32_t operator()(const VoxelDownsampler::Entry& e, unsigned offset) const {
+        return e.leaf >> offset;
     }
 };
 
-VoxelDownsampler::VoxelDownsampler(std::size_t max_points)
-    : impl_(std::make_unique<Impl>(max_points)) {}
+core::LidarPoint without_ring(const core::LidarPoint& p) {
+    core::LidarPoint q;
+    q.x_m = p.x_m;
+    q.y_m = p.y_m;
+    q.z_m = p.z_m;
+    q.intensity = p.intensity;
+    q.time_s = p.time_s;
+    return q;
+}
 
-VoxelDownsampler::~VoxelDownsampler() = default;
+}  // namespace
+
+VoxelDownsampler::VoxelDownsampler(std::size_t max_points) {
+    entries_.reserve(max_points);
+    bin_cache_.reserve(kBinCacheReserve);
+    keyed_.reserve(max_points);
+    block_.reserve(max_points);
+}
+
+// boost::sort::spreadsort::integer_sort(first, last, shift) as PCL calls it, with the bin cache
+// kept in a member (integer_sort allocates a fresh one per call): pdqsort below its minimum
+// size, otherwise the same recursion with the same parameters, hence the same permutation.
+void VoxelDownsampler::sort_entries() {
+    namespace ss = boost::sort::spreadsort;
+    Entry* first = entries_.data();
+    Entry* last = first + entries_.size();
+    if (last - first < ss::detail::min_sort_size) {
+        boost::sort::pdqsort(first, last);
+        return;
+    }
+    std::size_t bin_sizes[1 << ss::detail::max_finishing_splits];
+    bin_cache_.clear();
+    ss::detail::spreadsort_rec<
+        Entry*, std::uint32_t, LeafShift, std::size_t, ss::detail::int_log_mean_bin_size,
+        ss::detail::int_log_min_split_count, ss::detail::int_log_finishing_count>(
+        first, last, bin_cache_, 0, bin_sizes, LeafShift{});
+}
+
+void VoxelDownsampler::pass(const std::vector<core::LidarPoint>& in, const std::uint32_t* subset,
+                            std::size_t n, float leaf_m, std::vector<core::LidarPoint>* out) {
+    const auto point = [&](std::size_t k) -> const core::LidarPoint& {
+        return in[subset == nullptr ? k : subset[k]];
+    };
+    // inverse_leaf_size_ = 1 / leaf_size_ in float, as VoxelGrid::setLeafSize.
+    const float inv = 1.0F / leaf_m;
+    // getMinMax3D over the pass's points (dense cloud).
+    float min_p[3] = {std::numeric_limits<float>::max(), std::numeric_limits<float>::max(),
+                      std::numeric_limits<float>::max()};
+    float max_p[3] = {std::numeric_limits<float>::lowest(), std::numeric_limits<float>::lowest(),
+                      std::numeric_limits<float>::lowest()};
+    for (std::size_t k = 0; k < n; ++k) {
+        const core::LidarPoint& p = point(k);
+        min_p[0] = std::min(min_p[0], p.x_m);
+        min_p[1] = std::min(min_p[1], p.y_m);
+        min_p[2] = std::min(min_p[2], p.z_m);
+        max_p[0] = std::max(max_p[0], p.x_m);
+        max_p[1] = std::max(max_p[1], p.y_m);
+        max_p[2] = std::max(max_p[2], p.z_m);
+    }
+    // PCL's overflow guard: it then returns the whole input cloud unfiltered. The callers keep
+    // every pass far below it; it is here so that the two stay the same in every case.
+    const std::int64_t dx = static_cast<std::int64_t>((max_p[0] - min_p[0]) * inv) + 1;
+    const std::int64_t dy = static_cast<std::int64_t>((max_p[1] - min_p[1]) * inv) + 1;
+    const std::int64_t dz = static_cast<std::int64_t>((max_p[2] - min_p[2]) * inv) + 1;
+    if (dx * dy * dz > static_cast<std::int64_t>(std::numeric_limits<std::int32_t>::max())) {
+        for (const core::LidarPoint& p : in) out->push_back(without_ring(p));
+        return;
+    }
+    const int min_b[3] = {static_cast<int>(std::floor(min_p[0] * inv)),
+                          static_cast<int>(std::floor(min_p[1] * inv)),
+                          static_cast<int>(std::floor(min_p[2] * inv))};
+    const int max_b[3] = {static_cast<int>(std::floor(max_p[0] * inv)),
+                          static_cast<int>(std::floor(max_p[1] * inv)),
+                          static_cast<int>(std::floor(max_p[2] * inv))};
+    const int div_b0 = max_b[0] - min_b[0] + 1;
+    const int div_b1 = max_b[1] - min_b[1] + 1;
+    // divb_mul_ = (1, div_b0, div_b0 * div_b1); the index is summed in wrapping 32-bit
+    // arithmetic, which has the bits of PCL's int sum.
+    const std::uint32_t mul1 = static_cast<std::uint32_t>(div_b0);
+    const std::uint32_t mul2 = static_cast<std::uint32_t>(div_b0 * div_b1);
+    const float min_bf[3] = {static_cast<float>(min_b[0]), static_cast<float>(min_b[1]),
+                             static_cast<float>(min_b[2])};
+
+    entries_.clear();
+    for (std::size_t k = 0; k < n; ++k) {
+        const core::LidarPoint& p = point(k);
+        // (int)(floor(coord * inverse_leaf) - (float)min_b): PCL subtracts in float.
+        const int ijk0 = static_cast<int>(std::floor(p.x_m * inv) - min_bf[0]);
+        const int ijk1 = static_cast<int>(std::floor(p.y_m * inv) - min_bf[1]);
+        const int ijk2 = static_cast<int>(std::floor(p.z_m * inv) - min_bf[2]);
+        const std::uint32_t leaf = static_cast<std::uint32_t>(ijk0) +
+                                   static_cast<std::uint32_t>(ijk1) * mul1 +
+                                   static_cast<std::uint32_t>(ijk2) * mul2;
+        entries_.push_back({leaf, static_cast<std::uint32_t>(subset == nullptr ? k : subset[k])});
+    }
+    sort_entries();
+
+    // One centroid per run of equal leaves: CentroidPoint's accumulators, float sums in the
+    // sorted order divided by the count as float.
+    std::size_t begin = 0;
+    while (begin < entries_.size()) {
+        const std::uint32_t leaf = entries_[begin].leaf;
+        float sx = 0.0F;
+        float sy = 0.0F;
+        float sz = 0.0F;
+        float si = 0.0F;
+        float st = 0.0F;
+        std::size_t end = begin;
+        for (; end < entries_.size() && entries_[end].leaf == leaf; ++end) {
+            const core::LidarPoint& p = in[entries_[end].point];
+            sx += p.x_m;
+            sy += p.y_m;
+            sz += p.z_m;
+            si += p.intensity;
+            st += p.time_s;
+        }
+        const float count = static_cast<float>(end - begin);
+        core::LidarPoint c;
+        c.x_m = sx / count;
+        c.y_m = sy / count;
+        c.z_m = sz / count;
+        c.intensity = si / count;
+        c.time_s = st / count;
+        out->push_back(c);
+        begin = end;
+    }
+}
 
 void VoxelDownsampler::run(const std::vector<core::LidarPoint>& in, float leaf_m,
                            std::vector<core::LidarPoint>* out) {
-    Impl& m = *impl_;
     out->clear();
     last_passes_ = 0;
     if (in.empty()) return;
-
-    m.cloud_in->clear();
-    for (const core::LidarPoint& p : in) {
-        PclPoint q;
-        q.x = p.x_m;
-        q.y = p.y_m;
-        q.z = p.z_m;
-        q.intensity = p.intensity;
-        q.normal_x = q.normal_y = q.normal_z = 0.0F;
-        q.curvature = p.time_s;
-        m.cloud_in->push_back(q);
-    }
-    m.cloud_in->is_dense = true;  // the caller removed non-finite points
-    m.grid.setLeafSize(leaf_m, leaf_m, leaf_m);
     const float inverse_leaf = 1.0F / leaf_m;
 
-    // Extent in leaves, as PCL will count it (plus one for rounding).
+    // Extent in leaves, plus one for rounding: the one-pass test of PclVoxelDownsampler.
     std::int64_t lo[3] = {std::numeric_limits<std::int64_t>::max(),
                           std::numeric_limits<std::int64_t>::max(),
                           std::numeric_limits<std::int64_t>::max()};
     std::int64_t hi[3] = {std::numeric_limits<std::int64_t>::min(),
                           std::numeric_limits<std::int64_t>::min(),
                           std::numeric_limits<std::int64_t>::min()};
-    for (const PclPoint& q : m.cloud_in->points) {
-        const std::int64_t v[3] = {leaf_index(q.x, inverse_leaf), leaf_index(q.y, inverse_leaf),
-                                   leaf_index(q.z, inverse_leaf)};
+    for (const core::LidarPoint& p : in) {
+        const std::int64_t v[3] = {leaf_index(p.x_m, inverse_leaf), leaf_index(p.y_m, inverse_leaf),
+                                   leaf_index(p.z_m, inverse_leaf)};
         for (int a = 0; a < 3; ++a) {
             lo[a] = std::min(lo[a], v[a]);
             hi[a] = std::max(hi[a], v[a]);
@@ -110,52 +196,35 @@ void VoxelDownsampler::run(const std::vector<core::LidarPoint>& in, float leaf_m
     const bool one_pass = span[0] <= kMaxLeavesOnePass && span[1] <= kMaxLeavesOnePass &&
                           span[2] <= kMaxLeavesOnePass && span[0] * span[1] <= kMaxLeavesOnePass &&
                           span[0] * span[1] * span[2] <= kMaxLeavesOnePass;
-
-    m.indices->clear();
     if (one_pass) {
-        for (int i = 0; i < static_cast<int>(in.size()); ++i) m.indices->push_back(i);
-        m.filter_indices(&m.cloud_out);
+        pass(in, nullptr, in.size(), leaf_m, out);
         last_passes_ = 1;
-    } else {
-        // Blocks of whole leaves on the same origin-anchored grid: a leaf never straddles two
-        // blocks, so the result has the same leaves as one (impossible) pass would.
-        m.keyed.clear();
-        for (int i = 0; i < static_cast<int>(in.size()); ++i) {
-            const PclPoint& q = m.cloud_in->points[static_cast<std::size_t>(i)];
-            const std::int64_t bx = floor_div(leaf_index(q.x, inverse_leaf), kBlockLeaves);
-            const std::int64_t by = floor_div(leaf_index(q.y, inverse_leaf), kBlockLeaves);
-            const std::int64_t bz = floor_div(leaf_index(q.z, inverse_leaf), kBlockLeaves);
-            const std::int64_t key =
-                ((bx + kBlockBias) << 42) | ((by + kBlockBias) << 21) | (bz + kBlockBias);
-            m.keyed.emplace_back(key, i);
-        }
-        std::sort(m.keyed.begin(), m.keyed.end());  // (key, index): a total, deterministic order
-        m.cloud_out.clear();
-        std::size_t begin = 0;
-        while (begin < m.keyed.size()) {
-            std::size_t end = begin;
-            m.indices->clear();
-            while (end < m.keyed.size() && m.keyed[end].first == m.keyed[begin].first) {
-                m.indices->push_back(m.keyed[end].second);
-                ++end;
-            }
-            m.filter_indices(&m.block_out);
-            m.cloud_out.insert(m.cloud_out.end(), m.block_out.begin(), m.block_out.end());
-            ++last_passes_;
-            begin = end;
-        }
+        return;
     }
-
-    out->reserve(m.cloud_out.size());
-    for (const PclPoint& q : m.cloud_out.points) {
-        core::LidarPoint p;
-        p.x_m = q.x;
-        p.y_m = q.y;
-        p.z_m = q.z;
-        p.intensity = q.intensity;
-        p.time_s = q.curvature;
-        p.ring = 0;
-        out->push_back(p);
+    // Blocks of whole leaves on the same origin-anchored grid, in (block key, point index)
+    // order: a leaf never straddles two blocks, so the leaves are those of one pass.
+    keyed_.clear();
+    for (std::size_t i = 0; i < in.size(); ++i) {
+        const core::LidarPoint& p = in[i];
+        const std::int64_t bx = floor_div(leaf_index(p.x_m, inverse_leaf), kBlockLeaves);
+        const std::int64_t by = floor_div(leaf_index(p.y_m, inverse_leaf), kBlockLeaves);
+        const std::int64_t bz = floor_div(leaf_index(p.z_m, inverse_leaf), kBlockLeaves);
+        const std::int64_t key =
+            ((bx + kBlockBias) << 42) | ((by + kBlockBias) << 21) | (bz + kBlockBias);
+        keyed_.emplace_back(key, static_cast<std::uint32_t>(i));
+    }
+    std::sort(keyed_.begin(), keyed_.end());
+    std::size_t begin = 0;
+    while (begin < keyed_.size()) {
+        std::size_t end = begin;
+        block_.clear();
+        while (end < keyed_.size() && keyed_[end].first == keyed_[begin].first) {
+            block_.push_back(keyed_[end].second);
+            ++end;
+        }
+        pass(in, block_.data(), block_.size(), leaf_m, out);
+        ++last_passes_;
+        begin = end;
     }
 }
 

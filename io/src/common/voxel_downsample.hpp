@@ -1,8 +1,14 @@
-// Private to io/: PCL's VoxelGrid behind a pimpl, so only voxel_downsample.cpp includes PCL.
+// Private to io/: the input voxel grid (preprocess.voxel_impl). VoxelDownsampler is plumb's own,
+// on core::LidarPoint without conversions or allocations after construction; it gives the same
+// points, in the same order, with the same float bits as PclVoxelDownsampler, which runs PCL's
+// VoxelGrid behind a pimpl (only voxel_downsample_pcl.cpp includes PCL) and stays as the
+// reference the tests compare against.
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "plumb/core/types.hpp"
@@ -11,20 +17,58 @@ namespace plumb::io::detail {
 
 class VoxelDownsampler {
   public:
-    // Reserves PCL clouds and index buffers for `max_points` input points.
+    // Reserves every buffer for `max_points` input points.
     explicit VoxelDownsampler(std::size_t max_points);
-    ~VoxelDownsampler();
-    VoxelDownsampler(const VoxelDownsampler&) = delete;
-    VoxelDownsampler& operator=(const VoxelDownsampler&) = delete;
 
     // Replaces `out` by one point per occupied leaf of edge `leaf_m` (grid anchored at the
     // origin): the centroid of x, y, z, intensity and time_s, ring 0. Input points must be
-    // finite with |coordinate| / leaf_m < 2^30. When the cloud's extent would overflow PCL's
-    // int32 voxel index, it is filtered in blocks of whole leaves, which gives the same leaves.
+    // finite with |coordinate| / leaf_m < 2^30. When the cloud's extent would overflow a 32-bit
+    // leaf index, it is filtered in blocks of whole leaves, which gives the same leaves.
+    //
+    // Bit-identical to PCL 1.13's VoxelGrid<PointXYZINormal> with DownsampleAllData (and to
+    // PclVoxelDownsampler's blocks): the leaf index is floor(float coordinate * float inverse
+    // leaf) less the cloud's minimum, linearised x fastest; the (index, point) pairs are ordered
+    // by Boost's integer_sort exactly as PCL orders them (the order of the points inside a leaf
+    // decides the float sums), the leaves come out in index order, and each field's centroid is
+    // its float sum in that order divided by the count.
     void run(const std::vector<core::LidarPoint>& in, float leaf_m,
              std::vector<core::LidarPoint>* out);
 
-    // Number of VoxelGrid passes of the last run (1 unless the extent needed blocks).
+    // Number of grid passes of the last run (1 unless the extent needed blocks).
+    std::size_t last_passes() const { return last_passes_; }
+
+    // PCL's cloud_point_index_idx: the leaf index and the point; ordered by the leaf only.
+    struct Entry {
+        std::uint32_t leaf;
+        std::uint32_t point;
+        bool operator<(const Entry& o) const { return leaf < o.leaf; }
+    };
+
+  private:
+    // One VoxelGrid pass over in[subset[0..n)] (subset null: all of `in`), appended to `out`.
+    void pass(const std::vector<core::LidarPoint>& in, const std::uint32_t* subset, std::size_t n,
+              float leaf_m, std::vector<core::LidarPoint>* out);
+    void sort_entries();
+
+    std::vector<Entry> entries_;
+    std::vector<Entry*> bin_cache_;  // integer_sort's bins, kept between runs
+    std::vector<std::pair<std::int64_t, std::uint32_t>> keyed_;  // (block key, point index)
+    std::vector<std::uint32_t> block_;                           // the points of one block
+    std::size_t last_passes_ = 0;
+};
+
+class PclVoxelDownsampler {
+  public:
+    // Reserves PCL clouds and index buffers for `max_points` input points.
+    explicit PclVoxelDownsampler(std::size_t max_points);
+    ~PclVoxelDownsampler();
+    PclVoxelDownsampler(const PclVoxelDownsampler&) = delete;
+    PclVoxelDownsampler& operator=(const PclVoxelDownsampler&) = delete;
+
+    // Same contract as VoxelDownsampler::run, through pcl::VoxelGrid (which allocates per call).
+    void run(const std::vector<core::LidarPoint>& in, float leaf_m,
+             std::vector<core::LidarPoint>* out);
+
     std::size_t last_passes() const { return last_passes_; }
 
   private:

@@ -73,7 +73,10 @@ struct PreprocessConfig {
     double blind_m = 0.5;             // points closer than this are dropped
     int point_filter_num = 2;         // keep every n-th point (FAST-LIO2)
     double filter_size_surf_m = 0.5;  // input VoxelGrid leaf
-    double det_range_m = 300.0;       // points farther are dropped
+    // Who downsamples: "plumb" (our grid, the default) or "pcl" (PCL's VoxelGrid, the reference
+    // it reproduces bit for bit; kept for comparison, it allocates per scan).
+    std::string voxel_impl = "plumb";
+    double det_range_m = 300.0;  // points farther are dropped
 };
 
 struct PlumbConfig {

@@ -1,6 +1,6 @@
 // Input preprocessing on the reader side (DESIGN.md §2 Deskew, Measurement): the estimator gets
 // finite, range-gated, decimated, voxel-downsampled points in time order. PCL stays inside
-// voxel_downsample.cpp; nothing here mentions it.
+// voxel_downsample_pcl.cpp (preprocess.voxel_impl: pcl); nothing here mentions it.
 #pragma once
 
 #include <cstddef>
@@ -15,7 +15,8 @@ namespace plumb::io {
 
 namespace detail {
 class VoxelDownsampler;
-}
+class PclVoxelDownsampler;
+}  // namespace detail
 
 // Counts of one run; every input point lands in exactly one of nonfinite, blind, far,
 // decimated (points_in minus the rest), over_capacity or points_kept.
@@ -44,8 +45,9 @@ class Preprocessor {
     // in: a decoded scan (LiDAR frame, per-point time offsets). out: the finite points with
     // blind_m <= range <= det_range_m among every point_filter_num-th input point (FAST-LIO2's
     // rule: the index runs over the raw points), voxel-downsampled with a filter_size_surf_m
-    // leaf (PCL VoxelGrid; each output point is the centroid of x, y, z, intensity and time of
-    // its leaf; a centroid has no ring, so ring is 0 when downsampling), sorted by time_s
+    // leaf (plumb's grid or PCL's VoxelGrid by cfg.voxel_impl, the same bits either way; each
+    // output point is the centroid of x, y, z, intensity and time of its leaf; a centroid has
+    // no ring, so ring is 0 when downsampling), sorted by time_s
     // ascending with ties broken by x, y, z, intensity, ring. out keeps start_stamp_s,
     // duration_s and has_point_time of in. The same input always gives the same output.
     PreprocessStats run(const core::Scan& in, core::Scan* out);
@@ -58,7 +60,8 @@ class Preprocessor {
     double leaf_m_ = 0.0;       // effective leaf, 0: no downsampling
     double det_range_m_ = 0.0;  // effective range cap
     std::vector<core::LidarPoint> kept_;
-    std::unique_ptr<detail::VoxelDownsampler> voxel_;
+    std::unique_ptr<detail::VoxelDownsampler> voxel_;         // voxel_impl plumb
+    std::unique_ptr<detail::PclVoxelDownsampler> pcl_voxel_;  // voxel_impl pcl
 };
 
 // A Source decorator that preprocesses each scan as it passes (marking it scan_preprocessed),
