@@ -9,6 +9,8 @@
 #include <cstring>
 #include <limits>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "plumb/io/encode.hpp"
 
@@ -464,6 +466,199 @@ TEST(Decode, DecodeReusesTheScanBuffer) {
     ASSERT_TRUE(decode_pointcloud2(msg, cfg, kTopic, &out, &diag));
     EXPECT_EQ(out.points.data(), buffer);
     EXPECT_EQ(out.points.size(), msg.width);
+}
+
+// ---- The specialised point loop (float32 x, y, z) against the generic one (float64 x, y, z) ----
+
+// One field of a hand-made cloud: its name, type and the value of point i (as double).
+struct TestField {
+    std::string name;
+    PointFieldType type;
+};
+
+template <class T>
+void put(std::uint8_t* p, double v) {
+    const T t = static_cast<T>(v);
+    std::memcpy(p, &t, sizeof(T));
+}
+
+void put_value(std::uint8_t* p, PointFieldType type, double v) {
+    switch (type) {
+        case PointFieldType::kInt8:
+            return put<std::int8_t>(p, v);
+        case PointFieldType::kUint8:
+            return put<std::uint8_t>(p, v);
+        case PointFieldType::kInt16:
+            return put<std::int16_t>(p, v);
+        case PointFieldType::kUint16:
+            return put<std::uint16_t>(p, v);
+        case PointFieldType::kInt32:
+            return put<std::int32_t>(p, v);
+        case PointFieldType::kUint32:
+            return put<std::uint32_t>(p, v);
+        case PointFieldType::kFloat32:
+            return put<float>(p, v);
+        case PointFieldType::kFloat64:
+            return put<double>(p, v);
+    }
+}
+
+std::uint32_t type_size(PointFieldType type) {
+    switch (type) {
+        case PointFieldType::kInt8:
+        case PointFieldType::kUint8:
+            return 1;
+        case PointFieldType::kInt16:
+        case PointFieldType::kUint16:
+            return 2;
+        case PointFieldType::kInt32:
+        case PointFieldType::kUint32:
+        case PointFieldType::kFloat32:
+            return 4;
+        case PointFieldType::kFloat64:
+            return 8;
+    }
+    return 0;
+}
+
+// A cloud of `values.size()` points with `fields` packed in order after a 3-byte pad (so that
+// nothing is aligned), x, y, z first with type `xyz`.
+PointCloud2Msg pack_cloud(PointFieldType xyz, const std::vector<TestField>& rest,
+                          const std::vector<std::vector<double>>& values) {
+    PointCloud2Msg msg;
+    msg.header = make_header();
+    std::uint32_t offset = 3;
+    std::vector<TestField> fields = {{"x", xyz}, {"y", xyz}, {"z", xyz}};
+    fields.insert(fields.end(), rest.begin(), rest.end());
+    for (const TestField& f : fields) {
+        msg.fields.push_back({f.name, offset, static_cast<std::uint8_t>(f.type), 1});
+        offset += type_size(f.type);
+    }
+    msg.point_step = offset + 1;
+    msg.width = static_cast<std::uint32_t>(values.size());
+    msg.height = 1;
+    msg.row_step = msg.width * msg.point_step;
+    msg.data.assign(msg.row_step, 0x5A);
+    for (std::size_t i = 0; i < values.size(); ++i) {
+        for (std::size_t k = 0; k < fields.size(); ++k) {
+            put_value(msg.data.data() + i * msg.point_step + msg.fields[k].offset, fields[k].type,
+                      values[i][k]);
+        }
+    }
+    return msg;
+}
+
+TEST(Decode, SpecialisedAndGenericPointLoopsGiveTheSameScan) {
+    // Velodyne float time, Ouster uint32 ns, float64 offsets, Hesai float64 absolute, an
+    // absolute float32, and none; every intensity and ring type the fast loop takes, and an
+    // int16 intensity it does not. The twin with float64 x, y, z (the same values) always takes
+    // the generic loop, and must give the same bytes, stamps and counts.
+    struct TimeCase {
+        std::string field;
+        PointFieldType type;
+        bool absolute;
+        TimeUnit unit;
+        double scale;  // value per second
+        double base;   // added to the offset
+    };
+    const double stamp_s = static_cast<double>(kStampNs) * 1e-9;
+    const std::vector<TimeCase> times = {
+        {"time", PointFieldType::kFloat32, false, TimeUnit::kSecond, 1.0, -0.02},
+        {"t", PointFieldType::kUint32, false, TimeUnit::kNanosecond, 1e9, 0.0},
+        {"time", PointFieldType::kFloat64, false, TimeUnit::kMillisecond, 1e3, 0.0},
+        {"timestamp", PointFieldType::kFloat64, true, TimeUnit::kSecond, 1.0, stamp_s},
+        {"time", PointFieldType::kFloat32, true, TimeUnit::kSecond, 1.0, 3.0},
+        {"", PointFieldType::kFloat32, false, TimeUnit::kSecond, 1.0, 0.0},
+    };
+    const std::vector<std::pair<std::string, PointFieldType>> intensities = {
+        {"intensity", PointFieldType::kFloat32},
+        {"intensity", PointFieldType::kUint16},
+        {"intensity", PointFieldType::kUint8},
+        {"intensity", PointFieldType::kInt16},
+        {"", PointFieldType::kFloat32}};
+    const std::vector<std::pair<std::string, PointFieldType>> rings = {
+        {"ring", PointFieldType::kUint16}, {"ring", PointFieldType::kUint8}, {"", {}}};
+    const double inf = std::numeric_limits<double>::infinity();
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    int compared = 0;
+    int refused = 0;  // the same way by both: absolute times far from the header under auto
+    for (const TimeCase& tc : times) {
+        for (const auto& [iname, itype] : intensities) {
+            for (const auto& [rname, rtype] : rings) {
+                for (const char* stamp : {"auto", "first_point", "last_point"}) {
+                    std::vector<TestField> rest;
+                    if (!tc.field.empty()) rest.push_back({tc.field, tc.type});
+                    if (!iname.empty()) rest.push_back({iname, itype});
+                    if (!rname.empty()) rest.push_back({rname, rtype});
+                    std::vector<std::vector<double>> values;
+                    for (int i = 0; i < 300; ++i) {
+                        const double a = 0.021 * i;
+                        std::vector<double> v = {
+                            static_cast<double>(static_cast<float>(7.3 * std::cos(a))),
+                            static_cast<double>(static_cast<float>(-4.1 * std::sin(a))),
+                            static_cast<double>(static_cast<float>(0.01 * i - 1.0))};
+                        if (i == 17) v[0] = nan;
+                        if (i == 40) v[2] = -inf;
+                        if (i == 41) v[1] = 3.4e38;  // finite float, 4e38 would not be one
+                        if (!tc.field.empty()) {
+                            double t = tc.base + 1e-4 * ((i * 37) % 300);
+                            if (i == 99 && tc.type != PointFieldType::kUint32) t = nan;
+                            v.push_back(t * tc.scale);
+                        }
+                        if (!iname.empty()) {
+                            double inten = (i * 13) % 250;
+                            if (itype == PointFieldType::kFloat32 && i == 5) inten = nan;
+                            if (itype == PointFieldType::kFloat32 && i == 6) inten = inf;
+                            if (itype == PointFieldType::kFloat32 && i == 7) inten = -3.5;
+                            if (itype == PointFieldType::kInt16 && i == 8) inten = -300;
+                            v.push_back(inten);
+                        }
+                        if (!rname.empty()) v.push_back(i % 64);
+                        values.push_back(v);
+                    }
+                    PreprocessConfig cfg = config_for(LidarType::kGeneric, tc.unit);
+                    cfg.time_field = tc.field.empty() ? "time" : tc.field;
+                    cfg.time_absolute = tc.absolute;
+                    cfg.scan_stamp = stamp;
+                    const PointCloud2Msg fast = pack_cloud(PointFieldType::kFloat32, rest, values);
+                    const PointCloud2Msg generic =
+                        pack_cloud(PointFieldType::kFloat64, rest, values);
+                    core::Scan a;
+                    core::Scan b;
+                    Diagnostics da;
+                    Diagnostics db;
+                    const bool ok_a = decode_pointcloud2(fast, cfg, kTopic, &a, &da, true);
+                    const bool ok_b = decode_pointcloud2(generic, cfg, kTopic, &b, &db, true);
+                    const std::string what = "time '" + tc.field + "' intensity '" + iname +
+                                             "' ring '" + rname + "' " + stamp;
+                    ASSERT_EQ(ok_a, ok_b) << what;
+                    EXPECT_EQ(da.total(), db.total()) << what;
+                    EXPECT_EQ(da.count_of(kCloudTimeOutOfRange), db.count_of(kCloudTimeOutOfRange))
+                        << what;
+                    if (!ok_a) {
+                        ++refused;
+                        continue;
+                    }
+                    EXPECT_EQ(da.count_of(kCloudNonfinitePoints),
+                              db.count_of(kCloudNonfinitePoints))
+                        << what;
+                    EXPECT_EQ(da.total(), db.total()) << what;
+                    EXPECT_GE(da.count_of(kCloudNonfinitePoints), 2U) << what;
+                    ASSERT_EQ(a.points.size(), b.points.size()) << what;
+                    EXPECT_EQ(std::memcmp(a.points.data(), b.points.data(),
+                                          a.points.size() * sizeof(core::LidarPoint)),
+                              0)
+                        << what;
+                    EXPECT_EQ(a.start_stamp_s, b.start_stamp_s) << what;
+                    EXPECT_EQ(a.duration_s, b.duration_s) << what;
+                    EXPECT_EQ(a.has_point_time, b.has_point_time) << what;
+                    ++compared;
+                }
+            }
+        }
+    }
+    EXPECT_EQ(compared + refused, 6 * 5 * 3 * 3);
+    EXPECT_EQ(refused, 5 * 3);  // the float32 absolute times at 3 s, header at 1.7e9 s, auto
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <iterator>
 #include <limits>
 #include <string>
+#include <type_traits>
 
 namespace plumb::io {
 namespace {
@@ -268,6 +269,134 @@ const char* scan_stamp_name(ScanStamp s) {
     return "auto";
 }
 
+// ---- The point loop for the common layouts, with every field's type fixed at compile time ----
+// It evaluates the generic loop's expressions (each value read as double, then the same
+// arithmetic and the same checks), so its points, counts and offsets have the same bits; only
+// the per-field type dispatch is gone. Layouts it does not cover take the generic loop.
+
+struct Absent {};  // a field the cloud does not have
+
+template <class T>
+double load(const std::uint8_t* p) {
+    T v;
+    std::memcpy(&v, p, sizeof(T));
+    return static_cast<double>(v);
+}
+
+// The cloud-wide facts the point loop needs.
+struct PointLoop {
+    std::uint32_t x = 0, y = 0, z = 0, intensity = 0, ring = 0, time = 0;  // field offsets
+    double scale_s = 1.0;
+    double ref_s = 0.0;  // subtracted from absolute times
+};
+
+// Appends the finite points of `msg` to out->points; returns the non-finite count and widens
+// [*min_offset_s, *max_offset_s] as the generic loop does.
+template <class TimeT, bool kAbsolute, class IntensityT, class RingT>
+std::uint64_t decode_points(const PointCloud2Msg& msg, const PointLoop& f, core::Scan* out,
+                            double* min_offset_s, double* max_offset_s) {
+    std::uint64_t nonfinite = 0;
+    double lo = *min_offset_s;
+    double hi = *max_offset_s;
+    const std::uint64_t width = msg.width;
+    for (std::uint64_t row = 0; row < msg.height; ++row) {
+        const std::uint8_t* p = msg.data.data() + row * msg.row_step;
+        for (std::uint64_t col = 0; col < width; ++col, p += msg.point_step) {
+            const double x = load<float>(p + f.x);
+            const double y = load<float>(p + f.y);
+            const double z = load<float>(p + f.z);
+            double offset_s = 0.0;
+            if constexpr (!std::is_same_v<TimeT, Absent>) {
+                offset_s = load<TimeT>(p + f.time) * f.scale_s;
+                if constexpr (kAbsolute) offset_s -= f.ref_s;
+            }
+            if (!fits_float(x) || !fits_float(y) || !fits_float(z) || !fits_float(offset_s)) {
+                ++nonfinite;
+                continue;
+            }
+            core::LidarPoint pt;
+            pt.x_m = static_cast<float>(x);
+            pt.y_m = static_cast<float>(y);
+            pt.z_m = static_cast<float>(z);
+            if constexpr (!std::is_same_v<IntensityT, Absent>) {
+                pt.intensity = saturate_float(load<IntensityT>(p + f.intensity));
+            }
+            if constexpr (!std::is_same_v<RingT, Absent>) {
+                const double ring = load<RingT>(p + f.ring);
+                pt.ring = static_cast<std::uint16_t>(
+                    std::isnan(ring) ? 0.0 : std::clamp(ring, 0.0, 65535.0));
+            }
+            pt.time_s = static_cast<float>(offset_s);
+            lo = std::min(lo, offset_s);
+            hi = std::max(hi, offset_s);
+            out->points.push_back(pt);
+        }
+    }
+    *min_offset_s = lo;
+    *max_offset_s = hi;
+    return nonfinite;
+}
+
+using DecodePoints = std::uint64_t (*)(const PointCloud2Msg&, const PointLoop&, core::Scan*,
+                                       double*, double*);
+
+template <class TimeT, bool kAbsolute, class IntensityT>
+DecodePoints pick_ring(const FieldAccess& ring) {
+    if (!ring.present) return &decode_points<TimeT, kAbsolute, IntensityT, Absent>;
+    switch (static_cast<PointFieldType>(ring.datatype)) {
+        case PointFieldType::kUint16:
+            return &decode_points<TimeT, kAbsolute, IntensityT, std::uint16_t>;
+        case PointFieldType::kUint8:
+            return &decode_points<TimeT, kAbsolute, IntensityT, std::uint8_t>;
+        default:
+            return nullptr;
+    }
+}
+
+template <class TimeT, bool kAbsolute>
+DecodePoints pick_intensity(const FieldAccess& intensity, const FieldAccess& ring) {
+    if (!intensity.present) return pick_ring<TimeT, kAbsolute, Absent>(ring);
+    switch (static_cast<PointFieldType>(intensity.datatype)) {
+        case PointFieldType::kFloat32:
+            return pick_ring<TimeT, kAbsolute, float>(ring);
+        case PointFieldType::kUint16:
+            return pick_ring<TimeT, kAbsolute, std::uint16_t>(ring);
+        case PointFieldType::kUint8:
+            return pick_ring<TimeT, kAbsolute, std::uint8_t>(ring);
+        default:
+            return nullptr;
+    }
+}
+
+// The specialised loop for this layout, or nullptr for the generic one: x, y, z float32; time
+// absent, an offset (float32, float64, uint32) or absolute (float32, float64); intensity
+// float32, uint16, uint8 or absent; ring uint16, uint8 or absent.
+DecodePoints pick_point_loop(const FieldAccess& fx, const FieldAccess& fy, const FieldAccess& fz,
+                             PointTimeEncoding encoding, const FieldAccess& ft,
+                             const FieldAccess& fi, const FieldAccess& fr) {
+    constexpr auto kF32 = static_cast<std::uint8_t>(PointFieldType::kFloat32);
+    if (fx.datatype != kF32 || fy.datatype != kF32 || fz.datatype != kF32) return nullptr;
+    const auto time_type = static_cast<PointFieldType>(ft.datatype);
+    switch (encoding) {
+        case PointTimeEncoding::kNone:
+            return pick_intensity<Absent, false>(fi, fr);
+        case PointTimeEncoding::kOffset:
+            if (time_type == PointFieldType::kFloat32) return pick_intensity<float, false>(fi, fr);
+            if (time_type == PointFieldType::kFloat64) return pick_intensity<double, false>(fi, fr);
+            if (time_type == PointFieldType::kUint32) {
+                return pick_intensity<std::uint32_t, false>(fi, fr);
+            }
+            return nullptr;
+        case PointTimeEncoding::kAbsolute:
+            if (time_type == PointFieldType::kFloat32) return pick_intensity<float, true>(fi, fr);
+            if (time_type == PointFieldType::kFloat64) return pick_intensity<double, true>(fi, fr);
+            return nullptr;
+        case PointTimeEncoding::kSplit:
+            return nullptr;
+    }
+    return nullptr;
+}
+
 }  // namespace
 
 PointTimeLayout detect_point_time(const PointCloud2Msg& msg, const PreprocessConfig& cfg) {
@@ -490,7 +619,20 @@ bool decode_pointcloud2(const PointCloud2Msg& msg, const PreprocessConfig& cfg,
     double max_offset_s = -std::numeric_limits<double>::infinity();
     std::uint64_t nonfinite = 0;
     out->points.reserve(static_cast<std::size_t>(width * height));
-    for (std::uint64_t row = 0; row < height; ++row) {
+    const DecodePoints fast = pick_point_loop(fx, fy, fz, lay.encoding, ft, fi, fr);
+    if (fast != nullptr) {
+        PointLoop f;
+        f.x = fx.offset;
+        f.y = fy.offset;
+        f.z = fz.offset;
+        f.intensity = fi.offset;
+        f.ring = fr.offset;
+        f.time = ft.offset;
+        f.scale_s = scale_s;
+        f.ref_s = ref_s;
+        nonfinite = fast(msg, f, out, &min_offset_s, &max_offset_s);
+    }
+    for (std::uint64_t row = 0; fast == nullptr && row < height; ++row) {
         const std::uint8_t* row_ptr = msg.data.data() + row * msg.row_step;
         for (std::uint64_t col = 0; col < width; ++col) {
             const std::uint8_t* p = row_ptr + col * msg.point_step;
