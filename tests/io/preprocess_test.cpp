@@ -469,7 +469,7 @@ TEST(VoxelGrid, MatchesPclBitForBitOnRingScans) {
     }
 }
 
-TEST(VoxelGrid, MatchesPclBitForBitOnExtentsThatNeedBlocks) {
+TEST(VoxelGrid, MatchesPclBitForBitOnHugeExtents) {
     // +-50 km at 1 cm, and +-90 m at 1 mm: beyond a 32-bit leaf index, so both cut blocks.
     std::mt19937 rng(5);
     for (const auto& [half, leaf] : {std::pair<float, float>{5e4F, 0.01F}, {90.0F, 0.001F}}) {
@@ -490,6 +490,21 @@ TEST(VoxelGrid, MatchesPclBitForBitOnExtentsThatNeedBlocks) {
         EXPECT_GT(grid.last_passes(), 1U);
         expect_grids_agree(s.points, leaf, "blocks half " + std::to_string(half));
     }
+    // A line along x over 4e7 leaves, flat in y and z: still one pass, but its x indices pass
+    // 2^24, where float stops holding every integer (PCL's float subtraction then rounds).
+    core::Scan line = random_scan(5000, 1.0F, 301);
+    std::uniform_real_distribution<float> along(-2e5F, 2e5F);
+    for (auto& p : line.points) {
+        p.x_m = along(rng);
+        p.y_m = 0.5F + 0.005F * (p.y_m > 0.0F);  // one leaf in y and one in z
+        p.z_m = -0.003F;
+    }
+    for (std::size_t i = 0; i < 2000; ++i) line.points.push_back(line.points[i * 2]);
+    detail::VoxelDownsampler grid(line.points.size());
+    std::vector<core::LidarPoint> out;
+    grid.run(line.points, 0.01F, &out);
+    EXPECT_EQ(grid.last_passes(), 1U);
+    expect_grids_agree(line.points, 0.01F, "line over 4e7 leaves");
 }
 
 // KITTI HDL-64E frames (../shared/testdata/real/kitti00) through the whole preprocessor with

@@ -277,10 +277,32 @@ const char* scan_stamp_name(ScanStamp s) {
 struct Absent {};  // a field the cloud does not have
 
 template <class T>
-double load(const std::uint8_t* p) {
+T load(const std::uint8_t* p) {
     T v;
     std::memcpy(&v, p, sizeof(T));
-    return static_cast<double>(v);
+    return v;
+}
+
+// fits_float(double(v)) for a float32 v: every finite float fits.
+bool fits_float(float v) { return std::isfinite(v); }
+
+// saturate_float(double(v)) for a float32 v: NaN becomes the quiet NaN, +-inf the largest float.
+float saturate_float(float v) {
+    if (std::isfinite(v)) return v;
+    if (std::isnan(v)) return std::numeric_limits<float>::quiet_NaN();
+    return v > 0.0F ? std::numeric_limits<float>::max() : -std::numeric_limits<float>::max();
+}
+
+// The ring rule (NaN is 0, clamped to [0, 65535]) for a value read as double, or as an unsigned
+// integer type that it leaves unchanged.
+template <class T>
+std::uint16_t ring_value(T v) {
+    if constexpr (std::is_same_v<T, std::uint16_t> || std::is_same_v<T, std::uint8_t>) {
+        return v;
+    } else {
+        const double ring = static_cast<double>(v);
+        return static_cast<std::uint16_t>(std::isnan(ring) ? 0.0 : std::clamp(ring, 0.0, 65535.0));
+    }
 }
 
 // The cloud-wide facts the point loop needs.
@@ -302,12 +324,13 @@ std::uint64_t decode_points(const PointCloud2Msg& msg, const PointLoop& f, core:
     for (std::uint64_t row = 0; row < msg.height; ++row) {
         const std::uint8_t* p = msg.data.data() + row * msg.row_step;
         for (std::uint64_t col = 0; col < width; ++col, p += msg.point_step) {
-            const double x = load<float>(p + f.x);
-            const double y = load<float>(p + f.y);
-            const double z = load<float>(p + f.z);
+            // float32 to double and back is exact, so x, y, z stay float.
+            const float x = load<float>(p + f.x);
+            const float y = load<float>(p + f.y);
+            const float z = load<float>(p + f.z);
             double offset_s = 0.0;
             if constexpr (!std::is_same_v<TimeT, Absent>) {
-                offset_s = load<TimeT>(p + f.time) * f.scale_s;
+                offset_s = static_cast<double>(load<TimeT>(p + f.time)) * f.scale_s;
                 if constexpr (kAbsolute) offset_s -= f.ref_s;
             }
             if (!fits_float(x) || !fits_float(y) || !fits_float(z) || !fits_float(offset_s)) {
@@ -315,16 +338,17 @@ std::uint64_t decode_points(const PointCloud2Msg& msg, const PointLoop& f, core:
                 continue;
             }
             core::LidarPoint pt;
-            pt.x_m = static_cast<float>(x);
-            pt.y_m = static_cast<float>(y);
-            pt.z_m = static_cast<float>(z);
-            if constexpr (!std::is_same_v<IntensityT, Absent>) {
-                pt.intensity = saturate_float(load<IntensityT>(p + f.intensity));
+            pt.x_m = x;
+            pt.y_m = y;
+            pt.z_m = z;
+            if constexpr (std::is_same_v<IntensityT, float>) {
+                pt.intensity = saturate_float(load<float>(p + f.intensity));
+            } else if constexpr (!std::is_same_v<IntensityT, Absent>) {
+                // uint8 and uint16 are exact floats.
+                pt.intensity = static_cast<float>(load<IntensityT>(p + f.intensity));
             }
             if constexpr (!std::is_same_v<RingT, Absent>) {
-                const double ring = load<RingT>(p + f.ring);
-                pt.ring = static_cast<std::uint16_t>(
-                    std::isnan(ring) ? 0.0 : std::clamp(ring, 0.0, 65535.0));
+                pt.ring = ring_value(load<RingT>(p + f.ring));
             }
             pt.time_s = static_cast<float>(offset_s);
             lo = std::min(lo, offset_s);

@@ -22,11 +22,14 @@ bool finite_point(const core::LidarPoint& p) {
 }
 
 // Deskew wants time order; the remaining fields make the order total, so equal times never
-// depend on the sort's tie handling.
-bool earlier(const core::LidarPoint& a, const core::LidarPoint& b) {
-    return std::tie(a.time_s, a.x_m, a.y_m, a.z_m, a.intensity, a.ring) <
-           std::tie(b.time_s, b.x_m, b.y_m, b.z_m, b.intensity, b.ring);
-}
+// depend on the sort's tie handling. A function object, so that std::sort inlines it (the same
+// comparisons as the function pointer it replaces, hence the same permutation).
+struct Earlier {
+    bool operator()(const core::LidarPoint& a, const core::LidarPoint& b) const {
+        return std::tie(a.time_s, a.x_m, a.y_m, a.z_m, a.intensity, a.ring) <
+               std::tie(b.time_s, b.x_m, b.y_m, b.z_m, b.intensity, b.ring);
+    }
+};
 
 }  // namespace
 
@@ -58,10 +61,13 @@ PreprocessStats Preprocessor::run(const core::Scan& in, core::Scan* out) {
                                   ? static_cast<std::size_t>(cfg_.point_filter_num)
                                   : std::size_t{1};
     kept_.clear();
-    // `phase` is i % every, counted instead of divided.
+    // Size and data once (kept_ could alias nothing, but the compiler cannot know), and `phase`
+    // is i % every, counted instead of divided.
+    const core::LidarPoint* points = in.points.data();
+    const std::size_t n = in.points.size();
     std::size_t phase = 0;
-    for (std::size_t i = 0; i < in.points.size(); ++i, phase = phase + 1 == every ? 0 : phase + 1) {
-        const core::LidarPoint& p = in.points[i];
+    for (std::size_t i = 0; i < n; ++i, phase = phase + 1 == every ? 0 : phase + 1) {
+        const core::LidarPoint& p = points[i];
         // Every point is classified, so the counts describe the whole scan, not the sample.
         if (!finite_point(p)) {
             ++stats.nonfinite;
@@ -101,7 +107,7 @@ PreprocessStats Preprocessor::run(const core::Scan& in, core::Scan* out) {
     } else {
         out->points.assign(kept_.begin(), kept_.end());
     }
-    std::sort(out->points.begin(), out->points.end(), earlier);
+    std::sort(out->points.begin(), out->points.end(), Earlier{});
     stats.points_down = out->points.size();
     return stats;
 }

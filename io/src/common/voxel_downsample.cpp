@@ -42,6 +42,15 @@ struct LeafShift {
     }
 };
 
+// Up to this, every integer is a float.
+constexpr int kExactFloatIntegers = 1 << 24;
+
+// floor(v) for |v| < 2^31: truncation, one less where it rounded up (negative fractions).
+int floor_to_int(float v) {
+    const int t = static_cast<int>(v);
+    return static_cast<float>(t) > v ? t - 1 : t;
+}
+
 core::LidarPoint without_ring(const core::LidarPoint& p) {
     core::LidarPoint q;
     q.x_m = p.x_m;
@@ -72,8 +81,8 @@ void VoxelDownsampler::sort_entries() {
         boost::sort::pdqsort(first, last);
         return;
     }
+    // Every bin of the cache is written before it is read, so its old contents do not matter.
     std::size_t bin_sizes[1 << ss::detail::max_finishing_splits];
-    bin_cache_.clear();
     ss::detail::spreadsort_rec<
         Entry*, std::uint32_t, LeafShift, std::size_t, ss::detail::int_log_mean_bin_size,
         ss::detail::int_log_min_split_count, ss::detail::int_log_finishing_count>(
@@ -81,26 +90,15 @@ void VoxelDownsampler::sort_entries() {
 }
 
 void VoxelDownsampler::pass(const std::vector<core::LidarPoint>& in, const std::uint32_t* subset,
-                            std::size_t n, float leaf_m, std::vector<core::LidarPoint>* out) {
+                            std::size_t n, float leaf_m, const Extent& e,
+                            std::vector<core::LidarPoint>* out) {
     const auto point = [&](std::size_t k) -> const core::LidarPoint& {
         return in[subset == nullptr ? k : subset[k]];
     };
+    const float* min_p = e.min_p;
+    const float* max_p = e.max_p;
     // inverse_leaf_size_ = 1 / leaf_size_ in float, as VoxelGrid::setLeafSize.
     const float inv = 1.0F / leaf_m;
-    // getMinMax3D over the pass's points (dense cloud).
-    float min_p[3] = {std::numeric_limits<float>::max(), std::numeric_limits<float>::max(),
-                      std::numeric_limits<float>::max()};
-    float max_p[3] = {std::numeric_limits<float>::lowest(), std::numeric_limits<float>::lowest(),
-                      std::numeric_limits<float>::lowest()};
-    for (std::size_t k = 0; k < n; ++k) {
-        const core::LidarPoint& p = point(k);
-        min_p[0] = std::min(min_p[0], p.x_m);
-        min_p[1] = std::min(min_p[1], p.y_m);
-        min_p[2] = std::min(min_p[2], p.z_m);
-        max_p[0] = std::max(max_p[0], p.x_m);
-        max_p[1] = std::max(max_p[1], p.y_m);
-        max_p[2] = std::max(max_p[2], p.z_m);
-    }
     // PCL's overflow guard: it then returns the whole input cloud unfiltered. The callers keep
     // every pass far below it; it is here so that the two stay the same in every case.
     const std::int64_t dx = static_cast<std::int64_t>((max_p[0] - min_p[0]) * inv) + 1;
@@ -116,26 +114,39 @@ void VoxelDownsampler::pass(const std::vector<core::LidarPoint>& in, const std::
     const int max_b[3] = {static_cast<int>(std::floor(max_p[0] * inv)),
                           static_cast<int>(std::floor(max_p[1] * inv)),
                           static_cast<int>(std::floor(max_p[2] * inv))};
-    const int div_b0 = max_b[0] - min_b[0] + 1;
-    const int div_b1 = max_b[1] - min_b[1] + 1;
+    const int div_b[3] = {max_b[0] - min_b[0] + 1, max_b[1] - min_b[1] + 1,
+                          max_b[2] - min_b[2] + 1};
     // divb_mul_ = (1, div_b0, div_b0 * div_b1); the index is summed in wrapping 32-bit
     // arithmetic, which has the bits of PCL's int sum.
-    const std::uint32_t mul1 = static_cast<std::uint32_t>(div_b0);
-    const std::uint32_t mul2 = static_cast<std::uint32_t>(div_b0 * div_b1);
-    const float min_bf[3] = {static_cast<float>(min_b[0]), static_cast<float>(min_b[1]),
-                             static_cast<float>(min_b[2])};
-
-    entries_.clear();
-    for (std::size_t k = 0; k < n; ++k) {
-        const core::LidarPoint& p = point(k);
-        // (int)(floor(coord * inverse_leaf) - (float)min_b): PCL subtracts in float.
-        const int ijk0 = static_cast<int>(std::floor(p.x_m * inv) - min_bf[0]);
-        const int ijk1 = static_cast<int>(std::floor(p.y_m * inv) - min_bf[1]);
-        const int ijk2 = static_cast<int>(std::floor(p.z_m * inv) - min_bf[2]);
+    const std::uint32_t mul1 = static_cast<std::uint32_t>(div_b[0]);
+    const std::uint32_t mul2 = static_cast<std::uint32_t>(div_b[0] * div_b[1]);
+    const auto add = [&](std::size_t k, int ijk0, int ijk1, int ijk2) {
         const std::uint32_t leaf = static_cast<std::uint32_t>(ijk0) +
                                    static_cast<std::uint32_t>(ijk1) * mul1 +
                                    static_cast<std::uint32_t>(ijk2) * mul2;
         entries_.push_back({leaf, static_cast<std::uint32_t>(subset == nullptr ? k : subset[k])});
+    };
+
+    entries_.clear();
+    if (std::max({div_b[0], div_b[1], div_b[2]}) <= kExactFloatIntegers) {
+        // Every floor(coord * inverse_leaf) - min_b is then an integer in [0, 2^24), so PCL's
+        // float subtraction is exact and integer arithmetic gives the same index, without the
+        // float floor that SSE2 lacks.
+        for (std::size_t k = 0; k < n; ++k) {
+            const core::LidarPoint& p = point(k);
+            add(k, floor_to_int(p.x_m * inv) - min_b[0], floor_to_int(p.y_m * inv) - min_b[1],
+                floor_to_int(p.z_m * inv) - min_b[2]);
+        }
+    } else {
+        // (int)(floor(coord * inverse_leaf) - (float)min_b): PCL subtracts in float.
+        const float min_bf[3] = {static_cast<float>(min_b[0]), static_cast<float>(min_b[1]),
+                                 static_cast<float>(min_b[2])};
+        for (std::size_t k = 0; k < n; ++k) {
+            const core::LidarPoint& p = point(k);
+            add(k, static_cast<int>(std::floor(p.x_m * inv) - min_bf[0]),
+                static_cast<int>(std::floor(p.y_m * inv) - min_bf[1]),
+                static_cast<int>(std::floor(p.z_m * inv) - min_bf[2]));
+        }
     }
     sort_entries();
 
@@ -177,27 +188,20 @@ void VoxelDownsampler::run(const std::vector<core::LidarPoint>& in, float leaf_m
     if (in.empty()) return;
     const float inverse_leaf = 1.0F / leaf_m;
 
-    // Extent in leaves, plus one for rounding: the one-pass test of PclVoxelDownsampler.
-    std::int64_t lo[3] = {std::numeric_limits<std::int64_t>::max(),
-                          std::numeric_limits<std::int64_t>::max(),
-                          std::numeric_limits<std::int64_t>::max()};
-    std::int64_t hi[3] = {std::numeric_limits<std::int64_t>::min(),
-                          std::numeric_limits<std::int64_t>::min(),
-                          std::numeric_limits<std::int64_t>::min()};
-    for (const core::LidarPoint& p : in) {
-        const std::int64_t v[3] = {leaf_index(p.x_m, inverse_leaf), leaf_index(p.y_m, inverse_leaf),
-                                   leaf_index(p.z_m, inverse_leaf)};
-        for (int a = 0; a < 3; ++a) {
-            lo[a] = std::min(lo[a], v[a]);
-            hi[a] = std::max(hi[a], v[a]);
-        }
+    // getMinMax3D, and from it the extent in leaves (plus one for rounding) for the one-pass
+    // test of PclVoxelDownsampler: the leaf index is monotonic in the coordinate, so the
+    // extreme leaves are those of the extreme coordinates.
+    Extent e;
+    for (const core::LidarPoint& p : in) e.add(p);
+    std::int64_t span[3];
+    for (int a = 0; a < 3; ++a) {
+        span[a] = leaf_index(e.max_p[a], inverse_leaf) - leaf_index(e.min_p[a], inverse_leaf) + 2;
     }
-    const std::int64_t span[3] = {hi[0] - lo[0] + 2, hi[1] - lo[1] + 2, hi[2] - lo[2] + 2};
     const bool one_pass = span[0] <= kMaxLeavesOnePass && span[1] <= kMaxLeavesOnePass &&
                           span[2] <= kMaxLeavesOnePass && span[0] * span[1] <= kMaxLeavesOnePass &&
                           span[0] * span[1] * span[2] <= kMaxLeavesOnePass;
     if (one_pass) {
-        pass(in, nullptr, in.size(), leaf_m, out);
+        pass(in, nullptr, in.size(), leaf_m, e, out);
         last_passes_ = 1;
         return;
     }
@@ -218,11 +222,13 @@ void VoxelDownsampler::run(const std::vector<core::LidarPoint>& in, float leaf_m
     while (begin < keyed_.size()) {
         std::size_t end = begin;
         block_.clear();
+        Extent block_extent;
         while (end < keyed_.size() && keyed_[end].first == keyed_[begin].first) {
             block_.push_back(keyed_[end].second);
+            block_extent.add(in[keyed_[end].second]);
             ++end;
         }
-        pass(in, block_.data(), block_.size(), leaf_m, out);
+        pass(in, block_.data(), block_.size(), leaf_m, block_extent, out);
         ++last_passes_;
         begin = end;
     }

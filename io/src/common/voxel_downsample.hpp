@@ -5,8 +5,10 @@
 // reference the tests compare against.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <utility>
 #include <vector>
@@ -45,9 +47,25 @@ class VoxelDownsampler {
     };
 
   private:
-    // One VoxelGrid pass over in[subset[0..n)] (subset null: all of `in`), appended to `out`.
+    // The bounding box of a pass's points, as getMinMax3D computes it.
+    struct Extent {
+        float min_p[3] = {kFloatMax, kFloatMax, kFloatMax};
+        float max_p[3] = {-kFloatMax, -kFloatMax, -kFloatMax};
+        void add(const core::LidarPoint& p) {
+            min_p[0] = std::min(min_p[0], p.x_m);
+            min_p[1] = std::min(min_p[1], p.y_m);
+            min_p[2] = std::min(min_p[2], p.z_m);
+            max_p[0] = std::max(max_p[0], p.x_m);
+            max_p[1] = std::max(max_p[1], p.y_m);
+            max_p[2] = std::max(max_p[2], p.z_m);
+        }
+    };
+    static constexpr float kFloatMax = std::numeric_limits<float>::max();
+
+    // One VoxelGrid pass over in[subset[0..n)] (subset null: all of `in`) whose extent is `e`,
+    // appended to `out`.
     void pass(const std::vector<core::LidarPoint>& in, const std::uint32_t* subset, std::size_t n,
-              float leaf_m, std::vector<core::LidarPoint>* out);
+              float leaf_m, const Extent& e, std::vector<core::LidarPoint>* out);
     void sort_entries();
 
     std::vector<Entry> entries_;
