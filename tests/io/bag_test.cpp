@@ -953,6 +953,27 @@ TEST(BagMessageTest, LyingPointCloud2LengthsAreRefusedUpFront) {
         BagMessage::from_raw("/p", kPointCloud2Type, md5, 1, honest).to_pointcloud2(&cloud));
     EXPECT_EQ(cloud.data, (std::vector<std::uint8_t>{1, 2, 3}));
     EXPECT_TRUE(cloud.is_dense);
+    // A byte after is_dense is refused as roscpp refuses it (every byte must be used), and the
+    // cloud read before stays as it was.
+    std::vector<std::uint8_t> trailing = honest;
+    trailing.push_back(0);
+    EXPECT_FALSE(
+        BagMessage::from_raw("/p", kPointCloud2Type, md5, 1, trailing).to_pointcloud2(&cloud));
+    EXPECT_EQ(cloud.data, (std::vector<std::uint8_t>{1, 2, 3}));
+    // Reading into a cloud that held more points leaves exactly the new message's.
+    std::vector<std::uint8_t> bigger(data_lie.begin(), data_lie.end() - 7);
+    u32(&bigger, 5);
+    bigger.insert(bigger.end(), {9, 8, 7, 6, 5, 0});
+    ASSERT_TRUE(
+        BagMessage::from_raw("/p", kPointCloud2Type, md5, 1, bigger).to_pointcloud2(&cloud));
+    EXPECT_EQ(cloud.data, (std::vector<std::uint8_t>{9, 8, 7, 6, 5}));
+    EXPECT_FALSE(cloud.is_dense);
+    ASSERT_TRUE(
+        BagMessage::from_raw("/p", kPointCloud2Type, md5, 1, honest).to_pointcloud2(&cloud));
+    EXPECT_EQ(cloud.data, (std::vector<std::uint8_t>{1, 2, 3}));
+    EXPECT_EQ(cloud.header.stamp_ns, 5000000000LL);
+    EXPECT_EQ(cloud.width, 1U);
+    EXPECT_EQ(cloud.point_step, 1U);
     // Nothing at all is not a message.
     EXPECT_FALSE(BagMessage::from_raw("/p", kPointCloud2Type, md5, 1, {}).to_pointcloud2(&cloud));
 }

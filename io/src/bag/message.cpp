@@ -66,6 +66,7 @@ class LengthWalk {
         std::uint32_t n = 0;
         return u32(&n) && skip(n);
     }
+    bool at_end() const { return at_ == raw_.size(); }
 
   private:
     const std::vector<std::uint8_t>& raw_;
@@ -80,8 +81,65 @@ bool pointcloud2_lengths_fit(const std::vector<std::uint8_t>& raw) {
     for (std::uint32_t i = 0; i < n; ++i) {
         if (!w.string() || !w.skip(9)) return false;
     }
-    if (!w.skip(9)) return false;                     // is_bigendian, point_step, row_step
-    return w.count(1, &n) && w.skip(n) && w.skip(1);  // data, is_dense
+    if (!w.skip(9)) return false;  // is_bigendian, point_step, row_step
+    // data, is_dense, and nothing after it (roscpp's deserializer must use every byte).
+    return w.count(1, &n) && w.skip(n) && w.skip(1) && w.at_end();
+}
+
+// sensor_msgs/PointCloud2 straight from its ROS1 wire bytes into `out`, in roscpp's field
+// order, once pointcloud2_lengths_fit has accepted it (every length fits and the message ends
+// at its last byte, as deserialize_exact requires), so `out` is only written when the message
+// is good. Same values as roscpp's deserializer and from_ros, but into out's buffers: the point
+// bytes are copied once into data's kept capacity instead of into a fresh, zeroed vector each
+// scan.
+class WireReader {
+  public:
+    explicit WireReader(const std::vector<std::uint8_t>& raw) : p_(raw.data()) {}
+    std::uint32_t u32() {
+        std::uint32_t v;
+        std::memcpy(&v, p_, 4);
+        p_ += 4;
+        return v;
+    }
+    std::uint8_t u8() { return *p_++; }
+    void string(std::string* s) {
+        const std::uint32_t n = u32();
+        s->assign(reinterpret_cast<const char*>(p_), n);
+        p_ += n;
+    }
+    void bytes(std::vector<std::uint8_t>* v) {
+        const std::uint32_t n = u32();
+        v->assign(p_, p_ + n);
+        p_ += n;
+    }
+
+  private:
+    const std::uint8_t* p_;
+};
+
+void read_pointcloud2(const std::vector<std::uint8_t>& raw, PointCloud2Msg* out) {
+    WireReader r(raw);
+    out->header.seq = r.u32();
+    const std::uint32_t sec = r.u32();
+    const std::uint32_t nsec = r.u32();
+    // ros::Time::toNSec, as from_ros(std_msgs::Header) takes it.
+    out->header.stamp_ns = static_cast<std::int64_t>(
+        static_cast<std::uint64_t>(sec) * 1000000000ULL + static_cast<std::uint64_t>(nsec));
+    r.string(&out->header.frame_id);
+    out->height = r.u32();
+    out->width = r.u32();
+    out->fields.resize(r.u32());
+    for (PointField& f : out->fields) {
+        r.string(&f.name);
+        f.offset = r.u32();
+        f.datatype = r.u8();
+        f.count = r.u32();
+    }
+    out->is_bigendian = r.u8() != 0;
+    out->point_step = r.u32();
+    out->row_step = r.u32();
+    r.bytes(&out->data);
+    out->is_dense = r.u8() != 0;
 }
 
 template <class RosT>
@@ -150,9 +208,7 @@ bool BagMessage::to_pointcloud2(PointCloud2Msg* out) const {
     }
     if (!is_type<sensor_msgs::PointCloud2>(*this, kPointCloud2Type)) return false;
     if (!pointcloud2_lengths_fit(raw_)) return false;
-    sensor_msgs::PointCloud2 ros_msg;
-    if (!deserialize_exact(raw_, &ros_msg)) return false;
-    from_ros(&ros_msg, out);
+    read_pointcloud2(raw_, out);
     return true;
 }
 
