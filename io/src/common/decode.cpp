@@ -283,26 +283,11 @@ T load(const std::uint8_t* p) {
     return v;
 }
 
-// fits_float(double(v)) for a float32 v: every finite float fits.
-bool fits_float(float v) { return std::isfinite(v); }
-
 // saturate_float(double(v)) for a float32 v: NaN becomes the quiet NaN, +-inf the largest float.
 float saturate_float(float v) {
     if (std::isfinite(v)) return v;
     if (std::isnan(v)) return std::numeric_limits<float>::quiet_NaN();
     return v > 0.0F ? std::numeric_limits<float>::max() : -std::numeric_limits<float>::max();
-}
-
-// The ring rule (NaN is 0, clamped to [0, 65535]) for a value read as double, or as an unsigned
-// integer type that it leaves unchanged.
-template <class T>
-std::uint16_t ring_value(T v) {
-    if constexpr (std::is_same_v<T, std::uint16_t> || std::is_same_v<T, std::uint8_t>) {
-        return v;
-    } else {
-        const double ring = static_cast<double>(v);
-        return static_cast<std::uint16_t>(std::isnan(ring) ? 0.0 : std::clamp(ring, 0.0, 65535.0));
-    }
 }
 
 // The cloud-wide facts the point loop needs.
@@ -312,50 +297,71 @@ struct PointLoop {
     double ref_s = 0.0;  // subtracted from absolute times
 };
 
-// Appends the finite points of `msg` to out->points; returns the non-finite count and widens
-// [*min_offset_s, *max_offset_s] as the generic loop does.
+// Appends the finite points of `msg` to out->points (reserved for every point by the caller);
+// returns the non-finite count and widens [*min_offset_s, *max_offset_s] as the generic loop
+// does. Offsets, strides and the output pointer live in locals: through the message and the
+// scan the compiler would reload them for every point.
 template <class TimeT, bool kAbsolute, class IntensityT, class RingT>
 std::uint64_t decode_points(const PointCloud2Msg& msg, const PointLoop& f, core::Scan* out,
                             double* min_offset_s, double* max_offset_s) {
+    const std::uint32_t ox = f.x;
+    const std::uint32_t oy = f.y;
+    const std::uint32_t oz = f.z;
+    const std::uint32_t oi = f.intensity;
+    const std::uint32_t oring = f.ring;
+    const std::uint32_t ot = f.time;
+    const double scale_s = f.scale_s;
+    const double ref_s = f.ref_s;
+    const std::size_t point_step = msg.point_step;
+    const std::size_t row_step = msg.row_step;
+    const std::uint64_t width = msg.width;
+    const std::uint64_t height = msg.height;
+    const std::uint8_t* const data = msg.data.data();
+    const std::size_t first = out->points.size();
+    out->points.resize(first + static_cast<std::size_t>(width * height));
+    core::LidarPoint* dst = out->points.data() + first;
+    std::size_t kept = 0;
     std::uint64_t nonfinite = 0;
     double lo = *min_offset_s;
     double hi = *max_offset_s;
-    const std::uint64_t width = msg.width;
-    for (std::uint64_t row = 0; row < msg.height; ++row) {
-        const std::uint8_t* p = msg.data.data() + row * msg.row_step;
-        for (std::uint64_t col = 0; col < width; ++col, p += msg.point_step) {
+    for (std::uint64_t row = 0; row < height; ++row) {
+        const std::uint8_t* p = data + row * row_step;
+        for (std::uint64_t col = 0; col < width; ++col, p += point_step) {
             // float32 to double and back is exact, so x, y, z stay float.
-            const float x = load<float>(p + f.x);
-            const float y = load<float>(p + f.y);
-            const float z = load<float>(p + f.z);
+            const float x = load<float>(p + ox);
+            const float y = load<float>(p + oy);
+            const float z = load<float>(p + oz);
             double offset_s = 0.0;
             if constexpr (!std::is_same_v<TimeT, Absent>) {
-                offset_s = static_cast<double>(load<TimeT>(p + f.time)) * f.scale_s;
-                if constexpr (kAbsolute) offset_s -= f.ref_s;
+                offset_s = static_cast<double>(load<TimeT>(p + ot)) * scale_s;
+                if constexpr (kAbsolute) offset_s -= ref_s;
             }
-            if (!fits_float(x) || !fits_float(y) || !fits_float(z) || !fits_float(offset_s)) {
+            // v - v is +0 for a finite v and NaN for an infinite or NaN one: one compare for
+            // the three fits_float(x), fits_float(y), fits_float(z).
+            if (!((x - x) + (y - y) + (z - z) == 0.0F) || !fits_float(offset_s)) {
                 ++nonfinite;
                 continue;
             }
-            core::LidarPoint pt;
+            core::LidarPoint& pt = dst[kept++];
             pt.x_m = x;
             pt.y_m = y;
             pt.z_m = z;
             if constexpr (std::is_same_v<IntensityT, float>) {
-                pt.intensity = saturate_float(load<float>(p + f.intensity));
+                pt.intensity = saturate_float(load<float>(p + oi));
             } else if constexpr (!std::is_same_v<IntensityT, Absent>) {
                 // uint8 and uint16 are exact floats.
-                pt.intensity = static_cast<float>(load<IntensityT>(p + f.intensity));
+                pt.intensity = static_cast<float>(load<IntensityT>(p + oi));
             }
             if constexpr (!std::is_same_v<RingT, Absent>) {
-                pt.ring = ring_value(load<RingT>(p + f.ring));
+                // uint8 or uint16: the generic rule (NaN is 0, clamp to [0, 65535]) keeps it.
+                pt.ring = load<RingT>(p + oring);
             }
             pt.time_s = static_cast<float>(offset_s);
             lo = std::min(lo, offset_s);
             hi = std::max(hi, offset_s);
-            out->points.push_back(pt);
         }
     }
+    out->points.resize(first + kept);
     *min_offset_s = lo;
     *max_offset_s = hi;
     return nonfinite;

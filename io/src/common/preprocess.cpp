@@ -16,9 +16,12 @@ constexpr double kMaxRangeM = 1e5;
 // PCL's VoxelGrid indexes leaves with int32; keep |coordinate| / leaf below 2^29.
 constexpr double kMaxLeavesPerRange = 536870912.0;
 
+// All five fields finite: v - v is +0 for a finite v and NaN otherwise, so the sum is 0 exactly
+// when every field is finite (one compare instead of five).
 bool finite_point(const core::LidarPoint& p) {
-    return std::isfinite(p.x_m) && std::isfinite(p.y_m) && std::isfinite(p.z_m) &&
-           std::isfinite(p.intensity) && std::isfinite(p.time_s);
+    return (p.x_m - p.x_m) + (p.y_m - p.y_m) + (p.z_m - p.z_m) + (p.intensity - p.intensity) +
+               (p.time_s - p.time_s) ==
+           0.0F;
 }
 
 // Deskew wants time order; the remaining fields make the order total, so equal times never
@@ -66,6 +69,7 @@ PreprocessStats Preprocessor::run(const core::Scan& in, core::Scan* out) {
     const core::LidarPoint* points = in.points.data();
     const std::size_t n = in.points.size();
     std::size_t phase = 0;
+    std::size_t kept = 0;
     for (std::size_t i = 0; i < n; ++i, phase = phase + 1 == every ? 0 : phase + 1) {
         const core::LidarPoint& p = points[i];
         // Every point is classified, so the counts describe the whole scan, not the sample.
@@ -85,13 +89,14 @@ PreprocessStats Preprocessor::run(const core::Scan& in, core::Scan* out) {
         }
         // FAST-LIO2 decimates on the raw point index (i % point_filter_num == 0).
         if (phase != 0) continue;
-        if (kept_.size() >= max_points_) {
+        if (kept >= max_points_) {
             ++stats.over_capacity;
             continue;
         }
         kept_.push_back(p);
+        ++kept;
     }
-    stats.points_kept = kept_.size();
+    stats.points_kept = kept;
 
     // Header first: `out` may alias `in`, whose points are no longer read below.
     out->start_stamp_s = in.start_stamp_s;
