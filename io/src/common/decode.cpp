@@ -299,8 +299,8 @@ struct PointLoop {
 
 // Appends the finite points of `msg` to out->points (reserved for every point by the caller);
 // returns the non-finite count and widens [*min_offset_s, *max_offset_s] as the generic loop
-// does. Offsets, strides and the output pointer live in locals: through the message and the
-// scan the compiler would reload them for every point.
+// does. Offsets and strides live in locals: through the message the compiler would reload them
+// for every point.
 template <class TimeT, bool kAbsolute, class IntensityT, class RingT>
 std::uint64_t decode_points(const PointCloud2Msg& msg, const PointLoop& f, core::Scan* out,
                             double* min_offset_s, double* max_offset_s) {
@@ -317,10 +317,7 @@ std::uint64_t decode_points(const PointCloud2Msg& msg, const PointLoop& f, core:
     const std::uint64_t width = msg.width;
     const std::uint64_t height = msg.height;
     const std::uint8_t* const data = msg.data.data();
-    const std::size_t first = out->points.size();
-    out->points.resize(first + static_cast<std::size_t>(width * height));
-    core::LidarPoint* dst = out->points.data() + first;
-    std::size_t kept = 0;
+    std::vector<core::LidarPoint>& points = out->points;
     std::uint64_t nonfinite = 0;
     double lo = *min_offset_s;
     double hi = *max_offset_s;
@@ -342,7 +339,7 @@ std::uint64_t decode_points(const PointCloud2Msg& msg, const PointLoop& f, core:
                 ++nonfinite;
                 continue;
             }
-            core::LidarPoint& pt = dst[kept++];
+            core::LidarPoint& pt = points.emplace_back();  // reserved: never reallocates
             pt.x_m = x;
             pt.y_m = y;
             pt.z_m = z;
@@ -361,7 +358,6 @@ std::uint64_t decode_points(const PointCloud2Msg& msg, const PointLoop& f, core:
             hi = std::max(hi, offset_s);
         }
     }
-    out->points.resize(first + kept);
     *min_offset_s = lo;
     *max_offset_s = hi;
     return nonfinite;
