@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -275,6 +276,49 @@ TEST(Preprocess, SameInputGivesBitIdenticalOutput) {
     EXPECT_GT(out_a.points.size(), 1000U);
     EXPECT_TRUE(same_bits(out_a, out_b));
     EXPECT_TRUE(same_bits(out_a, again));
+}
+
+// The radix time sort gives std::sort's bytes: with ties in time (broken by x, y, z,
+// intensity, ring), exact duplicates, negative times, and points that differ only in the sign
+// of a zero (equivalent under the comparator but not equal in bytes: std::sort decides).
+TEST(Preprocess, TimeOrderHasStdSortsBytes) {
+    PreprocessConfig cfg = plain_config();
+    cfg.blind_m = 0.0;
+    const auto earlier = [](const core::LidarPoint& a, const core::LidarPoint& b) {
+        return std::tie(a.time_s, a.x_m, a.y_m, a.z_m, a.intensity, a.ring) <
+               std::tie(b.time_s, b.x_m, b.y_m, b.z_m, b.intensity, b.ring);
+    };
+    for (const bool signed_zeros : {false, true}) {
+        core::Scan in = random_scan(20000, 30.0F, signed_zeros ? 61 : 60);
+        for (std::size_t i = 0; i < in.points.size(); i += 3) {
+            in.points[i].time_s = 0.001F * static_cast<float>(i % 40);  // many equal times
+        }
+        for (std::size_t i = 1; i < in.points.size(); i += 97) in.points[i] = in.points[i - 1];
+        for (std::size_t i = 5; i < in.points.size(); i += 101) in.points[i].time_s *= -1.0F;
+        in.points[7].time_s = -0.0F;
+        in.points[8].time_s = 0.0F;
+        if (signed_zeros) {
+            // 300 twins at one time, equal but for the sign of x = 0, spread over the scan.
+            for (std::size_t k = 0; k < 300; ++k) {
+                core::LidarPoint& a = in.points[20 + 61 * k];
+                core::LidarPoint& b = in.points[50 + 61 * k];
+                a.time_s = 0.0505F;
+                a.x_m = (k % 2 == 0) ? 0.0F : -0.0F;
+                b = a;
+                b.x_m = -a.x_m;
+            }
+        }
+        std::vector<core::LidarPoint> expected = in.points;
+        std::sort(expected.begin(), expected.end(), earlier);
+        core::Scan out;
+        const PreprocessStats st = preprocess_once(cfg, 30000, in, &out);
+        EXPECT_EQ(st.points_down, in.points.size());
+        ASSERT_EQ(out.points.size(), expected.size());
+        EXPECT_EQ(std::memcmp(out.points.data(), expected.data(),
+                              expected.size() * sizeof(core::LidarPoint)),
+                  0)
+            << "signed zeros " << signed_zeros;
+    }
 }
 
 TEST(Preprocess, InPlaceRunIsAllowed) {

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <tuple>
 
 #include "voxel_downsample.hpp"
@@ -49,6 +51,8 @@ Preprocessor::Preprocessor(const PreprocessConfig& cfg, std::size_t max_points)
         leaf_m_ = std::max(cfg.filter_size_surf_m, det_range_m_ / kMaxLeavesPerRange);
     }
     kept_.reserve(max_points);
+    keys_.reserve(max_points);
+    keys_scratch_.reserve(max_points);
 }
 
 Preprocessor::~Preprocessor() = default;
@@ -112,9 +116,70 @@ PreprocessStats Preprocessor::run(const core::Scan& in, core::Scan* out) {
     } else {
         out->points.assign(kept_.begin(), kept_.end());
     }
-    std::sort(out->points.begin(), out->points.end(), Earlier{});
+    sort_by_time(&out->points);
     stats.points_down = out->points.size();
     return stats;
+}
+
+// std::sort(points, Earlier) by its result, in linear time for the time part: a stable radix
+// sort of (time key, index) on the time's bits, a gather, Earlier inside each run of equal
+// times. Sorted sequences under a strict weak order differ only inside equivalence classes, so
+// when every class holds byte-identical points (checked on each adjacent pair) the bytes are
+// those std::sort gives; otherwise (points that differ only in the sign of a zero) std::sort
+// runs on the untouched input as before.
+void Preprocessor::sort_by_time(std::vector<core::LidarPoint>* points) {
+    const std::size_t n = points->size();
+    if (n < 2) return;
+    constexpr int kDigitBits = 11;
+    constexpr std::uint32_t kDigits = 1U << kDigitBits;
+    constexpr std::uint32_t kMask = kDigits - 1;
+    std::uint32_t count[3][kDigits] = {};
+    keys_.clear();
+    for (std::size_t i = 0; i < n; ++i) {
+        // + 0 makes -0 into +0 (equal times, one key); the flip orders negatives below positives.
+        std::uint32_t bits;
+        const float t = (*points)[i].time_s + 0.0F;
+        std::memcpy(&bits, &t, sizeof(bits));
+        const std::uint32_t key = (bits & 0x80000000U) != 0 ? ~bits : bits | 0x80000000U;
+        keys_.push_back((static_cast<std::uint64_t>(key) << 32) | i);
+        ++count[0][key & kMask];
+        ++count[1][(key >> kDigitBits) & kMask];
+        ++count[2][key >> (2 * kDigitBits)];
+    }
+    keys_scratch_.resize(n);
+    std::uint64_t* from = keys_.data();
+    std::uint64_t* to = keys_scratch_.data();
+    for (int pass = 0; pass < 3; ++pass) {
+        std::uint32_t sum = 0;
+        for (std::uint32_t d = 0; d < kDigits; ++d) {
+            const std::uint32_t c = count[pass][d];
+            count[pass][d] = sum;
+            sum += c;
+        }
+        const int shift = 32 + pass * kDigitBits;
+        for (std::size_t i = 0; i < n; ++i) {
+            const std::uint64_t k = from[i];
+            to[count[pass][(k >> shift) & kMask]++] = k;
+        }
+        std::swap(from, to);
+    }
+    // Three passes: the sorted keys are in keys_scratch_ (`from`). kept_ is free now.
+    kept_.clear();
+    for (std::size_t i = 0; i < n; ++i) kept_.push_back((*points)[from[i] & 0xFFFFFFFFU]);
+    for (std::size_t begin = 0; begin < n;) {
+        std::size_t end = begin + 1;
+        while (end < n && (from[end] >> 32) == (from[begin] >> 32)) ++end;
+        if (end - begin > 1) std::sort(kept_.begin() + begin, kept_.begin() + end, Earlier{});
+        begin = end;
+    }
+    for (std::size_t i = 1; i < n; ++i) {
+        if (!Earlier{}(kept_[i - 1], kept_[i]) &&
+            std::memcmp(&kept_[i - 1], &kept_[i], sizeof(core::LidarPoint)) != 0) {
+            std::sort(points->begin(), points->end(), Earlier{});
+            return;
+        }
+    }
+    std::memcpy(points->data(), kept_.data(), n * sizeof(core::LidarPoint));
 }
 
 PreprocessSource::PreprocessSource(Source& inner, const PreprocessConfig& cfg,

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -59,7 +60,12 @@ class Preprocessor {
     std::size_t max_points_ = 0;
     double leaf_m_ = 0.0;       // effective leaf, 0: no downsampling
     double det_range_m_ = 0.0;  // effective range cap
-    std::vector<core::LidarPoint> kept_;
+    // Sorts by time_s with the x, y, z, intensity, ring tie-break: std::sort's bytes, faster.
+    void sort_by_time(std::vector<core::LidarPoint>* points);
+
+    std::vector<core::LidarPoint> kept_;  // the gated points, then sort_by_time's scratch
+    std::vector<std::uint64_t> keys_;     // sort_by_time's (time key, index) and its radix
+    std::vector<std::uint64_t> keys_scratch_;
     std::unique_ptr<detail::VoxelDownsampler> voxel_;         // voxel_impl plumb
     std::unique_ptr<detail::PclVoxelDownsampler> pcl_voxel_;  // voxel_impl pcl
 };
