@@ -74,6 +74,7 @@ PreprocessStats Preprocessor::run(const core::Scan& in, core::Scan* out) {
     const std::size_t n = in.points.size();
     std::size_t phase = 0;
     std::size_t kept = 0;
+    detail::VoxelDownsampler::Extent extent;  // of the kept points, for the grid
     for (std::size_t i = 0; i < n; ++i, phase = phase + 1 == every ? 0 : phase + 1) {
         const core::LidarPoint& p = points[i];
         // Every point is classified, so the counts describe the whole scan, not the sample.
@@ -98,6 +99,7 @@ PreprocessStats Preprocessor::run(const core::Scan& in, core::Scan* out) {
             continue;
         }
         kept_.push_back(p);
+        extent.add(p);
         ++kept;
     }
     stats.points_kept = kept;
@@ -109,7 +111,7 @@ PreprocessStats Preprocessor::run(const core::Scan& in, core::Scan* out) {
     out->points.reserve(max_points_);
     if (leaf_m_ > 0.0) {
         if (voxel_ != nullptr) {
-            voxel_->run(kept_, static_cast<float>(leaf_m_), &out->points);
+            voxel_->run(kept_, extent, static_cast<float>(leaf_m_), &out->points);
         } else {
             pcl_voxel_->run(kept_, static_cast<float>(leaf_m_), &out->points);
         }

@@ -128,7 +128,23 @@ void VoxelDownsampler::pass(const std::vector<core::LidarPoint>& in, const std::
     };
 
     entries_.clear();
-    if (std::max({div_b[0], div_b[1], div_b[2]}) <= kExactFloatIntegers) {
+    const bool exact_int = std::max({div_b[0], div_b[1], div_b[2]}) <= kExactFloatIntegers;
+    if (exact_int && subset == nullptr) {
+        // The one-pass case of the next branch, written in place with everything in locals.
+        entries_.resize(n);
+        Entry* entry = entries_.data();
+        const core::LidarPoint* pts = in.data();
+        const int b0 = min_b[0];
+        const int b1 = min_b[1];
+        const int b2 = min_b[2];
+        for (std::size_t k = 0; k < n; ++k) {
+            const core::LidarPoint& p = pts[k];
+            entry[k].leaf = static_cast<std::uint32_t>(floor_to_int(p.x_m * inv) - b0) +
+                            static_cast<std::uint32_t>(floor_to_int(p.y_m * inv) - b1) * mul1 +
+                            static_cast<std::uint32_t>(floor_to_int(p.z_m * inv) - b2) * mul2;
+            entry[k].point = static_cast<std::uint32_t>(k);
+        }
+    } else if (exact_int) {
         // Every floor(coord * inverse_leaf) - min_b is then an integer in [0, 2^24), so PCL's
         // float subtraction is exact and integer arithmetic gives the same index, without the
         // float floor that SSE2 lacks.
@@ -183,16 +199,21 @@ void VoxelDownsampler::pass(const std::vector<core::LidarPoint>& in, const std::
 
 void VoxelDownsampler::run(const std::vector<core::LidarPoint>& in, float leaf_m,
                            std::vector<core::LidarPoint>* out) {
+    Extent e;
+    for (const core::LidarPoint& p : in) e.add(p);
+    run(in, e, leaf_m, out);
+}
+
+void VoxelDownsampler::run(const std::vector<core::LidarPoint>& in, const Extent& e, float leaf_m,
+                           std::vector<core::LidarPoint>* out) {
     out->clear();
     last_passes_ = 0;
     if (in.empty()) return;
     const float inverse_leaf = 1.0F / leaf_m;
 
-    // getMinMax3D, and from it the extent in leaves (plus one for rounding) for the one-pass
-    // test of PclVoxelDownsampler: the leaf index is monotonic in the coordinate, so the
-    // extreme leaves are those of the extreme coordinates.
-    Extent e;
-    for (const core::LidarPoint& p : in) e.add(p);
+    // The extent in leaves (plus one for rounding) for the one-pass test of
+    // PclVoxelDownsampler: the leaf index is monotonic in the coordinate, so the extreme leaves
+    // are those of the extreme coordinates (getMinMax3D's, which the one pass needs anyway).
     std::int64_t span[3];
     for (int a = 0; a < 3; ++a) {
         span[a] = leaf_index(e.max_p[a], inverse_leaf) - leaf_index(e.min_p[a], inverse_leaf) + 2;

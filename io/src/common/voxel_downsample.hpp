@@ -18,6 +18,8 @@
 namespace plumb::io::detail {
 
 class VoxelDownsampler {
+    static constexpr float kFloatMax = std::numeric_limits<float>::max();
+
   public:
     // Reserves every buffer for `max_points` input points.
     explicit VoxelDownsampler(std::size_t max_points);
@@ -36,18 +38,7 @@ class VoxelDownsampler {
     void run(const std::vector<core::LidarPoint>& in, float leaf_m,
              std::vector<core::LidarPoint>* out);
 
-    // Number of grid passes of the last run (1 unless the extent needed blocks).
-    std::size_t last_passes() const { return last_passes_; }
-
-    // PCL's cloud_point_index_idx: the leaf index and the point; ordered by the leaf only.
-    struct Entry {
-        std::uint32_t leaf;
-        std::uint32_t point;
-        bool operator<(const Entry& o) const { return leaf < o.leaf; }
-    };
-
-  private:
-    // The bounding box of a pass's points, as getMinMax3D computes it.
+    // The bounding box of points, as PCL's getMinMax3D computes it.
     struct Extent {
         float min_p[3] = {kFloatMax, kFloatMax, kFloatMax};
         float max_p[3] = {-kFloatMax, -kFloatMax, -kFloatMax};
@@ -60,8 +51,23 @@ class VoxelDownsampler {
             max_p[2] = std::max(max_p[2], p.z_m);
         }
     };
-    static constexpr float kFloatMax = std::numeric_limits<float>::max();
 
+    // run() for a caller that has the extent of `in` already (the gate loop computes it on the
+    // way): the same output.
+    void run(const std::vector<core::LidarPoint>& in, const Extent& extent, float leaf_m,
+             std::vector<core::LidarPoint>* out);
+
+    // Number of grid passes of the last run (1 unless the extent needed blocks).
+    std::size_t last_passes() const { return last_passes_; }
+
+    // PCL's cloud_point_index_idx: the leaf index and the point; ordered by the leaf only.
+    struct Entry {
+        std::uint32_t leaf;
+        std::uint32_t point;
+        bool operator<(const Entry& o) const { return leaf < o.leaf; }
+    };
+
+  private:
     // One VoxelGrid pass over in[subset[0..n)] (subset null: all of `in`) whose extent is `e`,
     // appended to `out`.
     void pass(const std::vector<core::LidarPoint>& in, const std::uint32_t* subset, std::size_t n,
