@@ -123,54 +123,59 @@ PreprocessStats Preprocessor::run(const core::Scan& in, core::Scan* out) {
     return stats;
 }
 
-// std::sort(points, Earlier) by its result, in linear time for the time part: a stable radix
-// sort of (time key, index) on the time's bits, a gather, Earlier inside each run of equal
-// times. Sorted sequences under a strict weak order differ only inside equivalence classes, so
-// when every class holds byte-identical points (checked on each adjacent pair) the bytes are
-// those std::sort gives; otherwise (points that differ only in the sign of a zero) std::sort
-// runs on the untouched input as before.
+// std::sort(points, Earlier) by its result, in linear time: a stable LSD radix sort on the
+// bits of (time_s, x_m), the two leading keys of Earlier, then Earlier itself inside each run
+// where both are equal (duplicates, mostly). Sorted sequences under a strict weak order differ
+// only inside equivalence classes, so when every class holds byte-identical points (checked on
+// each adjacent pair) the bytes are those std::sort gives; otherwise (points that differ only in
+// the sign of a zero) std::sort runs on the untouched input as before.
 void Preprocessor::sort_by_time(std::vector<core::LidarPoint>* points) {
     const std::size_t n = points->size();
     if (n < 2) return;
+    // A float's bits as an unsigned key in the float's order; + 0 makes -0 into +0 (they are
+    // equal, so one key).
+    const auto float_key = [](float v) {
+        const float w = v + 0.0F;
+        std::uint32_t bits;
+        std::memcpy(&bits, &w, sizeof(bits));
+        return (bits & 0x80000000U) != 0 ? ~bits : bits | 0x80000000U;
+    };
     constexpr int kDigitBits = 11;
+    constexpr int kPasses = 6;  // 66 bits for the 64 of (time, x)
     constexpr std::uint32_t kDigits = 1U << kDigitBits;
-    constexpr std::uint32_t kMask = kDigits - 1;
-    std::uint32_t count[3][kDigits] = {};
+    constexpr std::uint64_t kMask = kDigits - 1;
+    std::uint32_t count[kPasses][kDigits] = {};
     keys_.clear();
     for (std::size_t i = 0; i < n; ++i) {
-        // + 0 makes -0 into +0 (equal times, one key); the flip orders negatives below positives.
-        std::uint32_t bits;
-        const float t = (*points)[i].time_s + 0.0F;
-        std::memcpy(&bits, &t, sizeof(bits));
-        const std::uint32_t key = (bits & 0x80000000U) != 0 ? ~bits : bits | 0x80000000U;
-        keys_.push_back((static_cast<std::uint64_t>(key) << 32) | i);
-        ++count[0][key & kMask];
-        ++count[1][(key >> kDigitBits) & kMask];
-        ++count[2][key >> (2 * kDigitBits)];
+        const core::LidarPoint& p = (*points)[i];
+        const std::uint64_t key =
+            (static_cast<std::uint64_t>(float_key(p.time_s)) << 32) | float_key(p.x_m);
+        keys_.push_back({key, static_cast<std::uint32_t>(i)});
+        for (int pass = 0; pass < kPasses; ++pass)
+            ++count[pass][(key >> (pass * kDigitBits)) & kMask];
     }
     keys_scratch_.resize(n);
-    std::uint64_t* from = keys_.data();
-    std::uint64_t* to = keys_scratch_.data();
-    for (int pass = 0; pass < 3; ++pass) {
+    SortKey* from = keys_.data();
+    SortKey* to = keys_scratch_.data();
+    for (int pass = 0; pass < kPasses; ++pass) {
+        const int shift = pass * kDigitBits;
+        if (count[pass][(from[0].key >> shift) & kMask] == n) continue;  // one digit: no move
         std::uint32_t sum = 0;
         for (std::uint32_t d = 0; d < kDigits; ++d) {
             const std::uint32_t c = count[pass][d];
             count[pass][d] = sum;
             sum += c;
         }
-        const int shift = 32 + pass * kDigitBits;
-        for (std::size_t i = 0; i < n; ++i) {
-            const std::uint64_t k = from[i];
-            to[count[pass][(k >> shift) & kMask]++] = k;
-        }
+        for (std::size_t i = 0; i < n; ++i)
+            to[count[pass][(from[i].key >> shift) & kMask]++] = from[i];
         std::swap(from, to);
     }
-    // Three passes: the sorted keys are in keys_scratch_ (`from`). kept_ is free now.
+    // kept_ is free now: the points in key order, then Earlier where time and x tie.
     kept_.clear();
-    for (std::size_t i = 0; i < n; ++i) kept_.push_back((*points)[from[i] & 0xFFFFFFFFU]);
+    for (std::size_t i = 0; i < n; ++i) kept_.push_back((*points)[from[i].index]);
     for (std::size_t begin = 0; begin < n;) {
         std::size_t end = begin + 1;
-        while (end < n && (from[end] >> 32) == (from[begin] >> 32)) ++end;
+        while (end < n && from[end].key == from[begin].key) ++end;
         if (end - begin > 1) std::sort(kept_.begin() + begin, kept_.begin() + end, Earlier{});
         begin = end;
     }

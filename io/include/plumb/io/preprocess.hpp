@@ -63,9 +63,13 @@ class Preprocessor {
     // Sorts by time_s with the x, y, z, intensity, ring tie-break: std::sort's bytes, faster.
     void sort_by_time(std::vector<core::LidarPoint>* points);
 
+    struct SortKey {
+        std::uint64_t key;  // (time_s, x_m) as ordered bits
+        std::uint32_t index;
+    };
     std::vector<core::LidarPoint> kept_;  // the gated points, then sort_by_time's scratch
-    std::vector<std::uint64_t> keys_;     // sort_by_time's (time key, index) and its radix
-    std::vector<std::uint64_t> keys_scratch_;
+    std::vector<SortKey> keys_;           // sort_by_time's keys and its radix scratch
+    std::vector<SortKey> keys_scratch_;
     std::unique_ptr<detail::VoxelDownsampler> voxel_;         // voxel_impl plumb
     std::unique_ptr<detail::PclVoxelDownsampler> pcl_voxel_;  // voxel_impl pcl
 };
