@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdint>
-#include <cstring>
 #include <tuple>
 
 #include "voxel_downsample.hpp"
@@ -51,8 +49,6 @@ Preprocessor::Preprocessor(const PreprocessConfig& cfg, std::size_t max_points)
         leaf_m_ = std::max(cfg.filter_size_surf_m, det_range_m_ / kMaxLeavesPerRange);
     }
     kept_.reserve(max_points);
-    keys_.reserve(max_points);
-    keys_scratch_.reserve(max_points);
 }
 
 Preprocessor::~Preprocessor() = default;
@@ -118,75 +114,9 @@ PreprocessStats Preprocessor::run(const core::Scan& in, core::Scan* out) {
     } else {
         out->points.assign(kept_.begin(), kept_.end());
     }
-    sort_by_time(&out->points);
+    std::sort(out->points.begin(), out->points.end(), Earlier{});
     stats.points_down = out->points.size();
     return stats;
-}
-
-// std::sort(points, Earlier) by its result, in linear time: a stable LSD radix sort on the
-// bits of (time_s, x_m), the two leading keys of Earlier, then Earlier itself inside each run
-// where both are equal (duplicates, mostly). Sorted sequences under a strict weak order differ
-// only inside equivalence classes, so when every class holds byte-identical points (checked on
-// each adjacent pair) the bytes are those std::sort gives; otherwise (points that differ only in
-// the sign of a zero) std::sort runs on the untouched input as before.
-void Preprocessor::sort_by_time(std::vector<core::LidarPoint>* points) {
-    const std::size_t n = points->size();
-    if (n < 2) return;
-    // A float's bits as an unsigned key in the float's order; + 0 makes -0 into +0 (they are
-    // equal, so one key).
-    const auto float_key = [](float v) {
-        const float w = v + 0.0F;
-        std::uint32_t bits;
-        std::memcpy(&bits, &w, sizeof(bits));
-        return (bits & 0x80000000U) != 0 ? ~bits : bits | 0x80000000U;
-    };
-    constexpr int kDigitBits = 11;
-    constexpr int kPasses = 6;  // 66 bits for the 64 of (time, x)
-    constexpr std::uint32_t kDigits = 1U << kDigitBits;
-    constexpr std::uint64_t kMask = kDigits - 1;
-    std::uint32_t count[kPasses][kDigits] = {};
-    keys_.clear();
-    for (std::size_t i = 0; i < n; ++i) {
-        const core::LidarPoint& p = (*points)[i];
-        const std::uint64_t key =
-            (static_cast<std::uint64_t>(float_key(p.time_s)) << 32) | float_key(p.x_m);
-        keys_.push_back({key, static_cast<std::uint32_t>(i)});
-        for (int pass = 0; pass < kPasses; ++pass)
-            ++count[pass][(key >> (pass * kDigitBits)) & kMask];
-    }
-    keys_scratch_.resize(n);
-    SortKey* from = keys_.data();
-    SortKey* to = keys_scratch_.data();
-    for (int pass = 0; pass < kPasses; ++pass) {
-        const int shift = pass * kDigitBits;
-        if (count[pass][(from[0].key >> shift) & kMask] == n) continue;  // one digit: no move
-        std::uint32_t sum = 0;
-        for (std::uint32_t d = 0; d < kDigits; ++d) {
-            const std::uint32_t c = count[pass][d];
-            count[pass][d] = sum;
-            sum += c;
-        }
-        for (std::size_t i = 0; i < n; ++i)
-            to[count[pass][(from[i].key >> shift) & kMask]++] = from[i];
-        std::swap(from, to);
-    }
-    // kept_ is free now: the points in key order, then Earlier where time and x tie.
-    kept_.clear();
-    for (std::size_t i = 0; i < n; ++i) kept_.push_back((*points)[from[i].index]);
-    for (std::size_t begin = 0; begin < n;) {
-        std::size_t end = begin + 1;
-        while (end < n && from[end].key == from[begin].key) ++end;
-        if (end - begin > 1) std::sort(kept_.begin() + begin, kept_.begin() + end, Earlier{});
-        begin = end;
-    }
-    for (std::size_t i = 1; i < n; ++i) {
-        if (!Earlier{}(kept_[i - 1], kept_[i]) &&
-            std::memcmp(&kept_[i - 1], &kept_[i], sizeof(core::LidarPoint)) != 0) {
-            std::sort(points->begin(), points->end(), Earlier{});
-            return;
-        }
-    }
-    std::memcpy(points->data(), kept_.data(), n * sizeof(core::LidarPoint));
 }
 
 PreprocessSource::PreprocessSource(Source& inner, const PreprocessConfig& cfg,
