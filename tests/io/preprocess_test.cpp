@@ -89,10 +89,15 @@ TEST(Preprocess, NonFinitePointsAreRemovedAndCounted) {
     in.points[6].z_m = -inf;
     in.points[8].time_s = nan;
     in.points[9].intensity = nan;
+    // Infinite intensity and time are not finite either; the largest float is (and far).
+    in.points.push_back(make_point(3.0F, 1.0F, 0.5F, 0.2F, inf));
+    in.points.push_back(make_point(3.0F, 1.0F, 0.5F, -inf));
+    in.points.push_back(make_point(std::numeric_limits<float>::max(), 1.0F, 0.5F, 0.3F));
     core::Scan out;
     const PreprocessStats s = preprocess_once(plain_config(), 100, in, &out);
-    EXPECT_EQ(s.points_in, 10U);
-    EXPECT_EQ(s.nonfinite, 5U);
+    EXPECT_EQ(s.points_in, 13U);
+    EXPECT_EQ(s.nonfinite, 7U);
+    EXPECT_EQ(s.far, 1U);
     EXPECT_EQ(s.points_kept, 5U);
     EXPECT_EQ(s.points_down, 5U);
     ASSERT_EQ(out.points.size(), 5U);

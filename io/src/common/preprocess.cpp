@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
 #include <tuple>
 
 #include "voxel_downsample.hpp"
@@ -16,13 +19,7 @@ constexpr double kMaxRangeM = 1e5;
 // PCL's VoxelGrid indexes leaves with int32; keep |coordinate| / leaf below 2^29.
 constexpr double kMaxLeavesPerRange = 536870912.0;
 
-// All five fields finite: v - v is +0 for a finite v and NaN otherwise, so the sum is 0 exactly
-// when every field is finite (one compare instead of five).
-bool finite_point(const core::LidarPoint& p) {
-    return (p.x_m - p.x_m) + (p.y_m - p.y_m) + (p.z_m - p.z_m) + (p.intensity - p.intensity) +
-               (p.time_s - p.time_s) ==
-           0.0F;
-}
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 // Deskew wants time order; the remaining fields make the order total, so equal times never
 // depend on the sort's tie handling. A function object, so that std::sort inlines it (the same
@@ -49,6 +46,7 @@ Preprocessor::Preprocessor(const PreprocessConfig& cfg, std::size_t max_points)
         leaf_m_ = std::max(cfg.filter_size_surf_m, det_range_m_ / kMaxLeavesPerRange);
     }
     kept_.reserve(max_points);
+    keys_.reserve(max_points);
 }
 
 Preprocessor::~Preprocessor() = default;
@@ -74,12 +72,15 @@ PreprocessStats Preprocessor::run(const core::Scan& in, core::Scan* out) {
     for (std::size_t i = 0; i < n; ++i, phase = phase + 1 == every ? 0 : phase + 1) {
         const core::LidarPoint& p = points[i];
         // Every point is classified, so the counts describe the whole scan, not the sample.
-        if (!finite_point(p)) {
+        // x, y, z are finite exactly when r2 is: a float squared stays far below double's
+        // range, an infinity gives inf and a NaN gives NaN. Intensity and time: v - v is +0
+        // for a finite v and NaN otherwise.
+        const double r2 = static_cast<double>(p.x_m) * p.x_m + static_cast<double>(p.y_m) * p.y_m +
+                          static_cast<double>(p.z_m) * p.z_m;
+        if (!(r2 < kInfinity) || !((p.intensity - p.intensity) + (p.time_s - p.time_s) == 0.0F)) {
             ++stats.nonfinite;
             continue;
         }
-        const double r2 = static_cast<double>(p.x_m) * p.x_m + static_cast<double>(p.y_m) * p.y_m +
-                          static_cast<double>(p.z_m) * p.z_m;
         if (r2 < blind2) {
             ++stats.blind;
             continue;
@@ -114,9 +115,49 @@ PreprocessStats Preprocessor::run(const core::Scan& in, core::Scan* out) {
     } else {
         out->points.assign(kept_.begin(), kept_.end());
     }
-    std::sort(out->points.begin(), out->points.end(), Earlier{});
+    sort_by_time(&out->points);
     stats.points_down = out->points.size();
     return stats;
+}
+
+// std::sort(points, Earlier) by its result, sorting 16-byte keys instead of the points: each
+// key holds the bits of (time_s, x_m), Earlier's two leading fields, in their order, so keys
+// compare as two integers and only equal keys look at the points. That order is Earlier's, and
+// sorted sequences under a strict weak order differ only inside equivalence classes: when every
+// class holds byte-identical points (checked on each adjacent pair) the bytes are those
+// std::sort on the points gives; otherwise (points that differ only in the sign of a zero)
+// std::sort runs on the untouched points as before.
+void Preprocessor::sort_by_time(std::vector<core::LidarPoint>* points) {
+    const std::size_t n = points->size();
+    if (n < 2) return;
+    // A float's bits as an unsigned key in the float's order; + 0 makes -0 into +0 (they are
+    // equal, so one key).
+    const auto float_key = [](float v) {
+        const float w = v + 0.0F;
+        std::uint32_t bits;
+        std::memcpy(&bits, &w, sizeof(bits));
+        return (bits & 0x80000000U) != 0 ? ~bits : bits | 0x80000000U;
+    };
+    const core::LidarPoint* p = points->data();
+    keys_.clear();
+    for (std::size_t i = 0; i < n; ++i) {
+        keys_.push_back(
+            {(static_cast<std::uint64_t>(float_key(p[i].time_s)) << 32) | float_key(p[i].x_m),
+             static_cast<std::uint32_t>(i)});
+    }
+    std::sort(keys_.begin(), keys_.end(), [p](const SortKey& a, const SortKey& b) {
+        return a.key != b.key ? a.key < b.key : Earlier{}(p[a.index], p[b.index]);
+    });
+    kept_.clear();  // free now: the scratch for the sorted points
+    for (const SortKey& k : keys_) kept_.push_back(p[k.index]);
+    for (std::size_t i = 1; i < n; ++i) {
+        if (!Earlier{}(kept_[i - 1], kept_[i]) &&
+            std::memcmp(&kept_[i - 1], &kept_[i], sizeof(core::LidarPoint)) != 0) {
+            std::sort(points->begin(), points->end(), Earlier{});
+            return;
+        }
+    }
+    std::memcpy(points->data(), kept_.data(), n * sizeof(core::LidarPoint));
 }
 
 PreprocessSource::PreprocessSource(Source& inner, const PreprocessConfig& cfg,

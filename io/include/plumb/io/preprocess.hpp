@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -59,7 +60,15 @@ class Preprocessor {
     std::size_t max_points_ = 0;
     double leaf_m_ = 0.0;       // effective leaf, 0: no downsampling
     double det_range_m_ = 0.0;  // effective range cap
-    std::vector<core::LidarPoint> kept_;
+    // Sorts by time_s with the x, y, z, intensity, ring tie-break: std::sort's bytes, cheaper.
+    void sort_by_time(std::vector<core::LidarPoint>* points);
+
+    struct SortKey {
+        std::uint64_t key;  // (time_s, x_m) as bits in their order
+        std::uint32_t index;
+    };
+    std::vector<core::LidarPoint> kept_;  // the gated points, then sort_by_time's scratch
+    std::vector<SortKey> keys_;
     std::unique_ptr<detail::VoxelDownsampler> voxel_;         // voxel_impl plumb
     std::unique_ptr<detail::PclVoxelDownsampler> pcl_voxel_;  // voxel_impl pcl
 };
