@@ -47,6 +47,10 @@ Preprocessor::Preprocessor(const PreprocessConfig& cfg, std::size_t max_points)
     }
     kept_.reserve(max_points);
     keys_.reserve(max_points);
+    keys_scratch_.reserve(max_points);
+    std::size_t buckets = 1;
+    while (buckets < max_points) buckets <<= 1;
+    bucket_end_.reserve(buckets + 1);
 }
 
 Preprocessor::~Preprocessor() = default;
@@ -120,13 +124,13 @@ PreprocessStats Preprocessor::run(const core::Scan& in, core::Scan* out) {
     return stats;
 }
 
-// std::sort(points, Earlier) by its result, sorting 16-byte keys instead of the points: each
-// key holds the bits of (time_s, x_m), Earlier's two leading fields, in their order, so keys
-// compare as two integers and only equal keys look at the points. That order is Earlier's, and
-// sorted sequences under a strict weak order differ only inside equivalence classes: when every
-// class holds byte-identical points (checked on each adjacent pair) the bytes are those
-// std::sort on the points gives; otherwise (points that differ only in the sign of a zero)
-// std::sort runs on the untouched points as before.
+// std::sort(points, Earlier) by its result, in about linear time: 16-byte keys holding the bits
+// of (time_s, x_m), Earlier's two leading fields, in their order, are spread into about one
+// bucket per point by time, and each bucket is sorted by key (the points themselves only decide
+// between equal keys). That order is Earlier's, and sorted sequences under a strict weak order
+// differ only inside equivalence classes: when every class holds byte-identical points (checked
+// on each adjacent pair) the bytes are those std::sort on the points gives; otherwise (points
+// that differ only in the sign of a zero) std::sort runs on the untouched points as before.
 void Preprocessor::sort_by_time(std::vector<core::LidarPoint>* points) {
     const std::size_t n = points->size();
     if (n < 2) return;
@@ -140,16 +144,42 @@ void Preprocessor::sort_by_time(std::vector<core::LidarPoint>* points) {
     };
     const core::LidarPoint* p = points->data();
     keys_.clear();
+    std::uint32_t t_min = std::numeric_limits<std::uint32_t>::max();
+    std::uint32_t t_max = 0;
     for (std::size_t i = 0; i < n; ++i) {
-        keys_.push_back(
-            {(static_cast<std::uint64_t>(float_key(p[i].time_s)) << 32) | float_key(p[i].x_m),
-             static_cast<std::uint32_t>(i)});
+        const std::uint32_t t = float_key(p[i].time_s);
+        t_min = std::min(t_min, t);
+        t_max = std::max(t_max, t);
+        keys_.push_back({(static_cast<std::uint64_t>(t) << 32) | float_key(p[i].x_m),
+                         static_cast<std::uint32_t>(i)});
     }
-    std::sort(keys_.begin(), keys_.end(), [p](const SortKey& a, const SortKey& b) {
+    // Bucket of a key: its time key less the minimum, shifted so that the range fits `buckets`.
+    std::size_t buckets = 1;
+    while (buckets < n) buckets <<= 1;
+    int shift = 0;
+    while (((t_max - t_min) >> shift) >= buckets) ++shift;
+    const auto bucket = [&](const SortKey& k) {
+        return ((static_cast<std::uint32_t>(k.key >> 32) - t_min) >> shift);
+    };
+    bucket_end_.assign(buckets + 1, 0);
+    for (const SortKey& k : keys_) ++bucket_end_[bucket(k) + 1];
+    for (std::size_t b = 1; b <= buckets; ++b) bucket_end_[b] += bucket_end_[b - 1];
+    keys_scratch_.resize(n);
+    // Each bucket's start serves as its cursor; afterwards bucket_end_[b] is where bucket b ends.
+    for (const SortKey& k : keys_) keys_scratch_[bucket_end_[bucket(k)]++] = k;
+    const auto by_key = [p](const SortKey& a, const SortKey& b) {
         return a.key != b.key ? a.key < b.key : Earlier{}(p[a.index], p[b.index]);
-    });
+    };
+    std::uint32_t begin = 0;
+    for (std::size_t b = 0; b < buckets; ++b) {
+        const std::uint32_t end = bucket_end_[b];
+        if (end - begin > 1) {
+            std::sort(keys_scratch_.begin() + begin, keys_scratch_.begin() + end, by_key);
+        }
+        begin = end;
+    }
     kept_.clear();  // free now: the scratch for the sorted points
-    for (const SortKey& k : keys_) kept_.push_back(p[k.index]);
+    for (const SortKey& k : keys_scratch_) kept_.push_back(p[k.index]);
     for (std::size_t i = 1; i < n; ++i) {
         if (!Earlier{}(kept_[i - 1], kept_[i]) &&
             std::memcmp(&kept_[i - 1], &kept_[i], sizeof(core::LidarPoint)) != 0) {

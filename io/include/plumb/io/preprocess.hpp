@@ -60,7 +60,7 @@ class Preprocessor {
     std::size_t max_points_ = 0;
     double leaf_m_ = 0.0;       // effective leaf, 0: no downsampling
     double det_range_m_ = 0.0;  // effective range cap
-    // Sorts by time_s with the x, y, z, intensity, ring tie-break: std::sort's bytes, cheaper.
+    // Sorts by time_s with the x, y, z, intensity, ring tie-break: std::sort's bytes, faster.
     void sort_by_time(std::vector<core::LidarPoint>* points);
 
     struct SortKey {
@@ -69,6 +69,8 @@ class Preprocessor {
     };
     std::vector<core::LidarPoint> kept_;  // the gated points, then sort_by_time's scratch
     std::vector<SortKey> keys_;
+    std::vector<SortKey> keys_scratch_;      // keys_ by time bucket
+    std::vector<std::uint32_t> bucket_end_;  // sort_by_time's buckets, about one per point
     std::unique_ptr<detail::VoxelDownsampler> voxel_;         // voxel_impl plumb
     std::unique_ptr<detail::PclVoxelDownsampler> pcl_voxel_;  // voxel_impl pcl
 };
