@@ -66,42 +66,46 @@ PreprocessStats Preprocessor::run(const core::Scan& in, core::Scan* out) {
                                   ? static_cast<std::size_t>(cfg_.point_filter_num)
                                   : std::size_t{1};
     kept_.clear();
-    // Size and data once (kept_ could alias nothing, but the compiler cannot know), and `phase`
-    // is i % every, counted instead of divided.
+    // Size and data once (kept_ could alias nothing, but the compiler cannot know).
     const core::LidarPoint* points = in.points.data();
     const std::size_t n = in.points.size();
-    std::size_t phase = 0;
     std::size_t kept = 0;
     detail::VoxelDownsampler::Extent extent;  // of the kept points, for the grid
-    for (std::size_t i = 0; i < n; ++i, phase = phase + 1 == every ? 0 : phase + 1) {
-        const core::LidarPoint& p = points[i];
-        // Every point is classified, so the counts describe the whole scan, not the sample.
-        // x, y, z are finite exactly when r2 is: a float squared stays far below double's
-        // range, an infinity gives inf and a NaN gives NaN. Intensity and time: v - v is +0
-        // for a finite v and NaN otherwise.
+    // Counts one point under its gate; true when it passes them all. Every point is classified,
+    // so the counts describe the whole scan, not the sample. x, y, z are finite exactly when r2
+    // is: a float squared stays far below double's range, an infinity gives inf and a NaN gives
+    // NaN. Intensity and time: v - v is +0 for a finite v and NaN otherwise.
+    const auto passes = [&](const core::LidarPoint& p) {
         const double r2 = static_cast<double>(p.x_m) * p.x_m + static_cast<double>(p.y_m) * p.y_m +
                           static_cast<double>(p.z_m) * p.z_m;
         if (!(r2 < kInfinity) || !((p.intensity - p.intensity) + (p.time_s - p.time_s) == 0.0F)) {
             ++stats.nonfinite;
-            continue;
+            return false;
         }
         if (r2 < blind2) {
             ++stats.blind;
-            continue;
+            return false;
         }
         if (r2 > far2) {
             ++stats.far;
-            continue;
+            return false;
         }
-        // FAST-LIO2 decimates on the raw point index (i % point_filter_num == 0).
-        if (phase != 0) continue;
-        if (kept >= max_points_) {
-            ++stats.over_capacity;
-            continue;
+        return true;
+    };
+    for (std::size_t i = 0; i < n; i += every) {
+        // FAST-LIO2 decimates on the raw point index (i % point_filter_num == 0): point i may be
+        // kept, the ones up to the next multiple are only counted.
+        if (passes(points[i])) {
+            if (kept >= max_points_) {
+                ++stats.over_capacity;
+            } else {
+                kept_.push_back(points[i]);
+                extent.add(points[i]);
+                ++kept;
+            }
         }
-        kept_.push_back(p);
-        extent.add(p);
-        ++kept;
+        const std::size_t next = std::min(n, i + every);
+        for (std::size_t j = i + 1; j < next; ++j) passes(points[j]);
     }
     stats.points_kept = kept;
 
