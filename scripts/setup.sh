@@ -22,8 +22,9 @@ packages=(
   libceres-dev
   # io/: rosbag2 storages without ROS: sqlite3, and MCAP chunks compressed with zstd or lz4
   libsqlite3-dev libzstd-dev liblz4-dev
-  # io/: input downsampling (VoxelGrid, filters component)
-  libpcl-dev
+  # io/: input downsampling: PCL's VoxelGrid (filters component; preprocess.voxel_impl: pcl, the
+  # reference) and Boost.Sort's integer_sort, header-only, for plumb's own grid (the default)
+  libpcl-dev libboost-dev
   # service/: config, logging, systemd notify protocol checks
   libyaml-cpp-dev libspdlog-dev libfmt-dev systemd
   # tests and benchmarks

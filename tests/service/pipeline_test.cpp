@@ -314,8 +314,9 @@ bool wait_idle(const Pipeline& p, double timeout_s) {
 void run_counting_allocations(const io::PlumbConfig& config, std::size_t* allocations,
                               std::size_t* clouds) {
     const Recording rec = make_recording(9.0);
-    // Preprocess up front (PCL allocates; in the daemon it runs on the reader thread), so that
-    // the counter below covers every thread of the process: feeder, estimator, publisher.
+    // Preprocess up front (in the daemon it runs on the reader thread; its own count is
+    // VoxelGrid.PreprocessingAllocatesNothingAfterWarmUp), so that the counter below covers
+    // every thread of the process: feeder, estimator, publisher.
     io::Preprocessor pre(config.preprocess, config.estimator.max_scan_points);
     std::vector<core::Scan> down(rec.scans.size());
     std::vector<ScanFacts> facts(rec.scans.size());
