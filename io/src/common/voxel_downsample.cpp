@@ -119,7 +119,8 @@ void VoxelDownsampler::pass(const std::vector<core::LidarPoint>& in, const std::
     // divb_mul_ = (1, div_b0, div_b0 * div_b1); the index is summed in wrapping 32-bit
     // arithmetic, which has the bits of PCL's int sum.
     const std::uint32_t mul1 = static_cast<std::uint32_t>(div_b[0]);
-    const std::uint32_t mul2 = static_cast<std::uint32_t>(div_b[0] * div_b[1]);
+    const std::uint32_t mul2 =
+        static_cast<std::uint32_t>(div_b[0]) * static_cast<std::uint32_t>(div_b[1]);
     const auto add = [&](std::size_t k, int ijk0, int ijk1, int ijk2) {
         const std::uint32_t leaf = static_cast<std::uint32_t>(ijk0) +
                                    static_cast<std::uint32_t>(ijk1) * mul1 +
