@@ -1,9 +1,10 @@
 // Input preprocessing on the reader side (DESIGN.md §2 Deskew, Measurement): the estimator gets
 // finite, range-gated, decimated, voxel-downsampled points in time order. PCL stays inside
-// voxel_downsample.cpp; nothing here mentions it.
+// voxel_downsample_pcl.cpp (preprocess.voxel_impl: pcl); nothing here mentions it.
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -15,7 +16,8 @@ namespace plumb::io {
 
 namespace detail {
 class VoxelDownsampler;
-}
+class PclVoxelDownsampler;
+}  // namespace detail
 
 // Counts of one run; every input point lands in exactly one of nonfinite, blind, far,
 // decimated (points_in minus the rest), over_capacity or points_kept.
@@ -44,8 +46,9 @@ class Preprocessor {
     // in: a decoded scan (LiDAR frame, per-point time offsets). out: the finite points with
     // blind_m <= range <= det_range_m among every point_filter_num-th input point (FAST-LIO2's
     // rule: the index runs over the raw points), voxel-downsampled with a filter_size_surf_m
-    // leaf (PCL VoxelGrid; each output point is the centroid of x, y, z, intensity and time of
-    // its leaf; a centroid has no ring, so ring is 0 when downsampling), sorted by time_s
+    // leaf (plumb's grid or PCL's VoxelGrid by cfg.voxel_impl, the same bits either way; each
+    // output point is the centroid of x, y, z, intensity and time of its leaf; a centroid has
+    // no ring, so ring is 0 when downsampling), sorted by time_s
     // ascending with ties broken by x, y, z, intensity, ring. out keeps start_stamp_s,
     // duration_s and has_point_time of in. The same input always gives the same output.
     PreprocessStats run(const core::Scan& in, core::Scan* out);
@@ -57,8 +60,19 @@ class Preprocessor {
     std::size_t max_points_ = 0;
     double leaf_m_ = 0.0;       // effective leaf, 0: no downsampling
     double det_range_m_ = 0.0;  // effective range cap
-    std::vector<core::LidarPoint> kept_;
-    std::unique_ptr<detail::VoxelDownsampler> voxel_;
+    // Sorts by time_s with the x, y, z, intensity, ring tie-break: std::sort's bytes, faster.
+    void sort_by_time(std::vector<core::LidarPoint>* points);
+
+    struct SortKey {
+        std::uint64_t key;  // (time_s, x_m) as bits in their order
+        std::uint32_t index;
+    };
+    std::vector<core::LidarPoint> kept_;  // the gated points, then sort_by_time's scratch
+    std::vector<SortKey> keys_;
+    std::vector<SortKey> keys_scratch_;      // keys_ by time bucket
+    std::vector<std::uint32_t> bucket_end_;  // sort_by_time's buckets, about one per point
+    std::unique_ptr<detail::VoxelDownsampler> voxel_;         // voxel_impl plumb
+    std::unique_ptr<detail::PclVoxelDownsampler> pcl_voxel_;  // voxel_impl pcl
 };
 
 // A Source decorator that preprocesses each scan as it passes (marking it scan_preprocessed),
