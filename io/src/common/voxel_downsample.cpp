@@ -1,7 +1,7 @@
 // plumb's input voxel grid (preprocess.voxel_impl: plumb, the default): PCL 1.13's
 // VoxelGrid::applyFilter with DownsampleAllData, step by step on core::LidarPoint, so that the
 // output has the same bits without PCL's two conversion copies and per-call allocations.
-// tests/io/voxel_downsample_test.cpp compares the two byte for byte.
+// tests/io/preprocess_test.cpp (VoxelGrid.*) compares the two byte for byte.
 #include "voxel_downsample.hpp"
 
 #include <algorithm>
@@ -14,26 +14,8 @@
 namespace plumb::io::detail {
 namespace {
 
-// Leaves per block edge when the extent is too large for one pass: a block spans at most ~1026
-// leaves per axis and 1026^3 < 2^31 (PclVoxelDownsampler's rule, so both cut the same blocks).
-constexpr std::int64_t kBlockLeaves = 1024;
-// One pass is used while the leaf count stays below this (half of int32 max, for the float
-// rounding of the extent computation).
-constexpr std::int64_t kMaxLeavesOnePass = std::numeric_limits<std::int32_t>::max() / 2;
-// Block coordinates are packed into 21 bits each.
-constexpr std::int64_t kBlockBias = std::int64_t{1} << 20;
 // integer_sort's bin cache: at most 2^12 bins per level and three levels for 32-bit keys.
 constexpr std::size_t kBinCacheReserve = std::size_t{1} << 14;
-
-// The leaf index as PCL computes it (float product, then floor).
-std::int64_t leaf_index(float coord, float inverse_leaf) {
-    return static_cast<std::int64_t>(std::floor(coord * inverse_leaf));
-}
-
-std::int64_t floor_div(std::int64_t a, std::int64_t b) {
-    const std::int64_t q = a / b;
-    return (a % b != 0 && (a < 0) != (b < 0)) ? q - 1 : q;
-}
 
 // PCL's right shift functor for integer_sort.
 struct LeafShift {
@@ -219,9 +201,7 @@ void VoxelDownsampler::run(const std::vector<core::LidarPoint>& in, const Extent
     for (int a = 0; a < 3; ++a) {
         span[a] = leaf_index(e.max_p[a], inverse_leaf) - leaf_index(e.min_p[a], inverse_leaf) + 2;
     }
-    const bool one_pass = span[0] <= kMaxLeavesOnePass && span[1] <= kMaxLeavesOnePass &&
-                          span[2] <= kMaxLeavesOnePass && span[0] * span[1] <= kMaxLeavesOnePass &&
-                          span[0] * span[1] * span[2] <= kMaxLeavesOnePass;
+    const bool one_pass = fits_one_pass(span);
     if (one_pass) {
         pass(in, nullptr, in.size(), leaf_m, e, out);
         last_passes_ = 1;
@@ -232,11 +212,7 @@ void VoxelDownsampler::run(const std::vector<core::LidarPoint>& in, const Extent
     keyed_.clear();
     for (std::size_t i = 0; i < in.size(); ++i) {
         const core::LidarPoint& p = in[i];
-        const std::int64_t bx = floor_div(leaf_index(p.x_m, inverse_leaf), kBlockLeaves);
-        const std::int64_t by = floor_div(leaf_index(p.y_m, inverse_leaf), kBlockLeaves);
-        const std::int64_t bz = floor_div(leaf_index(p.z_m, inverse_leaf), kBlockLeaves);
-        const std::int64_t key =
-            ((bx + kBlockBias) << 42) | ((by + kBlockBias) << 21) | (bz + kBlockBias);
+        const std::int64_t key = block_key(p.x_m, p.y_m, p.z_m, inverse_leaf);
         keyed_.emplace_back(key, static_cast<std::uint32_t>(i));
     }
     std::sort(keyed_.begin(), keyed_.end());

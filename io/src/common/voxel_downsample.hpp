@@ -6,6 +6,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -16,6 +17,43 @@
 #include "plumb/core/types.hpp"
 
 namespace plumb::io::detail {
+
+// The grid rules both downsamplers follow, so that they index the same leaves and cut the same
+// blocks.
+//
+// Leaves per block edge when the extent is too large for one pass: PCL counts
+// (extent / leaf + 1) per axis, so a block spans at most ~1026 leaves and 1026^3 < 2^31.
+inline constexpr std::int64_t kBlockLeaves = 1024;
+// One pass is used while the leaf count stays below this (half of int32 max, for the float
+// rounding of PCL's own extent computation).
+inline constexpr std::int64_t kMaxLeavesOnePass = std::numeric_limits<std::int32_t>::max() / 2;
+// Block coordinates are packed into 21 bits each.
+inline constexpr std::int64_t kBlockBias = std::int64_t{1} << 20;
+
+// The leaf index as PCL computes it (float product, then floor).
+inline std::int64_t leaf_index(float coord, float inverse_leaf) {
+    return static_cast<std::int64_t>(std::floor(coord * inverse_leaf));
+}
+
+inline std::int64_t floor_div(std::int64_t a, std::int64_t b) {
+    const std::int64_t q = a / b;
+    return (a % b != 0 && (a < 0) != (b < 0)) ? q - 1 : q;
+}
+
+// Whether an extent of span[a] leaves per axis (plus one for rounding) fits PCL's int32 index.
+inline bool fits_one_pass(const std::int64_t span[3]) {
+    return span[0] <= kMaxLeavesOnePass && span[1] <= kMaxLeavesOnePass &&
+           span[2] <= kMaxLeavesOnePass && span[0] * span[1] <= kMaxLeavesOnePass &&
+           span[0] * span[1] * span[2] <= kMaxLeavesOnePass;
+}
+
+// The block of whole leaves a point falls in, packed so that keys order blocks by (x, y, z).
+inline std::int64_t block_key(float x_m, float y_m, float z_m, float inverse_leaf) {
+    const std::int64_t bx = floor_div(leaf_index(x_m, inverse_leaf), kBlockLeaves);
+    const std::int64_t by = floor_div(leaf_index(y_m, inverse_leaf), kBlockLeaves);
+    const std::int64_t bz = floor_div(leaf_index(z_m, inverse_leaf), kBlockLeaves);
+    return ((bx + kBlockBias) << 42) | ((by + kBlockBias) << 21) | (bz + kBlockBias);
+}
 
 class VoxelDownsampler {
     static constexpr float kFloatMax = std::numeric_limits<float>::max();

@@ -19,25 +19,6 @@ namespace {
 
 using PclPoint = pcl::PointXYZINormal;
 
-// Leaves per block edge when the extent is too large for one pass: PCL counts
-// (extent / leaf + 1) per axis, so a block spans at most ~1026 leaves and 1026^3 < 2^31.
-constexpr std::int64_t kBlockLeaves = 1024;
-// One pass is used while PCL's leaf count stays below this (half of int32 max, for the float
-// rounding of PCL's own extent computation).
-constexpr std::int64_t kMaxLeavesOnePass = std::numeric_limits<std::int32_t>::max() / 2;
-// Block coordinates are packed into 21 bits each.
-constexpr std::int64_t kBlockBias = std::int64_t{1} << 20;
-
-// The leaf index exactly as PCL computes it (float product, then floor).
-std::int64_t leaf_index(float coord, float inverse_leaf) {
-    return static_cast<std::int64_t>(std::floor(coord * inverse_leaf));
-}
-
-std::int64_t floor_div(std::int64_t a, std::int64_t b) {
-    const std::int64_t q = a / b;
-    return (a % b != 0 && (a < 0) != (b < 0)) ? q - 1 : q;
-}
-
 }  // namespace
 
 struct PclVoxelDownsampler::Impl {
@@ -108,9 +89,7 @@ void PclVoxelDownsampler::run(const std::vector<core::LidarPoint>& in, float lea
         }
     }
     const std::int64_t span[3] = {hi[0] - lo[0] + 2, hi[1] - lo[1] + 2, hi[2] - lo[2] + 2};
-    const bool one_pass = span[0] <= kMaxLeavesOnePass && span[1] <= kMaxLeavesOnePass &&
-                          span[2] <= kMaxLeavesOnePass && span[0] * span[1] <= kMaxLeavesOnePass &&
-                          span[0] * span[1] * span[2] <= kMaxLeavesOnePass;
+    const bool one_pass = fits_one_pass(span);
 
     m.indices->clear();
     if (one_pass) {
@@ -123,11 +102,7 @@ void PclVoxelDownsampler::run(const std::vector<core::LidarPoint>& in, float lea
         m.keyed.clear();
         for (int i = 0; i < static_cast<int>(in.size()); ++i) {
             const PclPoint& q = m.cloud_in->points[static_cast<std::size_t>(i)];
-            const std::int64_t bx = floor_div(leaf_index(q.x, inverse_leaf), kBlockLeaves);
-            const std::int64_t by = floor_div(leaf_index(q.y, inverse_leaf), kBlockLeaves);
-            const std::int64_t bz = floor_div(leaf_index(q.z, inverse_leaf), kBlockLeaves);
-            const std::int64_t key =
-                ((bx + kBlockBias) << 42) | ((by + kBlockBias) << 21) | (bz + kBlockBias);
+            const std::int64_t key = block_key(q.x, q.y, q.z, inverse_leaf);
             m.keyed.emplace_back(key, i);
         }
         std::sort(m.keyed.begin(), m.keyed.end());  // (key, index): a total, deterministic order
